@@ -1,0 +1,27 @@
+# Learning ground traversability for a legged robot from simulations.
+#   snakemake -j2 results/report.html                                   default run
+#   snakemake -j2 results/report.html --configfile configs/thesis.yaml  another preset
+from snakemake.utils import min_version
+
+min_version("9.0")
+
+
+# A preset given with --configfile stands on its own (a --configfile is deep-merged over
+# configfile:, which would keep every map of config.yaml in every preset).
+if not workflow.overwrite_configfiles:
+
+    configfile: "config.yaml"
+
+
+include: "rules/common.smk"
+include: "rules/terrain.smk"
+include: "rules/simulate.smk"
+include: "rules/dataset.smk"
+include: "rules/train.smk"
+include: "rules/report.smk"
+
+
+rule all:
+    input:
+        "results/report.html",
+    default_target: True

@@ -1,0 +1,16 @@
+# The whole DAG in a few minutes, for the tests: small maps, few short runs, one epoch.
+seed: 7
+terrain: {size: 5.0, resolution: 0.02}
+textures:
+  rocks1: {height: 0.04, feature_sizes: [0.1, 0.2]}
+robot:
+  name: krock
+calibration: {runs: 1, max_time: 5.0, size: 6.0}
+simulation: {}
+dataset: {dt: 2.0, threshold: 0.20}
+training: {epochs: 2, batch_size: 64, samples_per_epoch: 1024}
+travmap: {maps: [bars1], headings: 4, stride: 10}
+maps:
+  bumps1: {kind: bumps, height: 0.15, role: train, runs: 4, max_time: 6.0, textures: [none, rocks1], params: {feature_size: 0.8}}
+  bars1: {kind: bars, height: 0.25, role: train, runs: 4, max_time: 6.0, params: {feature_size: 1.5}}
+  quarry: {kind: dem, height: 1.0, role: test, runs: 2, max_time: 6.0}

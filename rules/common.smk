@@ -1,0 +1,79 @@
+# Config validation, helper functions and target lists shared by every rule.
+import sys
+
+from traversability.config import (
+    derive_seed,
+    simulation_tuples,
+    terrain_view,
+    tuple_id,
+    validate_config,
+)
+from traversability.errors import ConfigError
+
+try:
+    validate_config(config, workflow.source_path("../schemas/config.schema.yaml"))
+except ConfigError as error:
+    sys.exit(f"Invalid configuration: {error}")
+
+
+wildcard_constraints:
+    map=r"[A-Za-z0-9_]+",
+    texture=r"[A-Za-z0-9_]+",
+    spawn=r"random|flat",
+    robot=r"[A-Za-z0-9_]+",
+    arch=r"[a-z0-9x\-]+",
+    task=r"classification|regression",
+    seed=r"\d+",
+    split=r"train|val|test|evaluation",
+
+
+ROBOT = config["robot"]["name"]
+TUPLES = simulation_tuples(config)
+TUPLE_IDS = [tuple_id(*t) for t in TUPLES]
+TRAINING = config["training"]
+MODEL_ID = f"{TRAINING['architecture']}-{TRAINING['task']}-{TRAINING['seed']}"
+
+
+def map_spec(wildcards):
+    return terrain_view(config, wildcards.map)
+
+
+def texture_spec(wildcards):
+    if wildcards.texture == "none":
+        return {"height": 0.0}
+    return {
+        **config["textures"][wildcards.texture],
+        "seed": derive_seed(config["seed"], "texture", wildcards.map, wildcards.texture),
+    }
+
+
+def spawn_spec(wildcards):
+    spec = config["maps"][wildcards.map]
+    return {
+        "strategy": wildcards.spawn,
+        "runs": spec["runs"],
+        "margin": config["simulation"]["spawn_margin"],
+        "seed": derive_seed(
+            config["seed"], "spawn", wildcards.map, wildcards.texture, wildcards.spawn
+        ),
+    }
+
+
+def robot_body(config):
+    return {k: v for k, v in config["robot"].items() if k != "gait"}
+
+
+def physics():
+    return {k: v for k, v in config["simulation"].items() if k != "spawn_margin"}
+
+
+def map_roles():
+    return {name: spec["role"] for name, spec in config["maps"].items()}
+
+
+def rule_log(name, pattern=""):
+    return f"results/logs/{name}/{pattern or name}.log"
+
+
+def rule_benchmark(name, pattern=""):
+    return f"results/benchmarks/{name}/{pattern or name}.tsv"

@@ -1,0 +1,57 @@
+# Traversability maps over whole terrains, and the self-contained HTML report.
+
+
+rule travmap:
+    input:
+        model=f"results/models/{MODEL_ID}.pt",
+        heightmap="results/maps/{map}.npz",
+    output:
+        travmap="results/travmaps/{map}.npz",
+        figure="results/travmaps/{map}.png",
+    params:
+        headings=config["travmap"]["headings"],
+        stride=config["travmap"]["stride"],
+    log:
+        rule_log("travmap", "{map}"),
+    benchmark:
+        rule_benchmark("travmap", "{map}")
+    resources:
+        mem_mb=2000,
+        runtime=30,
+    threads: 2
+    conda:
+        "../envs/traversability.yaml"
+    script:
+        "../scripts/travmap.py"
+
+
+rule report:
+    input:
+        maps=expand("results/maps/{map}.npz", map=config["maps"]),
+        calibration=f"results/calibration/{ROBOT}.json",
+        runs=expand("results/runs/{tuple}.runs.parquet", tuple=TUPLE_IDS),
+        labels=expand("results/labels/{tuple}.parquet", tuple=TUPLE_IDS),
+        summary=rules.merge.output.summary,
+        history=f"results/models/{MODEL_ID}.history.csv",
+        metrics=f"results/metrics/{MODEL_ID}.json",
+        predictions=f"results/metrics/{MODEL_ID}.predictions.parquet",
+        travmaps=expand("results/travmaps/{map}.npz", map=config["travmap"]["maps"]),
+    output:
+        report="results/report.html",
+    params:
+        threshold=config["dataset"]["threshold"],
+        dt=config["dataset"]["dt"],
+        roles=map_roles(),
+        benchmarks="results/benchmarks",
+    log:
+        rule_log("report"),
+    benchmark:
+        rule_benchmark("report")
+    resources:
+        mem_mb=2000,
+        runtime=10,
+    threads: 1
+    conda:
+        "../envs/traversability.yaml"
+    script:
+        "../scripts/report.py"

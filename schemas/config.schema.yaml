@@ -1,0 +1,124 @@
+$schema: "https://json-schema.org/draft/2020-12/schema"
+description: Configuration of the traversability pipeline (units - metres, seconds, radians)
+type: object
+required: [seed, terrain, robot, simulation, calibration, dataset, training, travmap, maps]
+additionalProperties: false
+properties:
+  seed: {type: integer, minimum: 0, description: base seed; every job derives its own from it}
+  terrain:
+    type: object
+    additionalProperties: false
+    required: [size, resolution]
+    properties:
+      size: {type: number, exclusiveMinimum: 0, description: side of a square map (m)}
+      resolution: {type: number, exclusiveMinimum: 0, description: metres per pixel}
+  textures:
+    type: object
+    default: {}
+    propertyNames: {pattern: "^[A-Za-z0-9_]+$"}
+    additionalProperties:
+      type: object
+      additionalProperties: false
+      required: [height]
+      properties:
+        height: {type: number, minimum: 0, description: rock height peak to peak (m)}
+        feature_sizes: {type: array, items: {type: number, exclusiveMinimum: 0}, minItems: 1}
+  robot:
+    type: object
+    required: [name]
+    additionalProperties: false
+    properties:
+      name: {type: string, pattern: "^[A-Za-z0-9_]+$"}
+      body_length: {type: number, exclusiveMinimum: 0}
+      sensor_to_head: {type: number, minimum: 0}
+      torso_height: {type: number, exclusiveMinimum: 0}
+      body_width: {type: number, exclusiveMinimum: 0}
+      body_thickness: {type: number, exclusiveMinimum: 0}
+      upper_leg: {type: number, exclusiveMinimum: 0}
+      foot_radius: {type: number, exclusiveMinimum: 0}
+      mass: {type: number, exclusiveMinimum: 0}
+      motor_torque: {type: number, exclusiveMinimum: 0}
+      motor_speed: {type: number, exclusiveMinimum: 0}
+      foot_friction: {type: number, minimum: 0}
+      gait:
+        type: object
+        additionalProperties: false
+        properties:
+          frequency: {type: number, exclusiveMinimum: 0}
+          duty: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1}
+          hip_swing: {type: number}
+          lift: {type: number}
+          knee_tuck: {type: number}
+          spine_swing: {type: number}
+          tail_swing: {type: number}
+  simulation:
+    type: object
+    additionalProperties: false
+    properties:
+      timestep: {type: number, exclusiveMinimum: 0, default: 0.004}
+      rate: {type: number, exclusiveMinimum: 0, default: 50}
+      solver_iterations: {type: integer, minimum: 1, default: 30}
+      ground_friction: {type: number, minimum: 0, default: 1.0}
+      settle_time: {type: number, minimum: 0, default: 0.3}
+      spawn_margin: {type: number, minimum: 0, default: 0.44, description: spawns stay this far from the edge (m)}
+  calibration:
+    type: object
+    additionalProperties: false
+    required: [runs, max_time]
+    properties:
+      runs: {type: integer, minimum: 1}
+      max_time: {type: number, exclusiveMinimum: 0}
+      size: {type: number, exclusiveMinimum: 0, default: 12.0, description: side of the flat calibration map (m)}
+  dataset:
+    type: object
+    additionalProperties: false
+    required: [dt, threshold]
+    properties:
+      dt: {type: number, exclusiveMinimum: 0, description: advancement time window (s)}
+      threshold: {type: number, description: traversable when advancement > threshold (m)}
+      drop_first: {type: number, minimum: 0, default: 1.0}
+      border: {type: number, minimum: 0, default: 0.44, description: a run ends when its footprint comes this close to the edge (m)}
+      val_fraction: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1, default: 0.1}
+  training:
+    type: object
+    additionalProperties: false
+    properties:
+      architecture: {enum: [microresnet-7x7-se, microresnet-7x7, microresnet-3x3-se, microresnet-3x3, original], default: microresnet-7x7-se}
+      task: {enum: [classification], default: classification}
+      epochs: {type: integer, minimum: 1, default: 5}
+      batch_size: {type: integer, minimum: 1, default: 128}
+      optimizer: {enum: [adam, sgd], default: adam}
+      learning_rate: {type: number, exclusiveMinimum: 0, default: 0.001}
+      weight_decay: {type: number, minimum: 0, default: 0.0001}
+      pct_start: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1, default: 0.3}
+      samples_per_epoch: {type: [integer, "null"], minimum: 1, default: null}
+      patience: {type: [integer, "null"], minimum: 1, default: null}
+      seed: {type: integer, minimum: 0, default: 0}
+  travmap:
+    type: object
+    additionalProperties: false
+    required: [maps]
+    properties:
+      maps: {type: array, items: {type: string}}
+      headings: {type: integer, minimum: 1, default: 4}
+      stride: {type: integer, minimum: 1, default: 5, description: evaluate every stride-th pixel}
+  maps:
+    type: object
+    minProperties: 1
+    propertyNames: {pattern: "^[A-Za-z0-9_]+$"}
+    additionalProperties:
+      type: object
+      additionalProperties: false
+      required: [kind, height, role, runs, max_time]
+      properties:
+        kind: {enum: [flat, bumps, bars, rails, steps, slope, holes, arc_rocks, wall, step, corridor, dem, file]}
+        height: {type: number, description: height scale (m)}
+        size: {type: number, exclusiveMinimum: 0, description: side of the map (m), default terrain.size}
+        role: {enum: [train, test, evaluation]}
+        runs: {type: integer, minimum: 1, description: simulations per (texture, spawn) row}
+        max_time: {type: number, exclusiveMinimum: 0, description: seconds per run}
+        spawns: {type: array, items: {enum: [random, flat]}, minItems: 1, default: [random]}
+        textures: {type: array, items: {type: string}, minItems: 1, default: [none]}
+        params: {type: object, default: {}, description: the recipe's own parameters (see traversability/terrain.py)}
+        path: {type: string, description: heightmap file for kind 'file'}
+        file_resolution: {type: number, exclusiveMinimum: 0}

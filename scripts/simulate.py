@@ -1,0 +1,18 @@
+"""Snakemake entry point of rule simulate: every run of one (map, texture, spawn) row."""
+from traversability.io import load_heightmap, read_parquet, write_parquet
+from traversability.robot import gait_spec, robot_spec
+from traversability.simulation import physics_spec, simulate_runs
+from traversability.workflow import run_script
+
+
+def main(snakemake):
+    p = snakemake.params
+    heights, resolution = load_heightmap(snakemake.input.heightmap)
+    spawns = read_parquet(snakemake.input.spawns)
+    poses, runs = simulate_runs(heights, resolution, robot_spec(p.body), gait_spec(p.gait), spawns, p.max_time,
+                                physics_spec(p.physics), urdf_path=snakemake.input.urdf)
+    write_parquet(poses, snakemake.output.trajectories)
+    write_parquet(runs, snakemake.output.runs)
+
+
+run_script(main, snakemake)

@@ -1,0 +1,20 @@
+"""Snakemake entry point of rule travmap: traversability probability over a whole map."""
+from traversability.io import load_heightmap
+from traversability.plots import save_travmap_figure
+from traversability.training import load_checkpoint
+from traversability.travmap import save_travmap, traversability_map
+from traversability.workflow import run_script
+
+
+def main(snakemake):
+    import torch
+
+    torch.set_num_threads(snakemake.threads)
+    model, meta = load_checkpoint(snakemake.input.model)
+    heights, resolution = load_heightmap(snakemake.input.heightmap)
+    result = traversability_map(model, meta, heights, resolution, snakemake.params.headings, snakemake.params.stride)
+    save_travmap(snakemake.output.travmap, result)
+    save_travmap_figure(snakemake.output.figure, heights, resolution, result, title=snakemake.wildcards.map)
+
+
+run_script(main, snakemake)

@@ -1,0 +1,104 @@
+"""Configuration: validation against the JSON schema, per-rule views and seeds.
+
+The config is read once, in the Snakefile; rules get only the keys they use (the views
+below), so that a change reruns only what it affects.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import re
+from pathlib import Path
+
+import yaml
+
+from .errors import ConfigError
+
+NAME = re.compile(r"^[A-Za-z0-9_]+$")  # map and texture names: no path separators, no '-'
+
+
+def load_yaml(path) -> dict:
+    """Read a YAML file with the safe loader (no object construction from the file)."""
+    try:
+        with open(path) as stream:
+            data = yaml.safe_load(stream)
+    except FileNotFoundError:
+        raise ConfigError(f"{path}: config file not found") from None
+    except yaml.YAMLError as error:
+        raise ConfigError(f"{path}: not valid YAML ({error})") from None
+    return data or {}
+
+
+def _key(path) -> str:
+    return ".".join(str(p) for p in path) or "(top level)"
+
+
+def validate_config(config: dict, schema_path) -> dict:
+    """Check ``config`` against the schema and the cross-references; raise one ConfigError
+    naming the key at fault. Returns the config with schema defaults filled in."""
+    import jsonschema
+
+    schema = load_yaml(schema_path)
+    validator_class = jsonschema.validators.validator_for(schema)
+
+    def set_defaults(validator, properties, instance, schema):
+        if isinstance(instance, dict):
+            for name, sub in properties.items():
+                if "default" in sub and name not in instance:
+                    instance[name] = sub["default"]
+        yield from validator_class.VALIDATORS["properties"](validator, properties, instance, schema)
+
+    filling = jsonschema.validators.extend(validator_class, {"properties": set_defaults})
+    error = jsonschema.exceptions.best_match(filling(schema).iter_errors(config))
+    if error is not None:
+        where = _key(error.absolute_path)
+        if error.validator == "required":
+            missing = error.message.split("'")[1] if "'" in error.message else error.message
+            raise ConfigError(f"config key {_key([*error.absolute_path, missing])}: required but missing")
+        if error.validator == "additionalProperties" and "does not match" in error.message:
+            raise ConfigError(f"config key {where}: {error.message} (names may hold letters, digits and _ only)")
+        raise ConfigError(f"config key {where}: {error.message}")
+
+    for name, spec in config["maps"].items():
+        if not NAME.match(name):
+            raise ConfigError(f"config key maps.{name}: map names may hold letters, digits and _ only")
+        for texture in spec["textures"]:
+            if texture != "none" and texture not in config.get("textures", {}):
+                raise ConfigError(f"config key maps.{name}.textures: unknown texture {texture!r}")
+        if spec["kind"] == "file" and "path" not in spec:
+            raise ConfigError(f"config key maps.{name}.path: required for kind 'file'")
+    for name in config["travmap"]["maps"]:
+        if name not in config["maps"]:
+            raise ConfigError(f"config key travmap.maps: unknown map {name!r}")
+    roles = [spec["role"] for spec in config["maps"].values()]
+    if "train" not in roles:
+        raise ConfigError("config key maps: no map has role 'train'")
+    return config
+
+
+def derive_seed(base: int, *parts) -> int:
+    """A 31-bit seed from the config seed and names (stable across runs and machines)."""
+    text = "/".join([str(base), *map(str, parts)])
+    return int.from_bytes(hashlib.blake2b(text.encode(), digest_size=8).digest(), "little") % (2**31)
+
+
+def terrain_view(config: dict, name: str) -> dict:
+    """What the terrain rule of map ``name`` needs: nothing about runs, roles or spawns."""
+    spec = config["maps"][name]
+    view = {"kind": spec["kind"], "height": spec["height"], "size": spec.get("size", config["terrain"]["size"]),
+            "resolution": config["terrain"]["resolution"], "params": spec.get("params", {}),
+            "seed": derive_seed(config["seed"], "terrain", name)}
+    for key in ("path", "file_resolution"):
+        if key in spec:
+            view[key] = spec[key]
+    return view
+
+
+def simulation_tuples(config: dict) -> list[tuple[str, str, str]]:
+    """Every (map, texture, spawn) row of the study, in config order."""
+    return [(name, texture, spawn) for name, spec in config["maps"].items()
+            for texture in spec["textures"] for spawn in spec["spawns"]]
+
+
+def tuple_id(map_name: str, texture: str, spawn: str) -> str:
+    return f"{map_name}-{texture}-{spawn}"

@@ -1,0 +1,116 @@
+"""Labels, splits and the patch dataset.
+
+Label: traversable (1) when the advancement in dt exceeds the threshold (metres), else 0.
+Splits: ``train`` and ``val`` come from maps whose role is ``train``, validation being whole
+runs (never a run split between sets); ``test`` and ``evaluation`` are the maps of those
+roles, never trained on.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from .errors import InputError
+
+SPLITS = ("train", "val", "test", "evaluation")
+TABLE_COLUMNS = ["map", "texture", "spawn", "run", "t", "advancement", "label", "patch_file", "patch_index"]
+
+
+def label(advancement, threshold: float) -> np.ndarray:
+    """1 where the advancement (metres) is above ``threshold`` metres, else 0 (NaN -> error)."""
+    advancement = np.asarray(advancement, dtype=float)
+    if np.isnan(advancement).any():
+        raise ValueError("advancement holds NaN; parse drops poses without a full time window")
+    return (advancement > threshold).astype(np.int8)
+
+
+def label_table(parsed: pd.DataFrame, threshold: float, map_name: str, texture: str, spawn: str,
+                patch_file: str) -> pd.DataFrame:
+    """One row per parsed pose (in the order of the patch array) with its label."""
+    return pd.DataFrame({
+        "map": map_name, "texture": texture, "spawn": spawn,
+        "run": parsed["run"].to_numpy(np.int32), "t": parsed["t"].to_numpy(),
+        "advancement": parsed["advancement"].to_numpy(),
+        "label": label(parsed["advancement"], threshold),
+        "patch_file": patch_file, "patch_index": np.arange(len(parsed), dtype=np.int64),
+    })[TABLE_COLUMNS]
+
+
+def split_runs(tables: list[pd.DataFrame], roles: dict[str, str], val_fraction: float, seed: int) -> dict[str, pd.DataFrame]:
+    """Merge labelled tables into the splits. ``roles`` maps each map name to train, test or
+    evaluation. Validation draws ``val_fraction`` of the train maps' runs (at least one)."""
+    empty = pd.DataFrame({c: pd.Series(dtype=t) for c, t in zip(
+        TABLE_COLUMNS, ["object", "object", "object", "int32", "float64", "float64", "int8", "object", "int64"])})
+    data = pd.concat([t for t in tables if len(t)], ignore_index=True) if any(len(t) for t in tables) else empty
+    unknown = set(data["map"]) - set(roles)
+    if unknown:
+        raise InputError(f"labels of maps without a role in config: {sorted(unknown)}")
+    role = data["map"].map(roles)
+    splits = {name: data[role == name].reset_index(drop=True) for name in ("test", "evaluation")}
+    train = data[role == "train"]
+    run_keys = train[["map", "texture", "spawn", "run"]].drop_duplicates().sort_values(["map", "texture", "spawn", "run"])
+    rng = np.random.default_rng(seed)
+    n_val = max(1, int(round(val_fraction * len(run_keys)))) if len(run_keys) > 1 else 0
+    chosen = run_keys.iloc[rng.permutation(len(run_keys))[:n_val]]
+    key = ["map", "texture", "spawn", "run"]
+    is_val = train.merge(chosen.assign(_val=True), on=key, how="left")["_val"].fillna(False).to_numpy(bool)
+    splits["train"] = train[~is_val].reset_index(drop=True)
+    splits["val"] = train[is_val].reset_index(drop=True)
+    return {name: splits[name] for name in SPLITS}
+
+
+class PatchStore:
+    """Reads patches by (file, index) from memory-mapped .npy arrays, so memory does not grow
+    with the dataset; gathering a batch sorts indices per file for sequential reads."""
+
+    def __init__(self, root: str | Path = "."):
+        self.root = Path(root)
+        self._arrays: dict[str, np.ndarray] = {}
+
+    def array(self, patch_file: str) -> np.ndarray:
+        if patch_file not in self._arrays:
+            path = self.root / patch_file
+            try:
+                self._arrays[patch_file] = np.load(path, mmap_mode="r")
+            except (OSError, ValueError) as error:
+                raise InputError(f"{path}: cannot read patches ({error})") from None
+        return self._arrays[patch_file]
+
+    def gather(self, files: np.ndarray, indices: np.ndarray) -> np.ndarray:
+        """Patches (N, size, size) float32 for parallel arrays of files and indices."""
+        first = self.array(files[0])
+        out = np.empty((len(files), *first.shape[1:]), dtype=np.float32)
+        for patch_file in np.unique(files):
+            where = np.flatnonzero(files == patch_file)
+            order = np.argsort(indices[where], kind="stable")
+            out[where[order]] = self.array(patch_file)[indices[where][order]]
+        return out
+
+
+def batches(table: pd.DataFrame, store: PatchStore, batch_size: int, shuffle: bool, seed: int = 0,
+            limit: int | None = None):
+    """Yield (patches float32 (B, size, size), labels int64 (B,), advancement (B,), row indices)."""
+    order = np.random.default_rng(seed).permutation(len(table)) if shuffle else np.arange(len(table))
+    if limit is not None:
+        order = order[:limit]
+    files = table["patch_file"].to_numpy()
+    indices = table["patch_index"].to_numpy()
+    labels = table["label"].to_numpy(np.int64)
+    adv = table["advancement"].to_numpy(np.float32)
+    for start in range(0, len(order), batch_size):
+        rows = order[start:start + batch_size]
+        yield store.gather(files[rows], indices[rows]), labels[rows], adv[rows], rows
+
+
+def summarise_splits(splits: dict[str, pd.DataFrame]) -> dict:
+    """Size, runs and traversable share of each split (for the report)."""
+    summary = {}
+    for name, table in splits.items():
+        runs = table[["map", "texture", "spawn", "run"]].drop_duplicates()
+        summary[name] = {"patches": int(len(table)), "runs": int(len(runs)),
+                         "maps": sorted(set(table["map"])),
+                         "traversable_share": float(table["label"].mean()) if len(table) else None}
+    return summary

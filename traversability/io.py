@@ -1,0 +1,88 @@
+"""Atomic file output and small readers with clear errors.
+
+Every output is written to a temporary file in the same folder and renamed into place, so an
+interrupted job never leaves a half-written file under the final name.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import os
+import tempfile
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from .errors import InputError
+
+
+@contextlib.contextmanager
+def atomic_path(path):
+    """Yield a temporary path next to ``path``; rename it to ``path`` on success."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    handle, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=path.suffix)
+    os.close(handle)
+    try:
+        yield tmp
+        os.replace(tmp, path)
+    except BaseException:
+        with contextlib.suppress(FileNotFoundError):
+            os.unlink(tmp)
+        raise
+
+
+def write_parquet(frame: pd.DataFrame, path) -> None:
+    with atomic_path(path) as tmp:
+        frame.to_parquet(tmp, index=False)
+
+
+def read_parquet(path) -> pd.DataFrame:
+    try:
+        return pd.read_parquet(path)
+    except FileNotFoundError:
+        raise InputError(f"{path}: file not found") from None
+    except Exception as error:  # pyarrow raises several types for corrupt files
+        raise InputError(f"{path}: not a readable parquet file ({type(error).__name__}: {error})") from None
+
+
+def write_json(data, path) -> None:
+    with atomic_path(path) as tmp, open(tmp, "w") as stream:
+        json.dump(data, stream, indent=2, sort_keys=True, default=float)
+        stream.write("\n")
+
+
+def read_json(path):
+    try:
+        with open(path) as stream:
+            return json.load(stream)
+    except FileNotFoundError:
+        raise InputError(f"{path}: file not found") from None
+    except json.JSONDecodeError as error:
+        raise InputError(f"{path}: not valid JSON ({error})") from None
+
+
+def write_npy(array: np.ndarray, path) -> None:
+    with atomic_path(path) as tmp:
+        np.save(tmp, array)
+
+
+def save_heightmap(path, heights: np.ndarray, resolution: float) -> None:
+    with atomic_path(path) as tmp:
+        np.savez_compressed(tmp, heights=heights.astype(np.float32), resolution=np.float64(resolution))
+
+
+def load_heightmap(path) -> tuple[np.ndarray, float]:
+    """(heights in metres, resolution in m/px) of a map written by the terrain rule."""
+    from .terrain import check_heightmap
+
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            heights, resolution = data["heights"], float(data["resolution"])
+    except FileNotFoundError:
+        raise InputError(f"{path}: heightmap file not found") from None
+    except (OSError, ValueError, KeyError) as error:
+        raise InputError(f"{path}: not a heightmap archive ({error})") from None
+    return check_heightmap(heights, str(path)), resolution

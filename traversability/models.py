@@ -1,0 +1,122 @@
+"""Traversability estimators: MicroResNet variants (the thesis) and the CNN of
+Chavez-Garcia et al. (2018), built by name with :func:`build_model`.
+
+MicroResNet: a gate convolution (7x7 stride 2, or 3x3 stride 1) to 16 channels, then one
+pre-activated basic block per stage (16->32, 32->64, 64->128, each halving the resolution),
+optionally with squeeze-excitation (ratio 4), LeakyReLU 0.1, 1x1 conv + BN shortcuts,
+adaptive average pooling and a linear head: 2 logits for classification, 1 value for
+regression. Input: (N, 1, H, W) patches in metres relative to the robot.
+"""
+
+from __future__ import annotations
+
+import torch
+from torch import nn
+
+TASK_OUTPUTS = {"classification": 2, "regression": 1}
+
+
+class SqueezeExcitation(nn.Module):
+    def __init__(self, channels: int, ratio: int = 4):
+        super().__init__()
+        self.fc = nn.Sequential(nn.Linear(channels, channels // ratio), nn.ReLU(inplace=True),
+                                nn.Linear(channels // ratio, channels), nn.Sigmoid())
+
+    def forward(self, x):
+        weights = self.fc(x.mean(dim=(2, 3)))
+        return x * weights[:, :, None, None]
+
+
+class PreActBlock(nn.Module):
+    """BN - LeakyReLU - conv3x3(stride) - BN - LeakyReLU - conv3x3 (+ SE), plus a shortcut."""
+
+    def __init__(self, in_channels: int, out_channels: int, stride: int = 2, se: bool = False):
+        super().__init__()
+        self.bn1 = nn.BatchNorm2d(in_channels)
+        self.conv1 = nn.Conv2d(in_channels, out_channels, 3, stride, 1, bias=False)
+        self.bn2 = nn.BatchNorm2d(out_channels)
+        self.conv2 = nn.Conv2d(out_channels, out_channels, 3, 1, 1, bias=False)
+        self.act = nn.LeakyReLU(0.1, inplace=True)
+        self.se = SqueezeExcitation(out_channels) if se else nn.Identity()
+        self.shortcut = nn.Sequential(nn.Conv2d(in_channels, out_channels, 1, stride, bias=False),
+                                      nn.BatchNorm2d(out_channels))
+
+    def forward(self, x):
+        out = self.act(self.bn1(x))
+        out = self.conv1(out)
+        out = self.conv2(self.act(self.bn2(out)))
+        return self.se(out) + self.shortcut(x)
+
+
+class MicroResNet(nn.Module):
+    def __init__(self, gate: int = 7, se: bool = True, outputs: int = 2,
+                 channels: tuple[int, ...] = (16, 32, 64, 128)):
+        super().__init__()
+        stride = 2 if gate == 7 else 1
+        self.gate = nn.Conv2d(1, channels[0], gate, stride, gate // 2, bias=False)
+        self.gate_bn = nn.BatchNorm2d(channels[0])
+        self.layers = nn.Sequential(*[PreActBlock(a, b, 2, se) for a, b in zip(channels[:-1], channels[1:])])
+        self.act = nn.LeakyReLU(0.1, inplace=True)
+        self.pool = nn.AdaptiveAvgPool2d(1)
+        self.fc = nn.Linear(channels[-1], outputs)
+
+    def features(self, x):
+        """Last convolutional feature maps (N, 128, h, w) (Grad-CAM hooks here)."""
+        return self.layers(self.gate_bn(self.gate(x)))
+
+    def embed(self, x):
+        """The 128-d pooled features fed to the head."""
+        return torch.flatten(self.pool(self.act(self.features(x))), 1)
+
+    def forward(self, x):
+        return self.fc(self.embed(x))
+
+
+class OriginalCNN(nn.Module):
+    """Chavez-Garcia et al.: conv3x3(1->5), conv3x3(5->5), max-pool 2, conv3x3(5->5), each
+    BN + ReLU, FC 128, dropout, FC out. Its size depends on the input size."""
+
+    def __init__(self, input_size: int = 78, outputs: int = 2):
+        super().__init__()
+
+        def conv(a, b):
+            return [nn.Conv2d(a, b, 3), nn.BatchNorm2d(b), nn.ReLU(inplace=True)]
+
+        self.conv = nn.Sequential(*conv(1, 5), *conv(5, 5), nn.MaxPool2d(2), *conv(5, 5))
+        side = (input_size - 4) // 2 - 2
+        self.head = nn.Sequential(nn.Flatten(), nn.Linear(5 * side * side, 128), nn.ReLU(inplace=True),
+                                  nn.Dropout(0.5))
+        self.fc = nn.Linear(128, outputs)
+
+    def features(self, x):
+        return self.conv(x)
+
+    def embed(self, x):
+        return self.head(self.conv(x))
+
+    def forward(self, x):
+        return self.fc(self.embed(x))
+
+
+ARCHITECTURES = {
+    "microresnet-7x7-se": dict(gate=7, se=True),
+    "microresnet-7x7": dict(gate=7, se=False),
+    "microresnet-3x3-se": dict(gate=3, se=True),
+    "microresnet-3x3": dict(gate=3, se=False),
+    "original": None,
+}
+
+
+def build_model(name: str, task: str = "classification", input_size: int = 78) -> nn.Module:
+    """The architecture ``name`` (see ARCHITECTURES) with the head of ``task``."""
+    if name not in ARCHITECTURES:
+        raise ValueError(f"unknown architecture {name!r} (known: {', '.join(ARCHITECTURES)})")
+    if task not in TASK_OUTPUTS:
+        raise ValueError(f"unknown task {task!r} (known: {', '.join(TASK_OUTPUTS)})")
+    if name == "original":
+        return OriginalCNN(input_size, TASK_OUTPUTS[task])
+    return MicroResNet(outputs=TASK_OUTPUTS[task], **ARCHITECTURES[name])
+
+
+def count_parameters(model: nn.Module) -> int:
+    return sum(p.numel() for p in model.parameters())

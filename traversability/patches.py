@@ -1,0 +1,106 @@
+"""Patch geometry and oriented crops: the one place that cuts a patch from a map.
+
+A patch is square, ``size`` x ``size`` px at the map's resolution. The robot's heading points
+to +column (rightwards), the pose sensor sits ``behind`` metres from the left edge (the
+footprint behind the sensor), the ground ``ahead`` metres in front fills the rest (the head
+plus the flat-ground advancement in dt), centred across. Row 0 of a patch is the robot's
+left. Heights are metres relative to the terrain under the pose sensor.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+
+import cv2
+import numpy as np
+
+from . import frames
+
+cv2.setNumThreads(0)  # one patch at a time is faster single-threaded; jobs parallelise instead
+
+
+@dataclass(frozen=True)
+class PatchGeometry:
+    behind: float       # metres of ground behind the pose sensor (robot footprint)
+    ahead: float        # metres of ground ahead of the pose sensor
+    resolution: float   # metres per pixel
+
+    @property
+    def size(self) -> int:
+        # half-up rounding with a tolerance: (0.71 + 0.84) / 0.02 is 77.4999... in floats
+        return int(math.floor((self.behind + self.ahead) / self.resolution + 0.5 + 1e-6))
+
+    @property
+    def sensor_col(self) -> float:
+        """Fractional column of the pose sensor in the patch."""
+        return self.behind / self.resolution - 0.5
+
+    @property
+    def sensor_row(self) -> float:
+        return self.size / 2 - 0.5
+
+    def to_dict(self) -> dict:
+        return {**asdict(self), "size": self.size}
+
+
+def patch_geometry(footprint_behind: float, sensor_to_head: float, advancement: float,
+                   resolution: float) -> PatchGeometry:
+    """Geometry after the thesis: footprint behind, head offset plus the flat-ground
+    advancement in dt ahead (0.71 m + 0.14 m + 0.70 m -> 78 px at 2 cm/px for Krock)."""
+    return PatchGeometry(behind=footprint_behind, ahead=sensor_to_head + advancement, resolution=resolution)
+
+
+def patch_to_world(geometry: PatchGeometry, x: float, y: float, yaw: float):
+    """2x3 affine matrix taking patch (col, row) to world metres, for outlining patches."""
+    res = geometry.resolution
+    c, s = math.cos(yaw), math.sin(yaw)
+    # patch pixel (j, i): forward u = (j + 0.5) res - behind, left v = (size/2 - i - 0.5) res
+    u0, v0 = 0.5 * res - geometry.behind, (geometry.size / 2 - 0.5) * res
+    return np.array([[c * res, s * res, x + c * u0 - s * v0],
+                     [s * res, -c * res, y + s * u0 + c * v0]])
+
+
+class Cropper:
+    """Crops oriented patches from one heightmap.
+
+    The map is padded once by edge replication, so patches that reach past the map edge
+    continue its border heights; each crop is a ``cv2.warpAffine`` of a small window around
+    the robot (its cost grows with the source size, a window keeps it ~4x cheaper).
+    """
+
+    def __init__(self, heights: np.ndarray, resolution: float, geometry: PatchGeometry):
+        if abs(resolution - geometry.resolution) > 1e-9:
+            raise ValueError(f"map resolution {resolution} differs from the patch resolution {geometry.resolution}")
+        self.heights = np.asarray(heights, dtype=np.float32)
+        self.geometry = geometry
+        size = geometry.size
+        reach = math.hypot(max(geometry.behind, geometry.ahead) / resolution, size / 2)
+        self.half = int(math.ceil(reach)) + 2
+        self.padded = cv2.copyMakeBorder(self.heights, self.half, self.half, self.half, self.half, cv2.BORDER_REPLICATE)
+
+    def crop(self, row: float, col: float, yaw: float, relative: bool = True) -> np.ndarray:
+        g, half = self.geometry, self.half
+        size = g.size
+        c, s = math.cos(yaw), math.sin(yaw)
+        # window of the padded map centred on the robot's pixel
+        r0, c0 = int(math.floor(row)), int(math.floor(col))
+        window = self.padded[r0:r0 + 2 * half + 1, c0:c0 + 2 * half + 1]
+        rp, cp = row - r0 + half, col - c0 + half          # robot in window pixels
+        b = g.behind / g.resolution
+        m = np.array([[c, s, cp + c * (0.5 - b) - s * (size / 2 - 0.5)],
+                      [-s, c, rp - s * (0.5 - b) - c * (size / 2 - 0.5)]], dtype=np.float64)
+        patch = cv2.warpAffine(window, m, (size, size), flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP,
+                               borderMode=cv2.BORDER_REPLICATE)
+        if relative:
+            patch -= frames.bilinear(self.heights, row, col)
+        return patch
+
+    def crop_many(self, rows, cols, yaws, dtype=np.float16) -> np.ndarray:
+        """Patches (N, size, size) relative to the ground under each pose."""
+        rows, cols, yaws = (np.asarray(v, dtype=float) for v in (rows, cols, yaws))
+        out = np.empty((len(rows), self.geometry.size, self.geometry.size), dtype=dtype)
+        ground = frames.bilinear(self.heights, rows, cols).astype(np.float32)
+        for k in range(len(rows)):
+            out[k] = self.crop(rows[k], cols[k], yaws[k], relative=False) - ground[k]
+        return out

@@ -1,0 +1,208 @@
+"""pybullet simulation of the robot walking forward on a heightmap.
+
+One :class:`World` per job: the heightfield is built once (it costs seconds for a 10 m map)
+and every run resets the robot on it. Poses of the pose sensor (the robot's base link) are
+recorded at ``rate`` Hz; a run that diverges is stopped and marked with its reason.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import os
+import tempfile
+from dataclasses import dataclass
+
+import numpy as np
+import pandas as pd
+import pybullet
+
+from . import frames
+from .robot import GaitSpec, RobotSpec, build_urdf, joint_names, joint_targets
+
+log = logging.getLogger(__name__)
+
+POSE_COLUMNS = ["run", "t", "x", "y", "z", "qx", "qy", "qz", "qw"]
+RUN_COLUMNS = ["run", "spawn_x", "spawn_y", "spawn_yaw", "status", "reason", "duration", "samples"]
+
+
+@dataclass(frozen=True)
+class Physics:
+    timestep: float = 1 / 250        # s; 250 Hz as the thesis's controller
+    rate: float = 50.0               # Hz at which poses are recorded (and gait targets sent)
+    solver_iterations: int = 30
+    ground_friction: float = 1.0
+    settle_time: float = 0.3         # s the robot stands still after spawning, before walking
+
+    @property
+    def substeps(self) -> int:
+        n = self.rate * self.timestep
+        steps = int(round(1.0 / n))
+        if abs(steps * n - 1.0) > 1e-6:
+            raise ValueError(f"simulation.rate ({self.rate} Hz) must divide the physics rate ({1 / self.timestep:g} Hz)")
+        return steps
+
+
+def physics_spec(config: dict) -> Physics:
+    fields = Physics.__dataclass_fields__
+    return Physics(**{k: v for k, v in (config or {}).items() if k in fields})
+
+
+class World:
+    """A pybullet DIRECT client holding one terrain and one robot."""
+
+    def __init__(self, heights: np.ndarray, resolution: float, robot: RobotSpec, physics: Physics = Physics(),
+                 urdf_path: str | None = None):
+        self.heights = np.asarray(heights, dtype=np.float32)
+        self.resolution = float(resolution)
+        self.robot = robot
+        self.physics = physics
+        self.client = pybullet.connect(pybullet.DIRECT)
+        p = self._call
+        p(pybullet.setGravity, 0, 0, -9.81)
+        p(pybullet.setPhysicsEngineParameter, fixedTimeStep=physics.timestep,
+          numSolverIterations=physics.solver_iterations, deterministicOverlappingPairs=1)
+        self.terrain = self._add_heightfield()
+        self._owned_urdf = urdf_path is None
+        if urdf_path is None:
+            handle, urdf_path = tempfile.mkstemp(suffix=".urdf")
+            with os.fdopen(handle, "w") as stream:
+                stream.write(build_urdf(robot))
+        self.urdf_path = urdf_path
+        self.body = None
+        self.joints: list[int] = []
+
+    def _call(self, function, *args, **kwargs):
+        return function(*args, physicsClientId=self.client, **kwargs)
+
+    def _add_heightfield(self) -> int:
+        rows, cols = self.heights.shape
+        # pybullet lays array row r at y = (r - (R-1)/2) * res, i.e. row 0 south, and names
+        # the axes the other way round from numpy: flip so that row 0 is north (frames.py).
+        data = np.flipud(self.heights).astype(np.float64).ravel()
+        shape = self._call(pybullet.createCollisionShape, pybullet.GEOM_HEIGHTFIELD,
+                           meshScale=[self.resolution, self.resolution, 1.0],
+                           heightfieldData=data.tolist(), numHeightfieldRows=cols, numHeightfieldColumns=rows)
+        # pybullet centres the heights on (min + max) / 2; raise the body to undo it
+        offset = (float(self.heights.min()) + float(self.heights.max())) / 2.0
+        body = self._call(pybullet.createMultiBody, 0, shape, -1, [0, 0, offset], [0, 0, 0, 1])
+        self._call(pybullet.changeDynamics, body, -1, lateralFriction=self.physics.ground_friction)
+        return body
+
+    def close(self) -> None:
+        if self.client is not None and pybullet.isConnected(self.client):
+            pybullet.disconnect(self.client)
+        self.client = None
+        if self._owned_urdf and os.path.exists(self.urdf_path):
+            os.unlink(self.urdf_path)
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+    # -- robot -------------------------------------------------------------------------
+    def spawn_height(self, x: float, y: float, yaw: float) -> float:
+        """Base height that puts the feet just above the highest ground under the footprint."""
+        along = np.linspace(-self.robot.footprint_behind, self.robot.sensor_to_head, 24)
+        across = np.linspace(-0.2, 0.2, 9)
+        a, c = np.meshgrid(along, across)
+        wx = x + a * math.cos(yaw) - c * math.sin(yaw)
+        wy = y + a * math.sin(yaw) + c * math.cos(yaw)
+        ground = float(np.max(frames.height_at(self.heights, self.resolution, wx, wy)))
+        return ground + self.robot.torso_height + 0.02
+
+    def reset_robot(self, x: float, y: float, yaw: float) -> None:
+        if self.body is not None:
+            self._call(pybullet.removeBody, self.body)
+        z = self.spawn_height(x, y, yaw)
+        orientation = pybullet.getQuaternionFromEuler([0, 0, yaw])
+        self.body = self._call(pybullet.loadURDF, self.urdf_path, [x, y, z], orientation)
+        by_name = {}
+        for j in range(self._call(pybullet.getNumJoints, self.body)):
+            info = self._call(pybullet.getJointInfo, self.body, j)
+            by_name[info[1].decode()] = j
+        self.joints = [by_name[name] for name in joint_names()]
+        for j in range(-1, self._call(pybullet.getNumJoints, self.body)):
+            self._call(pybullet.changeDynamics, self.body, j, lateralFriction=self.robot.foot_friction)
+
+    def pose(self):
+        position, orientation = self._call(pybullet.getBasePositionAndOrientation, self.body)
+        return position, orientation
+
+    def _command(self, targets: np.ndarray) -> None:
+        n = len(self.joints)
+        self._call(pybullet.setJointMotorControlArray, self.body, self.joints, pybullet.POSITION_CONTROL,
+                   targetPositions=list(map(float, targets)), forces=[self.robot.motor_torque] * n,
+                   positionGains=[0.3] * n)
+
+    def run(self, x: float, y: float, yaw: float, max_time: float, gait: GaitSpec):
+        """Spawn at (x, y, yaw) and walk for ``max_time`` seconds.
+
+        Returns (poses array of shape (samples, 8): t, x, y, z, qx, qy, qz, qw; status; reason).
+        Time 0 is the moment the gait starts; the robot settles for ``settle_time`` before.
+        """
+        self.reset_robot(x, y, yaw)
+        phys = self.physics
+        substeps = phys.substeps
+        self._command(joint_targets(0.0, gait))
+        for _ in range(int(round(phys.settle_time / phys.timestep))):
+            self._call(pybullet.stepSimulation)
+        samples = int(round(max_time * phys.rate))
+        poses = np.empty((samples + 1, 8))
+        lowest = float(self.heights.min()) - 1.0
+        status, reason = "ok", ""
+        flipped_for = 0
+        previous = None
+        n = 0
+        for i in range(samples + 1):
+            t = i / phys.rate
+            position, orientation = self.pose()
+            poses[i] = (t, *position, *orientation)
+            n = i + 1
+            if not np.all(np.isfinite(poses[i])):
+                status, reason = "failed", "non-finite pose (simulation diverged)"
+                break
+            if previous is not None and math.dist(position, previous) * phys.rate > 10.0:
+                status, reason = "failed", "thrown off (speed above 10 m/s)"
+                break
+            if position[2] < lowest:
+                status, reason = "failed", "fell through the terrain"
+                break
+            roll, pitch, _ = pybullet.getEulerFromQuaternion(orientation)
+            flipped_for = flipped_for + 1 if max(abs(roll), abs(pitch)) > 2.0 else 0
+            if flipped_for > phys.rate:
+                status, reason = "failed", "flipped over"
+                break
+            previous = position
+            if i == samples:
+                break
+            self._command(joint_targets(t, gait))
+            for _ in range(substeps):
+                self._call(pybullet.stepSimulation)
+        return poses[:n], status, reason
+
+
+def simulate_runs(heights: np.ndarray, resolution: float, robot: RobotSpec, gait: GaitSpec, spawns: pd.DataFrame,
+                  max_time: float, physics: Physics = Physics(), urdf_path: str | None = None):
+    """Run one simulation per spawn row (columns x, y, yaw) on one terrain.
+
+    Returns (poses DataFrame with POSE_COLUMNS, runs DataFrame with RUN_COLUMNS). Poses of
+    failed runs are kept in the trajectory file (for inspection) and marked in the run table;
+    parsing leaves them out.
+    """
+    pose_frames, run_rows = [], []
+    with World(heights, resolution, robot, physics, urdf_path) as world:
+        for run, spawn in enumerate(spawns.itertuples(index=False)):
+            poses, status, reason = world.run(spawn.x, spawn.y, spawn.yaw, max_time, gait)
+            frame = pd.DataFrame(poses, columns=POSE_COLUMNS[1:])
+            frame.insert(0, "run", run)
+            pose_frames.append(frame)
+            duration = float(poses[-1, 0]) if len(poses) else 0.0
+            run_rows.append((run, spawn.x, spawn.y, spawn.yaw, status, reason, duration, len(poses)))
+            log.info("run %d/%d: %s %s (%.1f s, %d poses)", run + 1, len(spawns), status, reason, duration, len(poses))
+    poses = pd.concat(pose_frames, ignore_index=True) if pose_frames else pd.DataFrame(columns=POSE_COLUMNS)
+    poses["run"] = poses["run"].astype("int32")
+    runs = pd.DataFrame(run_rows, columns=RUN_COLUMNS)
+    return poses, runs
