@@ -31,12 +31,12 @@ class RobotSpec:
     body_length: float = 0.85        # head tip to tail tip
     sensor_to_head: float = 0.14     # pose sensor to head tip
     torso_height: float = 0.16       # pose sensor above flat ground in the normal gait
-    body_width: float = 0.10
+    body_width: float = 0.16
     body_thickness: float = 0.05
     upper_leg: float = 0.18          # sideways reach of the upper leg
     foot_radius: float = 0.02
     mass: float = 1.4
-    motor_torque: float = 4.0        # N m, every joint
+    motor_torque: float = 1.5        # N m, every joint
     motor_speed: float = 8.0         # rad/s
     foot_friction: float = 1.0
 

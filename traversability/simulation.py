@@ -151,7 +151,10 @@ class World:
             self._call(pybullet.stepSimulation)
         samples = int(round(max_time * phys.rate))
         poses = np.empty((samples + 1, 8))
-        lowest = float(self.heights.min()) - 1.0
+        lowest = float(self.heights.min()) - 0.5
+        # half extent of the map, less a body width: past it the robot walks off the terrain
+        inside_x = self.heights.shape[1] * self.resolution / 2 - 0.1
+        inside_y = self.heights.shape[0] * self.resolution / 2 - 0.1
         status, reason = "ok", ""
         flipped_for = 0
         previous = None
@@ -166,6 +169,9 @@ class World:
                 break
             if previous is not None and math.dist(position, previous) * phys.rate > 10.0:
                 status, reason = "failed", "thrown off (speed above 10 m/s)"
+                break
+            if abs(position[0]) > inside_x or abs(position[1]) > inside_y:
+                reason = "left the map"  # a normal end: parsing cuts runs at the border anyway
                 break
             if position[2] < lowest:
                 status, reason = "failed", "fell through the terrain"

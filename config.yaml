@@ -1,0 +1,84 @@
+# Default run: finishes on a 2-core machine in under 30 minutes.
+#   snakemake -j2 results/report.html
+# Units: metres, seconds, radians. Validated against schemas/config.schema.yaml.
+seed: 1
+
+terrain:
+  size: 10.0          # side of each square map (m)
+  resolution: 0.02    # m/px: 10 m -> 500 x 500 px
+
+# Rock textures added on top of a map (a map's textures list names them; "none" = the map itself)
+textures:
+  rocks1: {height: 0.04, feature_sizes: [0.1, 0.2, 0.5]}
+  rocks2: {height: 0.08, feature_sizes: [0.1, 0.2, 0.5]}
+
+# The Krock-like robot: the URDF is generated from this spec (results/robot/krock.urdf)
+robot:
+  name: krock
+  body_length: 0.85     # head tip to tail tip
+  sensor_to_head: 0.14  # pose sensor (IMU) to head tip
+  torso_height: 0.16    # pose sensor above flat ground while walking
+  body_width: 0.16
+  body_thickness: 0.05
+  upper_leg: 0.18       # sideways reach of the sprawling upper leg
+  foot_radius: 0.02
+  mass: 1.4             # kg
+  motor_torque: 1.5     # N m
+  motor_speed: 8.0      # rad/s
+  foot_friction: 1.0
+  gait:                 # fixed open-loop forward gait, one leg after the other
+    frequency: 1.0      # steps of each leg per second
+    duty: 0.75
+    hip_swing: 0.8
+    lift: 0.5
+    knee_tuck: 0.6
+    spine_swing: 0.4
+    tail_swing: 0.2
+
+simulation:
+  timestep: 0.004       # 250 Hz physics
+  rate: 50              # poses recorded at 50 Hz
+  solver_iterations: 30
+  spawn_margin: 0.44    # 22 px at 2 cm/px, as the thesis
+
+calibration:            # flat-ground walk that sets the patch length ahead of the robot
+  runs: 4
+  max_time: 10.0
+  size: 12.0
+
+dataset:
+  dt: 2.0               # advancement window (s)
+  threshold: 0.20       # traversable when advancement > threshold (m)
+  drop_first: 1.0       # spawn lag (s)
+  border: 0.44          # a run ends when the footprint comes this close to the edge (m)
+  val_fraction: 0.1     # share of the training runs held out for validation (whole runs)
+
+training:
+  architecture: microresnet-7x7-se
+  task: classification
+  epochs: 8
+  batch_size: 128
+  optimizer: adam
+  learning_rate: 0.001
+  weight_decay: 0.0001
+  pct_start: 0.3
+  samples_per_epoch: 40000
+  seed: 0
+
+travmap:
+  maps: [quarry, bars1, arc_rocks]
+  headings: 4
+  stride: 5             # px between evaluated positions (10 cm)
+
+# name: kind (see traversability/terrain.py), height (m), role (train | test | evaluation),
+#       runs per (texture, spawn) row, max_time (s), spawns, textures, params of the kind
+maps:
+  bumps1: {kind: bumps, height: 0.10, role: train, runs: 30, max_time: 10, params: {feature_size: 1.0}}
+  bumps2: {kind: bumps, height: 0.25, role: train, runs: 30, max_time: 10, textures: [none, rocks1], params: {feature_size: 0.8}}
+  bars1: {kind: bars, height: 0.20, role: train, runs: 30, max_time: 10, spawns: [flat], params: {feature_size: 2.0, width: 0.1}}
+  steps1: {kind: steps, height: 0.30, role: train, runs: 30, max_time: 10, params: {feature_size: 2.0, levels: 4}}
+  slope1: {kind: slope, height: 1.5, role: train, runs: 30, max_time: 10, textures: [rocks2], params: {feature_size: 4.0}}
+  holes1: {kind: holes, height: 0.20, role: train, runs: 30, max_time: 10, params: {feature_size: 0.8, fill: 0.25}}
+  rails1: {kind: rails, height: 0.15, role: train, runs: 30, max_time: 10, spawns: [flat], params: {feature_size: 3.0, width: 0.1}}
+  quarry: {kind: dem, height: 2.0, role: test, runs: 30, max_time: 10}
+  arc_rocks: {kind: arc_rocks, height: 1.0, role: evaluation, runs: 20, max_time: 10}

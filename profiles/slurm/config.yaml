@@ -1,0 +1,27 @@
+# SLURM profile: snakemake --profile profiles/slurm results/report.html
+# Needs snakemake-executor-plugin-slurm (in requirements.txt). Resources come from each
+# rule's resources: (mem_mb, runtime in minutes, threads); override per rule below.
+executor: slurm
+jobs: 100
+latency-wait: 60
+rerun-incomplete: true
+keep-going: true
+retries: 1
+# without accounting (slurmdbd), sacct fails and the plugin waits forever: ask squeue instead
+slurm-status-command: squeue
+default-resources:
+  slurm_partition: ""
+  mem_mb: 2000
+  runtime: 60
+# group the many short per-tuple jobs so a cluster is not flooded with one-minute submissions
+groups:
+  spawns: dataset_tuple
+  parse: dataset_tuple
+  crop: dataset_tuple
+  label: dataset_tuple
+group-components:
+  dataset_tuple: 20
+# A GPU for training, where the cluster has one:
+# set-resources:
+#   train:
+#     slurm_extra: "'--gres=gpu:1'"

@@ -1,0 +1,77 @@
+"""Bad configs fail with one clear line naming the key, in the package and through Snakemake."""
+import copy
+
+import pytest
+import yaml
+
+from conftest import ROOT, copy_workflow, snakemake
+from traversability.config import derive_seed, load_yaml, terrain_view, validate_config
+from traversability.errors import ConfigError
+
+SCHEMA = ROOT / "schemas" / "config.schema.yaml"
+
+
+@pytest.fixture
+def config():
+    return load_yaml(ROOT / "configs" / "tiny.yaml")
+
+
+def broken(config, edit):
+    config = copy.deepcopy(config)
+    edit(config)
+    return config
+
+
+CASES = [
+    ("missing key", lambda c: c["dataset"].pop("threshold"), "dataset.threshold: required but missing"),
+    ("wrong type", lambda c: c["dataset"].update(threshold="high"), "dataset.threshold: 'high' is not of type 'number'"),
+    ("negative size", lambda c: c["terrain"].update(size=-1), "terrain.size: -1"),
+    ("unknown kind", lambda c: c["maps"]["bars1"].update(kind="lava"), "maps.bars1.kind: 'lava' is not one of"),
+    ("path in name", lambda c: c["maps"].update({"../evil": c["maps"]["bars1"]}), "maps: '../evil' does not match"),
+    ("unknown texture", lambda c: c["maps"]["bars1"].update(textures=["gravel"]), "maps.bars1.textures: unknown texture"),
+    ("no train map", lambda c: [m.update(role="test") for m in c["maps"].values()], "no map has role 'train'"),
+    ("travmap of unknown map", lambda c: c["travmap"].update(maps=["nowhere"]), "travmap.maps: unknown map"),
+]
+
+
+@pytest.mark.parametrize("name,edit,message", CASES, ids=[c[0] for c in CASES])
+def test_bad_config_names_the_key(config, name, edit, message):
+    with pytest.raises(ConfigError) as error:
+        validate_config(broken(config, edit), SCHEMA)
+    assert message in str(error.value)
+    assert "\n" not in str(error.value)
+
+
+def test_good_config_gets_defaults(config):
+    validated = validate_config(config, SCHEMA)
+    assert validated["maps"]["bars1"]["spawns"] == ["random"]
+    assert validated["simulation"]["rate"] == 50
+
+
+def test_yaml_is_read_safely(tmp_path):
+    evil = tmp_path / "evil.yaml"
+    evil.write_text("x: !!python/object/apply:os.system ['echo pwned']\n")
+    with pytest.raises(ConfigError, match="not valid YAML"):
+        load_yaml(evil)
+
+
+def test_seeds_are_stable_and_distinct():
+    assert derive_seed(1, "terrain", "a") == derive_seed(1, "terrain", "a")
+    assert derive_seed(1, "terrain", "a") != derive_seed(1, "terrain", "b")
+    assert derive_seed(1, "terrain", "a") != derive_seed(2, "terrain", "a")
+
+
+def test_terrain_view_holds_only_what_terrain_uses(config):
+    view = terrain_view(validate_config(config, SCHEMA), "bars1")
+    assert not {"runs", "role", "max_time", "spawns", "textures"} & set(view)
+
+
+def test_snakemake_reports_a_bad_config_in_one_line(tmp_path, config):
+    workdir = copy_workflow(tmp_path)
+    bad = broken(config, lambda c: c["maps"]["bars1"].update(kind="lava"))
+    (workdir / "bad.yaml").write_text(yaml.safe_dump(bad))
+    result = snakemake(workdir, "-n", "results/report.html", "--configfile", "bad.yaml", check=False)
+    assert result.returncode != 0
+    output = result.stdout + result.stderr
+    assert "Invalid configuration: config key maps.bars1.kind: 'lava' is not one of" in output
+    assert "Traceback" not in output

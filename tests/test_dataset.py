@@ -1,0 +1,44 @@
+import numpy as np
+import pandas as pd
+import pytest
+
+from traversability.dataset import PatchStore, batches, label, label_table, split_runs
+
+
+def test_label_is_strictly_above_the_threshold():
+    np.testing.assert_array_equal(label([0.1, 0.2, 0.2001, -0.5, 0.7], 0.2), [0, 0, 1, 0, 1])
+    with pytest.raises(ValueError):
+        label([np.nan], 0.2)
+
+
+def table(map_name, runs, per_run=20):
+    parsed = pd.DataFrame({"run": np.repeat(np.arange(runs), per_run), "t": np.tile(np.arange(per_run) * 0.02, runs),
+                           "advancement": np.linspace(-0.1, 0.6, runs * per_run)})
+    return label_table(parsed, 0.2, map_name, "none", "random", f"results/patches/{map_name}-none-random.npy")
+
+
+def test_splits_keep_runs_whole_and_test_maps_apart():
+    tables = [table("a", 30), table("b", 20), table("q", 5)]
+    splits = split_runs(tables, {"a": "train", "b": "train", "q": "test"}, 0.1, seed=3)
+    key = ["map", "texture", "spawn", "run"]
+    train_runs = set(map(tuple, splits["train"][key].to_numpy()))
+    val_runs = set(map(tuple, splits["val"][key].to_numpy()))
+    assert train_runs and val_runs and not (train_runs & val_runs)
+    assert len(val_runs) == 5                             # 10 % of 50 runs
+    assert set(splits["test"]["map"]) == {"q"}
+    assert "q" not in set(splits["train"]["map"]) | set(splits["val"]["map"])
+    assert len(splits["train"]) + len(splits["val"]) == 50 * 20
+    again = split_runs(tables, {"a": "train", "b": "train", "q": "test"}, 0.1, seed=3)
+    pd.testing.assert_frame_equal(again["val"], splits["val"])
+
+
+def test_batches_gather_the_right_patches(tmp_path):
+    patches = np.arange(10 * 4 * 4, dtype=np.float16).reshape(10, 4, 4)
+    np.save(tmp_path / "p.npy", patches)
+    frame = pd.DataFrame({"patch_file": "p.npy", "patch_index": [7, 2, 5], "label": [1, 0, 1],
+                          "advancement": [0.3, 0.1, 0.4]})
+    got = list(batches(frame, PatchStore(tmp_path), batch_size=2, shuffle=False))
+    np.testing.assert_array_equal(got[0][0][0], patches[7])
+    np.testing.assert_array_equal(got[0][0][1], patches[2])
+    np.testing.assert_array_equal(got[1][0][0], patches[5])
+    assert got[0][1].tolist() == [1, 0]

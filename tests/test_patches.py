@@ -1,0 +1,64 @@
+import numpy as np
+import pytest
+
+from traversability import frames, terrain
+from traversability.patches import Cropper, patch_geometry
+
+RES = 0.02
+
+
+@pytest.fixture
+def geometry():
+    return patch_geometry(0.71, 0.14, 0.70, RES)
+
+
+def test_thesis_geometry_is_78_px(geometry):
+    assert geometry.size == 78
+    assert geometry.behind + geometry.ahead == pytest.approx(1.55)
+
+
+def wall_columns(patch):
+    return np.flatnonzero(patch.max(axis=0) > 0.1)
+
+
+def wall_rows(patch):
+    return np.flatnonzero(patch.max(axis=1) > 0.1)
+
+
+def test_wall_east_of_robot_heading_east_is_ahead_at_the_right_distance(geometry):
+    heights = terrain.wall((300, 300), RES, 0, height=0.3, distance=0.5, thickness=0.1, angle=0.0)
+    row, col = frames.world_to_pixel(0.0, 0.0, heights.shape, RES)
+    patch = Cropper(heights, RES, geometry).crop(row, col, 0.0)
+    cols = wall_columns(patch)
+    # wall face 0.5 m ahead of the sensor, which sits 0.71 m from the left edge
+    assert cols.min() == pytest.approx((0.71 + 0.5) / RES, abs=1)
+    assert len(cols) == pytest.approx(0.1 / RES, abs=1)
+    assert len(wall_rows(patch)) == geometry.size        # spans the whole width
+
+
+def test_heading_north_sees_the_north_wall_ahead_and_the_east_wall_on_its_right(geometry):
+    north = terrain.wall((300, 300), RES, 0, height=0.3, distance=0.5, thickness=0.1, angle=np.pi / 2)
+    east = terrain.wall((300, 300), RES, 0, height=0.3, distance=0.3, thickness=0.1, angle=0.0)
+    row, col = frames.world_to_pixel(0.0, 0.0, north.shape, RES)
+    patch = Cropper(north, RES, geometry).crop(row, col, np.pi / 2)
+    assert wall_columns(patch).min() == pytest.approx((0.71 + 0.5) / RES, abs=1)
+    side = Cropper(east, RES, geometry).crop(row, col, np.pi / 2)
+    rows = wall_rows(side)
+    assert rows.min() == pytest.approx(geometry.size / 2 + 0.3 / RES, abs=1)   # right = larger rows
+    # the same wall behind: heading west puts the east wall behind the sensor
+    behind = Cropper(east, RES, geometry).crop(row, col, np.pi)
+    assert wall_columns(behind).max() < 0.71 / RES
+
+
+def test_heights_are_relative_to_the_ground_under_the_robot(geometry):
+    heights = np.full((200, 200), 2.5, dtype=np.float32)
+    patches = Cropper(heights, RES, geometry).crop_many([100.0], [100.0], [0.3])
+    assert patches.dtype == np.float16
+    np.testing.assert_allclose(patches, 0.0)
+
+
+def test_crop_many_matches_crop(geometry):
+    heights = terrain.bumps((200, 200), RES, 1, height=0.2)
+    cropper = Cropper(heights, RES, geometry)
+    many = cropper.crop_many([90.0, 101.3], [95.0, 120.7], [0.0, 2.0], dtype=np.float32)
+    np.testing.assert_allclose(many[1], cropper.crop(101.3, 120.7, 2.0), atol=1e-6)

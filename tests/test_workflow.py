@@ -1,0 +1,92 @@
+"""The whole DAG on the tiny config through Snakemake, and the plans of incremental reruns."""
+import re
+
+import pandas as pd
+import pytest
+import yaml
+
+from conftest import copy_workflow, planned_jobs, snakemake
+
+pytestmark = pytest.mark.slow
+TARGET = "results/report.html"
+
+
+@pytest.fixture(scope="module")
+def finished(tmp_path_factory):
+    """A workflow copy where the tiny config ran to the report."""
+    workdir = copy_workflow(tmp_path_factory.mktemp("workflow"))
+    snakemake(workdir, "-j2", TARGET, "--configfile", "configs/tiny.yaml")
+    return workdir
+
+
+def edited(workdir, edit, name="edited.yaml"):
+    config = yaml.safe_load((workdir / "configs" / "tiny.yaml").read_text())
+    edit(config)
+    (workdir / name).write_text(yaml.safe_dump(config))
+    return name
+
+
+def plan(workdir, configfile):
+    result = snakemake(workdir, "-n", TARGET, "--configfile", configfile)
+    return planned_jobs(result.stdout + result.stderr), result.stdout + result.stderr
+
+
+def test_tiny_run_produces_the_report(finished):
+    report = (finished / TARGET).read_text()
+    for section in ("Summary", "Terrains", "Simulation and dataset per map", "Robot calibration and patch geometry",
+                    "Training", "Metrics", "Traversability maps", "Time and memory per rule"):
+        assert section in report, section
+    assert len(re.findall(r'<img alt="[^"]*" src="data:image/png;base64,', report)) >= 5
+    history = pd.read_csv(next((finished / "results" / "models").glob("*.history.csv")))
+    assert len(history) == 2 and history["train_loss"].notna().all()
+    runs = pd.concat(pd.read_parquet(p) for p in (finished / "results" / "runs").glob("*.runs.parquet"))
+    assert set(runs["status"]) <= {"ok", "failed"}
+    for rule in ("terrain", "simulate", "crop", "train", "report"):
+        assert list((finished / "results" / "benchmarks" / rule).glob("*.tsv")), rule
+
+
+def test_no_op_rerun_plans_nothing(finished):
+    result = snakemake(finished, "-n", TARGET, "--configfile", "configs/tiny.yaml")
+    assert "Nothing to be done" in result.stdout + result.stderr
+
+
+def test_editing_one_map_reruns_only_that_map_onward(finished):
+    name = edited(finished, lambda c: c["maps"]["bars1"]["params"].update(feature_size=1.2))
+    jobs, output = plan(finished, name)
+    assert jobs.get("terrain") == 1 and jobs.get("simulate") == 1, jobs
+    assert "results/runs/bars1-none-random.parquet" in output
+    assert "results/runs/bumps1-none-random.parquet" not in output
+    for rule in ("merge", "train", "evaluate", "report"):
+        assert jobs.get(rule) == 1, (rule, jobs)
+
+
+def test_changing_the_threshold_reruns_label_onward_and_no_simulation(finished):
+    name = edited(finished, lambda c: c["dataset"].update(threshold=0.25))
+    jobs, _ = plan(finished, name)
+    assert "simulate" not in jobs and "parse" not in jobs and "crop" not in jobs, jobs
+    assert jobs.get("label") == 4 and jobs.get("merge") == 1 and jobs.get("train") == 1, jobs
+
+
+def test_changing_the_time_window_reruns_parse_onward(finished):
+    name = edited(finished, lambda c: c["dataset"].update(dt=1.5))
+    jobs, _ = plan(finished, name)
+    assert "simulate" not in jobs and jobs.get("parse") == 4, jobs
+
+
+def test_changing_a_training_setting_reruns_training_onward(finished):
+    name = edited(finished, lambda c: c["training"].update(learning_rate=0.002))
+    jobs, _ = plan(finished, name)
+    assert set(jobs) == {"train", "evaluate", "travmap", "report"}, jobs
+
+
+def test_lint_is_clean(finished):
+    result = snakemake(finished, "--lint", "--configfile", "configs/tiny.yaml", check=False)
+    assert result.returncode == 0, result.stdout + result.stderr
+    assert "Lints for" not in result.stdout + result.stderr
+
+
+@pytest.mark.parametrize("profile", ["profiles/local", "profiles/slurm"])
+def test_profiles_build_the_dag(tmp_path, profile):
+    workdir = copy_workflow(tmp_path)
+    result = snakemake(workdir, "-n", "--profile", profile, TARGET, "--configfile", "configs/tiny.yaml")
+    assert "report" in planned_jobs(result.stdout + result.stderr)
