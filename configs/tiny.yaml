@@ -7,7 +7,7 @@ robot:
   name: krock
 calibration: {runs: 1, max_time: 5.0, size: 6.0}
 simulation: {}
-dataset: {dt: 2.0, threshold: 0.20}
+dataset: {dt: 2.0, threshold: 0.20, val_fraction: 0.25}
 training: {epochs: 2, batch_size: 64, samples_per_epoch: 1024}
 travmap: {maps: [bars1], headings: 4, stride: 10}
 maps:

@@ -2,6 +2,7 @@
 import sys
 
 from traversability.config import (
+    canonical,
     derive_seed,
     simulation_tuples,
     terrain_view,
@@ -30,7 +31,7 @@ wildcard_constraints:
 ROBOT = config["robot"]["name"]
 TUPLES = simulation_tuples(config)
 TUPLE_IDS = [tuple_id(*t) for t in TUPLES]
-TRAINING = config["training"]
+TRAINING = canonical(config["training"])
 MODEL_ID = f"{TRAINING['architecture']}-{TRAINING['task']}-{TRAINING['seed']}"
 
 
@@ -41,34 +42,44 @@ def map_spec(wildcards):
 def texture_spec(wildcards):
     if wildcards.texture == "none":
         return {"height": 0.0}
-    return {
-        **config["textures"][wildcards.texture],
-        "seed": derive_seed(config["seed"], "texture", wildcards.map, wildcards.texture),
-    }
+    return canonical(
+        {
+            **config["textures"][wildcards.texture],
+            "seed": derive_seed(
+                config["seed"], "texture", wildcards.map, wildcards.texture
+            ),
+        }
+    )
 
 
 def spawn_spec(wildcards):
     spec = config["maps"][wildcards.map]
-    return {
+    return canonical({
         "strategy": wildcards.spawn,
         "runs": spec["runs"],
         "margin": config["simulation"]["spawn_margin"],
         "seed": derive_seed(
             config["seed"], "spawn", wildcards.map, wildcards.texture, wildcards.spawn
         ),
-    }
+    })
 
 
 def robot_body(config):
-    return {k: v for k, v in config["robot"].items() if k != "gait"}
+    return canonical({k: v for k, v in config["robot"].items() if k != "gait"})
+
+
+def gait():
+    return canonical(config["robot"].get("gait", {}))
 
 
 def physics():
-    return {k: v for k, v in config["simulation"].items() if k != "spawn_margin"}
+    return canonical(
+        {k: v for k, v in config["simulation"].items() if k != "spawn_margin"}
+    )
 
 
 def map_roles():
-    return {name: spec["role"] for name, spec in config["maps"].items()}
+    return canonical({name: spec["role"] for name, spec in config["maps"].items()})
 
 
 def rule_log(name, pattern=""):

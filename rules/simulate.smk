@@ -32,7 +32,7 @@ rule simulate:
         runs="results/runs/{map}-{texture}-{spawn}.runs.parquet",
     params:
         body=robot_body(config),
-        gait=config["robot"].get("gait", {}),
+        gait=gait(),
         physics=physics(),
         max_time=lambda wc: config["maps"][wc.map]["max_time"],
     log:

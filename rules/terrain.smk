@@ -68,9 +68,9 @@ rule calibrate:
         calibration="results/calibration/{robot}.json",
     params:
         body=robot_body(config),
-        gait=config["robot"].get("gait", {}),
+        gait=gait(),
         physics=physics(),
-        calibration=config["calibration"],
+        calibration=canonical(config["calibration"]),
         dt=config["dataset"]["dt"],
         drop_first=config["dataset"]["drop_first"],
         resolution=config["terrain"]["resolution"],

@@ -10,12 +10,12 @@ rule train:
         model="results/models/{arch}-{task}-{seed}.pt",
         history="results/models/{arch}-{task}-{seed}.history.csv",
     params:
-        training=lambda wc: {
+        training=lambda wc: canonical({
             **TRAINING,
             "architecture": wc.arch,
             "task": wc.task,
             "seed": int(wc.seed),
-        },
+        }),
         threshold=config["dataset"]["threshold"],
     log:
         rule_log("train", "{arch}-{task}-{seed}"),

@@ -76,6 +76,16 @@ def validate_config(config: dict, schema_path) -> dict:
     return config
 
 
+def canonical(value):
+    """``value`` with every mapping's keys sorted, recursively. Snakemake compares params by
+    their text, so a reordered config must not read as a change (nor rerun anything)."""
+    if isinstance(value, dict):
+        return {key: canonical(value[key]) for key in sorted(value)}
+    if isinstance(value, (list, tuple)):
+        return [canonical(v) for v in value]
+    return value
+
+
 def derive_seed(base: int, *parts) -> int:
     """A 31-bit seed from the config seed and names (stable across runs and machines)."""
     text = "/".join([str(base), *map(str, parts)])
@@ -91,7 +101,7 @@ def terrain_view(config: dict, name: str) -> dict:
     for key in ("path", "file_resolution"):
         if key in spec:
             view[key] = spec[key]
-    return view
+    return canonical(view)
 
 
 def simulation_tuples(config: dict) -> list[tuple[str, str, str]]:

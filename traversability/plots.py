@@ -76,8 +76,9 @@ def training_curves(history):
     left.set_title("Training loss falls as the model learns")
     right.plot(history["epoch"], history["val_roc_auc"], marker="o", label="ROC AUC")
     right.plot(history["epoch"], history["val_accuracy"], marker="s", label="accuracy")
-    best = history["val_roc_auc"].idxmax()
-    right.axvline(history["epoch"][best], color="grey", ls="--", lw=1, label="kept checkpoint")
+    if history["val_roc_auc"].notna().any():
+        best = history["val_roc_auc"].idxmax()
+        right.axvline(history["epoch"][best], color="grey", ls="--", lw=1, label="kept checkpoint")
     right.set_xlabel("epoch")
     right.set_ylabel("validation score")
     right.set_title("Validation scores; the best ROC AUC is kept")

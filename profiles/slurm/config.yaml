@@ -14,13 +14,15 @@ default-resources:
   mem_mb: 2000
   runtime: 60
 # group the many short per-tuple jobs so a cluster is not flooded with one-minute submissions
+# (a tuple's spawns -> simulate -> parse -> crop -> label chain, ten tuples per submission)
 groups:
-  spawns: dataset_tuple
-  parse: dataset_tuple
-  crop: dataset_tuple
-  label: dataset_tuple
+  spawns: tuple
+  simulate: tuple
+  parse: tuple
+  crop: tuple
+  label: tuple
 group-components:
-  dataset_tuple: 20
+  tuple: 10
 # A GPU for training, where the cluster has one:
 # set-resources:
 #   train:
