@@ -64,6 +64,9 @@ training:
   pct_start: 0.3
   samples_per_epoch: 40000
   seed: 0
+  augment:              # label-preserving augmentation (traversability/augment.py); null for none
+    p_dropout: 0.8
+    p_noise: 0.7
 
 travmap:
   maps: [quarry, bars1, arc_rocks]
@@ -73,12 +76,15 @@ travmap:
 # name: kind (see traversability/terrain.py), height (m), role (train | test | evaluation),
 #       runs per (texture, spawn) row, max_time (s), spawns, textures, params of the kind
 maps:
-  bumps1: {kind: bumps, height: 0.10, role: train, runs: 30, max_time: 10, params: {feature_size: 1.0}}
-  bumps2: {kind: bumps, height: 0.25, role: train, runs: 30, max_time: 10, textures: [none, rocks1], params: {feature_size: 0.8}}
-  bars1: {kind: bars, height: 0.20, role: train, runs: 30, max_time: 10, spawns: [flat], params: {feature_size: 2.0, width: 0.1}}
-  steps1: {kind: steps, height: 0.30, role: train, runs: 30, max_time: 10, params: {feature_size: 2.0, levels: 4}}
-  slope1: {kind: slope, height: 1.5, role: train, runs: 30, max_time: 10, textures: [rocks2], params: {feature_size: 4.0}}
-  holes1: {kind: holes, height: 0.20, role: train, runs: 30, max_time: 10, params: {feature_size: 0.8, fill: 0.25}}
-  rails1: {kind: rails, height: 0.15, role: train, runs: 30, max_time: 10, spawns: [flat], params: {feature_size: 3.0, width: 0.1}}
-  quarry: {kind: dem, height: 2.0, role: test, runs: 30, max_time: 10}
-  arc_rocks: {kind: arc_rocks, height: 1.0, role: evaluation, runs: 20, max_time: 10}
+  bumps1: {kind: bumps, height: 0.10, role: train, runs: 60, max_time: 10, params: {feature_size: 1.0}}
+  bumps2: {kind: bumps, height: 0.25, role: train, runs: 60, max_time: 10, textures: [none, rocks1], params: {feature_size: 0.8}}
+  bumps3: {kind: bumps, height: 0.18, role: train, runs: 60, max_time: 10, params: {feature_size: 1.5}}
+  bars1: {kind: bars, height: 0.20, role: train, runs: 60, max_time: 10, spawns: [flat], params: {feature_size: 3.5, width: 0.1}}
+  bars2: {kind: bars, height: 0.12, role: train, runs: 60, max_time: 10, params: {feature_size: 3.0, width: 0.2}}
+  steps1: {kind: steps, height: 0.30, role: train, runs: 60, max_time: 10, params: {feature_size: 2.0, levels: 4}}
+  slope1: {kind: slope, height: 1.0, role: train, runs: 60, max_time: 10, textures: [rocks1], params: {feature_size: 4.0}}
+  holes1: {kind: holes, height: 0.20, role: train, runs: 60, max_time: 10, params: {feature_size: 0.8, fill: 0.15}}
+  rails1: {kind: rails, height: 0.15, role: train, runs: 60, max_time: 10, spawns: [flat], params: {feature_size: 3.0, width: 0.1}}
+  # real elevation: 150 x 150 cells (1.5 x 1.5 km) of the USGS Jacksboro fault DEM, as 10 m x 0.5 m
+  quarry: {kind: dem, height: 0.5, role: test, runs: 60, max_time: 10, params: {crop: [100, 250, 100, 250]}}
+  arc_rocks: {kind: arc_rocks, height: 1.5, role: evaluation, runs: 40, max_time: 10, params: {rock_height: 0.1}}

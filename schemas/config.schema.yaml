@@ -94,6 +94,21 @@ properties:
       samples_per_epoch: {type: [integer, "null"], minimum: 1, default: null}
       patience: {type: [integer, "null"], minimum: 1, default: null}
       seed: {type: integer, minimum: 0, default: 0}
+      augment:
+        type: [object, "null"]
+        default: null
+        description: label-preserving augmentation (traversability/augment.py); null for none
+        additionalProperties: false
+        properties:
+          p_dropout: {type: number, minimum: 0, maximum: 1}
+          dropout: {type: array, items: {type: number, minimum: 0, maximum: 1}, minItems: 2, maxItems: 2}
+          coarse_dropout: {type: array, items: {type: number, minimum: 0, maximum: 1}, minItems: 2, maxItems: 2}
+          coarse_cell: {type: array, items: {type: integer, minimum: 1}, minItems: 2, maxItems: 2}
+          p_noise: {type: number, minimum: 0, maximum: 1}
+          noise_traversable: {type: array, items: {type: number, minimum: 0}, minItems: 2, maxItems: 2}
+          noise_blocked: {type: array, items: {type: number, minimum: 0}, minItems: 2, maxItems: 2}
+          noise_images: {type: integer, minimum: 1}
+          noise_feature_sizes: {type: array, items: {type: number, exclusiveMinimum: 0}, minItems: 2, maxItems: 2}
   travmap:
     type: object
     additionalProperties: false

@@ -17,6 +17,7 @@ import pandas as pd
 import torch
 from torch import nn
 
+from .augment import Augmenter, AugmentSpec
 from .dataset import PatchStore, batches
 from .errors import InputError
 from .io import atomic_path
@@ -27,7 +28,7 @@ log = logging.getLogger(__name__)
 
 DEFAULTS = dict(architecture="microresnet-7x7-se", task="classification", epochs=5, batch_size=128,
                 optimizer="adam", learning_rate=1e-3, weight_decay=1e-4, momentum=0.9,
-                pct_start=0.3, samples_per_epoch=None, seed=0, patience=None)
+                pct_start=0.3, samples_per_epoch=None, seed=0, patience=None, augment=None)
 
 
 def device() -> torch.device:
@@ -107,6 +108,8 @@ def train_model(train: pd.DataFrame, val: pd.DataFrame, store: PatchStore, setti
     meta = dict(architecture=settings["architecture"], task=settings["task"], patch=dict(patch),
                 parameters=count_parameters(model), settings={k: v for k, v in settings.items()},
                 train_samples=int(len(train)), val_samples=int(len(val)))
+    augment = AugmentSpec.from_config(settings["augment"])
+    augmenter = Augmenter(augment, int(patch["size"]), float(patch["resolution"]), settings["seed"], dev) if augment else None
     history, best_auc, stale = [], -1.0, 0  # best_auc starts below the NaN stand-in
     log.info("training %s (%d parameters) on %s: %d train / %d val patches, %d steps per epoch",
              settings["architecture"], meta["parameters"], dev, len(train), len(val), steps)
@@ -119,6 +122,8 @@ def train_model(train: pd.DataFrame, val: pd.DataFrame, store: PatchStore, setti
             waited += time.perf_counter() - t_wait
             x = to_tensor(patches, dev).contiguous(memory_format=torch.channels_last)
             y = torch.from_numpy(labels).to(dev)
+            if augmenter is not None:
+                x = augmenter(x, y).contiguous(memory_format=torch.channels_last)
             optimizer.zero_grad(set_to_none=True)
             loss = criterion(model(x), y)
             loss.backward()
