@@ -53,9 +53,7 @@ dataset:
   border: 0.44          # a run ends when the footprint comes this close to the edge (m)
   val_fraction: 0.1     # share of the training runs held out for validation (whole runs)
 
-training:
-  architecture: microresnet-7x7-se
-  task: classification
+training:               # settings shared by every model of the selection below
   epochs: 8
   batch_size: 128
   optimizer: adam
@@ -67,6 +65,19 @@ training:
   augment:              # label-preserving augmentation (traversability/augment.py); null for none
     p_dropout: 0.8
     p_noise: 0.7
+
+# Model selection: every architecture x task x seed is trained with the settings above; the
+# classifier with the best validation ROC AUC becomes results/models/best.pt
+selection:
+  seeds: [0]
+  models:
+    microresnet-7x7-se: [classification, regression]
+    microresnet-7x7: [classification, regression]
+    microresnet-3x3-se: [classification]
+    microresnet-3x3: [classification]
+    original: [classification, regression]
+  baselines: [majority, hog_rf]
+  baseline_samples: 20000
 
 travmap:
   maps: [quarry, bars1, arc_rocks]

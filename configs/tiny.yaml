@@ -9,6 +9,11 @@ calibration: {runs: 1, max_time: 5.0, size: 6.0}
 simulation: {}
 dataset: {dt: 2.0, threshold: 0.20, val_fraction: 0.25}
 training: {epochs: 2, batch_size: 64, samples_per_epoch: 1024}
+selection:
+  seeds: [0]
+  models: {microresnet-7x7-se: [classification, regression], original: [classification]}
+  baselines: [majority, hog_rf]
+  baseline_samples: 500
 travmap: {maps: [bars1], headings: 4, stride: 10}
 maps:
   bumps1: {kind: bumps, height: 0.15, role: train, runs: 4, max_time: 6.0, textures: [none, rocks1], params: {feature_size: 0.8}}

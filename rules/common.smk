@@ -26,13 +26,24 @@ wildcard_constraints:
     task=r"classification|regression",
     seed=r"\d+",
     split=r"train|val|test|evaluation",
+    baseline=r"majority|hog_rf",
 
 
 ROBOT = config["robot"]["name"]
 TUPLES = simulation_tuples(config)
 TUPLE_IDS = [tuple_id(*t) for t in TUPLES]
-TRAINING = canonical(config["training"])
-MODEL_ID = f"{TRAINING['architecture']}-{TRAINING['task']}-{TRAINING['seed']}"
+TRAINING = canonical(
+    {k: v for k, v in config["training"].items() if k not in ("architecture", "task", "seed")}
+)
+SELECTION = config["selection"]
+# every trained model of the study, as "{arch}-{task}-{seed}"
+MODELS = [
+    f"{arch}-{task}-{seed}"
+    for arch, tasks in SELECTION["models"].items()
+    for task in tasks
+    for seed in SELECTION["seeds"]
+]
+CLASSIFIERS = [m for m in MODELS if "-classification-" in m]
 
 
 def map_spec(wildcards):

@@ -3,7 +3,7 @@
 
 rule travmap:
     input:
-        model=f"results/models/{MODEL_ID}.pt",
+        model=rules.select.output.model,
         heightmap="results/maps/{map}.npz",
     output:
         travmap="results/travmaps/{map}.npz",
@@ -32,9 +32,11 @@ rule report:
         runs=expand("results/runs/{tuple}.runs.parquet", tuple=TUPLE_IDS),
         labels=expand("results/labels/{tuple}.parquet", tuple=TUPLE_IDS),
         summary=rules.merge.output.summary,
-        history=f"results/models/{MODEL_ID}.history.csv",
-        metrics=f"results/metrics/{MODEL_ID}.json",
-        predictions=f"results/metrics/{MODEL_ID}.predictions.parquet",
+        selection=rules.select.output.selection,
+        histories=expand("results/models/{model}.history.csv", model=MODELS),
+        metrics=expand("results/metrics/{model}.json", model=MODELS),
+        predictions=expand("results/metrics/{model}.predictions.parquet", model=MODELS),
+        baselines=expand("results/baselines/{baseline}.json", baseline=SELECTION["baselines"]),
         travmaps=expand("results/travmaps/{map}.npz", map=config["travmap"]["maps"]),
     output:
         report="results/report.html",

@@ -1,4 +1,4 @@
-# Training and evaluation of the estimator.
+# Training, evaluation, baselines and model selection.
 
 
 rule train:
@@ -10,12 +10,14 @@ rule train:
         model="results/models/{arch}-{task}-{seed}.pt",
         history="results/models/{arch}-{task}-{seed}.history.csv",
     params:
-        training=lambda wc: canonical({
-            **TRAINING,
-            "architecture": wc.arch,
-            "task": wc.task,
-            "seed": int(wc.seed),
-        }),
+        training=lambda wc: canonical(
+            {
+                **TRAINING,
+                "architecture": wc.arch,
+                "task": wc.task,
+                "seed": int(wc.seed),
+            }
+        ),
         threshold=config["dataset"]["threshold"],
     log:
         rule_log("train", "{arch}-{task}-{seed}"),
@@ -23,7 +25,7 @@ rule train:
         rule_benchmark("train", "{arch}-{task}-{seed}")
     resources:
         mem_mb=3000,
-        runtime=120,
+        runtime=240,
     threads: 2
     conda:
         "../envs/traversability.yaml"
@@ -52,3 +54,49 @@ rule evaluate:
         "../envs/traversability.yaml"
     script:
         "../scripts/evaluate.py"
+
+
+rule baseline:
+    input:
+        train=rules.merge.output.train,
+        val=rules.merge.output.val,
+        test=rules.merge.output.test,
+        evaluation=rules.merge.output.evaluation,
+    output:
+        metrics="results/baselines/{baseline}.json",
+    params:
+        samples=SELECTION["baseline_samples"],
+        seed=derive_seed(config["seed"], "baseline"),
+    log:
+        rule_log("baseline", "{baseline}"),
+    benchmark:
+        rule_benchmark("baseline", "{baseline}")
+    resources:
+        mem_mb=3000,
+        runtime=60,
+    threads: 2
+    conda:
+        "../envs/traversability.yaml"
+    script:
+        "../scripts/baseline.py"
+
+
+rule select:
+    input:
+        metrics=expand("results/metrics/{model}.json", model=CLASSIFIERS),
+        models=expand("results/models/{model}.pt", model=CLASSIFIERS),
+    output:
+        model="results/models/best.pt",
+        selection="results/models/best.json",
+    log:
+        rule_log("select"),
+    benchmark:
+        rule_benchmark("select")
+    resources:
+        mem_mb=1000,
+        runtime=5,
+    threads: 1
+    conda:
+        "../envs/traversability.yaml"
+    script:
+        "../scripts/select.py"

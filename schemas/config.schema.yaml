@@ -1,7 +1,7 @@
 $schema: "https://json-schema.org/draft/2020-12/schema"
 description: Configuration of the traversability pipeline (units - metres, seconds, radians)
 type: object
-required: [seed, terrain, robot, simulation, calibration, dataset, training, travmap, maps]
+required: [seed, terrain, robot, simulation, calibration, dataset, training, selection, travmap, maps]
 additionalProperties: false
 properties:
   seed: {type: integer, minimum: 0, description: base seed; every job derives its own from it}
@@ -84,7 +84,7 @@ properties:
     additionalProperties: false
     properties:
       architecture: {enum: [microresnet-7x7-se, microresnet-7x7, microresnet-3x3-se, microresnet-3x3, original], default: microresnet-7x7-se}
-      task: {enum: [classification], default: classification}
+      task: {enum: [classification, regression], default: classification}
       epochs: {type: integer, minimum: 1, default: 5}
       batch_size: {type: integer, minimum: 1, default: 128}
       optimizer: {enum: [adam, sgd], default: adam}
@@ -109,6 +109,23 @@ properties:
           noise_blocked: {type: array, items: {type: number, minimum: 0}, minItems: 2, maxItems: 2}
           noise_images: {type: integer, minimum: 1}
           noise_feature_sizes: {type: array, items: {type: number, exclusiveMinimum: 0}, minItems: 2, maxItems: 2}
+  selection:
+    type: object
+    additionalProperties: false
+    required: [models, seeds]
+    description: the model-selection matrix; the classifier with the best validation ROC AUC becomes best.pt
+    properties:
+      models:
+        type: object
+        minProperties: 1
+        propertyNames: {enum: [microresnet-7x7-se, microresnet-7x7, microresnet-3x3-se, microresnet-3x3, original]}
+        additionalProperties:
+          type: array
+          minItems: 1
+          items: {enum: [classification, regression]}
+      seeds: {type: array, items: {type: integer, minimum: 0}, minItems: 1}
+      baselines: {type: array, items: {enum: [majority, hog_rf]}, default: [majority, hog_rf]}
+      baseline_samples: {type: [integer, "null"], minimum: 1, default: 20000, description: training patches for HOG + RF}
   travmap:
     type: object
     additionalProperties: false

@@ -9,7 +9,7 @@ def main(snakemake):
     patch = read_json(snakemake.input.calibration)["patch"]
     geometry = PatchGeometry(patch["behind"], patch["ahead"], patch["resolution"])
     parsed = read_parquet(snakemake.input.parsed)
-    cropper = Cropper(heights, resolution, geometry)
+    cropper = Cropper(heights, resolution, geometry, source=snakemake.input.heightmap)
     write_npy(cropper.crop_many(parsed["row"], parsed["col"], parsed["yaw"]), snakemake.output.patches)
 
 

@@ -7,7 +7,8 @@ from traversability.workflow import run_script
 def main(snakemake):
     heights, resolution = load_heightmap(snakemake.input.heightmap)
     s = snakemake.params.spawn
-    spawns = make_spawns(s["strategy"], heights, resolution, s["runs"], s["margin"], s["seed"])
+    spawns = make_spawns(s["strategy"], heights, resolution, s["runs"], s["margin"], s["seed"],
+                         source=snakemake.input.heightmap)
     write_parquet(spawns, snakemake.output.spawns)
 
 

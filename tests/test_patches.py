@@ -62,3 +62,10 @@ def test_crop_many_matches_crop(geometry):
     cropper = Cropper(heights, RES, geometry)
     many = cropper.crop_many([90.0, 101.3], [95.0, 120.7], [0.0, 2.0], dtype=np.float32)
     np.testing.assert_allclose(many[1], cropper.crop(101.3, 120.7, 2.0), atol=1e-6)
+
+
+def test_a_map_smaller_than_a_patch_names_the_file(geometry):
+    from traversability.errors import InputError
+
+    with pytest.raises(InputError, match="maps/small.npz: heightmap of 50x60 px is smaller than one patch"):
+        Cropper(np.zeros((50, 60), np.float32), RES, geometry, source="maps/small.npz")

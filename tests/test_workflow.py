@@ -34,11 +34,17 @@ def plan(workdir, configfile):
 def test_tiny_run_produces_the_report(finished):
     report = (finished / TARGET).read_text()
     for section in ("Summary", "Terrains", "Simulation and dataset per map", "Robot calibration and patch geometry",
-                    "Training", "Metrics", "Traversability maps", "Time and memory per rule"):
+                    "Training of the best model", "Model selection", "Metrics of the best model", "Traversability maps",
+                    "Throughput", "Time and memory per rule"):
         assert section in report, section
     assert len(re.findall(r'<img alt="[^"]*" src="data:image/png;base64,', report)) >= 5
-    history = pd.read_csv(next((finished / "results" / "models").glob("*.history.csv")))
-    assert len(history) == 2 and history["train_loss"].notna().all()
+    histories = sorted((finished / "results" / "models").glob("*.history.csv"))
+    assert len(histories) == 3                      # the tiny selection matrix
+    for history in map(pd.read_csv, histories):
+        assert len(history) == 2 and history["train_loss"].notna().all()
+    assert (finished / "results" / "models" / "best.pt").is_file()
+    for baseline in ("majority", "hog_rf"):
+        assert (finished / "results" / "baselines" / f"{baseline}.json").is_file()
     runs = pd.concat(pd.read_parquet(p) for p in (finished / "results" / "runs").glob("*.runs.parquet"))
     assert set(runs["status"]) <= {"ok", "failed"}
     for rule in ("terrain", "simulate", "crop", "train", "report"):
@@ -56,15 +62,16 @@ def test_editing_one_map_reruns_only_that_map_onward(finished):
     assert jobs.get("terrain") == 1 and jobs.get("simulate") == 1, jobs
     assert "results/runs/bars1-none-random.parquet" in output
     assert "results/runs/bumps1-none-random.parquet" not in output
-    for rule in ("merge", "train", "evaluate", "report"):
+    for rule in ("merge", "select", "report"):
         assert jobs.get(rule) == 1, (rule, jobs)
+    assert jobs.get("train") == 3 and jobs.get("evaluate") == 3 and jobs.get("baseline") == 2, jobs
 
 
 def test_changing_the_threshold_reruns_label_onward_and_no_simulation(finished):
     name = edited(finished, lambda c: c["dataset"].update(threshold=0.25))
     jobs, _ = plan(finished, name)
     assert "simulate" not in jobs and "parse" not in jobs and "crop" not in jobs, jobs
-    assert jobs.get("label") == 4 and jobs.get("merge") == 1 and jobs.get("train") == 1, jobs
+    assert jobs.get("label") == 4 and jobs.get("merge") == 1 and jobs.get("train") == 3, jobs
 
 
 def test_changing_the_time_window_reruns_parse_onward(finished):
@@ -76,7 +83,7 @@ def test_changing_the_time_window_reruns_parse_onward(finished):
 def test_changing_a_training_setting_reruns_training_onward(finished):
     name = edited(finished, lambda c: c["training"].update(learning_rate=0.002))
     jobs, _ = plan(finished, name)
-    assert set(jobs) == {"train", "evaluate", "travmap", "report"}, jobs
+    assert set(jobs) == {"train", "evaluate", "select", "travmap", "report"}, jobs
 
 
 def test_lint_is_clean(finished):

@@ -70,6 +70,8 @@ def validate_config(config: dict, schema_path) -> dict:
     for name in config["travmap"]["maps"]:
         if name not in config["maps"]:
             raise ConfigError(f"config key travmap.maps: unknown map {name!r}")
+    if not any("classification" in tasks for tasks in config["selection"]["models"].values()):
+        raise ConfigError("config key selection.models: no classification model to select the best from")
     roles = [spec["role"] for spec in config["maps"].values()]
     if "train" not in roles:
         raise ConfigError("config key maps: no map has role 'train'")

@@ -20,6 +20,32 @@ def classification_metrics(labels, probability, threshold: float = 0.5) -> dict:
     }
 
 
+def reliability(labels, probability, bins: int = 10) -> dict:
+    """Reliability diagram data and the expected calibration error (ECE): per equal-width
+    probability bin, the mean predicted probability, the observed traversable share and the
+    count; ECE = sum over bins of count share x |observed - predicted|."""
+    labels = np.asarray(labels, dtype=float)
+    probability = np.asarray(probability, dtype=float)
+    edges = np.linspace(0, 1, bins + 1)
+    which = np.clip(np.digitize(probability, edges[1:-1]), 0, bins - 1)
+    count = np.bincount(which, minlength=bins)
+    predicted = np.bincount(which, probability, minlength=bins) / np.maximum(count, 1)
+    observed = np.bincount(which, labels, minlength=bins) / np.maximum(count, 1)
+    ece = float(np.sum(count / max(len(labels), 1) * np.abs(observed - predicted)))
+    return {"edges": edges.tolist(), "predicted": predicted.tolist(), "observed": observed.tolist(),
+            "count": count.tolist(), "ece": ece}
+
+
+def regression_metrics(labels, advancement, predicted, threshold: float) -> dict:
+    """MSE of the predicted advancement (m^2), and the classification scores of thresholding
+    it at ``threshold`` metres (ROC AUC with the prediction as the score)."""
+    advancement = np.asarray(advancement, dtype=float)
+    predicted = np.asarray(predicted, dtype=float)
+    scores = classification_metrics(labels, predicted, threshold)
+    scores["mse"] = float(np.mean((predicted - advancement) ** 2)) if len(predicted) else float("nan")
+    return scores
+
+
 def evaluate_splits(model_path, split_paths: dict, threads: int = 1):
     """Metrics of a checkpoint on each split file; returns (metrics dict, predictions table)."""
     import pandas as pd
@@ -40,7 +66,12 @@ def evaluate_splits(model_path, split_paths: dict, threads: int = 1):
             metrics[name] = {"samples": 0}
             continue
         probability = predict(model, table, store)
-        metrics[name] = classification_metrics(table["label"].to_numpy(), probability)
+        if meta["task"] == "regression":
+            metrics[name] = regression_metrics(table["label"].to_numpy(), table["advancement"].to_numpy(),
+                                               probability, float(meta["patch"].get("threshold", 0.2)))
+        else:
+            metrics[name] = classification_metrics(table["label"].to_numpy(), probability)
+            metrics[name]["reliability"] = reliability(table["label"].to_numpy(), probability)
         predictions.append(table.drop(columns=["patch_file"]).assign(split=name, probability=probability))
     table = pd.concat(predictions, ignore_index=True) if predictions else pd.DataFrame()
     return metrics, table

@@ -16,6 +16,7 @@ import cv2
 import numpy as np
 
 from . import frames
+from .errors import InputError
 
 cv2.setNumThreads(0)  # one patch at a time is faster single-threaded; jobs parallelise instead
 
@@ -69,9 +70,13 @@ class Cropper:
     the robot (its cost grows with the source size, a window keeps it ~4x cheaper).
     """
 
-    def __init__(self, heights: np.ndarray, resolution: float, geometry: PatchGeometry):
+    def __init__(self, heights: np.ndarray, resolution: float, geometry: PatchGeometry, source: str = "heightmap"):
         if abs(resolution - geometry.resolution) > 1e-9:
-            raise ValueError(f"map resolution {resolution} differs from the patch resolution {geometry.resolution}")
+            raise InputError(f"{source}: resolution {resolution} m/px differs from the patch resolution "
+                             f"{geometry.resolution} m/px")
+        if min(np.shape(heights)) < geometry.size:
+            raise InputError(f"{source}: heightmap of {np.shape(heights)[0]}x{np.shape(heights)[1]} px is smaller "
+                             f"than one patch ({geometry.size} px)")
         self.heights = np.asarray(heights, dtype=np.float32)
         self.geometry = geometry
         size = geometry.size

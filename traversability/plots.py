@@ -154,3 +154,20 @@ def roc_curves(curves: dict):
     ax.set_title("ROC: the higher the curve, the better")
     ax.legend(loc="lower right")
     return fig
+
+
+def reliability_diagram(reliabilities: dict):
+    """Observed traversable share against predicted probability per bin, per split:
+    {name: reliability dict from metrics.reliability}. On the diagonal = calibrated."""
+    fig, ax = plt.subplots(figsize=(4.8, 4.4))
+    for name, r in reliabilities.items():
+        count = np.asarray(r["count"])
+        used = count > 0
+        ax.plot(np.asarray(r["predicted"])[used], np.asarray(r["observed"])[used], marker="o",
+                label=f"{name} (ECE {r['ece']:.3f})")
+    ax.plot([0, 1], [0, 1], color="grey", ls=":", lw=1, label="perfectly calibrated")
+    ax.set_xlabel("predicted probability of traversing")
+    ax.set_ylabel("observed share traversable")
+    ax.set_title("Reliability: close to the diagonal = trustworthy probabilities")
+    ax.legend(loc="upper left", fontsize=8)
+    return fig

@@ -38,6 +38,55 @@ def _table(frame: pd.DataFrame, floatfmt: str = "{:.3f}") -> str:
     return f"<table><thead><tr>{head}</tr></thead><tbody>{rows}</tbody></table>"
 
 
+def _as_list(value) -> list[str]:
+    return [value] if isinstance(value, str) else list(value)
+
+
+def _named(files, model: str, suffix: str) -> str:
+    """The file of ``files`` named ``model + suffix``."""
+    for f in files:
+        if Path(f).name == model + suffix:
+            return f
+    raise KeyError(f"no {model}{suffix} among the inputs")
+
+
+def selection_tables(metric_files, baseline_files) -> dict[str, pd.DataFrame]:
+    """The thesis's Tables 5.1, 5.3 and 5.4 from every model's metrics and the baselines."""
+    from .selection import model_table
+
+    models = model_table(metric_files)
+    classifiers = models[models["task"] == "classification"]
+    rows = []
+    for arch, group in classifiers.groupby("architecture", sort=False):
+        rows.append({"model": arch, "parameters": int(group["parameters"].iloc[0]), "seeds": len(group),
+                     "val ROC AUC (mean)": group["val_roc_auc"].mean(),
+                     "test ROC AUC (mean)": group["test_roc_auc"].mean(),
+                     "test ROC AUC (top)": group["test_roc_auc"].max(),
+                     "test accuracy (mean)": group["test_accuracy"].mean()})
+    for f in baseline_files:
+        b = read_json(f)
+        rows.append({"model": f"baseline: {b['model']['architecture']}", "parameters": float("nan"), "seeds": 1,
+                     "val ROC AUC (mean)": b.get("val", {}).get("roc_auc", float("nan")),
+                     "test ROC AUC (mean)": b.get("test", {}).get("roc_auc", float("nan")),
+                     "test ROC AUC (top)": b.get("test", {}).get("roc_auc", float("nan")),
+                     "test accuracy (mean)": b.get("test", {}).get("accuracy", float("nan"))})
+    table_51 = pd.DataFrame(rows)
+    regressors = models[models["task"] == "regression"]
+    table_53 = pd.DataFrame([{"model": arch, "val MSE (cm²)": 1e4 * g["val_mse"].mean(),
+                              "test MSE (cm²)": 1e4 * g["test_mse"].mean(),
+                              "evaluation MSE (cm²)": 1e4 * g["evaluation_mse"].mean()}
+                             for arch, g in regressors.groupby("architecture", sort=False)])
+    rows = []
+    for arch, g in regressors.groupby("architecture", sort=False):
+        c = classifiers[classifiers["architecture"] == arch]
+        for split in ("val", "test", "evaluation"):
+            rows.append({"model": arch, "set": split, "regression thresholded accuracy": g[f"{split}_accuracy"].mean(),
+                         "regression ROC AUC": g[f"{split}_roc_auc"].mean(),
+                         "classifier accuracy": c[f"{split}_accuracy"].mean() if len(c) else float("nan"),
+                         "classifier ROC AUC": c[f"{split}_roc_auc"].mean() if len(c) else float("nan")})
+    return {"5.1": table_51, "5.3": table_53, "5.4": pd.DataFrame(rows)}
+
+
 def _tuple_parts(path: str) -> tuple[str, str, str]:
     name = Path(path).name.split(".")[0]
     map_name, texture, spawn = name.split("-")
@@ -82,12 +131,44 @@ def benchmark_table(folder) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
+def _benchmark_seconds(folder, rule: str) -> dict[str, float]:
+    out = {}
+    for f in Path(folder).glob(f"{rule}/*.tsv"):
+        try:
+            out[f.stem] = float(pd.read_csv(f, sep="\t")["s"].iloc[0])
+        except (pd.errors.ParserError, pd.errors.EmptyDataError, KeyError, IndexError):
+            continue
+    return out
+
+
+def throughput_table(folder, run_files, label_files, history: pd.DataFrame) -> pd.DataFrame:
+    """Simulation real-time factor per core, crop and training throughput of this run."""
+    simulated = sum(float(read_parquet(f)["duration"].sum()) for f in run_files)
+    sim_wall = sum(_benchmark_seconds(folder, "simulate").values())
+    patches = sum(len(read_parquet(f)) for f in label_files)
+    crop_wall = sum(_benchmark_seconds(folder, "crop").values())
+    rows = []
+    if sim_wall:
+        rows.append({"stage": "simulate", "work": f"{simulated:,.0f} simulated s", "wall time (s)": sim_wall,
+                     "rate": f"real-time factor {simulated / sim_wall:.1f} per core"})
+    if crop_wall:
+        rows.append({"stage": "crop", "work": f"{patches:,} patches", "wall time (s)": crop_wall,
+                     "rate": f"{patches / crop_wall:,.0f} patches/s per core (with job start-up and I/O)"})
+    if "samples_per_second" in history:
+        rows.append({"stage": "train", "work": f"{len(history)} epochs", "wall time (s)": float("nan"),
+                     "rate": f"{history['samples_per_second'].mean():,.0f} samples/s"})
+    return pd.DataFrame(rows)
+
+
 def build_report(inputs: dict, params: dict, output) -> None:
     threshold = params["threshold"]
     calibration = read_json(inputs["calibration"])
     summary = read_json(inputs["summary"])
-    metrics = read_json(inputs["metrics"])
-    history = pd.read_csv(inputs["history"])
+    selection = read_json(inputs["selection"])
+    best = selection["best"]
+    metric_files = _as_list(inputs["metrics"])
+    metrics = read_json(_named(metric_files, best, ".json"))
+    history = pd.read_csv(_named(_as_list(inputs["histories"]), best, ".history.csv"))
     maps = {Path(f).stem: load_heightmap(f) for f in inputs["maps"]}
     roles = params.get("roles")
     per_map = per_map_table(inputs["runs"], inputs["labels"], roles)
@@ -110,7 +191,7 @@ def build_report(inputs: dict, params: dict, output) -> None:
         f"({failed} failed and were left out); {len(all_labels):,} patches of "
         f"{patch['size']}×{patch['size']} px were labelled traversable when the robot advanced more than "
         f"{threshold * 100:.0f} cm in {params['dt']:g} s. "
-        f"The {html.escape(metrics['model'].get('architecture', '?'))} estimator reaches "
+        f"The selected {html.escape(metrics['model'].get('architecture', '?'))} estimator reaches "
         f"ROC AUC <b>{fmt(val, 'roc_auc')}</b> on validation runs and <b>{fmt(test, 'roc_auc')}</b> on the held-out "
         f"test terrain (accuracy {fmt(val, 'accuracy')} / {fmt(test, 'accuracy')}).</p></div>")
 
@@ -136,19 +217,37 @@ def build_report(inputs: dict, params: dict, output) -> None:
         {"quantity": "patch size", "value": f"{patch['size']} × {patch['size']} px at {patch['resolution'] * 100:g} cm/px"},
     ])))
 
-    parts.append("<h2>Training</h2>")
+    parts.append(f"<h2>Training of the best model ({html.escape(best)})</h2>")
     parts.append(_img(plots.figure_bytes(plots.training_curves(history)), "training curves"))
     parts.append(_table(history.round(4), "{:.4f}"))
 
-    parts.append("<h2>Metrics</h2>")
-    rows = [{"set": name, "samples": m.get("samples", 0), "traversable (%)": 100 * m.get("traversable_share", float("nan")),
-             "accuracy": m.get("accuracy", float("nan")), "ROC AUC": m.get("roc_auc", float("nan"))}
+    tables = selection_tables(metric_files, _as_list(inputs.get("baselines", [])))
+    parts.append("<h2>Model selection</h2>")
+    parts.append("<p>Every architecture of the selection matrix, trained with the same settings; the baselines "
+                 "on the same splits. The classifier with the best <b>validation</b> ROC AUC is kept as "
+                 f"<code>results/models/best.pt</code>: <b>{html.escape(best)}</b>. (Thesis Table 5.1.)</p>")
+    parts.append(_table(tables["5.1"]))
+    if len(tables["5.3"]):
+        parts.append("<p>Regression of the advancement: mean squared error (thesis Table 5.3).</p>")
+        parts.append(_table(tables["5.3"], "{:.1f}"))
+        parts.append("<p>Regression thresholded at the label threshold against the classifier of the same "
+                     "architecture (thesis Table 5.4).</p>")
+        parts.append(_table(tables["5.4"]))
+
+    parts.append("<h2>Metrics of the best model</h2>")
+    names = {"val": "validation", "test": "real test", "evaluation": "synthetic evaluation"}
+    rows = [{"set": names.get(name, name), "samples": m.get("samples", 0),
+             "traversable (%)": 100 * m.get("traversable_share", float("nan")),
+             "accuracy": m.get("accuracy", float("nan")), "ROC AUC": m.get("roc_auc", float("nan")),
+             "ECE": m.get("reliability", {}).get("ece", float("nan"))}
             for name, m in metrics.items() if name != "model"]
-    parts.append(_table(pd.DataFrame(rows)))
+    parts.append("<p>(Thesis Table 5.2.)</p>" + _table(pd.DataFrame(rows)))
+    reliabilities = {names.get(k, k): m["reliability"] for k, m in metrics.items()
+                     if k != "model" and m.get("reliability") and m.get("samples")}
     if inputs.get("predictions"):
         from sklearn.metrics import roc_curve
 
-        predictions = read_parquet(inputs["predictions"])
+        predictions = read_parquet(_named(_as_list(inputs["predictions"]), best, ".predictions.parquet"))
         curves = {}
         for name, group in predictions.groupby("split"):
             if group["label"].nunique() == 2:
@@ -156,6 +255,8 @@ def build_report(inputs: dict, params: dict, output) -> None:
                 curves[name] = (fpr, tpr, metrics[name]["roc_auc"])
         if curves:
             parts.append(_img(plots.figure_bytes(plots.roc_curves(curves)), "ROC curves"))
+    if reliabilities:
+        parts.append(_img(plots.figure_bytes(plots.reliability_diagram(reliabilities)), "reliability diagram"))
 
     parts.append("<h2>Traversability maps</h2>")
     parts.append("<p>Probability that the robot advances more than the threshold from each position, facing "
@@ -168,6 +269,8 @@ def build_report(inputs: dict, params: dict, output) -> None:
         parts.append(f"<h3>{html.escape(name)}</h3>")
         parts.append(_img(plots.figure_bytes(plots.travmap_figure(heights, resolution, result, name)), f"travmap {name}"))
 
+    parts.append("<h2>Throughput</h2>")
+    parts.append(_table(throughput_table(params["benchmarks"], inputs["runs"], inputs["labels"], history), "{:.1f}"))
     parts.append("<h2>Time and memory per rule</h2>")
     parts.append("<p class='note'>From the <code>benchmark:</code> files of this run's jobs.</p>")
     parts.append(_table(bench, "{:.1f}") if len(bench) else "<p>No benchmark files found.</p>")

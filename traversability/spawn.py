@@ -74,9 +74,13 @@ def flat_spawns(heights: np.ndarray, resolution: float, runs: int, margin: float
 
 
 def make_spawns(strategy: str, heights: np.ndarray, resolution: float, runs: int, margin: float, seed: int,
-                **options) -> pd.DataFrame:
-    if strategy == "random":
-        return random_spawns(heights.shape, resolution, runs, margin, seed)
-    if strategy == "flat":
-        return flat_spawns(heights, resolution, runs, margin, seed, **options)
+                source: str = "heightmap", **options) -> pd.DataFrame:
+    """Spawn poses (x, y, yaw) by ``strategy``; errors name ``source``."""
+    try:
+        if strategy == "random":
+            return random_spawns(heights.shape, resolution, runs, margin, seed)
+        if strategy == "flat":
+            return flat_spawns(heights, resolution, runs, margin, seed, **options)
+    except InputError as error:
+        raise InputError(f"{source}: {error}") from None
     raise InputError(f"unknown spawn strategy {strategy!r} (known: {', '.join(STRATEGIES)})")

@@ -104,7 +104,11 @@ def train_model(train: pd.DataFrame, val: pd.DataFrame, store: PatchStore, setti
     # class weights balance the loss when one class dominates the data
     positives = float(train["label"].mean())
     weights = torch.tensor([0.5 / max(1 - positives, 1e-3), 0.5 / max(positives, 1e-3)], device=dev)
-    criterion = nn.CrossEntropyLoss(weight=weights)
+    regression = settings["task"] == "regression"
+    # regression targets are clipped: beyond the flat-ground advancement, or far behind the
+    # robot, the exact value says nothing about traversability but dominates a squared loss
+    clip = (-0.5, 1.5 * float(patch.get("ahead", 1.0)))
+    criterion = nn.MSELoss() if regression else nn.CrossEntropyLoss(weight=weights)
     meta = dict(architecture=settings["architecture"], task=settings["task"], patch=dict(patch),
                 parameters=count_parameters(model), settings={k: v for k, v in settings.items()},
                 train_samples=int(len(train)), val_samples=int(len(val)))
@@ -117,7 +121,7 @@ def train_model(train: pd.DataFrame, val: pd.DataFrame, store: PatchStore, setti
         model.train()
         start, seen, total_loss, waited = time.perf_counter(), 0, 0.0, 0.0
         t_wait = time.perf_counter()
-        for patches, labels, _, _ in batches(train, store, settings["batch_size"], True,
+        for patches, labels, advance, _ in batches(train, store, settings["batch_size"], True,
                                               seed=settings["seed"] * 1000 + epoch, limit=per_epoch):
             waited += time.perf_counter() - t_wait
             x = to_tensor(patches, dev).contiguous(memory_format=torch.channels_last)
@@ -125,7 +129,11 @@ def train_model(train: pd.DataFrame, val: pd.DataFrame, store: PatchStore, setti
             if augmenter is not None:
                 x = augmenter(x, y).contiguous(memory_format=torch.channels_last)
             optimizer.zero_grad(set_to_none=True)
-            loss = criterion(model(x), y)
+            if regression:
+                target = torch.from_numpy(np.clip(advance, *clip)).to(dev)
+                loss = criterion(model(x)[:, 0], target)
+            else:
+                loss = criterion(model(x), y)
             loss.backward()
             optimizer.step()
             scheduler.step()
@@ -133,8 +141,11 @@ def train_model(train: pd.DataFrame, val: pd.DataFrame, store: PatchStore, setti
             seen += len(labels)
             t_wait = time.perf_counter()
         train_time = time.perf_counter() - start
-        probability = predict(model, val, store, dev=dev)
-        scores = classification_metrics(val["label"].to_numpy(), probability)
+        # for regression the predicted advancement is the score: its ROC AUC against the
+        # labels selects checkpoints the same way as for classification
+        score = predict(model, val, store, dev=dev)
+        threshold = float(patch.get("threshold", 0.2)) if regression else 0.5
+        scores = classification_metrics(val["label"].to_numpy(), score, threshold)
         row = dict(epoch=epoch + 1, train_loss=total_loss / max(seen, 1), val_accuracy=scores["accuracy"],
                    val_roc_auc=scores["roc_auc"], samples_per_second=seen / train_time,
                    data_wait_share=waited / train_time, learning_rate=scheduler.get_last_lr()[0])

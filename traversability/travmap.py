@@ -1,59 +1,233 @@
-"""Traversability over a whole map: the model's probability at every strided position for
-several headings (heading k is k * 360 / headings degrees counter-clockwise from east)."""
+"""Traversability over a whole map: the model's probability at many poses of one heightmap.
+
+Conventions (see :mod:`traversability.frames` and :mod:`traversability.patches`):
+
+* heading ``k`` of ``headings`` has yaw ``k * 2 pi / headings`` radians, 0 = east,
+  counter-clockwise (heading 1 of 4 faces north, i.e. towards row 0);
+* a pose is the robot's pose sensor at the centre of map pixel (row, col);
+* a pose *fits* when its whole patch square lies inside the map, so no height is made up by
+  edge replication; poses that do not fit get NaN.
+
+:func:`traversability_map` evaluates a strided grid of poses (``probability[k, i, j]`` for
+pixel ``(rows[i], cols[j])``); :func:`fill_pixels` spreads it to every pixel of the map, and
+:func:`orientation_free` takes the minimum over headings.
+
+Inference is the cost: cropping runs in worker threads next to the model (cv2 and torch both
+release the GIL), each worker with a single torch thread on the CPU, so the cores never wait
+for each other and batches of a few hundred patches stay in cache.
+"""
 
 from __future__ import annotations
+
+import contextlib
+import copy
+import math
+from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 import torch
 
-from . import frames
 from .io import atomic_path
 from .patches import Cropper, PatchGeometry
 
+PRECISIONS = {"float32": torch.float32, "bfloat16": torch.bfloat16}
+# tolerance in pixels on the fit test: a patch edge that touches the map edge up to float
+# error (cos(pi / 2) is 6e-17, not 0) still fits
+FIT_TOLERANCE = 1e-6
+
+
+def geometry_from_meta(meta: dict) -> PatchGeometry:
+    """The patch geometry a checkpoint's model was trained on (``meta["patch"]``)."""
+    patch = meta["patch"]
+    return PatchGeometry(float(patch["behind"]), float(patch["ahead"]), float(patch["resolution"]))
+
+
+def heading_yaws(headings: int) -> np.ndarray:
+    """Yaw (radians) of each heading: ``k * 2 pi / headings``, counter-clockwise from east."""
+    if headings < 1:
+        raise ValueError(f"headings must be at least 1, got {headings}")
+    return np.arange(headings) * 2 * np.pi / headings
+
+
+def evaluation_grid(shape, stride: int) -> tuple[np.ndarray, np.ndarray]:
+    """Pixel rows and columns evaluated at ``stride``: every ``stride``-th pixel, starting at
+    ``stride // 2`` so that the grid sits centred in its cells."""
+    if stride < 1:
+        raise ValueError(f"stride must be at least 1 px, got {stride}")
+    return np.arange(stride // 2, shape[0], stride), np.arange(stride // 2, shape[1], stride)
+
+
+def patch_corners(geometry: PatchGeometry, yaw: float) -> tuple[np.ndarray, np.ndarray]:
+    """(row, col) offsets in pixels of the four corners of the patch square from the pose,
+    at heading ``yaw``. The patch reaches ``behind`` metres back and ``size * resolution -
+    behind`` forward (its true extent, which rounding of ``size`` makes differ from ``ahead``
+    by up to half a pixel), and ``size / 2`` px to either side."""
+    res = geometry.resolution
+    forward = np.array([-geometry.behind, -geometry.behind, geometry.size * res - geometry.behind,
+                        geometry.size * res - geometry.behind]) / res
+    left = np.array([-1.0, 1.0, -1.0, 1.0]) * geometry.size / 2
+    c, s = math.cos(yaw), math.sin(yaw)
+    # world x east = col, y north = -row
+    return -(forward * s + left * c), forward * c - left * s
+
+
+def fit_limits(geometry: PatchGeometry, shape, yaw: float) -> tuple[float, float, float, float]:
+    """(row_min, row_max, col_min, col_max): the poses (fractional pixels) whose patch lies
+    inside the map at heading ``yaw`` form exactly this box, since each corner's constraint
+    is separable in row and column."""
+    d_row, d_col = patch_corners(geometry, yaw)
+    rows, cols = shape
+    return (-0.5 - d_row.min() - FIT_TOLERANCE, rows - 0.5 - d_row.max() + FIT_TOLERANCE,
+            -0.5 - d_col.min() - FIT_TOLERANCE, cols - 0.5 - d_col.max() + FIT_TOLERANCE)
+
 
 def patch_fits(geometry: PatchGeometry, shape, rows, cols, yaw: float) -> np.ndarray:
-    """True where the whole patch at heading ``yaw`` lies inside the map."""
-    res = geometry.resolution
-    along = np.array([-geometry.behind, -geometry.behind, geometry.ahead, geometry.ahead]) / res
-    across = np.array([-1, 1, -1, 1]) * geometry.size / 2
-    c, s = np.cos(yaw), np.sin(yaw)
-    ok = np.ones(np.shape(rows), dtype=bool)
-    for a, b in zip(along, across):
-        col = cols + a * c - b * s
-        row = rows - (a * s + b * c)
-        ok &= (col >= -0.5) & (col <= shape[1] - 0.5) & (row >= -0.5) & (row <= shape[0] - 0.5)
-    return ok
+    """True where the whole patch of the pose at (rows, cols) px, heading ``yaw``, lies inside
+    the map of ``shape``."""
+    row_min, row_max, col_min, col_max = fit_limits(geometry, shape, yaw)
+    rows, cols = np.asarray(rows), np.asarray(cols)
+    return (rows >= row_min) & (rows <= row_max) & (cols >= col_min) & (cols <= col_max)
 
 
-@torch.no_grad()
-def traversability_map(model, meta: dict, heights: np.ndarray, resolution: float, headings: int = 4,
-                       stride: int = 5, batch_size: int = 1024) -> dict:
-    """Probabilities (headings, grid rows, grid cols); NaN where no patch fits.
+@contextlib.contextmanager
+def _torch_threads(count: int | None):
+    """Use ``count`` intra-op threads for what runs inside, then restore the caller's count
+    (threads started inside inherit the count when they first run a parallel op)."""
+    if count is None:
+        yield
+        return
+    before = torch.get_num_threads()
+    torch.set_num_threads(count)
+    try:
+        yield
+    finally:
+        torch.set_num_threads(before)
 
-    Returns a dict with ``probability``, the pixel ``rows`` and ``cols`` of the grid, the
-    ``yaws`` and the ``resolution``.
+
+def prepared_model(model: torch.nn.Module, device, precision: str = "float32") -> torch.nn.Module:
+    """A copy of ``model`` for inference on ``device``: eval mode, ``precision`` weights,
+    channels-last memory (faster convolutions on CPU and GPU). The caller's model is untouched."""
+    if precision not in PRECISIONS:
+        raise ValueError(f"unknown precision {precision!r} (known: {', '.join(PRECISIONS)})")
+    net = copy.deepcopy(model).eval()
+    return net.to(device=device, dtype=PRECISIONS[precision]).to(memory_format=torch.channels_last)
+
+
+def predict_poses(model: torch.nn.Module, cropper: Cropper, rows, cols, yaws, batch_size: int = 256,
+                  device=None, workers: int | None = None, precision: str = "float32") -> np.ndarray:
+    """Probability of traversable (softmax[:, 1] of a classification model), float32 (N,),
+    for the N poses (rows, cols in map pixels, yaws in radians), cropped by ``cropper``.
+
+    ``device``: where the model runs (default: where its parameters are). ``workers``: threads
+    that each crop a batch and run it (default: torch's thread count on the CPU, each worker
+    then using one torch thread; 2 on a GPU, so cropping overlaps the GPU's work).
+    ``precision="bfloat16"`` is about twice as fast on CPUs with AMX/AVX512-BF16, and moves
+    probabilities by about 1e-3 to 1e-2. The result does not depend on ``workers``.
     """
-    patch = meta["patch"]
-    geometry = PatchGeometry(patch["behind"], patch["ahead"], patch["resolution"])
-    cropper = Cropper(heights, resolution, geometry)
-    grid_rows = np.arange(stride // 2, heights.shape[0], stride)
-    grid_cols = np.arange(stride // 2, heights.shape[1], stride)
+    rows, cols, yaws = (np.asarray(v, dtype=float) for v in (rows, cols, yaws))
+    out = np.full(len(rows), np.nan, dtype=np.float32)
+    if len(rows) == 0:
+        return out
+    if batch_size < 1:
+        raise ValueError(f"batch_size must be at least 1, got {batch_size}")
+    dev = torch.device(device) if device is not None else next(model.parameters()).device
+    on_cpu = dev.type == "cpu"
+    workers = max(1, workers or (torch.get_num_threads() if on_cpu else 2))
+    net = prepared_model(model, dev, precision)
+    dtype = PRECISIONS[precision]
+
+    def run(start: int) -> None:
+        stop = min(start + batch_size, len(rows))
+        patches = cropper.crop_many(rows[start:stop], cols[start:stop], yaws[start:stop], dtype=np.float32)
+        # inference mode is per thread: set it here, not around the pool
+        with torch.inference_mode():
+            x = torch.from_numpy(patches).unsqueeze(1).to(dev, dtype, non_blocking=True)
+            logits = net(x.contiguous(memory_format=torch.channels_last)).float()
+            out[start:stop] = torch.softmax(logits, 1)[:, 1].cpu().numpy()
+
+    starts = range(0, len(rows), batch_size)
+    with _torch_threads(1 if on_cpu and workers > 1 else None):
+        if workers == 1:
+            for start in starts:
+                run(start)
+        else:
+            with ThreadPoolExecutor(workers, thread_name_prefix="travmap") as pool:
+                for _ in pool.map(run, starts):  # consuming re-raises a worker's exception
+                    pass
+    return out
+
+
+def traversability_map(model, meta: dict, heights: np.ndarray, resolution: float, headings: int = 4,
+                       stride: int = 5, batch_size: int = 256, device=None, workers: int | None = None,
+                       precision: str = "float32", source: str = "heightmap") -> dict:
+    """Probabilities on the strided grid of poses of one map, for every heading.
+
+    ``heights``: (rows, cols) metres, row 0 north, at ``resolution`` m/px (must equal the
+    model's, ``meta["patch"]["resolution"]``). Returns a dict with
+
+    * ``probability``: float32 (headings, len(rows), len(cols)); ``[k, i, j]`` is the
+      probability of traversing from the pose at pixel (rows[i], cols[j]) facing heading k,
+      NaN where the patch does not fit in the map;
+    * ``rows``, ``cols``: the grid's pixel rows and columns (see :func:`evaluation_grid`);
+    * ``yaws``: radians of each heading; ``resolution``: m/px; ``stride``: px.
+
+    Raises InputError naming ``source`` for a resolution that differs from the model's or a
+    map smaller than one patch. See :func:`predict_poses` for the other arguments.
+    """
+    geometry = geometry_from_meta(meta)
+    cropper = Cropper(heights, resolution, geometry, source=source)
+    grid_rows, grid_cols = evaluation_grid(np.shape(heights), stride)
+    yaws = heading_yaws(headings)
     rr, cc = np.meshgrid(grid_rows, grid_cols, indexing="ij")
-    yaws = np.arange(headings) * 2 * np.pi / headings
+    # every fitting pose of every heading in one list, so that batches stay full
+    where = [np.argwhere(patch_fits(geometry, np.shape(heights), rr, cc, yaw)) for yaw in yaws]
+    heading = np.concatenate([np.full(len(w), k) for k, w in enumerate(where)]).astype(int)
+    cells = np.concatenate(where).reshape(-1, 2)
+    values = predict_poses(model, cropper, grid_rows[cells[:, 0]], grid_cols[cells[:, 1]], yaws[heading],
+                           batch_size=batch_size, device=device, workers=workers, precision=precision)
     probability = np.full((headings, len(grid_rows), len(grid_cols)), np.nan, dtype=np.float32)
-    dev = next(model.parameters()).device
-    model.eval()
-    for k, yaw in enumerate(yaws):
-        fits = patch_fits(geometry, heights.shape, rr, cc, yaw)
-        where = np.argwhere(fits)
-        for start in range(0, len(where), batch_size):
-            chunk = where[start:start + batch_size]
-            r, c = grid_rows[chunk[:, 0]], grid_cols[chunk[:, 1]]
-            patches = cropper.crop_many(r, c, np.full(len(r), yaw), dtype=np.float32)
-            logits = model(torch.from_numpy(patches).unsqueeze(1).to(dev))
-            probability[k, chunk[:, 0], chunk[:, 1]] = torch.softmax(logits, 1)[:, 1].cpu().numpy()
+    probability[heading, cells[:, 0], cells[:, 1]] = values
     return {"probability": probability, "rows": grid_rows, "cols": grid_cols, "yaws": yaws,
-            "resolution": np.float64(resolution)}
+            "resolution": np.float64(resolution), "stride": np.int64(stride)}
+
+
+def _nearest(grid: np.ndarray, values: np.ndarray) -> np.ndarray:
+    """Index into the sorted, non-empty ``grid`` of the element nearest each of ``values``
+    (ties go to the lower one)."""
+    if len(grid) == 1:
+        return np.zeros(len(values), dtype=int)
+    upper = np.clip(np.searchsorted(grid, values), 1, len(grid) - 1)
+    take_lower = values - grid[upper - 1] <= grid[upper] - values
+    return np.where(take_lower, upper - 1, upper)
+
+
+def fill_pixels(result: dict, geometry: PatchGeometry, shape) -> np.ndarray:
+    """The strided ``result`` of :func:`traversability_map` spread to every pixel of the map
+    of ``shape``: float32 (headings, rows, cols), ``[k, r, c]`` for the pose at pixel (r, c)
+    facing heading k. A pixel whose patch fits takes the value of the nearest evaluated pose
+    that fits (the poses that fit form a box, so the nearest is found per axis); the others
+    are NaN, as is a heading whose fitting box holds no grid pose."""
+    probability = np.asarray(result["probability"])
+    grid_rows, grid_cols = np.asarray(result["rows"]), np.asarray(result["cols"])
+    out = np.full((probability.shape[0], *shape), np.nan, dtype=np.float32)
+    for k, yaw in enumerate(np.asarray(result["yaws"], dtype=float)):
+        row_min, row_max, col_min, col_max = fit_limits(geometry, shape, yaw)
+        r0, r1 = max(math.ceil(row_min), 0), min(math.floor(row_max), shape[0] - 1)
+        c0, c1 = max(math.ceil(col_min), 0), min(math.floor(col_max), shape[1] - 1)
+        inside_rows = np.flatnonzero((grid_rows >= row_min) & (grid_rows <= row_max))
+        inside_cols = np.flatnonzero((grid_cols >= col_min) & (grid_cols <= col_max))
+        if r0 > r1 or c0 > c1 or len(inside_rows) == 0 or len(inside_cols) == 0:
+            continue
+        i = inside_rows[_nearest(grid_rows[inside_rows], np.arange(r0, r1 + 1))]
+        j = inside_cols[_nearest(grid_cols[inside_cols], np.arange(c0, c1 + 1))]
+        out[k, r0:r1 + 1, c0:c1 + 1] = probability[k][np.ix_(i, j)]
+    return out
+
+
+def orientation_free(probability: np.ndarray) -> np.ndarray:
+    """Minimum over headings (axis 0) of (headings, rows, cols): the probability of traversing
+    whatever the heading. NaN where any heading is NaN: the worst case is unknown there."""
+    return np.min(probability, axis=0)
 
 
 def save_travmap(path, result: dict) -> None:

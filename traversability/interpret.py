@@ -1,0 +1,499 @@
+"""Interpreting the estimator (chapter 6 of the thesis): its feature space and Grad-CAM.
+
+Feature space: the 128-d pooled features (``model.embed``) of a class-balanced sample of
+patches, projected to 2-D by a PCA fitted on the training sample (Figures 6.2-6.5), and
+K-Means (k = 50) on the training features, whose clusters are shown by the patch nearest
+each centre, drawn at its PCA coordinates (Figures 6.6-6.7).
+
+Grad-CAM (Selvaraju et al. 2017) on the last convolutional maps (``model.features``): each
+map channel is weighted by the mean gradient of the class logit over it; the ReLU of the
+weighted sum, upsampled to the patch, marks the ground that raised the logit. Shown on 3-D
+renders of the best, worst, false-positive and false-negative test predictions (6.9-6.12).
+
+Patches are (N, size, size) float32 heights in metres relative to the pose sensor, the
+robot's heading towards +column, row 0 its left (see :mod:`traversability.patches`).
+The entry point for the report is :func:`interpretation_figures`.
+"""
+
+from __future__ import annotations
+
+from collections import OrderedDict
+from dataclasses import dataclass
+
+import numpy as np
+import pandas as pd
+import torch
+import torch.nn.functional as F
+from sklearn.cluster import KMeans
+from matplotlib.ticker import MaxNLocator
+from sklearn.decomposition import PCA
+
+from .plots import TRAVERSABILITY_CMAP, plt
+
+CLASS_NAMES = ("not traversable", "traversable")
+CAM_CMAP = "inferno"      # Grad-CAM weight on the 3-D renders: dark none, bright most
+HEIGHT_CMAP = "terrain"   # patch heights, as on the map figures
+# the patch rows that identify a row of a split table (patch_index counts within one
+# (map, texture, spawn) patch file)
+ROW_KEY = ["map", "texture", "spawn", "patch_index"]
+
+
+def class_colours():
+    """(not traversable, traversable) colours from the traversability colour map."""
+    cmap = plt.get_cmap(TRAVERSABILITY_CMAP)
+    return cmap(0.08), cmap(0.92)
+
+
+def _device(model) -> torch.device:
+    return next(model.parameters()).device
+
+
+class _EvalMode:
+    """Puts a model in eval mode (BatchNorm on running statistics, no dropout) and restores
+    its former mode on exit, so that interpreting never changes a model being trained."""
+
+    def __init__(self, model):
+        self.model, self.was_training = model, model.training
+
+    def __enter__(self):
+        self.model.eval()
+        return self.model
+
+    def __exit__(self, *exc):
+        self.model.train(self.was_training)
+
+
+# ---------------------------------------------------------------------------------------
+# feature space
+
+
+def embed_features(model, patches: np.ndarray, batch_size: int = 256) -> np.ndarray:
+    """The pooled features fed to the head (``model.embed``): (N, D) float32 for patches
+    (N, H, W) in metres; D = 128 for MicroResNet and the original CNN. Eval mode, no grad."""
+    patches = np.asarray(patches, dtype=np.float32)
+    dev = _device(model)
+    out = []
+    with _EvalMode(model), torch.no_grad():
+        for start in range(0, len(patches), batch_size):
+            x = torch.from_numpy(patches[start:start + batch_size]).unsqueeze(1).to(dev)
+            out.append(model.embed(x).float().cpu().numpy())
+    if not out:
+        return np.empty((0, model.fc.in_features), dtype=np.float32)
+    return np.concatenate(out)
+
+
+@dataclass
+class FeatureSpace:
+    """PCA projection and K-Means exemplars of a train and a test sample of features.
+
+    ``train_xy`` (N, 2) and ``test_xy`` (M, 2): coordinates on the first two principal
+    components of the train features (unitless, like the features); ``explained_variance_ratio``
+    (2,): the share of the train features' variance each component holds, decreasing;
+    ``train_clusters`` (N,) / ``test_clusters`` (M,): the K-Means cluster of each patch;
+    ``train_exemplars`` (k,): per cluster, the index (into the train sample) of the member
+    nearest its centre in feature space; ``test_exemplars``: the same for the test sample,
+    for the clusters that hold test patches (so possibly fewer than k), with
+    ``test_exemplar_clusters`` naming their clusters. Indices are unique.
+    """
+
+    train_xy: np.ndarray
+    test_xy: np.ndarray
+    explained_variance_ratio: np.ndarray
+    train_labels: np.ndarray
+    test_labels: np.ndarray
+    train_clusters: np.ndarray
+    test_clusters: np.ndarray
+    train_exemplars: np.ndarray
+    test_exemplars: np.ndarray
+    test_exemplar_clusters: np.ndarray
+    pca: PCA
+    kmeans: KMeans
+
+
+def _nearest_members(features: np.ndarray, clusters: np.ndarray, centres: np.ndarray):
+    """(cluster ids, index of the member nearest each centre) for the non-empty clusters.
+    Picking among members (clusters are disjoint) makes the indices unique."""
+    ids, picks = [], []
+    for c, centre in enumerate(centres):
+        members = np.flatnonzero(clusters == c)
+        if len(members) == 0:
+            continue
+        distance = np.sum((features[members] - centre) ** 2, axis=1)
+        ids.append(c)
+        picks.append(members[np.argmin(distance)])
+    return np.asarray(ids, dtype=np.int64), np.asarray(picks, dtype=np.int64)
+
+
+def feature_space(train_features, train_labels, test_features, test_labels, k: int = 50,
+                  seed: int = 0) -> FeatureSpace:
+    """Fit a 2-D PCA and K-Means with ``k`` clusters (fewer when the train sample is smaller)
+    on the train features (N, D), and project / assign the test features (M, D) with them:
+    the test set is seen through the train set's axes and clusters, as in the thesis."""
+    train_features = np.asarray(train_features, dtype=np.float64)
+    test_features = np.asarray(test_features, dtype=np.float64).reshape(-1, train_features.shape[1])
+    if len(train_features) < 2:
+        raise ValueError(f"feature space needs at least 2 train patches, got {len(train_features)}")
+    pca = PCA(n_components=2, random_state=seed).fit(train_features)
+    k = int(min(k, len(train_features)))
+    # several initialisations: one k-means++ start can leave a poor local minimum
+    kmeans = KMeans(n_clusters=k, n_init=4, random_state=seed).fit(train_features)
+    train_clusters = kmeans.labels_.astype(np.int64)
+    test_clusters = kmeans.predict(test_features).astype(np.int64) if len(test_features) else np.empty(0, np.int64)
+    _, train_exemplars = _nearest_members(train_features, train_clusters, kmeans.cluster_centers_)
+    test_ids, test_exemplars = _nearest_members(test_features, test_clusters, kmeans.cluster_centers_)
+    return FeatureSpace(
+        train_xy=pca.transform(train_features),
+        test_xy=pca.transform(test_features) if len(test_features) else np.empty((0, 2)),
+        explained_variance_ratio=pca.explained_variance_ratio_.copy(),
+        train_labels=np.asarray(train_labels).astype(int), test_labels=np.asarray(test_labels).astype(int),
+        train_clusters=train_clusters, test_clusters=test_clusters,
+        train_exemplars=train_exemplars, test_exemplars=test_exemplars, test_exemplar_clusters=test_ids,
+        pca=pca, kmeans=kmeans)
+
+
+def _pc_labels(ax, explained):
+    ax.set_xlabel(f"principal component 1 ({100 * explained[0]:.0f} % of variance)")
+    ax.set_ylabel(f"principal component 2 ({100 * explained[1]:.0f} % of variance)")
+
+
+def feature_scatter(xy: np.ndarray, labels: np.ndarray, explained_variance_ratio, split: str = "train"):
+    """Figures 6.2-6.3: the patches (N, 2 PCA coordinates) coloured by their true class."""
+    labels = np.asarray(labels).astype(int)
+    fig, ax = plt.subplots(figsize=(6, 5))
+    for value, colour in enumerate(class_colours()):
+        where = labels == value
+        ax.scatter(xy[where, 0], xy[where, 1], s=6, alpha=0.45, color=colour, linewidths=0,
+                   label=f"{CLASS_NAMES[value]} ({where.sum()})")
+    _pc_labels(ax, explained_variance_ratio)
+    ax.set_title(f"{split.capitalize()} patches in the model's feature space:\n"
+                 "the less the colours overlap, the better the features separate the classes")
+    ax.legend(loc="best", markerscale=3)
+    fig.tight_layout()
+    return fig
+
+
+def _robust_range(values: np.ndarray, margin: float = 0.05):
+    """The 0.5-99.5 percentile range widened by ``margin``: a few outliers must not squash
+    the density into one bin."""
+    if len(values) == 0:
+        return -1.0, 1.0
+    lo, hi = np.percentile(values, [0.5, 99.5])
+    if hi <= lo:
+        lo, hi = lo - 1, hi + 1
+    pad = margin * (hi - lo)
+    return lo - pad, hi + pad
+
+
+def feature_density(xy: np.ndarray, labels: np.ndarray, explained_variance_ratio, split: str = "train",
+                    bins: int = 40):
+    """Figures 6.4-6.5: per class, the share of its patches in each cell of the PCA plane
+    (histogram2d on bins shared by both classes, so that the panels compare)."""
+    labels = np.asarray(labels).astype(int)
+    x_range, y_range = _robust_range(xy[:, 0]), _robust_range(xy[:, 1])
+    x_edges, y_edges = np.linspace(*x_range, bins + 1), np.linspace(*y_range, bins + 1)
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.6), sharex=True, sharey=True)
+    for value, ax in enumerate(axes):
+        where = labels == value
+        counts, _, _ = np.histogram2d(xy[where, 0], xy[where, 1], bins=(x_edges, y_edges))
+        share = 100 * counts / max(where.sum(), 1)
+        image = ax.pcolormesh(x_edges, y_edges, np.ma.masked_equal(share.T, 0), cmap="viridis", shading="flat")
+        fig.colorbar(image, ax=ax, label="share of the class's patches (%)")
+        _pc_labels(ax, explained_variance_ratio)
+        ax.set_title(f"{CLASS_NAMES[value]} ({where.sum()} patches)")
+        ax.set_facecolor("0.93")
+    fig.suptitle(f"Density of the {split} patches per class in feature space: "
+                 "distinct peaks mean the classes are told apart")
+    fig.tight_layout()
+    return fig
+
+
+def exemplar_figure(xy: np.ndarray, labels: np.ndarray, exemplars: np.ndarray, exemplar_patches: np.ndarray,
+                    explained_variance_ratio, split: str = "train", thumbnail_points: float = 34.0):
+    """Figures 6.6-6.7: the patch nearest each K-Means centre, drawn as a thumbnail at its PCA
+    coordinates over all patches (grey). ``exemplars`` indexes ``xy``/``labels``;
+    ``exemplar_patches`` (len(exemplars), H, W) holds their heights in metres. Thumbnails
+    are coloured by height on one scale, heading to the right, framed in their class colour."""
+    from matplotlib.colors import Normalize
+    from matplotlib.offsetbox import AnnotationBbox, OffsetImage
+
+    labels = np.asarray(labels).astype(int)
+    exemplars = np.asarray(exemplars, dtype=np.int64)
+    heights_cm = 100 * np.asarray(exemplar_patches, dtype=np.float32)
+    fig, ax = plt.subplots(figsize=(10, 8))
+    ax.scatter(xy[:, 0], xy[:, 1], s=4, color="0.75", alpha=0.5, linewidths=0, label="all patches")
+    if len(exemplars):
+        lo, hi = np.percentile(heights_cm, [1, 99])
+        norm = Normalize(vmin=lo, vmax=hi if hi > lo else lo + 1)
+        cmap = plt.get_cmap(HEIGHT_CMAP)
+        # OffsetImage's zoom is in points per image pixel
+        zoom = thumbnail_points / max(heights_cm.shape[1:])
+        colours = class_colours()
+        for index, heights in zip(exemplars, heights_cm):
+            image = OffsetImage(cmap(norm(heights)), zoom=zoom, interpolation="nearest")
+            box = AnnotationBbox(image, (xy[index, 0], xy[index, 1]), frameon=True, pad=0.15,
+                                 bboxprops=dict(edgecolor=colours[labels[index]], linewidth=2.2))
+            ax.add_artist(box)
+        fig.colorbar(plt.cm.ScalarMappable(norm=norm, cmap=cmap), ax=ax, shrink=0.7,
+                     label="thumbnail height relative to the robot (cm)")
+        for value, colour in enumerate(colours):
+            ax.plot([], [], "s", mfc="none", mec=colour, mew=2, ms=10, label=f"frame: {CLASS_NAMES[value]}")
+    ax.set_xlim(*_robust_range(xy[:, 0], 0.12))
+    ax.set_ylim(*_robust_range(xy[:, 1], 0.12))
+    _pc_labels(ax, explained_variance_ratio)
+    ax.set_title(f"{split.capitalize()} patches nearest the {len(exemplars)} K-Means centres "
+                 "(heading → right):\nneighbouring thumbnails show the terrain the model groups together")
+    ax.legend(loc="lower right", fontsize=8)
+    return fig
+
+
+# ---------------------------------------------------------------------------------------
+# Grad-CAM
+
+
+def logits_from_features(model, maps: torch.Tensor) -> torch.Tensor:
+    """The model's logits from its ``features`` maps: the rest of its forward pass.
+
+    MicroResNet-like models (``act``, ``pool``, ``fc``): fc(flatten(pool(act(maps)))); the
+    original CNN (``head``, ``fc``): fc(head(maps)). The activation runs on a copy because
+    MicroResNet's is in place and would overwrite the maps Grad-CAM differentiates by.
+    """
+    if hasattr(model, "pool"):
+        act = getattr(model, "act", None)
+        pooled = model.pool(act(maps.clone()) if act is not None else maps)
+        return model.fc(torch.flatten(pooled, 1))
+    if hasattr(model, "head"):
+        return model.fc(model.head(maps))
+    raise TypeError(f"{type(model).__name__}: Grad-CAM needs features() with pool and fc, or head and fc")
+
+
+def grad_cam(model, patches: np.ndarray, target_class: int = 1, batch_size: int = 64) -> np.ndarray:
+    """Grad-CAM maps (N, H, W) float32 in [0, 1] for patches (N, H, W) in metres.
+
+    For the logit of ``target_class`` (1: traversable; a one-output regression model uses its
+    only output, the predicted advancement, which rises with traversability too). Per patch:
+    channel weights = the spatial mean of d logit / d maps over ``model.features`` (N, C, h, w),
+    map = ReLU(sum of weighted channels), upsampled bilinearly to H x W and scaled to [0, 1]
+    by its minimum and maximum; a map with nothing raising the logit is all zeros. The model
+    runs in eval mode (restored afterwards); gradients are taken only with respect to the
+    maps, so the parameters' ``.grad`` stay untouched.
+    """
+    patches = np.asarray(patches, dtype=np.float32)
+    dev = _device(model)
+    out = np.empty(patches.shape, dtype=np.float32)
+    with _EvalMode(model):
+        for start in range(0, len(patches), batch_size):
+            x = torch.from_numpy(patches[start:start + batch_size]).unsqueeze(1).to(dev)
+            with torch.no_grad():  # the convolutions need no graph: we differentiate from the maps on
+                maps = model.features(x)
+            maps = maps.detach().float().requires_grad_(True)
+            with torch.enable_grad():
+                logits = logits_from_features(model, maps)
+                column = target_class if logits.shape[1] > 1 else 0
+                # samples are independent in eval mode, so the gradient of the sum gives each its own
+                (gradient,) = torch.autograd.grad(logits[:, column].sum(), maps)
+            weights = gradient.mean(dim=(2, 3), keepdim=True)
+            cam = F.relu((weights * maps.detach()).sum(dim=1, keepdim=True))
+            cam = F.interpolate(cam, size=patches.shape[1:], mode="bilinear", align_corners=False)[:, 0]
+            lo = cam.amin(dim=(1, 2), keepdim=True)
+            span = cam.amax(dim=(1, 2), keepdim=True) - lo
+            cam = torch.where(span > 1e-12, (cam - lo) / span.clamp_min(1e-12), torch.zeros_like(cam))
+            out[start:start + len(x)] = cam.clamp(0, 1).cpu().numpy()
+    return out
+
+
+def select_examples(table: pd.DataFrame, n: int = 20, threshold: float = 0.5) -> dict[str, np.ndarray]:
+    """Positional indices (into ``table``, columns label and probability) of up to ``n`` rows each:
+
+    best: correct predictions, most confident first; worst: wrong ones, most confident first;
+    false_positives: not traversable (label 0) predicted traversable (probability > threshold),
+    highest probability first; false_negatives: traversable predicted not, lowest first.
+    Confidence is the distance of the probability from ``threshold`` (the predicted class is
+    probability > threshold, as in :mod:`traversability.metrics`). Ties keep table order.
+    """
+    labels = table["label"].to_numpy().astype(int)
+    probability = table["probability"].to_numpy(dtype=float)
+    predicted = (probability > threshold).astype(int)
+    confidence = np.abs(probability - threshold)
+    correct = predicted == labels
+
+    def top(mask, key):
+        rows = np.flatnonzero(mask)
+        return rows[np.argsort(key[rows], kind="stable")][:n].astype(np.int64)
+
+    return {
+        "best": top(correct, -confidence),
+        "worst": top(~correct, -confidence),
+        "false_positives": top((labels == 0) & (predicted == 1), -probability),
+        "false_negatives": top((labels == 1) & (predicted == 0), probability),
+    }
+
+
+def grad_cam_figure(patches: np.ndarray, cams: np.ndarray, resolution: float, behind: float,
+                    labels=None, probabilities=None, title: str = "Grad-CAM", ncols: int = 5,
+                    max_quads: int = 24):
+    """Figures 6.9-6.12: one 3-D render per patch, heights (cm) coloured by its Grad-CAM map.
+
+    ``patches`` and ``cams`` (N, H, W): heights in metres and maps in [0, 1]; ``resolution``
+    (m/px) and ``behind`` (m behind the pose sensor) place the axes: forward and left of the
+    pose sensor, in cm. The black arrow is the robot's heading from the pose sensor. The
+    surface is drawn with at most ``max_quads`` quads a side, so twenty renders stay cheap.
+    """
+    patches = np.asarray(patches, dtype=np.float32)
+    n = len(patches)
+    ncols = max(1, min(ncols, n))
+    nrows = max(1, int(np.ceil(n / ncols)))
+    size_r, size_c = patches.shape[1:] if n else (1, 1)
+    forward = ((np.arange(size_c) + 0.5) * resolution - behind) * 100
+    left = ((size_r / 2 - np.arange(size_r) - 0.5) * resolution) * 100
+    X, Y = np.meshgrid(forward, left)
+    stride = max(1, int(np.ceil(max(size_r, size_c) / max_quads)))
+    cmap = plt.get_cmap(CAM_CMAP)
+    width, height = 3.3 * ncols + 1.0, 3.1 * nrows + 0.7
+    fig = plt.figure(figsize=(width, height))
+    # fixed margins, the colour bar in its own axes: no layout pass over twenty 3-D axes
+    fig.subplots_adjust(left=0.01, right=1 - 1.1 / width, bottom=0.02, top=1 - 0.65 / height,
+                        wspace=0.12, hspace=0.22)
+    for i in range(n):
+        ax = fig.add_subplot(nrows, ncols, i + 1, projection="3d")
+        Z = 100 * patches[i]
+        ax.plot_surface(X, Y, Z, facecolors=cmap(np.clip(cams[i], 0, 1)), rstride=stride, cstride=stride,
+                        linewidth=0, antialiased=False, shade=False)
+        top = float(Z.max()) + 2
+        ax.quiver(0, 0, top, forward[-1], 0, 0, color="black", linewidth=1.5, arrow_length_ratio=0.2)
+        ax.scatter([0], [0], [top], color="black", s=8)
+        ax.set_xlabel("forward (cm)", fontsize=7, labelpad=-4)
+        ax.set_ylabel("left (cm)", fontsize=7, labelpad=-4)
+        ax.set_zlabel("height (cm)", fontsize=7, labelpad=-4)
+        # few ticks: tick layout is most of a 3-D axes' drawing time
+        for axis in (ax.xaxis, ax.yaxis, ax.zaxis):
+            axis.set_major_locator(MaxNLocator(3))
+        ax.tick_params(labelsize=6, pad=-2)
+        ax.view_init(elev=35, azim=-120)  # from behind-left, the heading pointing into the view
+        parts = []
+        if probabilities is not None:
+            parts.append(f"p(trav.) {float(probabilities[i]):.2f}")
+        if labels is not None:
+            parts.append(CLASS_NAMES[int(labels[i])])
+        ax.set_title(", ".join(parts), fontsize=8)
+    if n == 0:
+        ax = fig.add_subplot(1, 1, 1)
+        ax.text(0.5, 0.5, "no patches in this group", ha="center", va="center", transform=ax.transAxes)
+        ax.set_xlabel("forward (cm)")
+        ax.set_ylabel("left (cm)")
+    cax = fig.add_axes((1 - 0.85 / width, 0.25, 0.18 / width, 0.5))
+    fig.colorbar(plt.cm.ScalarMappable(cmap=cmap, norm=plt.Normalize(0, 1)), cax=cax,
+                 label="Grad-CAM weight (0: none, 1: most)")
+    fig.suptitle(title, y=1 - 0.15 / height)
+    return fig
+
+
+# ---------------------------------------------------------------------------------------
+# the report's entry point
+
+
+def balanced_sample(labels, n: int, seed: int = 0) -> np.ndarray:
+    """Sorted positional indices of up to ``n`` rows, half of each class (all of a class that
+    has fewer, the rest not filled from the other: the sample stays balanced)."""
+    labels = np.asarray(labels).astype(int)
+    rng = np.random.default_rng(seed)
+    picks = []
+    for value in (0, 1):
+        rows = np.flatnonzero(labels == value)
+        picks.append(rng.choice(rows, size=min(len(rows), n // 2), replace=False))
+    return np.sort(np.concatenate(picks)).astype(np.int64)
+
+
+def _gather(table: pd.DataFrame, store, rows=None) -> np.ndarray:
+    rows = np.arange(len(table)) if rows is None else np.asarray(rows)
+    if len(rows) == 0:
+        return np.empty((0, 1, 1), dtype=np.float32)
+    return store.gather(table["patch_file"].to_numpy()[rows], table["patch_index"].to_numpy()[rows])
+
+
+def _embed_table(model, table: pd.DataFrame, store, batch_size: int) -> np.ndarray:
+    """Features of every row, gathered batch by batch so that only features stay in memory."""
+    parts = [embed_features(model, _gather(table, store, np.arange(start, min(start + batch_size, len(table)))),
+                            batch_size) for start in range(0, len(table), batch_size)]
+    return np.concatenate(parts) if parts else np.empty((0, model.fc.in_features), np.float32)
+
+
+def with_probability(test_table: pd.DataFrame, predictions) -> pd.DataFrame:
+    """``test_table`` with a probability column, from ``predictions``: an array parallel to it,
+    or a table with probability and the row key (map, texture, spawn, patch_index), such as
+    the evaluate rule's predictions (its rows of split 'test' are used when it has a split
+    column). Raises ValueError when a test row has no prediction."""
+    if not isinstance(predictions, pd.DataFrame):
+        probability = np.asarray(predictions, dtype=float)
+        if probability.shape != (len(test_table),):
+            raise ValueError(f"{probability.shape[0] if probability.ndim else 0} predictions for "
+                             f"{len(test_table)} test rows")
+        return test_table.assign(probability=probability)
+    if "split" in predictions:
+        predictions = predictions[predictions["split"] == "test"]
+    merged = test_table.drop(columns=["probability"], errors="ignore").merge(
+        predictions[ROW_KEY + ["probability"]], on=ROW_KEY, how="left", validate="one_to_one")
+    missing = int(merged["probability"].isna().sum())
+    if missing:
+        raise ValueError(f"{missing} of {len(test_table)} test rows have no prediction")
+    return merged
+
+
+GROUP_TITLES = {
+    "best": "Most confident correct predictions: where Grad-CAM (bright) puts the evidence for traversable",
+    "worst": "Most confident wrong predictions: the ground that misled the model (bright)",
+    "false_positives": "False positives (not traversable, predicted traversable): what looked passable",
+    "false_negatives": "False negatives (traversable, predicted not): bright ground did not raise the logit enough",
+}
+
+
+def interpretation_figures(model, meta: dict, train_table: pd.DataFrame, test_table: pd.DataFrame, predictions,
+                           store, sample: int = 2000, seed: int = 0, k: int = 50, n_examples: int = 20,
+                           batch_size: int = 256) -> OrderedDict:
+    """The chapter-6 figures, in reading order: {title: matplotlib Figure}.
+
+    ``model``/``meta`` from :func:`traversability.training.load_checkpoint` (meta["patch"] gives
+    resolution and behind); ``train_table``/``test_table``: split tables; ``predictions``: the
+    test set's probabilities (see :func:`with_probability`; None: computed here); ``store``: a
+    PatchStore. A class-balanced sample of up to ``sample`` patches per split (seeded by
+    ``seed``) gives the feature space; the Grad-CAM groups (up to ``n_examples`` each) come
+    from the whole test set. Groups without patches are left out. The caller closes the
+    figures (``plots.figure_bytes`` does).
+    """
+    patch = meta["patch"]
+    threshold = 0.5 if meta.get("task", "classification") == "classification" else float(patch.get("threshold", 0.2))
+    if predictions is None:
+        from .training import predict
+        predictions = predict(model, test_table, store, batch_size=batch_size)
+    tested = with_probability(test_table, predictions)
+
+    figures = OrderedDict()
+    train_rows = balanced_sample(train_table["label"], sample, seed)
+    test_rows = balanced_sample(test_table["label"], sample, seed + 1)
+    train_sample = train_table.iloc[train_rows].reset_index(drop=True)
+    test_sample = test_table.iloc[test_rows].reset_index(drop=True)
+    if len(train_sample) >= 2:
+        space = feature_space(_embed_table(model, train_sample, store, batch_size), train_sample["label"],
+                              _embed_table(model, test_sample, store, batch_size), test_sample["label"], k, seed)
+        explained = space.explained_variance_ratio
+        splits = [("train", space.train_xy, space.train_labels, space.train_exemplars, train_sample)]
+        if len(test_sample):
+            splits.append(("test", space.test_xy, space.test_labels, space.test_exemplars, test_sample))
+        for name, xy, labels, _, _ in splits:
+            figures[f"Feature space of the {name} patches by class (PCA)"] = feature_scatter(xy, labels, explained, name)
+        for name, xy, labels, _, _ in splits:
+            figures[f"Feature density of the {name} patches per class"] = feature_density(xy, labels, explained, name)
+        for name, xy, labels, exemplars, table in splits:
+            figures[f"K-Means exemplars of the {name} patches"] = exemplar_figure(
+                xy, labels, exemplars, _gather(table, store, exemplars), explained, name)
+
+    groups = select_examples(tested, n_examples, threshold)
+    for name, rows in groups.items():
+        if len(rows) == 0:
+            continue
+        patches = _gather(tested, store, rows)
+        cams = grad_cam(model, patches, target_class=1, batch_size=batch_size)
+        figures[f"Grad-CAM: {name.replace('_', ' ')}"] = grad_cam_figure(
+            patches, cams, float(patch["resolution"]), float(patch["behind"]),
+            labels=tested["label"].to_numpy()[rows], probabilities=tested["probability"].to_numpy()[rows],
+            title=GROUP_TITLES[name])
+    return figures
