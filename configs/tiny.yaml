@@ -14,8 +14,16 @@ selection:
   models: {microresnet-7x7-se: [classification, regression], original: [classification]}
   baselines: [majority, hog_rf]
   baseline_samples: 500
+report: {interpret_sample: 100, clusters: 5}
 travmap: {maps: [bars1], headings: 4, stride: 10}
 maps:
   bumps1: {kind: bumps, height: 0.15, role: train, runs: 4, max_time: 6.0, textures: [none, rocks1], params: {feature_size: 0.8}}
   bars1: {kind: bars, height: 0.25, role: train, runs: 4, max_time: 6.0, params: {feature_size: 1.5}}
   quarry: {kind: dem, height: 1.0, role: test, runs: 2, max_time: 6.0}
+robustness:
+  runs: 1
+  wall_distance: {values: [0.2, 0.6]}
+  wall_height: {values: [0.04, 0.3]}
+  grid: {heights: [0.04, 0.3], distances: [0.2, 0.6]}
+  corridor: {values: [1.0, 0.3]}
+  ramp: {values: [0.05, 0.4]}

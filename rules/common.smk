@@ -99,3 +99,15 @@ def rule_log(name, pattern=""):
 
 def rule_benchmark(name, pattern=""):
     return f"results/benchmarks/{name}/{pattern or name}.tsv"
+
+
+def example_tuple():
+    """The simulation row drawn in the report's dataset figures: a bars map if there is one
+    (walls make both labels visible), else the first training row."""
+    train = [t for t in TUPLES if config["maps"][t[0]]["role"] == "train"]
+    bars = [t for t in train if config["maps"][t[0]]["kind"] == "bars"]
+    return (bars or train)[0]
+
+
+EXAMPLE = tuple_id(*example_tuple())
+EXAMPLE_MAP = f"{example_tuple()[0]}-{example_tuple()[1]}"

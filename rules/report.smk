@@ -38,6 +38,13 @@ rule report:
         predictions=expand("results/metrics/{model}.predictions.parquet", model=MODELS),
         baselines=expand("results/baselines/{baseline}.json", baseline=SELECTION["baselines"]),
         travmaps=expand("results/travmaps/{map}.npz", map=config["travmap"]["maps"]),
+        interpret="results/interpret/figures.json",
+        robustness="results/robustness/figures.json",
+        robustness_summary="results/robustness/summary.json",
+        example_parsed=f"results/parsed/{EXAMPLE}.parquet",
+        example_labels=f"results/labels/{EXAMPLE}.parquet",
+        example_spawns=f"results/spawns/{EXAMPLE}.parquet",
+        example_map=f"results/maps/{EXAMPLE_MAP}.npz",
     output:
         report="results/report.html",
     params:
@@ -57,3 +64,55 @@ rule report:
         "../envs/traversability.yaml"
     script:
         "../scripts/report.py"
+
+
+rule interpret:
+    input:
+        model=rules.select.output.model,
+        train=rules.merge.output.train,
+        test=rules.merge.output.test,
+    output:
+        figures="results/interpret/figures.json",
+    params:
+        sample=config["report"]["interpret_sample"],
+        clusters=config["report"]["clusters"],
+        seed=derive_seed(config["seed"], "interpret"),
+    log:
+        rule_log("interpret"),
+    benchmark:
+        rule_benchmark("interpret")
+    resources:
+        mem_mb=3000,
+        runtime=30,
+    threads: 2
+    conda:
+        "../envs/traversability.yaml"
+    script:
+        "../scripts/interpret.py"
+
+
+rule robustness:
+    input:
+        model=rules.select.output.model,
+        urdf=f"results/robot/{ROBOT}.urdf",
+    output:
+        figures="results/robustness/figures.json",
+        summary="results/robustness/summary.json",
+    params:
+        body=robot_body(config),
+        gait=gait(),
+        physics=physics(),
+        dt=config["dataset"]["dt"],
+        study=canonical(config.get("robustness") or {}),
+    log:
+        rule_log("robustness"),
+    benchmark:
+        rule_benchmark("robustness")
+    resources:
+        mem_mb=2000,
+        runtime=30,
+    threads: 1
+    conda:
+        "../envs/traversability.yaml"
+    script:
+        "../scripts/robustness.py"

@@ -126,6 +126,17 @@ properties:
       seeds: {type: array, items: {type: integer, minimum: 0}, minItems: 1}
       baselines: {type: array, items: {enum: [majority, hog_rf]}, default: [majority, hog_rf]}
       baseline_samples: {type: [integer, "null"], minimum: 1, default: 20000, description: training patches for HOG + RF}
+  robustness:
+    type: [object, "null"]
+    default: null
+    description: overrides of the crafted-patch study (traversability/robustness.py DEFAULT_STUDY); a sweep set to null is skipped
+  report:
+    type: object
+    default: {}
+    additionalProperties: false
+    properties:
+      interpret_sample: {type: integer, minimum: 10, default: 2000, description: patches per split for the feature space}
+      clusters: {type: integer, minimum: 1, default: 50, description: K-Means clusters of the feature space}
   travmap:
     type: object
     additionalProperties: false
@@ -143,7 +154,7 @@ properties:
       additionalProperties: false
       required: [kind, height, role, runs, max_time]
       properties:
-        kind: {enum: [flat, bumps, bars, rails, steps, slope, holes, arc_rocks, wall, step, corridor, dem, file]}
+        kind: {enum: [flat, bumps, bars, rails, steps, slope, ramp, holes, arc_rocks, wall, step, corridor, dem, file]}
         height: {type: number, description: height scale (m)}
         size: {type: number, exclusiveMinimum: 0, description: side of the map (m), default terrain.size}
         role: {enum: [train, test, evaluation]}

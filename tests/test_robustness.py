@@ -13,6 +13,7 @@ from traversability.simulation import Physics
 
 RES = 0.02
 THRESHOLD = 0.20
+NOISE = 0.06  # m: spread of the advancement between runs against a tall wall (seeds 0-4: +-5 cm)
 # the calibrated geometry of the default run (74 px), the thesis's (78 px) and an odd size
 GEOMETRIES = [PatchGeometry(0.71, 0.765, RES), PatchGeometry(0.71, 0.84, RES), PatchGeometry(0.70, 0.84, RES)]
 
@@ -123,7 +124,7 @@ def test_advancement_grows_with_wall_distance(offset, stub):
     assert table["distance"].tolist() == distances
     assert table["failed"].eq(0).all()
     mean = table["advancement_mean"].to_numpy()
-    assert np.all(np.diff(mean) >= -0.05), mean              # non-decreasing, within noise
+    assert np.all(np.diff(mean) >= -NOISE), mean             # non-decreasing, within noise
     assert mean[0] < THRESHOLD < mean[-1]                    # blocked near the wall, free past it
     assert np.all(np.abs(table["start_shift"]) < 0.05)       # the window starts at the patch's pose
     assert table["label"].tolist() == (mean > THRESHOLD).astype(int).tolist()
@@ -136,7 +137,7 @@ def test_advancement_falls_with_wall_height(offset, stub):
     table = robustness.sweep("wall_height", heights, model, meta, RobotSpec(), GaitSpec(), Physics(), dt=2.0,
                              runs=2, params={"distance": 0.25}, offset=offset)
     mean = table["advancement_mean"].to_numpy()
-    assert np.all(np.diff(mean) <= 0.05), mean               # non-increasing, within noise
+    assert np.all(np.diff(mean) <= NOISE), mean              # non-increasing, within noise
     assert mean[0] > THRESHOLD > mean[-1]                    # a 2 cm wall is climbed, a 30 cm one stops it
     assert (table["advancement_std"] >= 0).all()
 
@@ -211,7 +212,9 @@ def test_study_config_overrides_one_sweep_key_and_keeps_the_rest():
     assert robustness.DEFAULT_STUDY["grid"]["heights"] != [0.1]          # the default is untouched
 
 
-def test_unknown_sweep_is_refused(stub):
+def test_unknown_sweep_or_parameter_is_refused_before_simulating(stub):
     model, meta = stub
     with pytest.raises(ValueError, match="unknown robustness sweep"):
         robustness.sweep("stairs", [0.1], model, meta, RobotSpec(), GaitSpec())
+    with pytest.raises(ValueError, match=r"unknown parameters \['hieght'\]"):
+        robustness.sweep("wall_distance", [0.1], model, meta, RobotSpec(), GaitSpec(), params={"hieght": 0.2})

@@ -8,7 +8,7 @@ from traversability.errors import InputError
 SPEC = {"size": 4.0, "resolution": 0.02, "params": {}}
 
 
-@pytest.mark.parametrize("kind", ["flat", "bumps", "bars", "rails", "steps", "slope", "holes", "arc_rocks", "wall",
+@pytest.mark.parametrize("kind", ["flat", "bumps", "bars", "rails", "steps", "slope", "ramp", "holes", "arc_rocks", "wall",
                                   "step", "corridor", "dem"])
 def test_every_kind_is_deterministic_with_stated_size_and_height(kind):
     spec = {**SPEC, "kind": kind, "height": 0.2}

@@ -97,3 +97,21 @@ def test_profiles_build_the_dag(tmp_path, profile):
     workdir = copy_workflow(tmp_path)
     result = snakemake(workdir, "-n", "--profile", profile, TARGET, "--configfile", "configs/tiny.yaml")
     assert "report" in planned_jobs(result.stdout + result.stderr)
+
+
+def test_two_runs_from_scratch_give_identical_files(finished, tmp_path):
+    """Same config and seed: byte-identical trajectories, patches and labels, same metrics."""
+    again = copy_workflow(tmp_path)
+    model = "results/metrics/microresnet-7x7-se-classification-0.json"
+    snakemake(again, "-j2", model, "--configfile", "configs/tiny.yaml")
+    compared = 0
+    for folder in ("runs", "patches", "labels", "dataset"):
+        for first in sorted((finished / "results" / folder).iterdir()):
+            second = again / "results" / folder / first.name
+            assert second.read_bytes() == first.read_bytes(), first.name
+            compared += 1
+    assert compared >= 12
+    import json
+
+    first, second = (json.loads((root / model).read_text()) for root in (finished, again))
+    assert first == second

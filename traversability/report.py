@@ -30,7 +30,12 @@ def _img(png: bytes, alt: str) -> str:
 def _table(frame: pd.DataFrame, floatfmt: str = "{:.3f}") -> str:
     def cell(v):
         if isinstance(v, (float, np.floating)):
-            return "–" if np.isnan(v) else floatfmt.format(v)
+            if np.isnan(v):
+                return "–"
+            # counts that pandas turned into floats (a NaN in the column) print as integers
+            return f"{int(v):,}" if float(v).is_integer() and abs(v) >= 1000 else floatfmt.format(v)
+        if isinstance(v, (int, np.integer)) and abs(v) >= 1000:
+            return f"{int(v):,}"
         return html.escape(str(v))
 
     head = "".join(f"<th>{html.escape(str(c))}</th>" for c in frame.columns)
@@ -85,6 +90,25 @@ def selection_tables(metric_files, baseline_files) -> dict[str, pd.DataFrame]:
                          "classifier accuracy": c[f"{split}_accuracy"].mean() if len(c) else float("nan"),
                          "classifier ROC AUC": c[f"{split}_roc_auc"].mean() if len(c) else float("nan")})
     return {"5.1": table_51, "5.3": table_53, "5.4": pd.DataFrame(rows)}
+
+
+def write_figures(figures: dict, path) -> None:
+    """Figures {title: Figure} as a JSON list of {title, png (base64)}: one file that the
+    report embeds, written atomically."""
+    import json
+
+    items = [{"title": title, "png": base64.b64encode(plots.figure_bytes(fig)).decode()}
+             for title, fig in figures.items()]
+    with atomic_path(path) as tmp, open(tmp, "w") as stream:
+        json.dump(items, stream)
+
+
+def figures_section(path, heading: str, intro: str) -> list[str]:
+    out = [f"<h2>{html.escape(heading)}</h2>", f"<p>{intro}</p>"]
+    for item in read_json(path):
+        out.append(f"<h3>{html.escape(item['title'])}</h3>")
+        out.append(f'<img alt="{html.escape(item["title"])}" src="data:image/png;base64,{item["png"]}">')
+    return out
 
 
 def _tuple_parts(path: str) -> tuple[str, str, str]:
@@ -160,6 +184,44 @@ def throughput_table(folder, run_files, label_files, history: pd.DataFrame) -> p
     return pd.DataFrame(rows)
 
 
+def dataset_section(inputs: dict, all_labels: pd.DataFrame, patch: dict, threshold: float) -> list[str]:
+    """The thesis's dataset figures: a run with its patches (3.3), spawns (4.12), a patch in
+    2-D and 3-D (4.14), forty patches ordered by advancement (4.17)."""
+    from .dataset import PatchStore
+    from .patches import PatchGeometry
+
+    if not inputs.get("example_parsed"):
+        return []
+    geometry = PatchGeometry(patch["behind"], patch["ahead"], patch["resolution"])
+    heights, resolution = load_heightmap(inputs["example_map"])
+    parsed = read_parquet(inputs["example_parsed"])
+    labels = read_parquet(inputs["example_labels"])
+    name = Path(inputs["example_parsed"]).stem
+    out = ["<h2>What the dataset looks like</h2>"]
+    if len(parsed):
+        table = parsed.assign(label=labels["label"].to_numpy())
+        # the run with the most mixed labels shows both outcomes
+        run = table.groupby("run")["label"].agg(lambda v: min(v.mean(), 1 - v.mean()) * len(v)).idxmax()
+        out.append(_img(plots.figure_bytes(plots.trajectory_figure(
+            heights, resolution, table[table["run"] == run], geometry,
+            title=f"{name}, run {run}: patches every 0.5 s, green traversable, red not")), "trajectory"))
+    spawns = read_parquet(inputs["example_spawns"])
+    out.append(_img(plots.figure_bytes(plots.spawns_figure(
+        heights, resolution, spawns, f"Spawn poses on {name.split('-')[0]} ({name.split('-')[2]} strategy)")), "spawns"))
+    if len(all_labels):
+        store = PatchStore()
+        quantiles = np.linspace(0, 1, 40)
+        ordered = all_labels.sort_values("advancement").reset_index(drop=True)
+        chosen = ordered.iloc[np.unique((quantiles * (len(ordered) - 1)).round().astype(int))]
+        patches = store.gather(chosen["patch_file"].to_numpy(), chosen["patch_index"].to_numpy())
+        middle = len(chosen) // 3
+        out.append(_img(plots.figure_bytes(plots.patch_2d_3d(patches[middle], geometry,
+                                                             float(chosen["advancement"].iloc[middle]))), "patch"))
+        out.append(_img(plots.figure_bytes(plots.patches_by_advancement(
+            patches, chosen["advancement"].to_numpy(), threshold)), "patches by advancement"))
+    return out
+
+
 def build_report(inputs: dict, params: dict, output) -> None:
     threshold = params["threshold"]
     calibration = read_json(inputs["calibration"])
@@ -197,6 +259,7 @@ def build_report(inputs: dict, params: dict, output) -> None:
 
     parts.append("<h2>Terrains</h2>")
     parts.append(_img(plots.figure_bytes(plots.map_gallery(maps)), "map gallery"))
+    parts.append(_img(plots.figure_bytes(plots.map_gallery_3d(maps)), "map gallery in 3-D"))
     parts.append("<h2>Simulation and dataset per map</h2>")
     parts.append("<p>One row per (map, texture, spawn strategy) simulation job. Failed runs are kept out of the "
                  "dataset and counted here with their reasons.</p>")
@@ -206,6 +269,8 @@ def build_report(inputs: dict, params: dict, output) -> None:
                                 "maps": ", ".join(v["maps"])} for k, v in summary.items()])
     parts.append(_table(split_rows, "{:.1f}"))
     parts.append(_img(plots.figure_bytes(plots.advancement_per_map(all_labels, threshold)), "advancement per map"))
+
+    parts.extend(dataset_section(inputs, all_labels, patch, threshold))
 
     parts.append("<h2>Robot calibration and patch geometry</h2>")
     parts.append(_table(pd.DataFrame([
@@ -269,6 +334,22 @@ def build_report(inputs: dict, params: dict, output) -> None:
         parts.append(f"<h3>{html.escape(name)}</h3>")
         parts.append(_img(plots.figure_bytes(plots.travmap_figure(heights, resolution, result, name)), f"travmap {name}"))
 
+    if inputs.get("interpret"):
+        parts.extend(figures_section(
+            inputs["interpret"], "Inside the estimator: feature space and Grad-CAM",
+            "The 128-d features of the last convolutional layer, reduced to 2-D by a PCA fitted on a "
+            "class-balanced training sample; the patches nearest the K-Means cluster centres drawn where "
+            "they lie; and Grad-CAM maps (bright = the ground that raised the traversable logit) on the "
+            "best, worst, false-positive and false-negative test predictions."))
+    if inputs.get("robustness"):
+        summary_ = read_json(inputs["robustness_summary"])
+        accuracy = ", ".join(f"{k.replace('_', ' ')} {100 * v:.0f} %" for k, v in summary_["accuracy"].items())
+        parts.extend(figures_section(
+            inputs["robustness"], "Robustness against the simulator",
+            "Crafted terrains (a wall at increasing distance, of increasing height, their grid, corridors "
+            "of decreasing width, ramps) seen by the model as one patch and walked by the robot in pybullet "
+            f"from the same pose (several runs, mean and spread). Accuracy of the model against the "
+            f"simulator: {html.escape(accuracy)} (the thesis: 91 % on the grid, 40 % on corridors)."))
     parts.append("<h2>Throughput</h2>")
     parts.append(_table(throughput_table(params["benchmarks"], inputs["runs"], inputs["labels"], history), "{:.1f}"))
     parts.append("<h2>Time and memory per rule</h2>")

@@ -21,6 +21,7 @@ heights x distances, corridors of decreasing width and ramps of increasing maxim
 
 from __future__ import annotations
 
+import inspect
 import logging
 import math
 import time
@@ -29,9 +30,12 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 import torch
+from matplotlib.colors import TwoSlopeNorm
+from matplotlib.patches import Rectangle
 
 from . import frames
 from .patches import Cropper, PatchGeometry
+from .plots import TRAVERSABILITY_CMAP, plt  # plots selects the Agg backend before pyplot
 from .robot import GaitSpec, RobotSpec
 from .simulation import Physics, World
 from .trajectory import advancement
@@ -145,10 +149,28 @@ def ramp_terrain(max_height: float, geometry: PatchGeometry, start: float = 0.2,
     return heights, geometry.resolution, pose
 
 
+def _terrain_function(kind: str):
+    functions = {"wall_distance": wall_terrain, "wall_height": wall_terrain, "grid": wall_terrain,
+                 "corridor": corridor_terrain, "ramp": ramp_terrain}
+    if kind not in functions:
+        raise ValueError(f"unknown robustness sweep {kind!r} (known: {', '.join(KINDS)})")
+    return functions[kind]
+
+
+def check_params(kind: str, params: dict | None) -> None:
+    """Refuse fixed parameters that sweep ``kind`` does not take (a typo would otherwise be a
+    TypeError deep inside a sweep)."""
+    known = set(inspect.signature(_terrain_function(kind)).parameters) - {"geometry", *KINDS[kind]}
+    unknown = sorted(set(params or {}) - known)
+    if unknown:
+        raise ValueError(f"robustness sweep {kind!r}: unknown parameters {unknown} (known: {sorted(known)})")
+
+
 def crafted_terrain(kind: str, value, geometry: PatchGeometry, params: dict | None = None):
     """(heights, resolution, pose) of one point of sweep ``kind`` (see ``KINDS``): ``value`` is a
     number, or a (height, distance) pair for ``grid``; ``params`` the fixed ones of the kind
     (e.g. ``height`` of the wall-distance sweep)."""
+    check_params(kind, params)
     params = dict(params or {})
     if kind == "wall_distance":
         return wall_terrain(float(value), float(params.pop("height", 0.25)), geometry, **params)
@@ -159,9 +181,7 @@ def crafted_terrain(kind: str, value, geometry: PatchGeometry, params: dict | No
         return wall_terrain(float(distance), float(height), geometry, **params)
     if kind == "corridor":
         return corridor_terrain(float(value), geometry, **params)
-    if kind == "ramp":
-        return ramp_terrain(float(value), geometry, **params)
-    raise ValueError(f"unknown robustness sweep {kind!r} (known: {', '.join(KINDS)})")
+    return ramp_terrain(float(value), geometry, **params)
 
 
 def crafted_patch(heights: np.ndarray, resolution: float, pose, geometry: PatchGeometry) -> np.ndarray:
@@ -245,7 +265,8 @@ def simulate_ground_truth(heights: np.ndarray, resolution: float, pose, robot: R
             reasons.append(reason)
             if len(poses) <= start:
                 continue
-            shifts[k] = (poses[start, 1] - pose[0]) * math.cos(pose[2]) + (poses[start, 2] - pose[1]) * math.sin(pose[2])
+            ahead_x, ahead_y = poses[start, 1] - pose[0], poses[start, 2] - pose[1]
+            shifts[k] = ahead_x * math.cos(pose[2]) + ahead_y * math.sin(pose[2])
             if status != "ok":
                 continue  # as in parsing: a diverged or flipped run says nothing of the terrain
             _, _, run_yaw = frames.quaternion_to_euler(*poses[:, 4:8].T)
@@ -310,8 +331,7 @@ def sweep(kind: str, values, model, meta: dict, robot: RobotSpec, gait: GaitSpec
     predicted_label (probability > 0.5, or predicted advancement > threshold) and correct
     (<NA> without a label). With ``return_patches`` also the patches (N, size, size).
     """
-    if kind not in KINDS:
-        raise ValueError(f"unknown robustness sweep {kind!r} (known: {', '.join(KINDS)})")
+    check_params(kind, params)
     values = [tuple(v) for v in values] if kind == "grid" else [float(v) for v in values]
     geometry = patch_geometry_of(meta)
     if threshold is None:
@@ -334,11 +354,10 @@ def sweep(kind: str, values, model, meta: dict, robot: RobotSpec, gait: GaitSpec
     table.insert(len(KINDS[kind]), "probability", probability)
     table.insert(len(KINDS[kind]) + 1, "predicted_advancement", predicted)
     mean = table["advancement_mean"]
-    table["label"] = pd.array(np.where(mean.notna(), mean > threshold, pd.NA), dtype="Int8")
+    table["label"] = (mean > threshold).astype("Int8").mask(mean.isna())
     is_classifier = meta.get("task", "classification") == "classification"
     table["predicted_label"] = ((probability > 0.5) if is_classifier else (predicted > threshold)).astype(np.int8)
-    table["correct"] = pd.array(np.where(mean.notna(), table["label"].fillna(-1) == table["predicted_label"], pd.NA),
-                                dtype="Int8")
+    table["correct"] = (table["label"] == table["predicted_label"]).astype("Int8")
     table = table[[*KINDS[kind], *TABLE_COLUMNS]]
     return (table, patches) if return_patches else table
 
@@ -425,8 +444,6 @@ _TITLES = {
 def _thumbnails(fig, grid_row, patches, values, label, resolution, sensor=None, limit=8):
     """A row of crafted patches (at most ``limit``, evenly picked), heading to the right; an
     arrow at the pose sensor, ``sensor`` metres from the left edge."""
-    import matplotlib.pyplot as plt
-
     n = len(patches)
     picks = np.unique(np.linspace(0, n - 1, min(n, limit)).round().astype(int)) if n else []
     vmin = min(0.0, float(np.min(patches))) * 100 if n else 0
@@ -453,8 +470,6 @@ def sweep_figure(kind: str, table: pd.DataFrame, threshold: float, patches=None,
     the runs, cm) with the threshold, the model's probability on a second axis, each point
     marked agree / disagree; above it, some of the crafted patches (heading to the right, the
     pose sensor ``sensor`` metres from their left edge)."""
-    import matplotlib.pyplot as plt
-
     (name,) = KINDS[kind]
     x = table[name].to_numpy() * 100
     fig = plt.figure(figsize=(9, 7.4 if patches is not None else 5.0))
@@ -499,10 +514,6 @@ def sweep_figure(kind: str, table: pd.DataFrame, threshold: float, patches=None,
 def grid_figure(table: pd.DataFrame, threshold: float):
     """The grid of wall heights x distances: the model's probability (left) and the simulated
     advancement (right, coloured around the threshold), disagreeing cells framed in black."""
-    import matplotlib.pyplot as plt
-    from matplotlib.colors import TwoSlopeNorm
-    from matplotlib.patches import Rectangle
-
     heights = np.sort(table["height"].unique())
     distances = np.sort(table["distance"].unique())
     indexed = table.set_index(["height", "distance"])
@@ -528,7 +539,7 @@ def grid_figure(table: pd.DataFrame, threshold: float):
               (simulator, "simulator: advancement in Δt (cm)", dict(norm=TwoSlopeNorm(threshold * 100, low, top)),
                "{:.0f}")]
     for ax, (values, title, scale, fmt) in zip(axes, panels):
-        image = ax.imshow(values, cmap="RdYlGn", origin="lower", aspect="auto", **scale)
+        image = ax.imshow(values, cmap=TRAVERSABILITY_CMAP, origin="lower", aspect="auto", **scale)
         plt.colorbar(image, ax=ax, label=title.split(": ")[1])
         for i in range(len(heights)):
             for j in range(len(distances)):
@@ -549,8 +560,6 @@ def grid_figure(table: pd.DataFrame, threshold: float):
 
 def accuracy_figure(scores: dict):
     """Accuracy of the model against the simulator per sweep."""
-    import matplotlib.pyplot as plt
-
     names = [k for k in scores if k != "all"]
     fig, ax = plt.subplots(figsize=(6, 3.4))
     values = [scores[k] * 100 for k in names]

@@ -20,7 +20,7 @@ from .errors import InputError
 
 # Kinds generated from noise, plus the ones read from files.
 GENERATED_KINDS = (
-    "flat", "bumps", "bars", "rails", "steps", "slope", "holes", "arc_rocks", "wall", "step",
+    "flat", "bumps", "bars", "rails", "steps", "slope", "ramp", "holes", "arc_rocks", "wall", "step",
     "corridor",
 )
 FILE_KINDS = ("dem", "file")
@@ -94,6 +94,21 @@ def slope(shape, resolution, seed, height, feature_size=5.0, octaves=1):
     return (_normalise(simplex(shape, resolution, feature_size, seed, octaves)) * height).astype(np.float32)
 
 
+def ramp(shape, resolution, seed, height, angle=0.0, bumps=0.0, feature_size=0.5):
+    """A plane rising by ``height`` metres across the map towards heading ``angle`` (rad,
+    0 = east), plus ``bumps`` metres of simplex unevenness of ``feature_size`` metres."""
+    rows, cols = shape
+    yy, xx = np.mgrid[0:rows, 0:cols]
+    x = (xx + 0.5 - cols / 2) * resolution
+    y = (rows / 2 - yy - 0.5) * resolution
+    along = x * np.cos(angle) + y * np.sin(angle)
+    span = max(float(along.max() - along.min()), 1e-9)
+    plane = (along - along.min()) / span * height
+    if bumps:
+        plane = plane + np.maximum(0.0, simplex(shape, resolution, feature_size, seed)) * bumps
+    return plane.astype(np.float32)
+
+
 def holes(shape, resolution, seed, height, feature_size=0.8, fill=0.25):
     """Holes ``height`` metres deep covering about ``fill`` of the map."""
     n = simplex(shape, resolution, feature_size, seed)
@@ -148,7 +163,7 @@ def corridor(shape, resolution, seed, height, widths=(0.4, 0.6, 0.8, 1.0), wall_
 
 RECIPES = {
     "flat": flat, "bumps": bumps, "bars": bars, "rails": rails, "steps": steps, "slope": slope,
-    "holes": holes, "arc_rocks": arc_rocks, "wall": wall, "step": step, "corridor": corridor,
+    "holes": holes, "ramp": ramp, "arc_rocks": arc_rocks, "wall": wall, "step": step, "corridor": corridor,
 }
 
 

@@ -1,0 +1,21 @@
+"""Snakemake entry point of rule interpret: feature-space PCA, K-Means exemplars, Grad-CAM."""
+from traversability.dataset import PatchStore
+from traversability.interpret import interpretation_figures
+from traversability.io import read_parquet
+from traversability.report import write_figures
+from traversability.training import device, load_checkpoint
+from traversability.workflow import run_script
+
+
+def main(snakemake):
+    import torch
+
+    torch.set_num_threads(snakemake.threads)
+    model, meta = load_checkpoint(snakemake.input.model, map_location=device())
+    p = snakemake.params
+    figures = interpretation_figures(model, meta, read_parquet(snakemake.input.train), read_parquet(snakemake.input.test),
+                                     None, PatchStore(), sample=p.sample, seed=p.seed, k=p.clusters)
+    write_figures(figures, snakemake.output.figures)
+
+
+run_script(main, snakemake)

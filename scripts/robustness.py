@@ -1,0 +1,25 @@
+"""Snakemake entry point of rule robustness: crafted patches against the simulator."""
+from traversability.io import write_json
+from traversability.report import write_figures
+from traversability.robot import gait_spec, robot_spec
+from traversability.robustness import robustness_figures, robustness_study
+from traversability.simulation import physics_spec
+from traversability.training import load_checkpoint
+from traversability.workflow import run_script
+
+
+def main(snakemake):
+    import torch
+
+    torch.set_num_threads(snakemake.threads)
+    p = snakemake.params
+    model, meta = load_checkpoint(snakemake.input.model)
+    results = robustness_study(model, meta, robot_spec(p.body), gait_spec(p.gait), physics_spec(p.physics), dt=p.dt,
+                               config=p.study, urdf_path=snakemake.input.urdf)
+    write_figures(robustness_figures(results), snakemake.output.figures)
+    tables = {name: table.reset_index().to_dict("records") for name, table in results["tables"].items()}
+    write_json({"accuracy": results["accuracy"], "seconds": results.get("seconds"), "tables": tables},
+               snakemake.output.summary)
+
+
+run_script(main, snakemake)
