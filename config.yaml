@@ -53,7 +53,8 @@ dataset:
   border: 0.44          # a run ends when the footprint comes this close to the edge (m)
   val_fraction: 0.1     # share of the training runs held out for validation (whole runs)
 
-training:               # settings shared by every model of the selection below
+training:               # the final model, and the settings shared by the selection below
+  architecture: microresnet-7x7-se
   epochs: 8
   batch_size: 128
   optimizer: adam
@@ -78,6 +79,8 @@ selection:
     original: [classification, regression]
   baselines: [majority, hog_rf]
   baseline_samples: 20000
+  epochs: 4                 # the matrix trains on a sample: 4 x 8,000 patches per model
+  samples_per_epoch: 8000
 
 travmap:
   maps: [quarry, bars1, arc_rocks]

@@ -27,6 +27,7 @@ simulation: {timestep: 0.004, rate: 50, solver_iterations: 30, spawn_margin: 0.4
 calibration: {runs: 8, max_time: 10.0, size: 12.0}
 dataset: {dt: 2.0, threshold: 0.20, drop_first: 1.0, border: 0.44, val_fraction: 0.1}
 training:
+  architecture: microresnet-7x7-se
   epochs: 10
   batch_size: 128
   optimizer: adam

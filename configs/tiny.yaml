@@ -14,6 +14,8 @@ selection:
   models: {microresnet-7x7-se: [classification, regression], original: [classification]}
   baselines: [majority, hog_rf]
   baseline_samples: 500
+  epochs: 1
+  samples_per_epoch: 256
 report: {interpret_sample: 100, clusters: 5}
 travmap: {maps: [bars1], headings: 4, stride: 10}
 maps:

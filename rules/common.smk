@@ -23,6 +23,7 @@ wildcard_constraints:
     spawn=r"random|flat",
     robot=r"[A-Za-z0-9_]+",
     arch=r"[a-z0-9x\-]+",
+    stage=r"final|selection",
     task=r"classification|regression",
     seed=r"\d+",
     split=r"train|val|test|evaluation",
@@ -36,14 +37,28 @@ TRAINING = canonical(
     {k: v for k, v in config["training"].items() if k not in ("architecture", "task", "seed")}
 )
 SELECTION = config["selection"]
-# every trained model of the study, as "{arch}-{task}-{seed}"
-MODELS = [
-    f"{arch}-{task}-{seed}"
+# the final model gets the full training budget; the selection matrix the sample budget of
+# selection.epochs / selection.samples_per_epoch. Names are "{stage}/{arch}-{task}-{seed}".
+FINAL = f"final/{config['training']['architecture']}-classification-{config['training']['seed']}"
+SELECTED = [
+    f"selection/{arch}-{task}-{seed}"
     for arch, tasks in SELECTION["models"].items()
     for task in tasks
     for seed in SELECTION["seeds"]
 ]
+MODELS = [FINAL] + SELECTED
 CLASSIFIERS = [m for m in MODELS if "-classification-" in m]
+
+
+def training_settings(wildcards):
+    """The training settings of one model: the selection matrix overrides the budget."""
+    settings = dict(TRAINING)
+    if wildcards.stage == "selection":
+        for key in ("epochs", "samples_per_epoch"):
+            if SELECTION.get(key) is not None:
+                settings[key] = SELECTION[key]
+    settings.update(architecture=wildcards.arch, task=wildcards.task, seed=int(wildcards.seed))
+    return canonical(settings)
 
 
 def map_spec(wildcards):

@@ -7,22 +7,15 @@ rule train:
         val=rules.merge.output.val,
         calibration=f"results/calibration/{ROBOT}.json",
     output:
-        model="results/models/{arch}-{task}-{seed}.pt",
-        history="results/models/{arch}-{task}-{seed}.history.csv",
+        model="results/models/{stage}/{arch}-{task}-{seed}.pt",
+        history="results/models/{stage}/{arch}-{task}-{seed}.history.csv",
     params:
-        training=lambda wc: canonical(
-            {
-                **TRAINING,
-                "architecture": wc.arch,
-                "task": wc.task,
-                "seed": int(wc.seed),
-            }
-        ),
+        training=training_settings,
         threshold=config["dataset"]["threshold"],
     log:
-        rule_log("train", "{arch}-{task}-{seed}"),
+        rule_log("train", "{stage}/{arch}-{task}-{seed}"),
     benchmark:
-        rule_benchmark("train", "{arch}-{task}-{seed}")
+        rule_benchmark("train", "{stage}/{arch}-{task}-{seed}")
     resources:
         mem_mb=3000,
         runtime=240,
@@ -40,12 +33,12 @@ rule evaluate:
         test=rules.merge.output.test,
         evaluation=rules.merge.output.evaluation,
     output:
-        metrics="results/metrics/{arch}-{task}-{seed}.json",
-        predictions="results/metrics/{arch}-{task}-{seed}.predictions.parquet",
+        metrics="results/metrics/{stage}/{arch}-{task}-{seed}.json",
+        predictions="results/metrics/{stage}/{arch}-{task}-{seed}.predictions.parquet",
     log:
-        rule_log("evaluate", "{arch}-{task}-{seed}"),
+        rule_log("evaluate", "{stage}/{arch}-{task}-{seed}"),
     benchmark:
-        rule_benchmark("evaluate", "{arch}-{task}-{seed}")
+        rule_benchmark("evaluate", "{stage}/{arch}-{task}-{seed}")
     resources:
         mem_mb=2000,
         runtime=30,

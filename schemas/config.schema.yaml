@@ -83,8 +83,7 @@ properties:
     type: object
     additionalProperties: false
     properties:
-      architecture: {enum: [microresnet-7x7-se, microresnet-7x7, microresnet-3x3-se, microresnet-3x3, original], default: microresnet-7x7-se}
-      task: {enum: [classification, regression], default: classification}
+      architecture: {enum: [microresnet-7x7-se, microresnet-7x7, microresnet-3x3-se, microresnet-3x3, original], default: microresnet-7x7-se, description: the final model's architecture}
       epochs: {type: integer, minimum: 1, default: 5}
       batch_size: {type: integer, minimum: 1, default: 128}
       optimizer: {enum: [adam, sgd], default: adam}
@@ -126,6 +125,8 @@ properties:
       seeds: {type: array, items: {type: integer, minimum: 0}, minItems: 1}
       baselines: {type: array, items: {enum: [majority, hog_rf]}, default: [majority, hog_rf]}
       baseline_samples: {type: [integer, "null"], minimum: 1, default: 20000, description: training patches for HOG + RF}
+      epochs: {type: [integer, "null"], minimum: 1, default: null, description: training budget of the matrix (default training.epochs)}
+      samples_per_epoch: {type: [integer, "null"], minimum: 1, default: null, description: training budget of the matrix}
   robustness:
     type: [object, "null"]
     default: null

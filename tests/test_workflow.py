@@ -38,10 +38,12 @@ def test_tiny_run_produces_the_report(finished):
                     "Throughput", "Time and memory per rule"):
         assert section in report, section
     assert len(re.findall(r'<img alt="[^"]*" src="data:image/png;base64,', report)) >= 5
-    histories = sorted((finished / "results" / "models").glob("*.history.csv"))
-    assert len(histories) == 3                      # the tiny selection matrix
-    for history in map(pd.read_csv, histories):
-        assert len(history) == 2 and history["train_loss"].notna().all()
+    histories = sorted((finished / "results" / "models").glob("*/*.history.csv"))
+    assert len(histories) == 4                      # the final model and the tiny selection matrix
+    for path in histories:
+        history = pd.read_csv(path)
+        epochs = 2 if path.parent.name == "final" else 1
+        assert len(history) == epochs and history["train_loss"].notna().all(), path
     assert (finished / "results" / "models" / "best.pt").is_file()
     for baseline in ("majority", "hog_rf"):
         assert (finished / "results" / "baselines" / f"{baseline}.json").is_file()
@@ -64,14 +66,14 @@ def test_editing_one_map_reruns_only_that_map_onward(finished):
     assert "results/runs/bumps1-none-random.parquet" not in output
     for rule in ("merge", "select", "report"):
         assert jobs.get(rule) == 1, (rule, jobs)
-    assert jobs.get("train") == 3 and jobs.get("evaluate") == 3 and jobs.get("baseline") == 2, jobs
+    assert jobs.get("train") == 4 and jobs.get("evaluate") == 4 and jobs.get("baseline") == 2, jobs
 
 
 def test_changing_the_threshold_reruns_label_onward_and_no_simulation(finished):
     name = edited(finished, lambda c: c["dataset"].update(threshold=0.25))
     jobs, _ = plan(finished, name)
     assert "simulate" not in jobs and "parse" not in jobs and "crop" not in jobs, jobs
-    assert jobs.get("label") == 4 and jobs.get("merge") == 1 and jobs.get("train") == 3, jobs
+    assert jobs.get("label") == 4 and jobs.get("merge") == 1 and jobs.get("train") == 4, jobs
 
 
 def test_changing_the_time_window_reruns_parse_onward(finished):
@@ -83,7 +85,7 @@ def test_changing_the_time_window_reruns_parse_onward(finished):
 def test_changing_a_training_setting_reruns_training_onward(finished):
     name = edited(finished, lambda c: c["training"].update(learning_rate=0.002))
     jobs, _ = plan(finished, name)
-    assert set(jobs) == {"train", "evaluate", "select", "travmap", "report"}, jobs
+    assert set(jobs) == {"train", "evaluate", "select", "travmap", "interpret", "robustness", "report"}, jobs
 
 
 def test_lint_is_clean(finished):
@@ -102,7 +104,7 @@ def test_profiles_build_the_dag(tmp_path, profile):
 def test_two_runs_from_scratch_give_identical_files(finished, tmp_path):
     """Same config and seed: byte-identical trajectories, patches and labels, same metrics."""
     again = copy_workflow(tmp_path)
-    model = "results/metrics/microresnet-7x7-se-classification-0.json"
+    model = "results/metrics/final/microresnet-7x7-se-classification-0.json"
     snakemake(again, "-j2", model, "--configfile", "configs/tiny.yaml")
     compared = 0
     for folder in ("runs", "patches", "labels", "dataset"):

@@ -132,9 +132,9 @@ def travmap_figure(heights, resolution, result: dict, title: str = ""):
                           extent=(x0 - resolution / 2, x1 + resolution / 2, y1 - resolution / 2, y0 + resolution / 2),
                           origin="upper", interpolation="nearest")
         yaw = float(result["yaws"][k])
-        half = extent[1]
-        ax.annotate("", xy=(0.8 * half * np.cos(yaw) * 0.2 + 0, 0.8 * half * np.sin(yaw) * 0.2),
-                    xytext=(0, 0), arrowprops=dict(arrowstyle="->", color="white", lw=2.5))
+        length = 0.25 * extent[1]       # a quarter of the half-width of the map
+        ax.annotate("", xy=(length * np.cos(yaw), length * np.sin(yaw)), xytext=(0, 0),
+                    arrowprops=dict(arrowstyle="-|>", color="black", lw=2.5, mutation_scale=20))
         ax.set_title(f"heading {np.degrees(yaw):.0f}° (arrow)")
         ax.set_xlabel("x, east (m)")
         ax.set_ylabel("y, north (m)")

@@ -50,7 +50,7 @@ def _as_list(value) -> list[str]:
 def _named(files, model: str, suffix: str) -> str:
     """The file of ``files`` named ``model + suffix``."""
     for f in files:
-        if Path(f).name == model + suffix:
+        if Path(f).as_posix().endswith(model + suffix):
             return f
     raise KeyError(f"no {model}{suffix} among the inputs")
 
@@ -59,9 +59,14 @@ def selection_tables(metric_files, baseline_files) -> dict[str, pd.DataFrame]:
     """The thesis's Tables 5.1, 5.3 and 5.4 from every model's metrics and the baselines."""
     from .selection import model_table
 
-    models = model_table(metric_files)
+    table = model_table(metric_files)
+    models = table[table["stage"] == "selection"]
     classifiers = models[models["task"] == "classification"]
     rows = []
+    for final in table[table["stage"] == "final"].itertuples():
+        rows.append({"model": f"final: {final.architecture} (full training budget)", "parameters": final.parameters,
+                     "seeds": 1, "val ROC AUC (mean)": final.val_roc_auc, "test ROC AUC (mean)": final.test_roc_auc,
+                     "test ROC AUC (top)": final.test_roc_auc, "test accuracy (mean)": final.test_accuracy})
     for arch, group in classifiers.groupby("architecture", sort=False):
         rows.append({"model": arch, "parameters": int(group["parameters"].iloc[0]), "seeds": len(group),
                      "val ROC AUC (mean)": group["val_roc_auc"].mean(),

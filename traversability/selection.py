@@ -21,7 +21,8 @@ def model_table(metric_files) -> pd.DataFrame:
         metrics = read_json(f)
         name = Path(f).name.removesuffix(".json")
         arch, task, seed = name.rsplit("-", 2)
-        row = {"model": name, "architecture": arch, "task": task, "seed": int(seed),
+        stage = Path(f).parent.name
+        row = {"model": f"{stage}/{name}", "stage": stage, "architecture": arch, "task": task, "seed": int(seed),
                "parameters": metrics["model"].get("parameters"), "epoch": metrics["model"].get("epoch")}
         for split in ("val", "test", "evaluation"):
             for key in ("accuracy", "roc_auc", "mse"):
@@ -34,7 +35,7 @@ def select_best(metric_files, model_files, model_out, selection_out) -> dict:
     table = model_table(metric_files)
     ranked = table.assign(_auc=table["val_roc_auc"].fillna(-1)).sort_values(["_auc", "model"], ascending=[False, True])
     best = ranked.iloc[0]
-    source = next(f for f in model_files if Path(f).name == f"{best['model']}.pt")
+    source = next(f for f in model_files if Path(f).as_posix().endswith(f"{best['model']}.pt"))
     with atomic_path(model_out) as tmp:
         shutil.copyfile(source, tmp)
     result = {"best": best["model"], "source": str(source), "criterion": "validation ROC AUC",

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import logging
 import math
+import pickle
 import time
 from pathlib import Path
 
@@ -68,6 +69,9 @@ def load_checkpoint(path, map_location="cpu"):
         meta = checkpoint["meta"]
         model = build_model(meta["architecture"], meta["task"], int(meta["patch"]["size"]))
         model.load_state_dict(checkpoint["state_dict"])
+    except (pickle.UnpicklingError, OSError, AttributeError, ImportError):
+        # torch.load's errors for files that are not torch checkpoints at all
+        raise InputError(f"{path}: not a readable model file (not a checkpoint written by this tool)") from None
     except (RuntimeError, KeyError, TypeError, ValueError, EOFError) as error:
         raise InputError(f"{path}: not a checkpoint of this tool or of another architecture ({error})") from None
     model.eval()

@@ -12,9 +12,11 @@ Conventions (see :mod:`traversability.frames` and :mod:`traversability.patches`)
 pixel ``(rows[i], cols[j])``); :func:`fill_pixels` spreads it to every pixel of the map, and
 :func:`orientation_free` takes the minimum over headings.
 
-Inference is the cost: cropping runs in worker threads next to the model (cv2 and torch both
-release the GIL), each worker with a single torch thread on the CPU, so the cores never wait
-for each other and batches of a few hundred patches stay in cache.
+Inference is the cost (convolutions at over 100 GFLOP/s a core): the model runs as a copy
+with its batch norms folded away, in channels-last memory, under inference mode; cropping runs
+in worker threads next to it (cv2 and torch both release the GIL), each worker with a single
+torch thread on the CPU, so that no core waits for another and batches of a few hundred
+patches stay in cache.
 """
 
 from __future__ import annotations
@@ -22,10 +24,14 @@ from __future__ import annotations
 import contextlib
 import copy
 import math
+from collections import Counter
 from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 import torch
+import torch.fx
+from torch import nn
+from torch.nn.utils.fusion import fuse_conv_bn_eval
 
 from .io import atomic_path
 from .patches import Cropper, PatchGeometry
@@ -104,16 +110,77 @@ def _torch_threads(count: int | None):
         torch.set_num_threads(before)
 
 
-def prepared_model(model: torch.nn.Module, device, precision: str = "float32") -> torch.nn.Module:
-    """A copy of ``model`` for inference on ``device``: eval mode, ``precision`` weights,
+class ScaleShift(nn.Module):
+    """An eval-mode BatchNorm2d as one fused multiply-add per element: ``x * scale + shift``."""
+
+    def __init__(self, bn: nn.BatchNorm2d):
+        super().__init__()
+        weight = bn.weight if bn.affine else torch.ones_like(bn.running_var)
+        bias = bn.bias if bn.affine else torch.zeros_like(bn.running_mean)
+        scale = (weight / torch.sqrt(bn.running_var + bn.eps)).detach()
+        self.register_buffer("scale", scale[None, :, None, None].clone())
+        self.register_buffer("shift", (bias.detach() - bn.running_mean * scale)[None, :, None, None].clone())
+
+    def forward(self, x):
+        return torch.addcmul(self.shift, x, self.scale)
+
+
+def _replace_batch_norms(module: nn.Module) -> nn.Module:
+    for name, child in module.named_children():
+        if isinstance(child, nn.BatchNorm2d) and child.track_running_stats and child.running_var is not None:
+            setattr(module, name, ScaleShift(child))
+        else:
+            _replace_batch_norms(child)
+    return module
+
+
+def _fold_conv_batch_norms(net: nn.Module) -> nn.Module:
+    """``net`` (eval mode) traced by torch.fx, with each batch norm whose input is a
+    convolution used nowhere else folded into that convolution's weights."""
+    traced = torch.fx.symbolic_trace(net)
+    modules = dict(traced.named_modules())
+    calls = Counter(node.target for node in traced.graph.nodes if node.op == "call_module")
+    for node in list(traced.graph.nodes):
+        source = node.args[0] if node.op == "call_module" and node.args else None
+        if not (isinstance(modules.get(node.target), nn.BatchNorm2d) and isinstance(source, torch.fx.Node)
+                and source.op == "call_module" and isinstance(modules.get(source.target), nn.Conv2d)):
+            continue
+        # a convolution shared by several calls, or whose raw output is also used, must stay
+        if calls[source.target] > 1 or calls[node.target] > 1 or len(source.users) > 1:
+            continue
+        parent, _, name = source.target.rpartition(".")
+        setattr(traced.get_submodule(parent), name, fuse_conv_bn_eval(modules[source.target], modules[node.target]))
+        node.replace_all_uses_with(source)
+        traced.graph.erase_node(node)
+    traced.graph.lint()
+    traced.delete_all_unused_submodules()
+    traced.recompile()
+    return traced
+
+
+def inference_copy(model: nn.Module) -> nn.Module:
+    """An eval-mode copy of ``model`` that computes the same function faster: each batch norm
+    that directly follows a convolution is folded into its weights (torch.fx), the others
+    become one multiply-add (together ~25 % of a MicroResNet's CPU time, outputs within
+    1e-7). A model that torch.fx cannot trace keeps its convolutions and batch norms apart."""
+    net = copy.deepcopy(model).eval()
+    try:
+        net = _fold_conv_batch_norms(net)
+    except Exception:  # tracing fails in many ways (data-dependent control flow, ...); folding is optional
+        net = copy.deepcopy(model).eval()
+    return _replace_batch_norms(net)
+
+
+def prepared_model(model: nn.Module, device, precision: str = "float32") -> nn.Module:
+    """An :func:`inference_copy` of ``model`` on ``device`` with ``precision`` weights and
     channels-last memory (faster convolutions on CPU and GPU). The caller's model is untouched."""
     if precision not in PRECISIONS:
         raise ValueError(f"unknown precision {precision!r} (known: {', '.join(PRECISIONS)})")
-    net = copy.deepcopy(model).eval()
+    net = inference_copy(model)
     return net.to(device=device, dtype=PRECISIONS[precision]).to(memory_format=torch.channels_last)
 
 
-def predict_poses(model: torch.nn.Module, cropper: Cropper, rows, cols, yaws, batch_size: int = 256,
+def predict_poses(model: nn.Module, cropper: Cropper, rows, cols, yaws, batch_size: int = 256,
                   device=None, workers: int | None = None, precision: str = "float32") -> np.ndarray:
     """Probability of traversable (softmax[:, 1] of a classification model), float32 (N,),
     for the N poses (rows, cols in map pixels, yaws in radians), cropped by ``cropper``.
@@ -121,8 +188,9 @@ def predict_poses(model: torch.nn.Module, cropper: Cropper, rows, cols, yaws, ba
     ``device``: where the model runs (default: where its parameters are). ``workers``: threads
     that each crop a batch and run it (default: torch's thread count on the CPU, each worker
     then using one torch thread; 2 on a GPU, so cropping overlaps the GPU's work).
-    ``precision="bfloat16"`` is about twice as fast on CPUs with AMX/AVX512-BF16, and moves
-    probabilities by about 1e-3 to 1e-2. The result does not depend on ``workers``.
+    ``precision="bfloat16"`` is 1.5 to 3 times as fast on CPUs with AMX or AVX512-BF16 and
+    moves probabilities by up to about 1e-2. The result does not depend on ``workers`` or
+    ``batch_size`` beyond float rounding.
     """
     rows, cols, yaws = (np.asarray(v, dtype=float) for v in (rows, cols, yaws))
     out = np.full(len(rows), np.nan, dtype=np.float32)
@@ -174,6 +242,8 @@ def traversability_map(model, meta: dict, heights: np.ndarray, resolution: float
     Raises InputError naming ``source`` for a resolution that differs from the model's or a
     map smaller than one patch. See :func:`predict_poses` for the other arguments.
     """
+    if meta.get("task", "classification") != "classification":
+        raise ValueError(f"traversability_map needs a classification model, not a {meta['task']} one")
     geometry = geometry_from_meta(meta)
     cropper = Cropper(heights, resolution, geometry, source=source)
     grid_rows, grid_cols = evaluation_grid(np.shape(heights), stride)

@@ -1,0 +1,167 @@
+"""Full-map inference throughput, side by side in one run: our ``predict_poses`` (the engine
+of ``traversability_map``: batch norms folded, channels-last, inference mode, cropping in
+worker threads next to the model) against a reference that crops patch by patch and predicts
+in batches of 32 (plain ``no_grad``; timed with torch's default threads and with one thread,
+and the faster counts). Poses are drawn from the density of Chavez-Garcia et al.: 32 headings
+every 10 cm, 3,200 patches per m^2, which they evaluate in 350 ms per m^2 on an Intel i7.
+
+Run: python benchmarks/travmap.py [--size PX] [--patches N] [--reference-patches N]
+                                  [--rounds R] [--skip-large]
+
+Prints patches per second and ms per m^2 of each (best of R rounds taken in turns, so that a
+burst of load from other processes hits all alike), the ratios and the agreement, then the
+wall time of a whole ``traversability_map`` at that density and of a 10 x 10 m map
+(500 x 500 px) at 4 headings every 4 cm, in float32 and bfloat16. The model is an untrained
+microresnet-7x7-se on the thesis's 78 px patch: its speed, not its answers, is measured.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import time
+
+import numpy as np
+import torch
+
+from traversability import terrain
+from traversability.models import build_model
+from traversability.patches import Cropper
+from traversability.travmap import (evaluation_grid, geometry_from_meta, heading_yaws, patch_fits, predict_poses,
+                                    traversability_map)
+
+RESOLUTION = 0.02
+META = {"architecture": "microresnet-7x7-se", "task": "classification",
+        "patch": {"behind": 0.71, "ahead": 0.84, "resolution": RESOLUTION, "size": 78, "threshold": 0.2}}
+PAPER_MS_PER_M2 = 350.0
+PATCHES_PER_M2 = 3200  # 32 headings x 100 positions per m^2 (10 cm apart)
+
+
+def fitting_poses(meta: dict, shape, headings: int, stride: int):
+    """(rows, cols, yaws) of every pose whose patch fits, in traversability_map's order."""
+    geometry = geometry_from_meta(meta)
+    grid_rows, grid_cols = evaluation_grid(shape, stride)
+    rr, cc = np.meshgrid(grid_rows, grid_cols, indexing="ij")
+    poses = []
+    for yaw in heading_yaws(headings):
+        fits = patch_fits(geometry, shape, rr, cc, yaw)
+        poses.append(np.stack([rr[fits], cc[fits], np.full(fits.sum(), yaw)], axis=1))
+    return np.concatenate(poses).T
+
+
+@torch.no_grad()
+def reference_predict(model, cropper: Cropper, rows, cols, yaws, batch_size: int = 32) -> np.ndarray:
+    """The straightforward way: crop one patch at a time, predict in small batches."""
+    model.eval()
+    out = []
+    for start in range(0, len(rows), batch_size):
+        stop = min(start + batch_size, len(rows))
+        patches = np.stack([cropper.crop(rows[k], cols[k], yaws[k]) for k in range(start, stop)])
+        logits = model(torch.from_numpy(patches).unsqueeze(1))
+        out.append(torch.softmax(logits, 1)[:, 1].numpy())
+    return np.concatenate(out)
+
+
+def timed(function, *args, **kwargs):
+    start = time.perf_counter()
+    value = function(*args, **kwargs)
+    return value, time.perf_counter() - start
+
+
+def describe(label: str, rate: float, detail: str = "") -> None:
+    print(f"{label:44s} {rate:8,.0f} patches/s  {1000 * PATCHES_PER_M2 / rate:7,.0f} ms per m^2  {detail}")
+
+
+def best_rates(methods: dict, rounds: int) -> dict:
+    """Patches per second of each method (name: (callable, patch count)), best of ``rounds``
+    rounds that take turns, so that a burst of load from other processes hits all alike."""
+    best = dict.fromkeys(methods, 0.0)
+    for _ in range(rounds):
+        for name, (run, count) in methods.items():
+            _, seconds = timed(run)
+            best[name] = max(best[name], count / seconds)
+    return best
+
+
+def with_threads(count: int, run):
+    def wrapped():
+        before = torch.get_num_threads()
+        torch.set_num_threads(count)
+        try:
+            return run()
+        finally:
+            torch.set_num_threads(before)
+    return wrapped
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--size", type=int, default=250, help="side of the density map, px at 2 cm (default 250)")
+    parser.add_argument("--patches", type=int, default=4096, help="poses our code evaluates per round (default 4096)")
+    parser.add_argument("--reference-patches", type=int, default=1024,
+                        help="poses the reference evaluates per round, a subset of ours (default 1024)")
+    parser.add_argument("--rounds", type=int, default=3, help="rounds, best of which counts (default 3)")
+    parser.add_argument("--skip-large", action="store_true", help="skip the 10 x 10 m map")
+    args = parser.parse_args()
+
+    torch.manual_seed(0)
+    model = build_model(META["architecture"], META["task"], META["patch"]["size"]).eval()
+    heights = terrain.bumps((args.size, args.size), RESOLUTION, 1, height=0.2)
+    geometry = geometry_from_meta(META)
+    cropper = Cropper(heights, RESOLUTION, geometry)
+    rows, cols, yaws = fitting_poses(META, heights.shape, 32, 5)
+    pick = np.random.default_rng(0).permutation(len(rows))[:args.patches]
+    ours_poses = rows[pick], cols[pick], yaws[pick]
+    reference_poses = tuple(v[:args.reference_patches] for v in ours_poses)
+    threads = torch.get_num_threads()
+    print(f"CPU: {os.cpu_count()} cores, torch {threads} threads; load average before: {os.getloadavg()[0]:.1f}")
+    print(f"patch {geometry.size} x {geometry.size} px from a {args.size} x {args.size} px map at 2 cm; poses drawn "
+          f"from 32 headings every 10 cm; best of {args.rounds} rounds\n")
+
+    methods = {
+        "ours, float32": (lambda: predict_poses(model, cropper, *ours_poses), len(pick)),
+        "ours, float32, 1 thread": (with_threads(1, lambda: predict_poses(model, cropper, *ours_poses, workers=1)),
+                                    len(pick)),
+        "ours, bfloat16 weights": (lambda: predict_poses(model, cropper, *ours_poses, precision="bfloat16"), len(pick)),
+        f"reference (by patch, batch 32, {threads} threads)":
+            (lambda: reference_predict(model, cropper, *reference_poses), len(reference_poses[0])),
+        "reference, 1 thread": (with_threads(1, lambda: reference_predict(model, cropper, *reference_poses)),
+                                len(reference_poses[0])),
+    }
+    # warm-up: oneDNN picks its kernels on the first call of each shape
+    predict_poses(model, cropper, *(v[:64] for v in ours_poses))
+    predict_poses(model, cropper, *(v[:64] for v in ours_poses), precision="bfloat16")
+    reference_predict(model, cropper, *(v[:32] for v in reference_poses))
+    rates = best_rates(methods, args.rounds)
+    for name, rate in rates.items():
+        describe(name, rate)
+    # the reference's best thread setting counts, so the ratio credits the code, not the setting
+    reference = max(rate for name, rate in rates.items() if name.startswith("reference"))
+    expected = reference_predict(model, cropper, *reference_poses)
+    got = predict_poses(model, cropper, *reference_poses)
+    got_bf16 = predict_poses(model, cropper, *reference_poses, precision="bfloat16")
+    print(f"ratio ours / faster reference: float32 {rates['ours, float32'] / reference:.2f}x, bfloat16 "
+          f"{rates['ours, bfloat16 weights'] / reference:.2f}x (goal 5x); one core each: "
+          f"{rates['ours, float32, 1 thread'] / rates['reference, 1 thread']:.2f}x")
+    print(f"max |difference| from the reference: float32 {np.abs(got - expected).max():.1e}, "
+          f"bfloat16 {np.abs(got_bf16 - expected).max():.1e} (untrained model)")
+    print(f"paper: {PAPER_MS_PER_M2:.0f} ms per m^2 ({1000 * PATCHES_PER_M2 / PAPER_MS_PER_M2:,.0f} patches/s) "
+          f"on an i7, with its much smaller CNN")
+
+    result, seconds = timed(traversability_map, model, META, heights, RESOLUTION, headings=32, stride=5)
+    count = int(np.isfinite(result["probability"]).sum())
+    print(f"\nwhole traversability_map of that map, float32: {count:,} patches in {seconds:.1f} s")
+    describe("", count / seconds)
+    if not args.skip_large:
+        large = terrain.bumps((500, 500), RESOLUTION, 2, height=0.2)
+        print("\n10 x 10 m map (500 x 500 px), 4 headings every 4 cm (stride 2 px), goal < 60 s:")
+        for precision in ("float32", "bfloat16"):
+            result, seconds = timed(traversability_map, model, META, large, RESOLUTION, headings=4, stride=2,
+                                    precision=precision)
+            count = int(np.isfinite(result["probability"]).sum())
+            describe(f"  {precision}: {seconds:.1f} s", count / seconds, f"({count:,} patches)")
+    print(f"\nload average after: {os.getloadavg()[0]:.1f}")
+
+
+if __name__ == "__main__":
+    main()

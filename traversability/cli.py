@@ -1,0 +1,236 @@
+"""Command line: ``trav COMMAND ...`` (also ``python -m traversability COMMAND ...``).
+
+Commands (one sub-parser each, added by an ``add_*`` function):
+
+``predict MODEL HEIGHTMAP``
+    Traversability of a heightmap of your own with a trained model file. Writes to ``--out``:
+    ``probability.npy`` (float32, headings x rows x columns of the map's pixel grid: value
+    ``[k, r, c]`` for the pose sensor at the centre of pixel (r, c), row 0 north, facing
+    heading k, ``k * 360 / headings`` degrees counter-clockwise from east; NaN where no patch
+    fits inside the map), ``minimum.npy`` (the minimum over headings: orientation-free), and a
+    figure of each: ``heading-KK.png`` and ``minimum.png``.
+
+Errors the user can fix (a missing or unreadable file, a resolution that differs from the
+model's, a map smaller than one patch) print one line naming the file and exit with status 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import pickle
+import sys
+import time
+import warnings
+from pathlib import Path
+
+import numpy as np
+
+from .errors import InputError
+
+EXIT_USAGE = 2  # argparse's status for bad usage; bad input files get the same
+
+
+class UsageError(Exception):
+    """A bad option value found after parsing (e.g. a device this machine lacks)."""
+
+
+def positive_float(text: str) -> float:
+    value = float(text)
+    if not value > 0 or not np.isfinite(value):
+        raise argparse.ArgumentTypeError(f"must be a positive number, got {text}")
+    return value
+
+
+def positive_int(text: str) -> int:
+    value = int(text)
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be a positive integer, got {text}")
+    return value
+
+
+def available_cpus() -> int:
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # not on Linux
+        return os.cpu_count() or 1
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="trav", description="Ground traversability for a legged robot.")
+    commands = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    add_predict(commands)
+    return parser
+
+
+def add_predict(commands) -> None:
+    predict = commands.add_parser(
+        "predict", help="traversability of a heightmap with a trained model",
+        description="Probability that the robot traverses from every pixel of HEIGHTMAP, facing each of "
+                    "--headings headings (heading k: k*360/headings degrees counter-clockwise from east), "
+                    "as .npy arrays and figures in --out.")
+    predict.add_argument("model", type=Path, metavar="MODEL", help="trained model file (.pt from the train rule)")
+    predict.add_argument("heightmap", type=Path, metavar="HEIGHTMAP",
+                         help="PNG (8/16-bit), TIFF or .npy; row 0 is the north edge; .npy holds metres")
+    predict.add_argument("--resolution", type=positive_float, required=True,
+                         help="metres per pixel of the heightmap; must equal the model's")
+    predict.add_argument("--height-scale", type=positive_float, default=1.0,
+                         help="metres of the brightest grey level of a PNG/TIFF (ignored for .npy; default 1)")
+    predict.add_argument("--headings", type=positive_int, default=4, help="number of headings (default 4)")
+    predict.add_argument("--stride", type=positive_int, default=1,
+                         help="evaluate every STRIDE-th pixel and fill the others from the nearest (default 1)")
+    predict.add_argument("--out", type=Path, required=True, help="folder for the outputs (created)")
+    predict.add_argument("--device", default=None, help="torch device (default: cuda when available, else cpu)")
+    predict.add_argument("--batch-size", type=positive_int, default=256, help="patches per batch (default 256)")
+    predict.add_argument("--threads", type=positive_int, default=None,
+                         help="CPU worker threads (default: the CPUs this process may use)")
+    predict.add_argument("--precision", choices=("float32", "bfloat16"), default="float32",
+                         help="weights' precision; bfloat16 is faster on recent CPUs, within ~1e-2 (default float32)")
+    predict.set_defaults(run=run_predict)
+
+
+def one_line(error: BaseException) -> str:
+    """The message on one line: wrapped library messages (torch's) may span several."""
+    return " ".join(str(error).split())
+
+
+def choose_device(name: str | None):
+    import torch
+
+    if name is None:
+        return torch.device("cuda" if torch.cuda.is_available() else "cpu")
+    try:
+        device = torch.device(name)
+    except RuntimeError:
+        raise UsageError(f"--device {name}: not a torch device (use cpu, cuda or cuda:N)") from None
+    if device.type == "cuda" and not torch.cuda.is_available():
+        raise UsageError(f"--device {name}: CUDA is not available on this machine")
+    return device
+
+
+def load_model(path: Path):
+    """(model, meta) of a classification checkpoint, with InputErrors naming ``path``."""
+    from .training import load_checkpoint
+
+    try:
+        with warnings.catch_warnings():
+            # torch warns about the pickle protocol of files it then rejects: noise next to our error
+            warnings.simplefilter("ignore", UserWarning)
+            model, meta = load_checkpoint(path)
+    except (pickle.UnpicklingError, OSError, AttributeError, ImportError):
+        # torch.load's errors for files that are not torch checkpoints at all
+        raise InputError(f"{path}: not a readable model file (not a checkpoint written by this tool)") from None
+    if meta.get("task") != "classification":
+        raise InputError(f"{path}: a {meta.get('task')} model; predict needs a classification model "
+                         f"(probability of traversing)")
+    return model, meta
+
+
+def check_resolution(resolution: float, meta: dict, model_path: Path, heightmap_path: Path) -> None:
+    trained = float(meta["patch"]["resolution"])
+    if abs(resolution - trained) > 1e-9:
+        raise InputError(f"{heightmap_path}: --resolution {resolution:g} m/px differs from the {trained:g} m/px "
+                         f"the model {model_path} was trained at; resample the heightmap to {trained:g} m/px")
+
+
+def heading_figure(heights: np.ndarray, resolution: float, probability: np.ndarray, title: str,
+                   yaw: float | None = None):
+    """Probability (rows, cols; NaN uncoloured) over the hill-shaded terrain, axes in metres
+    east and north of the map centre; an arrow shows the heading ``yaw`` (radians) if given."""
+    import matplotlib.pyplot as plt
+
+    from . import frames, plots
+
+    fig, ax = plt.subplots(figsize=(6.4, 5.4))
+    extent = frames.map_extent(heights.shape, resolution)
+    ax.imshow(plots.shaded(heights, resolution), cmap="gray", extent=extent, origin="upper")
+    image = ax.imshow(probability, cmap=plots.TRAVERSABILITY_CMAP, vmin=0, vmax=1, alpha=0.7, extent=extent,
+                      origin="upper", interpolation="nearest")
+    if yaw is not None:
+        west, east, south, north = extent
+        length = 0.1 * min(east - west, north - south)
+        start = (west + 0.08 * (east - west), north - 0.08 * (north - south) - length)
+        tip = (start[0] + length * np.cos(yaw), start[1] + length * np.sin(yaw))
+        ax.annotate("", xy=tip, xytext=start, arrowprops=dict(arrowstyle="-|>", color="black", lw=2))
+    ax.set_xlabel("x, east (m)")
+    ax.set_ylabel("y, north (m)")
+    ax.set_title(title, fontsize=10)
+    fig.colorbar(image, ax=ax, shrink=0.85, label="probability of traversing (red: no, green: yes)")
+    fig.text(0.01, 0.01, "uncoloured: no patch fits inside the map there", fontsize=8, color="dimgrey")
+    return fig
+
+
+def write_outputs(out: Path, heights: np.ndarray, resolution: float, probability: np.ndarray,
+                  yaws: np.ndarray, name: str) -> list[Path]:
+    """The arrays and figures of ``predict`` in ``out``; returns the paths written."""
+    from .io import write_npy
+    from .plots import save_figure
+    from .travmap import orientation_free
+
+    minimum = orientation_free(probability)
+    paths = [out / "probability.npy", out / "minimum.npy"]
+    write_npy(probability, paths[0])
+    write_npy(minimum, paths[1])
+    for k, yaw in enumerate(yaws):
+        path = out / f"heading-{k:02d}.png"
+        title = (f"{name}: probability of traversing when facing {np.degrees(yaw):.0f}° (arrow)\n"
+                 f"heading {k} of {len(yaws)}, counter-clockwise from east; green: traversable")
+        save_figure(heading_figure(heights, resolution, probability[k], title, yaw), path)
+        paths.append(path)
+    path = out / "minimum.png"
+    title = (f"{name}: probability of traversing whatever the heading\n"
+             f"(minimum over {len(yaws)} headings); green: traversable in every heading")
+    save_figure(heading_figure(heights, resolution, minimum, title), path)
+    paths.append(path)
+    return paths
+
+
+def run_predict(args) -> int:
+    from .terrain import load_heightmap_file
+    from .travmap import fill_pixels, geometry_from_meta, traversability_map
+
+    device = choose_device(args.device)
+    if args.out.exists() and not args.out.is_dir():
+        raise UsageError(f"--out {args.out}: exists and is not a folder")
+    model, meta = load_model(args.model)
+    check_resolution(args.resolution, meta, args.model, args.heightmap)
+    heights = load_heightmap_file(args.heightmap, args.height_scale)
+    geometry = geometry_from_meta(meta)
+    start = time.perf_counter()
+    result = traversability_map(model, meta, heights, args.resolution, headings=args.headings, stride=args.stride,
+                                batch_size=args.batch_size, device=device,
+                                workers=args.threads or (available_cpus() if device.type == "cpu" else None),
+                                precision=args.precision, source=str(args.heightmap))
+    seconds = time.perf_counter() - start
+    probability = fill_pixels(result, geometry, heights.shape)
+    empty = [k for k in range(args.headings) if not np.isfinite(probability[k]).any()]
+    where = f"the {heights.shape[0]}x{heights.shape[1]} px map"
+    if len(empty) == args.headings:
+        # e.g. a map of exactly one patch: the pose sensor sits between pixel centres there
+        raise InputError(f"{args.heightmap}: no patch of {geometry.size} px fits inside {where} at any pixel "
+                         f"and heading; use a larger map")
+    for k in empty:
+        print(f"trav: warning: {args.heightmap}: no patch of {geometry.size} px fits inside {where} facing "
+              f"{np.degrees(result['yaws'][k]):.0f}°: all NaN", file=sys.stderr)
+    try:
+        paths = write_outputs(args.out, heights, args.resolution, probability, result["yaws"], args.heightmap.name)
+    except OSError as error:
+        culprit = error.filename or args.out
+        raise InputError(f"{culprit}: cannot write the outputs ({error.strerror or error})") from None
+    patches = int(np.isfinite(result["probability"]).sum())
+    print(f"{patches:,} patches on {device} in {seconds:.1f} s ({patches / max(seconds, 1e-9):,.0f} per s); "
+          f"map {heights.shape[0]}x{heights.shape[1]} px, {args.headings} headings, stride {args.stride} px")
+    for path in paths:
+        print(f"wrote {path}")
+    return 0
+
+
+def main(argv=None) -> int:
+    """Run the command line ``argv`` (default: sys.argv[1:]); returns the exit status."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return args.run(args)
+    except (InputError, UsageError) as error:
+        print(f"trav: error: {one_line(error)}", file=sys.stderr)
+        return EXIT_USAGE
