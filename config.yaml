@@ -46,6 +46,12 @@ calibration:            # flat-ground walk that sets the patch length ahead of t
   max_time: 10.0
   size: 12.0
 
+threshold_calibration:  # thesis 4.5: walk into the highest bump for 20 s, up the steepest slope
+  obstacle: bumps2
+  slope: slope1
+  obstacle_time: 20.0
+  slope_time: 10.0
+
 dataset:
   dt: 2.0               # advancement window (s)
   threshold: 0.20       # traversable when advancement > threshold (m)

@@ -25,6 +25,7 @@ robot:
   gait: {frequency: 1.0, duty: 0.75, hip_swing: 0.8, lift: 0.5, knee_tuck: 0.6, spine_swing: 0.4, tail_swing: 0.2}
 simulation: {timestep: 0.004, rate: 50, solver_iterations: 30, spawn_margin: 0.44}
 calibration: {runs: 8, max_time: 10.0, size: 12.0}
+threshold_calibration: {obstacle: bumps3, slope: slope_rocks1, obstacle_time: 20.0, slope_time: 10.0}
 dataset: {dt: 2.0, threshold: 0.20, drop_first: 1.0, border: 0.44, val_fraction: 0.1}
 training:
   architecture: microresnet-7x7-se

@@ -39,6 +39,8 @@ rule report:
         baselines=expand("results/baselines/{baseline}.json", baseline=SELECTION["baselines"]),
         travmaps=expand("results/travmaps/{map}.npz", map=config["travmap"]["maps"]),
         interpret="results/interpret/figures.json",
+        threshold="results/threshold/figures.json",
+        threshold_result="results/threshold/threshold.json",
         robustness="results/robustness/figures.json",
         robustness_summary="results/robustness/summary.json",
         example_parsed=f"results/parsed/{EXAMPLE}.parquet",

@@ -86,3 +86,32 @@ rule calibrate:
         "../envs/traversability.yaml"
     script:
         "../scripts/calibrate.py"
+
+
+rule threshold:
+    input:
+        obstacle=f"results/maps/{config['threshold_calibration']['obstacle']}.npz",
+        slope=f"results/maps/{config['threshold_calibration']['slope']}.npz",
+        urdf=rules.robot.output.urdf.format(robot=ROBOT),
+    output:
+        result="results/threshold/threshold.json",
+        figures="results/threshold/figures.json",
+    params:
+        body=robot_body(config),
+        gait=gait(),
+        physics=physics(),
+        dt=config["dataset"]["dt"],
+        threshold=config["dataset"]["threshold"],
+        settings=canonical(config["threshold_calibration"]),
+    log:
+        rule_log("threshold"),
+    benchmark:
+        rule_benchmark("threshold")
+    resources:
+        mem_mb=1000,
+        runtime=10,
+    threads: 1
+    conda:
+        "../envs/traversability.yaml"
+    script:
+        "../scripts/threshold.py"

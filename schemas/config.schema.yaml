@@ -1,7 +1,7 @@
 $schema: "https://json-schema.org/draft/2020-12/schema"
 description: Configuration of the traversability pipeline (units - metres, seconds, radians)
 type: object
-required: [seed, terrain, robot, simulation, calibration, dataset, training, selection, travmap, maps]
+required: [seed, terrain, robot, simulation, calibration, dataset, training, selection, travmap, maps, threshold_calibration]
 additionalProperties: false
 properties:
   seed: {type: integer, minimum: 0, description: base seed; every job derives its own from it}
@@ -69,6 +69,17 @@ properties:
       runs: {type: integer, minimum: 1}
       max_time: {type: number, exclusiveMinimum: 0}
       size: {type: number, exclusiveMinimum: 0, default: 12.0, description: side of the flat calibration map (m)}
+  threshold_calibration:
+    type: object
+    additionalProperties: false
+    required: [obstacle, slope]
+    description: the robot against the highest bump of one map and up the steepest slope of another (thesis 4.5)
+    properties:
+      obstacle: {type: string, description: map whose highest point the robot walks into}
+      slope: {type: string, description: map whose steepest stretch the robot climbs}
+      obstacle_time: {type: number, exclusiveMinimum: 0, default: 20.0}
+      slope_time: {type: number, exclusiveMinimum: 0, default: 10.0}
+      max_slope_degrees: {type: number, exclusiveMinimum: 0, maximum: 90, default: 15.0, description: the climb starts at the steepest stretch no steeper than this}
   dataset:
     type: object
     additionalProperties: false

@@ -1,5 +1,7 @@
 """The whole DAG on the tiny config through Snakemake, and the plans of incremental reruns."""
 import re
+import shutil
+import subprocess
 
 import pandas as pd
 import pytest
@@ -117,3 +119,26 @@ def test_two_runs_from_scratch_give_identical_files(finished, tmp_path):
 
     first, second = (json.loads((root / model).read_text()) for root in (finished, again))
     assert first == second
+
+
+CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
+
+
+@pytest.mark.skipif(CHROMIUM is None, reason="Debian's chromium is not installed (.ci/run installs it)")
+def test_report_renders_in_a_real_browser(finished, tmp_path):
+    flags = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+             "--disable-background-networking", "--disable-component-update", "--disable-sync",
+             f"--user-data-dir={tmp_path / 'profile'}", "--enable-logging=stderr", "--v=0",
+             "--virtual-time-budget=5000"]
+    url = (finished / TARGET).as_uri()
+    dom = subprocess.run([CHROMIUM, *flags, "--dump-dom", url], capture_output=True, text=True, timeout=120)
+    images = re.search(r'data-images="(\d+)"', dom.stdout)
+    broken = re.search(r'data-broken-images="(\d+)"', dom.stdout)
+    assert images and broken, dom.stderr[-2000:]
+    assert int(images.group(1)) >= 10 and int(broken.group(1)) == 0
+    assert "image does not decode" not in dom.stderr
+    assert "Uncaught" not in dom.stderr
+    shot = tmp_path / "report.png"
+    subprocess.run([CHROMIUM, *flags, "--window-size=1200,3000", f"--screenshot={shot}", url],
+                   capture_output=True, text=True, timeout=120)
+    assert shot.stat().st_size > 50_000          # a page with figures, not a blank one

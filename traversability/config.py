@@ -67,6 +67,10 @@ def validate_config(config: dict, schema_path) -> dict:
                 raise ConfigError(f"config key maps.{name}.textures: unknown texture {texture!r}")
         if spec["kind"] == "file" and "path" not in spec:
             raise ConfigError(f"config key maps.{name}.path: required for kind 'file'")
+    for key in ("obstacle", "slope"):
+        if config["threshold_calibration"][key] not in config["maps"]:
+            raise ConfigError(f"config key threshold_calibration.{key}: unknown map "
+                              f"{config['threshold_calibration'][key]!r}")
     for name in config["travmap"]["maps"]:
         if name not in config["maps"]:
             raise ConfigError(f"config key travmap.maps: unknown map {name!r}")

@@ -23,6 +23,23 @@ img{max-width:100%;margin:.5em 0} .summary{background:#f6fbf8;border-left:4px so
 """
 
 
+# The page checks its own figures once loaded: a broken image is logged as a console error
+# and counted on <body>, so a browser test can tell a report that renders from one that does not.
+SELF_CHECK = """<script>
+window.addEventListener("load", function () {
+  var images = document.images, broken = 0;
+  for (var i = 0; i < images.length; i++) {
+    if (!images[i].complete || images[i].naturalWidth === 0) {
+      broken++;
+      console.error("image does not decode: " + images[i].alt);
+    }
+  }
+  document.body.setAttribute("data-images", images.length);
+  document.body.setAttribute("data-broken-images", broken);
+});
+</script>"""
+
+
 def _img(png: bytes, alt: str) -> str:
     return f'<img alt="{html.escape(alt)}" src="data:image/png;base64,{base64.b64encode(png).decode()}">'
 
@@ -277,6 +294,18 @@ def build_report(inputs: dict, params: dict, output) -> None:
 
     parts.extend(dataset_section(inputs, all_labels, patch, threshold))
 
+    if inputs.get("threshold"):
+        t = read_json(inputs["threshold_result"])
+        verdict = (f"a threshold between them, e.g. {t['suggested_threshold'] * 100:.0f} cm, separates the two"
+                   if t["separated"] else "the two overlap: no threshold separates them on these maps")
+        parts.extend(figures_section(
+            inputs["threshold"], "Choosing the label threshold",
+            f"After §4.5 of the thesis: against the highest bump the robot's advancement stays below "
+            f"{t['obstacle']['bound'] * 100:.0f} cm ({int(t['obstacle']['quantile'] * 100)}th percentile); up the "
+            f"steepest slope ({t['slope']['steepest_degrees']:.0f}°) it stays above {t['slope']['bound'] * 100:.0f} cm "
+            f"({int(t['slope']['quantile'] * 100)}th percentile); {verdict}. The labels use "
+            f"<code>dataset.threshold</code> = {threshold * 100:.0f} cm."))
+
     parts.append("<h2>Robot calibration and patch geometry</h2>")
     parts.append(_table(pd.DataFrame([
         {"quantity": "flat-ground speed", "value": f"{calibration['speed']:.3f} m/s"},
@@ -360,6 +389,8 @@ def build_report(inputs: dict, params: dict, output) -> None:
     parts.append("<h2>Time and memory per rule</h2>")
     parts.append("<p class='note'>From the <code>benchmark:</code> files of this run's jobs.</p>")
     parts.append(_table(bench, "{:.1f}") if len(bench) else "<p>No benchmark files found.</p>")
-    parts.append(f"<p class='note'>Generated {_dt.datetime.now(_dt.timezone.utc):%Y-%m-%d %H:%M} UTC.</p></body></html>")
+    parts.append(f"<p class='note'>Generated {_dt.datetime.now(_dt.timezone.utc):%Y-%m-%d %H:%M} UTC.</p>")
+    parts.append(SELF_CHECK)
+    parts.append("</body></html>")
     with atomic_path(output) as tmp, open(tmp, "w") as stream:
         stream.write("\n".join(parts))
