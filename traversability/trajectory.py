@@ -51,6 +51,8 @@ def parse_trajectories(poses: pd.DataFrame, runs: pd.DataFrame, shape, resolutio
     missing = {"run", "t", "x", "y", "qx", "qy", "qz", "qw"} - set(poses.columns)
     if missing:
         raise InputError(f"{source}: missing columns {sorted(missing)}")
+    if len(poses) == 0:
+        raise InputError(f"{source}: empty trajectory (no poses at all; the simulation writes every run's poses)")
     ok_runs = set(runs.loc[runs["status"] == "ok", "run"])
     poses = poses[poses["run"].isin(ok_runs)].sort_values(["run", "t"], kind="stable")
     roll, pitch, yaw = frames.quaternion_to_euler(poses["qx"], poses["qy"], poses["qz"], poses["qw"])
