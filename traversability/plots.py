@@ -111,25 +111,31 @@ def travmap_figure(heights, resolution, result: dict, title: str = ""):
     """Probability of traversing per heading, over the shaded terrain; arrows give the heading."""
     probability = result["probability"]
     headings = probability.shape[0]
-    ncols = min(headings, 4)
-    nrows = int(np.ceil(headings / ncols))
+    panels = headings + 1                       # and the minimum over headings
+    ncols = min(panels, 5)
+    nrows = int(np.ceil(panels / ncols))
     fig, axes = plt.subplots(nrows, ncols, figsize=(3.8 * ncols + 1, 3.6 * nrows), squeeze=False)
     extent = frames.map_extent(heights.shape, resolution)
     relief = shaded(heights, resolution)
-    stride = int(result["rows"][1] - result["rows"][0]) if len(result["rows"]) > 1 else 1
-    # the grid's cells, in world coordinates
-    x0, _ = frames.pixel_to_world(0, result["cols"][0] - stride / 2, heights.shape, resolution)
-    x1, _ = frames.pixel_to_world(0, result["cols"][-1] + stride / 2, heights.shape, resolution)
-    _, y0 = frames.pixel_to_world(result["rows"][0] - stride / 2, 0, heights.shape, resolution)
-    _, y1 = frames.pixel_to_world(result["rows"][-1] + stride / 2, 0, heights.shape, resolution)
+    from .planning import grid_extent
+
+    cells = grid_extent(result, heights.shape)   # each grid cell centred on its pose
     image = None
+    minimum = np.where(np.isnan(probability).any(axis=0), np.nan, np.min(probability, axis=0))
     for k, ax in enumerate(axes.flat):
-        if k >= headings:
+        if k > headings:
             ax.axis("off")
             continue
         ax.imshow(relief, cmap="gray", extent=extent, origin="upper")
+        if k == headings:
+            image = ax.imshow(minimum, cmap=TRAVERSABILITY_CMAP, vmin=0, vmax=1, alpha=0.65, extent=cells,
+                              origin="upper", interpolation="nearest")
+            ax.set_title("minimum over headings")
+            ax.set_xlabel("x, east (m)")
+            ax.set_ylabel("y, north (m)")
+            continue
         image = ax.imshow(probability[k], cmap=TRAVERSABILITY_CMAP, vmin=0, vmax=1, alpha=0.65,
-                          extent=(x0 - resolution / 2, x1 + resolution / 2, y1 - resolution / 2, y0 + resolution / 2),
+                          extent=cells,
                           origin="upper", interpolation="nearest")
         yaw = float(result["yaws"][k])
         length = 0.25 * extent[1]       # a quarter of the half-width of the map

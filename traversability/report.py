@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from . import plots
+from . import planning, plots
 from .io import atomic_path, load_heightmap, read_json, read_parquet
 
 STYLE = """
@@ -163,7 +163,7 @@ def benchmark_table(folder) -> pd.DataFrame:
     rows = []
     for rule_dir in sorted(Path(folder).glob("*")):
         frames_ = []
-        for f in rule_dir.glob("*.tsv"):
+        for f in rule_dir.rglob("*.tsv"):
             try:
                 frames_.append(pd.read_csv(f, sep="\t"))
             except (pd.errors.ParserError, pd.errors.EmptyDataError):
@@ -179,7 +179,7 @@ def benchmark_table(folder) -> pd.DataFrame:
 
 def _benchmark_seconds(folder, rule: str) -> dict[str, float]:
     out = {}
-    for f in Path(folder).glob(f"{rule}/*.tsv"):
+    for f in Path(folder).glob(f"{rule}/**/*.tsv"):
         try:
             out[f.stem] = float(pd.read_csv(f, sep="\t")["s"].iloc[0])
         except (pd.errors.ParserError, pd.errors.EmptyDataError, KeyError, IndexError):
@@ -367,6 +367,13 @@ def build_report(inputs: dict, params: dict, output) -> None:
         heights, resolution = maps[name]
         parts.append(f"<h3>{html.escape(name)}</h3>")
         parts.append(_img(plots.figure_bytes(plots.travmap_figure(heights, resolution, result, name)), f"travmap {name}"))
+        # past the thesis: the map's point is planning; a least-risk path between two far points
+        ends = planning.default_endpoints(result, shape=heights.shape)
+        if ends:
+            plan = planning.plan_path(result, *ends, shape=heights.shape)
+            parts.append(_img(plots.figure_bytes(planning.path_figure(heights, resolution, result, plan, name)),
+                              f"path {name}"))
+            parts.append(f"<p class='note'>{html.escape(plan['message'])}</p>")
 
     if inputs.get("interpret"):
         parts.extend(figures_section(
