@@ -258,7 +258,8 @@ def traversability_map(model, meta: dict, heights: np.ndarray, resolution: float
     probability = np.full((headings, len(grid_rows), len(grid_cols)), np.nan, dtype=np.float32)
     probability[heading, cells[:, 0], cells[:, 1]] = values
     return {"probability": probability, "rows": grid_rows, "cols": grid_cols, "yaws": yaws,
-            "resolution": np.float64(resolution), "stride": np.int64(stride)}
+            "resolution": np.float64(resolution), "stride": np.int64(stride),
+            "shape": np.asarray(heights.shape, dtype=np.int64)}
 
 
 def _nearest(grid: np.ndarray, values: np.ndarray) -> np.ndarray:
