@@ -85,7 +85,7 @@ selection:
     original: [classification, regression]
   baselines: [majority, hog_rf]
   baseline_samples: 20000
-  epochs: 4                 # the matrix trains on a sample: 4 x 8,000 patches per model
+  epochs: 3                 # the matrix trains on a sample: 3 x 8,000 patches per model
   samples_per_epoch: 8000
 
 travmap:
@@ -106,5 +106,5 @@ maps:
   holes1: {kind: holes, height: 0.20, role: train, runs: 60, max_time: 10, params: {feature_size: 0.8, fill: 0.15}}
   rails1: {kind: rails, height: 0.15, role: train, runs: 60, max_time: 10, spawns: [flat], params: {feature_size: 3.0, width: 0.1}}
   # real elevation: 150 x 150 cells (1.5 x 1.5 km) of the USGS Jacksboro fault DEM, as 10 m x 0.5 m
-  quarry: {kind: dem, height: 0.5, role: test, runs: 60, max_time: 10, params: {crop: [100, 250, 100, 250]}}
-  arc_rocks: {kind: arc_rocks, height: 1.5, role: evaluation, runs: 40, max_time: 10, params: {rock_height: 0.1}}
+  quarry: {kind: dem, height: 0.5, role: test, runs: 40, max_time: 10, params: {crop: [100, 250, 100, 250]}}
+  arc_rocks: {kind: arc_rocks, height: 1.5, role: evaluation, runs: 30, max_time: 10, params: {rock_height: 0.1}}

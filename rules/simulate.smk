@@ -35,6 +35,9 @@ rule simulate:
         gait=gait(),
         physics=physics(),
         max_time=lambda wc: config["maps"][wc.map]["max_time"],
+        seed=lambda wc: derive_seed(
+            config["seed"], "simulate", wc.map, wc.texture, wc.spawn
+        ),
     log:
         rule_log("simulate", "{map}-{texture}-{spawn}"),
     benchmark:

@@ -1,6 +1,9 @@
-"""Snakemake entry point of rule train: fit the estimator, keep the best validation ROC AUC."""
+"""Snakemake entry point of rule train: fit the estimator, keep the best validation ROC AUC.
+
+A killed job goes on from its last finished epoch when rerun (the resume file beside the
+model, see traversability.training.resume_path)."""
 from traversability.dataset import PatchStore
-from traversability.io import read_json, read_parquet
+from traversability.io import atomic_path, read_json, read_parquet
 from traversability.training import train_model
 from traversability.workflow import run_script
 
@@ -10,7 +13,8 @@ def main(snakemake):
     patch = {**patch, "threshold": snakemake.params.threshold}
     history = train_model(read_parquet(snakemake.input.train), read_parquet(snakemake.input.val), PatchStore(),
                           snakemake.params.training, patch, snakemake.output.model, snakemake.threads)
-    history.to_csv(snakemake.output.history, index=False)
+    with atomic_path(snakemake.output.history) as tmp:
+        history.to_csv(tmp, index=False)
 
 
 run_script(main, snakemake)

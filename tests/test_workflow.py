@@ -52,7 +52,7 @@ def test_tiny_run_produces_the_report(finished):
     runs = pd.concat(pd.read_parquet(p) for p in (finished / "results" / "runs").glob("*.runs.parquet"))
     assert set(runs["status"]) <= {"ok", "failed"}
     for rule in ("terrain", "simulate", "crop", "train", "report"):
-        assert list((finished / "results" / "benchmarks" / rule).glob("*.tsv")), rule
+        assert list((finished / "results" / "benchmarks" / rule).rglob("*.tsv")), rule
 
 
 def test_no_op_rerun_plans_nothing(finished):

@@ -152,6 +152,7 @@ def per_map_table(run_files, label_files, roles: dict | None = None) -> pd.DataF
         reasons = ", ".join(f"{n}× {r}" for r, n in failed["reason"].value_counts().items())
         rows.append({"map": key[0], "texture": key[1], "spawn": key[2],
                      "role": (roles or {}).get(key[0], ""), "runs": len(runs), "failed runs": len(failed),
+                     "retried runs": int((runs["attempts"] > 1).sum()) if "attempts" in runs else 0,
                      "failure reasons": reasons or "–", "patches": len(table),
                      "traversable (%)": 100 * float(table["label"].mean()) if len(table) else float("nan"),
                      "mean advancement (cm)": 100 * float(table["advancement"].mean()) if len(table) else float("nan")})

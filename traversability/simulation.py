@@ -3,6 +3,11 @@
 One :class:`World` per job: the heightfield is built once (it costs seconds for a 10 m map)
 and every run resets the robot on it. Poses of the pose sensor (the robot's base link) are
 recorded at ``rate`` Hz; a run that diverges is stopped and marked with its reason.
+
+A run whose simulation diverged (non-finite pose, thrown off, fell through the terrain) or
+raised a pybullet error is retried once by :func:`simulate_runs` from a spawn jittered by
+its own seed (:func:`retry_spawn`); a robot that flips over is a real outcome of the
+terrain and is not retried.
 """
 
 from __future__ import annotations
@@ -23,7 +28,22 @@ from .robot import GaitSpec, RobotSpec, build_urdf, joint_names, joint_targets
 log = logging.getLogger(__name__)
 
 POSE_COLUMNS = ["run", "t", "x", "y", "z", "qx", "qy", "qz", "qw"]
-RUN_COLUMNS = ["run", "spawn_x", "spawn_y", "spawn_yaw", "status", "reason", "duration", "samples"]
+RUN_COLUMNS = ["run", "spawn_x", "spawn_y", "spawn_yaw", "status", "reason", "duration", "samples", "attempts",
+               "first_reason"]
+
+# Reasons of World.run. The first four mean the simulation itself went wrong (a solver
+# blow-up, a penetration the contact solver threw out): worth a retry from a nearby spawn.
+NON_FINITE = "non-finite pose (simulation diverged)"
+THROWN_OFF = "thrown off (speed above 10 m/s)"
+FELL_THROUGH = "fell through the terrain"
+PYBULLET_ERROR = "pybullet error"
+FLIPPED = "flipped over"
+LEFT_MAP = "left the map"
+RETRIED_REASONS = (NON_FINITE, THROWN_OFF, FELL_THROUGH, PYBULLET_ERROR)
+# Jitter of a retried run's spawn: small next to a patch (about 1 m) and to the terrain
+# features, large enough that the solver meets a different contact configuration.
+RETRY_JITTER_XY = 0.02      # m, uniform in [-j, j] on x and on y
+RETRY_JITTER_YAW = 0.05     # rad, uniform in [-j, j]
 
 
 @dataclass(frozen=True)
@@ -165,21 +185,21 @@ class World:
             poses[i] = (t, *position, *orientation)
             n = i + 1
             if not np.all(np.isfinite(poses[i])):
-                status, reason = "failed", "non-finite pose (simulation diverged)"
+                status, reason = "failed", NON_FINITE
                 break
             if previous is not None and math.dist(position, previous) * phys.rate > 10.0:
-                status, reason = "failed", "thrown off (speed above 10 m/s)"
+                status, reason = "failed", THROWN_OFF
                 break
             if abs(position[0]) > inside_x or abs(position[1]) > inside_y:
-                reason = "left the map"  # a normal end: parsing cuts runs at the border anyway
+                reason = LEFT_MAP  # a normal end: parsing cuts runs at the border anyway
                 break
             if position[2] < lowest:
-                status, reason = "failed", "fell through the terrain"
+                status, reason = "failed", FELL_THROUGH
                 break
             roll, pitch, _ = pybullet.getEulerFromQuaternion(orientation)
             flipped_for = flipped_for + 1 if max(abs(roll), abs(pitch)) > 2.0 else 0
             if flipped_for > phys.rate:
-                status, reason = "failed", "flipped over"
+                status, reason = "failed", FLIPPED
                 break
             previous = position
             if i == samples:
@@ -190,25 +210,66 @@ class World:
         return poses[:n], status, reason
 
 
+def retry_spawn(x: float, y: float, yaw: float, seed: int, run: int, attempt: int = 1) -> tuple[float, float, float]:
+    """The spawn of run ``run``'s ``attempt``-th retry: (x, y, yaw) plus a jitter uniform in
+    ±RETRY_JITTER_XY m on x and y and ±RETRY_JITTER_YAW rad on yaw, drawn from a generator
+    seeded by (``seed``, ``run``, ``attempt``) only, so that the same job gives the same
+    retry whatever happened to its other runs."""
+    dx, dy, dyaw = np.random.default_rng([int(seed), int(run), int(attempt)]).uniform(-1.0, 1.0, 3)
+    return (float(x) + RETRY_JITTER_XY * dx, float(y) + RETRY_JITTER_XY * dy,
+            float(yaw) + RETRY_JITTER_YAW * dyaw)
+
+
 def simulate_runs(heights: np.ndarray, resolution: float, robot: RobotSpec, gait: GaitSpec, spawns: pd.DataFrame,
-                  max_time: float, physics: Physics = Physics(), urdf_path: str | None = None):
+                  max_time: float, physics: Physics = Physics(), urdf_path: str | None = None, seed: int = 0,
+                  retries: int = 1):
     """Run one simulation per spawn row (columns x, y, yaw) on one terrain.
 
     Returns (poses DataFrame with POSE_COLUMNS, runs DataFrame with RUN_COLUMNS). Poses of
     failed runs are kept in the trajectory file (for inspection) and marked in the run table;
     parsing leaves them out.
+
+    A run that ends for one of RETRIED_REASONS is run again, up to ``retries`` more times,
+    from :func:`retry_spawn` of its spawn, drawn with the job's ``seed``; after
+    a pybullet error the World is rebuilt first, as the client's state is unknown. Only the
+    last attempt is kept: its poses, its spawn (``spawn_x``, ``spawn_y``, ``spawn_yaw``: the
+    spawns file keeps the intended one), its status and reason. ``attempts`` counts the
+    attempts and ``first_reason`` is the first attempt's reason. The output depends on the
+    inputs and ``seed`` only: the same call gives identical frames.
     """
     pose_frames, run_rows = [], []
-    with World(heights, resolution, robot, physics, urdf_path) as world:
+    world = World(heights, resolution, robot, physics, urdf_path)
+    try:
         for run, spawn in enumerate(spawns.itertuples(index=False)):
-            poses, status, reason = world.run(spawn.x, spawn.y, spawn.yaw, max_time, gait)
+            x, y, yaw = float(spawn.x), float(spawn.y), float(spawn.yaw)
+            first_reason = None
+            for attempt in range(retries + 1):
+                if attempt:
+                    x, y, yaw = retry_spawn(spawn.x, spawn.y, spawn.yaw, seed, run, attempt)
+                    log.warning("run %d/%d: %s; retrying from (%.3f, %.3f, %.3f)", run + 1, len(spawns), reason,
+                                x, y, yaw)
+                try:
+                    poses, status, reason = world.run(x, y, yaw, max_time, gait)
+                except pybullet.error as error:
+                    poses, status, reason = np.empty((0, 8)), "failed", f"{PYBULLET_ERROR}: {error}"
+                    # the client may be half-way through a step or gone: start from a new one
+                    world.close()
+                    world = World(heights, resolution, robot, physics, urdf_path)
+                if first_reason is None:
+                    first_reason = reason
+                if status == "ok" or not reason.startswith(RETRIED_REASONS):
+                    break
             frame = pd.DataFrame(poses, columns=POSE_COLUMNS[1:])
             frame.insert(0, "run", run)
             pose_frames.append(frame)
             duration = float(poses[-1, 0]) if len(poses) else 0.0
-            run_rows.append((run, spawn.x, spawn.y, spawn.yaw, status, reason, duration, len(poses)))
-            log.info("run %d/%d: %s %s (%.1f s, %d poses)", run + 1, len(spawns), status, reason, duration, len(poses))
+            run_rows.append((run, x, y, yaw, status, reason, duration, len(poses), attempt + 1, first_reason))
+            log.info("run %d/%d: %s %s (%.1f s, %d poses, %d attempt%s)", run + 1, len(spawns), status, reason,
+                     duration, len(poses), attempt + 1, "s" if attempt else "")
+    finally:
+        world.close()
     poses = pd.concat(pose_frames, ignore_index=True) if pose_frames else pd.DataFrame(columns=POSE_COLUMNS)
     poses["run"] = poses["run"].astype("int32")
     runs = pd.DataFrame(run_rows, columns=RUN_COLUMNS)
+    runs["attempts"] = runs["attempts"].astype("int64")
     return poses, runs

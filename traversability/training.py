@@ -3,10 +3,21 @@
 Adam (the thesis's code) or SGD with momentum, a one-cycle learning-rate schedule, and
 validation after every epoch on probabilities (softmax of the two logits). Runs on CUDA
 when present, else on the CPU, deterministically for a given seed on the CPU.
+
+A killed training resumes from its last finished epoch: after every epoch the whole state
+(model, optimiser, schedule, history, best checkpoint, random generators) is written,
+atomically, to a resume file beside the model (:func:`resume_path`), which a later call with
+the same settings and data picks up and which is deleted once training is done. On the CPU
+a resumed training ends with the same model file and history (but for timings) as one that
+never stopped.
 """
 
 from __future__ import annotations
 
+import copy
+import hashlib
+import io
+import json
 import logging
 import math
 import pickle
@@ -54,8 +65,21 @@ def predict(model: nn.Module, table: pd.DataFrame, store: PatchStore, batch_size
 
 
 def save_checkpoint(path, model: nn.Module, meta: dict) -> None:
+    _write_checkpoint(path, model.state_dict(), meta)
+
+
+def _torch_write(path, data) -> None:
+    """torch.save ``data`` to ``path`` atomically, the same data giving the same bytes."""
+    # through a buffer: saved to a path, torch names the archive's records after the file,
+    # and the temporary file's name is random
+    buffer = io.BytesIO()
+    torch.save(data, buffer)
     with atomic_path(path) as tmp:
-        torch.save({"state_dict": model.state_dict(), "meta": meta}, tmp)
+        Path(tmp).write_bytes(buffer.getbuffer())
+
+
+def _write_checkpoint(path, state_dict: dict, meta: dict) -> None:
+    _torch_write(path, {"state_dict": state_dict, "meta": meta})
 
 
 def load_checkpoint(path, map_location="cpu"):
@@ -78,11 +102,54 @@ def load_checkpoint(path, map_location="cpu"):
     return model, meta
 
 
+RESUME_FORMAT = 1
+TIMING_COLUMNS = ("samples_per_second", "data_wait_share")  # history columns that vary run to run
+
+
+def resume_path(checkpoint_path) -> Path:
+    """The resume file of the training that writes ``checkpoint_path``: ``<model>.resume.pt``
+    beside it. Not a Snakemake output, so that Snakemake leaves it behind a killed job."""
+    return Path(checkpoint_path).with_suffix(".resume.pt")
+
+
+def training_fingerprint(train: pd.DataFrame, val: pd.DataFrame, settings: dict, patch: dict) -> str:
+    """A hash of everything a training's result depends on but its own progress: the settings,
+    the patch geometry, and the train and validation tables (size and content). A resume
+    file is used only by a training with the same fingerprint."""
+    digest = hashlib.blake2b(digest_size=16)
+    digest.update(json.dumps({"format": RESUME_FORMAT, "settings": settings, "patch": patch,
+                              "sizes": [len(train), len(val)]}, sort_keys=True, default=str).encode())
+    for table in (train, val):
+        digest.update(pd.util.hash_pandas_object(table, index=False).to_numpy().tobytes())
+    return digest.hexdigest()
+
+
+def _read_resume(path: Path, fingerprint: str, dev) -> dict | None:
+    """The resume state at ``path`` if it belongs to this training, else None (logged)."""
+    if not path.is_file():
+        return None
+    try:
+        state = torch.load(path, map_location=dev, weights_only=True)
+    except Exception as error:  # torch.load raises many types for a foreign or damaged file
+        log.warning("%s: not a readable resume file (%s: %s); training from scratch", path, type(error).__name__, error)
+        return None
+    if not isinstance(state, dict) or state.get("fingerprint") != fingerprint:
+        log.info("%s: left by a training with other settings or data; training from scratch", path)
+        return None
+    return state
+
+
 def train_model(train: pd.DataFrame, val: pd.DataFrame, store: PatchStore, settings: dict, patch: dict,
-                checkpoint_path, threads: int = 1):
+                checkpoint_path, threads: int = 1, resume: bool = True):
     """Train and write the best checkpoint. Returns the per-epoch history DataFrame.
 
     ``patch`` is the patch geometry (to_dict of PatchGeometry) stored with the model.
+
+    With ``resume``, the state after every epoch is kept in :func:`resume_path` of
+    ``checkpoint_path`` and a training that finds a resume file of the same
+    :func:`training_fingerprint` goes on from it (rewriting the best checkpoint first, in
+    case it was removed); the file is deleted when training ends. Without, any resume file
+    is left alone and training starts from scratch.
     """
     settings = {**DEFAULTS, **settings}
     if len(train) == 0 or len(val) == 0:
@@ -118,10 +185,33 @@ def train_model(train: pd.DataFrame, val: pd.DataFrame, store: PatchStore, setti
                 train_samples=int(len(train)), val_samples=int(len(val)))
     augment = AugmentSpec.from_config(settings["augment"])
     augmenter = Augmenter(augment, int(patch["size"]), float(patch["resolution"]), settings["seed"], dev) if augment else None
-    history, best_auc, stale = [], -1.0, 0  # best_auc starts below the NaN stand-in
+    history, best_auc, stale, stopped = [], -1.0, 0, False  # best_auc starts below the NaN stand-in
+    best = {"state_dict": {}, "epoch": 0, "val_roc_auc": float("nan")}
     log.info("training %s (%d parameters) on %s: %d train / %d val patches, %d steps per epoch",
              settings["architecture"], meta["parameters"], dev, len(train), len(val), steps)
-    for epoch in range(settings["epochs"]):
+    resume_file = resume_path(checkpoint_path)
+    fingerprint = training_fingerprint(train, val, settings, patch)
+    state = _read_resume(resume_file, fingerprint, dev) if resume else None
+    first_epoch = 0
+    if state is not None:
+        model.load_state_dict(state["model"])
+        optimizer.load_state_dict(state["optimizer"])
+        scheduler.load_state_dict(state["scheduler"])
+        history, best_auc, stale, stopped = list(state["history"]), state["best_auc"], state["stale"], state["stopped"]
+        best, first_epoch = state["best"], state["epoch"]
+        torch.set_rng_state(state["torch_rng"].cpu())
+        if dev.type == "cuda" and state["cuda_rng"]:
+            torch.cuda.set_rng_state_all([s.cpu() for s in state["cuda_rng"]])
+        if augmenter is not None:
+            augmenter.generator.set_state(state["augment_rng"].cpu())
+        # Snakemake removes the outputs of a job it reruns: put the best checkpoint back
+        if best["state_dict"]:
+            _write_checkpoint(checkpoint_path, best["state_dict"],
+                              {**meta, "epoch": best["epoch"], "val_roc_auc": best["val_roc_auc"]})
+        log.info("resumed from epoch %d of %d (%s)", first_epoch, settings["epochs"], resume_file)
+    for epoch in range(first_epoch, settings["epochs"]):
+        if stopped:
+            break
         model.train()
         start, seen, total_loss, waited = time.perf_counter(), 0, 0.0, 0.0
         t_wait = time.perf_counter()
@@ -141,7 +231,7 @@ def train_model(train: pd.DataFrame, val: pd.DataFrame, store: PatchStore, setti
             loss.backward()
             optimizer.step()
             scheduler.step()
-            total_loss += float(loss) * len(labels)
+            total_loss += float(loss.detach()) * len(labels)
             seen += len(labels)
             t_wait = time.perf_counter()
         train_time = time.perf_counter() - start
@@ -163,10 +253,26 @@ def train_model(train: pd.DataFrame, val: pd.DataFrame, store: PatchStore, setti
                  row["samples_per_second"], " (best)" if improved else "")
         if improved:
             best_auc, stale = auc, 0
+            # a deep copy keeps the state_dict's type and metadata: the checkpoint rewritten
+            # from it on a resume is then byte for byte the one written here
+            best = {"state_dict": copy.deepcopy(model.state_dict()), "epoch": epoch + 1,
+                    "val_roc_auc": scores["roc_auc"]}
             save_checkpoint(checkpoint_path, model, {**meta, "epoch": epoch + 1, "val_roc_auc": scores["roc_auc"]})
         else:
             stale += 1
             if settings["patience"] and stale >= settings["patience"]:
                 log.info("early stop: no improvement for %d epochs", stale)
-                break
+                stopped = True
+        if resume:
+            # only tensors, numbers, strings, lists and dicts: readable with weights_only=True
+            _torch_write(resume_file, {
+                "fingerprint": fingerprint, "epoch": epoch + 1, "model": model.state_dict(),
+                "optimizer": optimizer.state_dict(), "scheduler": scheduler.state_dict(), "history": history,
+                "best_auc": best_auc, "stale": stale, "stopped": stopped, "best": best,
+                "torch_rng": torch.get_rng_state(),
+                "cuda_rng": torch.cuda.get_rng_state_all() if dev.type == "cuda" else [],
+                "augment_rng": augmenter.generator.get_state() if augmenter is not None else None,
+                "batch_seed": settings["seed"] * 1000 + epoch + 1})
+    if resume:
+        resume_file.unlink(missing_ok=True)
     return pd.DataFrame(history)
