@@ -1,0 +1,102 @@
+"""profiles/slurm runs the tiny config to the report on a real SLURM cluster.
+
+Needs a running cluster whose nodes can read this machine's temporary directory: CI starts a
+one-node cluster on localhost with ``bash ci/slurm/setup.sh`` (Debian's slurmctld, slurmd,
+slurm-client and munge); without one the test is skipped, it installs nothing itself.
+"""
+import re
+import shutil
+import subprocess
+import sys
+import time
+
+import pytest
+
+from conftest import copy_workflow, planned_jobs
+
+pytestmark = pytest.mark.slow
+TARGET = "results/report.html"
+# the plugin ignores SIGTERM and waits forever on a job SLURM cannot run: SIGINT makes it cancel
+# its jobs and stop, SIGKILL follows if that does not help
+LIMIT_S = 1200
+TUPLE_RULES = ("spawns", "simulate", "parse", "crop", "label")
+NEEDED_CPUS, NEEDED_MEM_MB = 2, 4000   # profile's cores: 2; a group job runs two 2000 MB jobs
+
+
+def _run(*command, timeout=30):
+    return subprocess.run(command, capture_output=True, text=True, timeout=timeout)
+
+
+def _cluster_or_skip():
+    if shutil.which("sinfo") is None or shutil.which("sbatch") is None:
+        pytest.skip("SLURM is not installed (CI: bash ci/slurm/setup.sh starts a one-node cluster)")
+    try:
+        ping = _run("scontrol", "ping")
+        nodes = _run("sinfo", "-h", "-N", "-o", "%T %c %m")
+    except subprocess.TimeoutExpired:
+        pytest.skip("SLURM does not answer (scontrol ping / sinfo timed out)")
+    if ping.returncode != 0 or "UP" not in ping.stdout:
+        answer = (ping.stdout + ping.stderr).strip().splitlines()
+        pytest.skip(f"slurmctld is not up (scontrol ping: {answer[0] if answer else ping.returncode}); "
+                    "CI: bash ci/slurm/setup.sh")
+    usable = []
+    for line in nodes.stdout.splitlines():
+        state, cpus, mem = line.split()
+        if state.rstrip("*~#$@").split("+")[0] in ("idle", "mixed", "allocated", "completing"):
+            usable.append((int(cpus), int(re.sub(r"\D", "", mem) or 0)))
+    if not usable:
+        pytest.skip(f"no SLURM node is up (sinfo: {nodes.stdout.strip() or nodes.stderr.strip()})")
+    if not any(cpus >= NEEDED_CPUS and mem >= NEEDED_MEM_MB for cpus, mem in usable):
+        pytest.skip(f"no SLURM node has {NEEDED_CPUS} CPUs and {NEEDED_MEM_MB} MB (sinfo: {usable})")
+
+
+def test_slurm_profile_runs_the_tiny_config_to_the_report(tmp_path):
+    _cluster_or_skip()
+    (tmp_path / "workflow").mkdir()
+    workdir = copy_workflow(tmp_path / "workflow")
+    command = [
+        "timeout", "-s", "INT", "-k", "30", str(LIMIT_S),
+        sys.executable, "-m", "snakemake", "--profile", "profiles/slurm", TARGET,
+        "--configfile", "configs/tiny.yaml",
+        # poll often, so the test's ~15 short levels of the DAG do not wait 20 s each
+        "--slurm-init-seconds-before-status-checks", "5",
+        # keep the logs of successful jobs as the evidence that they ran under SLURM
+        "--slurm-keep-successful-logs",
+    ]
+    start = time.monotonic()
+    try:
+        result = subprocess.run(command, cwd=workdir, capture_output=True, text=True,
+                                timeout=LIMIT_S + 60)
+        output = result.stdout + result.stderr
+    finally:
+        # whatever happened, leave no job of this run in the queue
+        log = "\n".join(p.read_text() for p in (workdir / ".snakemake" / "log").glob("*.log"))
+        for run_id in set(re.findall(r"SLURM run ID: (\S+)", log)):
+            subprocess.run(["scancel", "--name", run_id], capture_output=True)
+    elapsed = time.monotonic() - start
+    assert result.returncode == 0, (
+        f"snakemake --profile profiles/slurm failed (exit {result.returncode}"
+        f"{', timed out' if result.returncode in (124, 137) else ''}) after {elapsed:.0f} s:\n"
+        f"{output[-6000:]}"
+    )
+    assert (workdir / TARGET).is_file() and "Traversability maps" in (workdir / TARGET).read_text()
+
+    # every job went through sbatch, and SLURM ran it
+    jobs = planned_jobs(output)
+    submitted = re.findall(r"has been submitted with SLURM jobid (\d+)", output)
+    assert jobs and submitted, output[-4000:]
+    slurm_logs = [p for p in (workdir / ".snakemake" / "slurm_logs").rglob("*.log") if p.is_file()]
+    assert {p.stem for p in slurm_logs} >= set(submitted), (sorted(p.stem for p in slurm_logs), submitted)
+    run_id = re.search(r"SLURM run ID: (\S+)", output).group(1)
+    seen = _run("squeue", "--states=all", "--noheader", "--name", run_id, "--format=%i|%T")
+    states = dict(line.split("|") for line in seen.stdout.split())
+    assert "COMPLETED" in states.values(), seen.stdout + seen.stderr   # visible for MinJobAge
+    assert not {"PENDING", "RUNNING"} & set(states.values()), states
+
+    # the per-tuple chains were grouped: one submission runs many jobs
+    grouped = sum(jobs.get(rule, 0) for rule in TUPLE_RULES)
+    assert grouped >= len(TUPLE_RULES), jobs
+    assert list((workdir / ".snakemake" / "slurm_logs").glob("group_tuple*")), "no group job was submitted"
+    assert len(submitted) <= sum(jobs.values()) - grouped + grouped // len(TUPLE_RULES), (len(submitted), jobs)
+    assert len(submitted) < sum(jobs.values())
+    print(f"SLURM tiny run: {elapsed:.0f} s, {len(submitted)} submissions for {sum(jobs.values())} jobs")
