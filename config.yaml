@@ -61,13 +61,13 @@ dataset:
 
 training:               # the final model, and the settings shared by the selection below
   architecture: microresnet-7x7-se
-  epochs: 8
+  epochs: 5
   batch_size: 128
   optimizer: adam
   learning_rate: 0.001
   weight_decay: 0.0001
   pct_start: 0.3
-  samples_per_epoch: 40000
+  samples_per_epoch: 30000
   seed: 0
   augment:              # label-preserving augmentation (traversability/augment.py); null for none
     p_dropout: 0.8
@@ -85,8 +85,8 @@ selection:
     original: [classification, regression]
   baselines: [majority, hog_rf]
   baseline_samples: 20000
-  epochs: 3                 # the matrix trains on a sample: 3 x 8,000 patches per model
-  samples_per_epoch: 8000
+  epochs: 3                 # the matrix trains on a sample: 3 x 6,000 patches per model
+  samples_per_epoch: 6000
 
 travmap:
   maps: [quarry, bars1, arc_rocks]

@@ -65,6 +65,11 @@ def map_spec(wildcards):
     return terrain_view(config, wildcards.map)
 
 
+def map_file(wildcards):
+    spec = config["maps"][wildcards.map]
+    return [spec["path"]] if spec["kind"] == "file" else []
+
+
 def texture_spec(wildcards):
     if wildcards.texture == "none":
         return {"height": 0.0}

@@ -2,6 +2,9 @@
 
 
 rule terrain:
+    input:
+        # a user heightmap file is an input: replacing it reruns its map onward
+        user_file=map_file,
     output:
         heightmap="results/maps/{map}.npz",
         preview="results/maps/{map}.png",

@@ -142,3 +142,38 @@ def test_report_renders_in_a_real_browser(finished, tmp_path):
     subprocess.run([CHROMIUM, *flags, "--window-size=1200,3000", f"--screenshot={shot}", url],
                    capture_output=True, text=True, timeout=120)
     assert shot.stat().st_size > 50_000          # a page with figures, not a blank one
+
+
+def test_a_new_spawn_count_reruns_that_map_from_its_spawns(finished):
+    name = edited(finished, lambda c: c["maps"]["bars1"].update(runs=5))
+    jobs, output = plan(finished, name)
+    assert "terrain" not in jobs and "texture" not in jobs, jobs
+    assert jobs.get("spawns") == 1 and jobs.get("simulate") == 1 and jobs.get("merge") == 1, jobs
+
+
+def test_a_new_map_adds_only_its_own_jobs_and_merge_onward(finished):
+    def add(config):
+        config["maps"]["steps9"] = {"kind": "steps", "height": 0.1, "role": "train", "runs": 2, "max_time": 5.0}
+
+    jobs, output = plan(finished, edited(finished, add))
+    assert jobs.get("terrain") == 1 and jobs.get("simulate") == 1, jobs
+    assert "results/runs/steps9-none-random.parquet" in output
+    assert jobs.get("merge") == 1 and jobs.get("report") == 1, jobs
+
+
+def test_replacing_a_user_heightmap_file_reruns_that_map(finished):
+    import numpy as np
+
+    np.save(finished / "user.npy", np.zeros((250, 250), np.float32))
+
+    def add(config):
+        config["maps"]["mine"] = {"kind": "file", "path": "user.npy", "height": 1.0, "role": "train", "runs": 2,
+                                  "max_time": 5.0}
+
+    name = edited(finished, add, "with_file.yaml")
+    snakemake(finished, "-j1", "results/maps/mine.npz", "--configfile", name)
+    jobs, _ = plan(finished, name)
+    assert "terrain" not in jobs, jobs                      # built, nothing changed
+    np.save(finished / "user.npy", np.full((250, 250), 0.05, np.float32))
+    jobs, output = plan(finished, name)
+    assert jobs.get("terrain") == 1 and "results/maps/mine.npz" in output, jobs
