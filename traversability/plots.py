@@ -10,6 +10,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.colors import LightSource  # noqa: E402
+from matplotlib.ticker import MaxNLocator  # noqa: E402
 
 from . import frames  # noqa: E402
 from .io import atomic_path  # noqa: E402
@@ -281,6 +282,7 @@ def map_render_3d(heights, resolution, title: str, ax=None, step: int = 8):
     ax.set_ylabel("y (m)")
     ax.set_zlabel("z (m)")
     ax.set_title(title)
+    ax.zaxis.set_major_locator(MaxNLocator(3))
     span = max(x1 - x0, y1 - y0)
     ax.set_box_aspect((1, 1, max(float(h.max() - h.min()) / span * 2, 0.05)))
     return ax
@@ -296,4 +298,33 @@ def map_gallery_3d(maps: dict[str, tuple[np.ndarray, float]], ncols: int = 4):
                       step=max(1, heights.shape[0] // 60))
     fig.suptitle("The terrains in 3-D (heights exaggerated ×2 where flat)")
     fig.tight_layout()
+    return fig
+
+
+def travmap_render_3d(heights, resolution, result: dict, title: str = "", step: int | None = None):
+    """The terrain as a 3-D surface coloured by the minimum probability over headings (red
+    not traversable, green traversable, grey where no patch fits)."""
+    from matplotlib import colormaps
+
+    probability = result["probability"]
+    minimum = np.where(np.isnan(probability).any(axis=0), np.nan, np.min(probability, axis=0))
+    rows, cols = np.asarray(result["rows"]), np.asarray(result["cols"])
+    step = step or max(1, len(rows) // 60)
+    rows, cols, minimum = rows[::step], cols[::step], minimum[::step, ::step]
+    z = heights[np.ix_(rows, cols)]
+    x, _ = frames.pixel_to_world(0, cols, heights.shape, resolution)
+    _, y = frames.pixel_to_world(rows, 0, heights.shape, resolution)
+    gx, gy = np.meshgrid(x, y)
+    colours = colormaps[TRAVERSABILITY_CMAP](np.nan_to_num(minimum, nan=0.5))
+    colours[np.isnan(minimum)] = (0.75, 0.75, 0.75, 1.0)
+    fig = plt.figure(figsize=(7, 5.5))
+    ax = fig.add_subplot(projection="3d")
+    ax.plot_surface(gx, gy, z, facecolors=colours, linewidth=0, rstride=1, cstride=1, shade=False)
+    ax.set_xlabel("x, east (m)")
+    ax.set_ylabel("y, north (m)")
+    ax.set_zlabel("height (m)")
+    span = max(float(x.max() - x.min()), float(y.max() - y.min()), 1e-6)
+    ax.set_box_aspect((1, 1, max(float(z.max() - z.min()) / span * 2, 0.05)))
+    ax.zaxis.set_major_locator(MaxNLocator(3))   # a flat box has room for few height ticks
+    ax.set_title(f"{title}: traversability in 3-D (worst heading; red blocked, green free)")
     return fig

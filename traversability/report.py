@@ -368,6 +368,8 @@ def build_report(inputs: dict, params: dict, output) -> None:
         heights, resolution = maps[name]
         parts.append(f"<h3>{html.escape(name)}</h3>")
         parts.append(_img(plots.figure_bytes(plots.travmap_figure(heights, resolution, result, name)), f"travmap {name}"))
+        parts.append(_img(plots.figure_bytes(plots.travmap_render_3d(heights, resolution, result, name)),
+                          f"travmap 3-D {name}"))
         # past the thesis: the map's point is planning; a least-risk path between two far points
         ends = planning.default_endpoints(result, shape=heights.shape)
         if ends:
