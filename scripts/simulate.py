@@ -9,10 +9,9 @@ def main(snakemake):
     p = snakemake.params
     heights, resolution = load_heightmap(snakemake.input.heightmap)
     spawns = read_parquet(snakemake.input.spawns)
-    # the rule owns the seed of the retries (derived from the config seed and the wildcards);
-    # 0 where a rule gives none
+    # the rule owns the seed of the retries (derived from the config seed and the wildcards)
     poses, runs = simulate_runs(heights, resolution, robot_spec(p.body), gait_spec(p.gait), spawns, p.max_time,
-                                physics_spec(p.physics), urdf_path=snakemake.input.urdf, seed=int(p.get("seed", 0)))
+                                physics_spec(p.physics), urdf_path=snakemake.input.urdf, seed=int(p.seed))
     write_parquet(poses, snakemake.output.trajectories)
     write_parquet(runs, snakemake.output.runs)
 
