@@ -118,3 +118,9 @@ def simulation_tuples(config: dict) -> list[tuple[str, str, str]]:
 
 def tuple_id(map_name: str, texture: str, spawn: str) -> str:
     return f"{map_name}-{texture}-{spawn}"
+
+
+def parse_tuple_id(name: str) -> tuple[str, str, str]:
+    """(map, texture, spawn) of a :func:`tuple_id` (names hold no '-', see NAME)."""
+    map_name, texture, spawn = name.split("-")
+    return map_name, texture, spawn

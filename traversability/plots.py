@@ -110,6 +110,7 @@ def save_travmap_figure(path, heights, resolution, result: dict, title: str = ""
 
 def travmap_figure(heights, resolution, result: dict, title: str = ""):
     """Probability of traversing per heading, over the shaded terrain; arrows give the heading."""
+    from .travmap import orientation_free
     probability = result["probability"]
     headings = probability.shape[0]
     panels = headings + 1                       # and the minimum over headings
@@ -122,7 +123,7 @@ def travmap_figure(heights, resolution, result: dict, title: str = ""):
 
     cells = grid_extent(result, heights.shape)   # each grid cell centred on its pose
     image = None
-    minimum = np.where(np.isnan(probability).any(axis=0), np.nan, np.min(probability, axis=0))
+    minimum = orientation_free(probability)
     for k, ax in enumerate(axes.flat):
         if k > headings:
             ax.axis("off")
@@ -306,8 +307,10 @@ def travmap_render_3d(heights, resolution, result: dict, title: str = "", step: 
     not traversable, green traversable, grey where no patch fits)."""
     from matplotlib import colormaps
 
+    from .travmap import orientation_free
+
     probability = result["probability"]
-    minimum = np.where(np.isnan(probability).any(axis=0), np.nan, np.min(probability, axis=0))
+    minimum = orientation_free(probability)
     rows, cols = np.asarray(result["rows"]), np.asarray(result["cols"])
     step = step or max(1, len(rows) // 60)
     rows, cols, minimum = rows[::step], cols[::step], minimum[::step, ::step]

@@ -11,6 +11,7 @@ import numpy as np
 import pandas as pd
 
 from . import planning, plots
+from .config import parse_tuple_id
 from .io import atomic_path, load_heightmap, read_json, read_parquet
 
 STYLE = """
@@ -134,9 +135,8 @@ def figures_section(path, heading: str, intro: str) -> list[str]:
 
 
 def _tuple_parts(path: str) -> tuple[str, str, str]:
-    name = Path(path).name.split(".")[0]
-    map_name, texture, spawn = name.split("-")
-    return map_name, texture, spawn
+    """(map, texture, spawn) of a per-tuple file such as results/runs/{tuple}.runs.parquet."""
+    return parse_tuple_id(Path(path).name.split(".")[0])
 
 
 def per_map_table(run_files, label_files, roles: dict | None = None) -> pd.DataFrame:

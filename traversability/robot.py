@@ -80,16 +80,19 @@ def _box_inertia(mass, sx, sy, sz):
     return (mass / 12 * (sy * sy + sz * sz), mass / 12 * (sx * sx + sz * sz), mass / 12 * (sx * sx + sy * sy))
 
 
-def _link(name, mass, shape_xml, origin_xyz=(0, 0, 0), inertia=(1e-4, 1e-4, 1e-4), friction=None):
+def _link(name, mass, shape_xml, origin_xyz=(0, 0, 0), inertia=(1e-4, 1e-4, 1e-4), rpy=None, contact="",
+          extra_collision=""):
+    """A URDF link whose inertial, visual and collision share one origin (``rpy`` rotates it);
+    ``contact`` and ``extra_collision`` are raw URDF elements added to it."""
     ox, oy, oz = origin_xyz
     ixx, iyy, izz = inertia
-    contact = (f'<contact><lateral_friction value="{friction}"/></contact>' if friction is not None else "")
+    origin = f'<origin xyz="{ox} {oy} {oz}"' + (f' rpy="{rpy}"' if rpy else "") + "/>"
     return (
         f'<link name="{name}">{contact}'
-        f'<inertial><origin xyz="{ox} {oy} {oz}"/><mass value="{mass:.5f}"/>'
+        f'<inertial>{origin}<mass value="{mass:.5f}"/>'
         f'<inertia ixx="{ixx:.3e}" ixy="0" ixz="0" iyy="{iyy:.3e}" iyz="0" izz="{izz:.3e}"/></inertial>'
-        f'<visual><origin xyz="{ox} {oy} {oz}"/><geometry>{shape_xml}</geometry></visual>'
-        f'<collision><origin xyz="{ox} {oy} {oz}"/><geometry>{shape_xml}</geometry></collision>'
+        f'<visual>{origin}<geometry>{shape_xml}</geometry></visual>'
+        f'<collision>{origin}<geometry>{shape_xml}</geometry></collision>{extra_collision}'
         "</link>"
     )
 
@@ -147,23 +150,18 @@ def build_urdf(spec: RobotSpec) -> str:
         upper, lower = spec.upper_leg, spec.lower_leg
         parts.append(_link(f"{leg}_hip", 0.1 * leg_mass, '<sphere radius="0.012"/>'))
         parts.append(_joint(f"{leg}_hip_yaw", "revolute", parent, f"{leg}_hip", hip, (0, 0, 1), spec))
-        parts.append(_link(f"{leg}_upper", 0.5 * leg_mass,
-                           f'<cylinder radius="0.012" length="{upper:.4f}"/>'.replace("<cylinder", "<cylinder"),
-                           (0, side * upper / 2, 0), (1e-4, 1e-5, 1e-4)))
         # a cylinder's axis is z; lay it along y with a rotated origin
-        parts[-1] = parts[-1].replace(f'<origin xyz="0 {side * upper / 2} 0"/>',
-                                      f'<origin xyz="0 {side * upper / 2} 0" rpy="1.5708 0 0"/>')
+        parts.append(_link(f"{leg}_upper", 0.5 * leg_mass, f'<cylinder radius="0.012" length="{upper:.4f}"/>',
+                           (0, side * upper / 2, 0), (1e-4, 1e-5, 1e-4), rpy="1.5708 0 0"))
         parts.append(_joint(f"{leg}_hip_roll", "revolute", f"{leg}_hip", f"{leg}_upper", (0, 0, 0), (1, 0, 0), spec))
         shin = (f'<cylinder radius="0.01" length="{lower:.4f}"/>')
-        link = _link(f"{leg}_lower", 0.4 * leg_mass, shin, (0, 0, -lower / 2), (1e-4, 1e-4, 1e-5))
         # the foot: a sphere at the end of the shin, where the ground is touched
         foot = (f'<collision><origin xyz="0 0 {-lower:.4f}"/><geometry><sphere radius="{spec.foot_radius}"/>'
                 f"</geometry></collision>")
-        link = link.replace("</link>", foot + "</link>")
-        link = link.replace(f'<link name="{leg}_lower">',
-                            f'<link name="{leg}_lower"><contact><lateral_friction value="{spec.foot_friction}"/>'
-                            '<rolling_friction value="0.001"/></contact>')
-        parts.append(link)
+        contact = (f'<contact><lateral_friction value="{spec.foot_friction}"/>'
+                   '<rolling_friction value="0.001"/></contact>')
+        parts.append(_link(f"{leg}_lower", 0.4 * leg_mass, shin, (0, 0, -lower / 2), (1e-4, 1e-4, 1e-5),
+                           contact=contact, extra_collision=foot))
         parts.append(_joint(f"{leg}_knee", "revolute", f"{leg}_upper", f"{leg}_lower", (0, side * upper, 0),
                             (1, 0, 0), spec))
     parts.append("</robot>")
