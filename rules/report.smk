@@ -11,6 +11,8 @@ rule travmap:
     params:
         headings=config["travmap"]["headings"],
         stride=config["travmap"]["stride"],
+        free_headings=config["travmap"]["free_headings"],
+        free_stride=config["travmap"]["free_stride"],
     log:
         rule_log("travmap", "{map}"),
     benchmark:

@@ -157,6 +157,8 @@ properties:
       maps: {type: array, items: {type: string}}
       headings: {type: integer, minimum: 1, default: 4}
       stride: {type: integer, minimum: 1, default: 5, description: evaluate every stride-th pixel}
+      free_headings: {type: integer, minimum: 1, default: 32, description: headings of the orientation-free map (their minimum)}
+      free_stride: {type: integer, minimum: 1, default: 10, description: px between positions of the orientation-free map}
   maps:
     type: object
     minProperties: 1

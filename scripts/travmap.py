@@ -2,7 +2,7 @@
 from traversability.io import load_heightmap
 from traversability.plots import save_travmap_figure
 from traversability.training import load_checkpoint
-from traversability.travmap import save_travmap, traversability_map
+from traversability.travmap import orientation_free_map, save_travmap, traversability_map
 from traversability.workflow import run_script
 
 
@@ -12,7 +12,10 @@ def main(snakemake):
     torch.set_num_threads(snakemake.threads)
     model, meta = load_checkpoint(snakemake.input.model)
     heights, resolution = load_heightmap(snakemake.input.heightmap)
-    result = traversability_map(model, meta, heights, resolution, snakemake.params.headings, snakemake.params.stride)
+    result = traversability_map(model, meta, heights, resolution, snakemake.params.headings, snakemake.params.stride,
+                                source=snakemake.input.heightmap)
+    result.update(orientation_free_map(model, meta, heights, resolution, snakemake.params.free_headings,
+                                       snakemake.params.free_stride, source=snakemake.input.heightmap))
     save_travmap(snakemake.output.travmap, result)
     save_travmap_figure(snakemake.output.figure, heights, resolution, result, title=snakemake.wildcards.map)
 

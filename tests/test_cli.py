@@ -230,3 +230,16 @@ def test_bad_options_are_usage_errors(untrained_model, tmp_path, capsys):
         main([])
     assert exit_info.value.code == 2
     capsys.readouterr()
+
+
+def test_free_headings_gives_the_minimum_over_that_many_headings(untrained_model, tmp_path):
+    heights = terrain.bumps((100, 120), RES, 2, height=0.1)
+    np.save(tmp_path / "map.npy", heights)
+    assert predict(untrained_model, tmp_path / "map.npy", tmp_path / "eight", "--headings", "4",
+                   "--free-headings", "8", "--stride", "4") == 0
+    assert predict(untrained_model, tmp_path / "map.npy", tmp_path / "all", "--headings", "8", "--stride", "4") == 0
+    minimum = np.load(tmp_path / "eight" / "minimum.npy")
+    assert np.load(tmp_path / "eight" / "probability.npy").shape == (4, 100, 120)
+    # the same eight headings evaluated as headings: their minimum, NaN where any one's patch leaves the map
+    np.testing.assert_allclose(minimum, np.load(tmp_path / "all" / "probability.npy").min(axis=0), atol=1e-6)
+    assert np.isfinite(minimum).sum() > 100

@@ -13,8 +13,9 @@ from torch import nn
 from traversability import frames, terrain
 from traversability.models import build_model
 from traversability.patches import Cropper, PatchGeometry
-from traversability.travmap import (ScaleShift, fill_pixels, geometry_from_meta, inference_copy, orientation_free,
-                                    patch_fits, predict_poses, traversability_map)
+from traversability.travmap import (ScaleShift, fill_pixels, free_view, geometry_from_meta, inference_copy,
+                                    orientation_free, orientation_free_map, patch_fits, predict_poses,
+                                    traversability_map)
 
 RES = 0.02
 
@@ -223,3 +224,27 @@ def test_the_inference_copy_folds_batch_norms_and_computes_the_same(architecture
     with torch.no_grad():
         np.testing.assert_allclose(net(x).numpy(), model(x).numpy(), atol=1e-5)
     assert model.training is False and any(isinstance(m, nn.BatchNorm2d) for m in model.modules())
+
+
+def test_the_orientation_free_map_takes_the_worst_of_32_headings():
+    # a diagonal wall: the headings that face it square on lie between the four cardinal ones
+    meta = meta_for(0.2, 0.5)
+    geometry = geometry_from_meta(meta)
+    heights = terrain.wall((120, 120), RES, 0, height=0.3, angle=np.pi / 4, **WALL)
+    model = ObstacleAhead(geometry)
+    free = orientation_free_map(model, meta, heights, RES, headings=32, stride=3)
+    four = traversability_map(model, meta, heights, RES, headings=4, stride=3)
+    assert free["free_probability"].shape == four["probability"].shape[1:]
+    assert int(free["free_headings"]) == 32 and int(free["free_stride"]) == 3
+    np.testing.assert_array_equal(free["free_rows"], four["rows"])
+    every = traversability_map(model, meta, heights, RES, headings=32, stride=3)["probability"]
+    np.testing.assert_array_equal(free["free_probability"], orientation_free(every))
+    both = np.isfinite(free["free_probability"]) & np.isfinite(orientation_free(four["probability"]))
+    assert both.sum() > 20
+    # 32 headings include the 4 cardinal ones: never more optimistic, and here stricter
+    assert (free["free_probability"][both] <= orientation_free(four["probability"])[both]).all()
+    assert (free["free_probability"][both] < orientation_free(four["probability"])[both] - 0.5).any()
+    # the figures' view: the stored map when there is one, else the minimum of the result's headings
+    view = free_view({**four, **free})
+    assert view["headings"] == 32 and view["probability"].shape == (1, *free["free_probability"].shape)
+    assert free_view(four)["headings"] == 4

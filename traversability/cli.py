@@ -7,8 +7,9 @@ Commands (one sub-parser each, added by an ``add_*`` function):
     ``probability.npy`` (float32, headings x rows x columns of the map's pixel grid: value
     ``[k, r, c]`` for the pose sensor at the centre of pixel (r, c), row 0 north, facing
     heading k, ``k * 360 / headings`` degrees counter-clockwise from east; NaN where no patch
-    fits inside the map), ``minimum.npy`` (the minimum over headings: orientation-free), and a
-    figure of each: ``heading-KK.png`` and ``minimum.png``.
+    fits inside the map), ``minimum.npy`` (the minimum over headings: orientation-free; over
+    ``--free-headings`` headings when given), and a figure of each: ``heading-KK.png`` and
+    ``minimum.png``.
 
 Errors the user can fix (a missing or unreadable file, a resolution that differs from the
 model's, a map smaller than one patch) print one line naming the file and exit with status 2.
@@ -77,6 +78,9 @@ def add_predict(commands) -> None:
     predict.add_argument("--height-scale", type=positive_float, default=1.0,
                          help="metres of the brightest grey level of a PNG/TIFF (ignored for .npy; default 1)")
     predict.add_argument("--headings", type=positive_int, default=4, help="number of headings (default 4)")
+    predict.add_argument("--free-headings", type=positive_int, default=None,
+                         help="headings of the orientation-free minimum.npy (e.g. 32, as Chavez-Garcia et al.; "
+                              "default: the minimum over --headings)")
     predict.add_argument("--stride", type=positive_int, default=1,
                          help="evaluate every STRIDE-th pixel and fill the others from the nearest (default 1)")
     predict.add_argument("--out", type=Path, required=True, help="folder for the outputs (created)")
@@ -161,13 +165,17 @@ def heading_figure(heights: np.ndarray, resolution: float, probability: np.ndarr
 
 
 def write_outputs(out: Path, heights: np.ndarray, resolution: float, probability: np.ndarray,
-                  yaws: np.ndarray, name: str) -> list[Path]:
-    """The arrays and figures of ``predict`` in ``out``; returns the paths written."""
+                  yaws: np.ndarray, name: str, minimum: np.ndarray | None = None,
+                  free_headings: int | None = None) -> list[Path]:
+    """The arrays and figures of ``predict`` in ``out``; returns the paths written.
+    ``minimum``: the orientation-free map over ``free_headings`` headings (default: the
+    minimum of ``probability`` over its own headings)."""
     from .io import write_npy
     from .plots import save_figure
     from .travmap import orientation_free
 
-    minimum = orientation_free(probability)
+    if minimum is None:
+        minimum, free_headings = orientation_free(probability), len(yaws)
     paths = [out / "probability.npy", out / "minimum.npy"]
     write_npy(probability, paths[0])
     write_npy(minimum, paths[1])
@@ -179,10 +187,23 @@ def write_outputs(out: Path, heights: np.ndarray, resolution: float, probability
         paths.append(path)
     path = out / "minimum.png"
     title = (f"{name}: probability of traversing whatever the heading\n"
-             f"(minimum over {len(yaws)} headings); green: traversable in every heading")
+             f"(minimum over {free_headings} headings); green: traversable in every heading")
     save_figure(heading_figure(heights, resolution, minimum, title), path)
     paths.append(path)
     return paths
+
+
+def pixel_minimum(result: dict, geometry, shape) -> np.ndarray:
+    """The minimum over the headings of ``result`` spread to every pixel (NaN where some
+    heading's patch does not fit), one heading at a time so that memory stays at one map."""
+    from .travmap import fill_pixels
+
+    minimum = None
+    for k in range(len(result["yaws"])):
+        one = {**result, "probability": np.asarray(result["probability"])[k:k + 1], "yaws": result["yaws"][k:k + 1]}
+        filled = fill_pixels(one, geometry, shape)[0]
+        minimum = filled if minimum is None else np.minimum(minimum, filled)   # NaN wins: worst case unknown
+    return minimum
 
 
 def run_predict(args) -> int:
@@ -201,7 +222,6 @@ def run_predict(args) -> int:
                                 batch_size=args.batch_size, device=device,
                                 workers=args.threads or (available_cpus() if device.type == "cpu" else None),
                                 precision=args.precision, source=str(args.heightmap))
-    seconds = time.perf_counter() - start
     probability = fill_pixels(result, geometry, heights.shape)
     empty = [k for k in range(args.headings) if not np.isfinite(probability[k]).any()]
     where = f"the {heights.shape[0]}x{heights.shape[1]} px map"
@@ -212,12 +232,22 @@ def run_predict(args) -> int:
     for k in empty:
         print(f"trav: warning: {args.heightmap}: no patch of {geometry.size} px fits inside {where} facing "
               f"{np.degrees(result['yaws'][k]):.0f}°: all NaN", file=sys.stderr)
+    minimum = None
+    if args.free_headings:
+        free = traversability_map(model, meta, heights, args.resolution, headings=args.free_headings,
+                                  stride=args.stride, batch_size=args.batch_size, device=device,
+                                  workers=args.threads or (available_cpus() if device.type == "cpu" else None),
+                                  precision=args.precision, source=str(args.heightmap))
+        minimum = pixel_minimum(free, geometry, heights.shape)
+    seconds = time.perf_counter() - start
     try:
-        paths = write_outputs(args.out, heights, args.resolution, probability, result["yaws"], args.heightmap.name)
+        paths = write_outputs(args.out, heights, args.resolution, probability, result["yaws"], args.heightmap.name,
+                              minimum, args.free_headings)
     except OSError as error:
         culprit = error.filename or args.out
         raise InputError(f"{culprit}: cannot write the outputs ({error.strerror or error})") from None
-    patches = int(np.isfinite(result["probability"]).sum())
+    patches = int(np.isfinite(result["probability"]).sum()) + (
+        int(np.isfinite(free["probability"]).sum()) if args.free_headings else 0)
     print(f"{patches:,} patches on {device} in {seconds:.1f} s ({patches / max(seconds, 1e-9):,.0f} per s); "
           f"map {heights.shape[0]}x{heights.shape[1]} px, {args.headings} headings, stride {args.stride} px")
     for path in paths:

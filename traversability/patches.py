@@ -85,27 +85,47 @@ class Cropper:
         self.padded = cv2.copyMakeBorder(self.heights, self.half, self.half, self.half, self.half, cv2.BORDER_REPLICATE)
 
     def crop(self, row: float, col: float, yaw: float, relative: bool = True) -> np.ndarray:
-        g, half = self.geometry, self.half
-        size = g.size
-        c, s = math.cos(yaw), math.sin(yaw)
-        # window of the padded map centred on the robot's pixel
-        r0, c0 = int(math.floor(row)), int(math.floor(col))
-        window = self.padded[r0:r0 + 2 * half + 1, c0:c0 + 2 * half + 1]
-        rp, cp = row - r0 + half, col - c0 + half          # robot in window pixels
-        b = g.behind / g.resolution
-        m = np.array([[c, s, cp + c * (0.5 - b) - s * (size / 2 - 0.5)],
-                      [-s, c, rp - s * (0.5 - b) - c * (size / 2 - 0.5)]], dtype=np.float64)
-        patch = cv2.warpAffine(window, m, (size, size), flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP,
-                               borderMode=cv2.BORDER_REPLICATE)
-        if relative:
-            patch -= frames.bilinear(self.heights, row, col)
+        """One patch (size, size), float32; heights relative to the ground under the pose, or
+        absolute with ``relative=False``."""
+        patch = self.crop_many([row], [col], [yaw], dtype=np.float32)[0]
+        if not relative:
+            patch += np.float32(frames.bilinear(self.heights, float(row), float(col)))
         return patch
 
-    def crop_many(self, rows, cols, yaws, dtype=np.float16) -> np.ndarray:
-        """Patches (N, size, size) relative to the ground under each pose."""
-        rows, cols, yaws = (np.asarray(v, dtype=float) for v in (rows, cols, yaws))
-        out = np.empty((len(rows), self.geometry.size, self.geometry.size), dtype=dtype)
+    def crop_many(self, rows, cols, yaws, dtype=np.float16, chunk: int = 512) -> np.ndarray:
+        """Patches (N, size, size) relative to the ground under each pose.
+
+        The same crops as :meth:`crop`, with the per-patch work cut to one ``cv2.warpAffine``
+        call: the affine matrices, window corners and ground heights of all poses are
+        computed at once, each warp writes straight into a float32 buffer of ``chunk``
+        patches (no temporary per patch), and the ground is subtracted and the result cast
+        to ``dtype`` a chunk at a time (a chunk stays in cache)."""
+        g, half, size = self.geometry, self.half, self.geometry.size
+        rows, cols, yaws = (np.asarray(v, dtype=float).reshape(-1) for v in (rows, cols, yaws))
+        n = len(rows)
+        out = np.empty((n, size, size), dtype=dtype)
+        if n == 0:
+            return out
+        c, s = np.cos(yaws), np.sin(yaws)
+        r0, c0 = np.floor(rows).astype(np.intp), np.floor(cols).astype(np.intp)
+        rp, cp = rows - r0 + half, cols - c0 + half          # robot in window pixels
+        b = g.behind / g.resolution
+        matrices = np.empty((n, 2, 3))
+        matrices[:, 0, 0], matrices[:, 0, 1] = c, s
+        matrices[:, 0, 2] = cp + c * (0.5 - b) - s * (size / 2 - 0.5)
+        matrices[:, 1, 0], matrices[:, 1, 1] = -s, c
+        matrices[:, 1, 2] = rp - s * (0.5 - b) - c * (size / 2 - 0.5)
         ground = frames.bilinear(self.heights, rows, cols).astype(np.float32)
-        for k in range(len(rows)):
-            out[k] = self.crop(rows[k], cols[k], yaws[k], relative=False) - ground[k]
+        buffer = np.empty((min(chunk, n), size, size), dtype=np.float32)
+        padded, width, dsize, warp = self.padded, 2 * half + 1, (size, size), cv2.warpAffine
+        flags, border = cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP, cv2.BORDER_REPLICATE
+        corners = list(zip(r0.tolist(), c0.tolist()))
+        for first in range(0, n, chunk):
+            count = min(chunk, n - first)
+            for k in range(count):
+                i, j = corners[first + k]
+                warp(padded[i:i + width, j:j + width], matrices[first + k], dsize, dst=buffer[k], flags=flags,
+                     borderMode=border)
+            np.subtract(buffer[:count], ground[first:first + count, None, None], out=out[first:first + count],
+                        casting="unsafe")
         return out

@@ -110,10 +110,10 @@ def save_travmap_figure(path, heights, resolution, result: dict, title: str = ""
 
 def travmap_figure(heights, resolution, result: dict, title: str = ""):
     """Probability of traversing per heading, over the shaded terrain; arrows give the heading."""
-    from .travmap import orientation_free
+    from .travmap import free_view
     probability = result["probability"]
     headings = probability.shape[0]
-    panels = headings + 1                       # and the minimum over headings
+    panels = headings + 1                       # and the orientation-free minimum
     ncols = min(panels, 5)
     nrows = int(np.ceil(panels / ncols))
     fig, axes = plt.subplots(nrows, ncols, figsize=(3.8 * ncols + 1, 3.6 * nrows), squeeze=False)
@@ -123,16 +123,16 @@ def travmap_figure(heights, resolution, result: dict, title: str = ""):
 
     cells = grid_extent(result, heights.shape)   # each grid cell centred on its pose
     image = None
-    minimum = orientation_free(probability)
+    free = free_view(result)
     for k, ax in enumerate(axes.flat):
         if k > headings:
             ax.axis("off")
             continue
         ax.imshow(relief, cmap="gray", extent=extent, origin="upper")
         if k == headings:
-            image = ax.imshow(minimum, cmap=TRAVERSABILITY_CMAP, vmin=0, vmax=1, alpha=0.65, extent=cells,
-                              origin="upper", interpolation="nearest")
-            ax.set_title("minimum over headings")
+            image = ax.imshow(free["probability"][0], cmap=TRAVERSABILITY_CMAP, vmin=0, vmax=1, alpha=0.65,
+                              extent=grid_extent(free, heights.shape), origin="upper", interpolation="nearest")
+            ax.set_title(f"minimum over {free['headings']} headings")
             ax.set_xlabel("x, east (m)")
             ax.set_ylabel("y, north (m)")
             continue
@@ -307,11 +307,11 @@ def travmap_render_3d(heights, resolution, result: dict, title: str = "", step: 
     not traversable, green traversable, grey where no patch fits)."""
     from matplotlib import colormaps
 
-    from .travmap import orientation_free
+    from .travmap import free_view
 
-    probability = result["probability"]
-    minimum = orientation_free(probability)
-    rows, cols = np.asarray(result["rows"]), np.asarray(result["cols"])
+    free = free_view(result)
+    minimum = free["probability"][0]
+    rows, cols = np.asarray(free["rows"]), np.asarray(free["cols"])
     step = step or max(1, len(rows) // 60)
     rows, cols, minimum = rows[::step], cols[::step], minimum[::step, ::step]
     z = heights[np.ix_(rows, cols)]
@@ -329,5 +329,6 @@ def travmap_render_3d(heights, resolution, result: dict, title: str = "", step: 
     span = max(float(x.max() - x.min()), float(y.max() - y.min()), 1e-6)
     ax.set_box_aspect((1, 1, max(float(z.max() - z.min()) / span * 2, 0.05)))
     ax.zaxis.set_major_locator(MaxNLocator(3))   # a flat box has room for few height ticks
-    ax.set_title(f"{title}: traversability in 3-D (worst heading; red blocked, green free)")
+    ax.set_title(f"{title}: traversability in 3-D (worst of {free['headings']} headings; "
+                 "red blocked, green free)")
     return fig

@@ -301,6 +301,36 @@ def orientation_free(probability: np.ndarray) -> np.ndarray:
     return np.min(probability, axis=0)
 
 
+def orientation_free_map(model, meta: dict, heights: np.ndarray, resolution: float, headings: int = 32,
+                         stride: int = 10, **options) -> dict:
+    """The orientation-free map of Chavez-Garcia et al.: the minimum probability over
+    ``headings`` evenly spread headings (32 in their work), on the grid of ``stride`` px.
+
+    Returns ``free_probability`` float32 (len(rows), len(cols)), NaN where the patch of some
+    heading does not fit, with its grid ``free_rows``, ``free_cols``, ``free_stride`` and
+    ``free_headings``: the keys under which :func:`save_travmap` stores it beside a
+    :func:`traversability_map` result. ``options`` go to :func:`traversability_map`."""
+    result = traversability_map(model, meta, heights, resolution, headings=headings, stride=stride, **options)
+    return {"free_probability": orientation_free(result["probability"]), "free_rows": result["rows"],
+            "free_cols": result["cols"], "free_stride": np.int64(stride), "free_headings": np.int64(headings)}
+
+
+def free_view(result: dict) -> dict:
+    """The orientation-free map of a saved travmap as a one-heading result
+    (``probability`` (1, rows, cols), ``rows``, ``cols``, ``stride``, ``resolution``, ``yaws`` [0]) and
+    ``headings``, the number of headings it is the minimum of: the stored 32-heading map
+    (:func:`orientation_free_map`) when there is one, else the minimum over the result's own
+    headings."""
+    if "free_probability" in result:
+        return {"probability": np.asarray(result["free_probability"])[None], "rows": result["free_rows"],
+                "cols": result["free_cols"], "stride": result["free_stride"], "resolution": result["resolution"],
+                "yaws": np.zeros(1), "headings": int(result["free_headings"])}
+    probability = np.asarray(result["probability"])
+    return {"probability": orientation_free(probability)[None], "rows": result["rows"], "cols": result["cols"],
+            "stride": result.get("stride", 1), "resolution": result["resolution"], "yaws": np.zeros(1),
+            "headings": probability.shape[0]}
+
+
 def save_travmap(path, result: dict) -> None:
     with atomic_path(path) as tmp:
         np.savez_compressed(tmp, **result)
