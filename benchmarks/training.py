@@ -1,5 +1,5 @@
 """Training throughput, side by side: the project's training loop (traversability.training,
-channels-last, batch augmentation, memory-mapped patches) against a plain eager PyTorch loop
+channels-last, batch augmentation, patches read from disk a batch at a time) against a plain eager PyTorch loop
 of the same model and batch size on in-memory tensors, in one run.
 
 Run: python benchmarks/training.py [--samples N] [--threads T]
@@ -65,7 +65,7 @@ def main():
     wait = float(history["data_wait_share"].iloc[0])
     plain = plain_loop(patches, labels, args.batch_size, args.architecture)
     print(f"{args.architecture}, batch {args.batch_size}, {args.threads} threads, {args.samples} samples")
-    print(f"project loop (augmented, memory-mapped): {ours:8.0f} samples/s, waiting on data {100 * wait:.1f} %")
+    print(f"project loop (augmented, read from disk): {ours:8.0f} samples/s, waiting on data {100 * wait:.1f} %")
     print(f"plain eager loop (in memory):            {plain:8.0f} samples/s")
     print(f"ratio: {ours / plain:.2f}x")
 

@@ -42,3 +42,34 @@ def test_batches_gather_the_right_patches(tmp_path):
     np.testing.assert_array_equal(got[0][0][1], patches[2])
     np.testing.assert_array_equal(got[1][0][0], patches[5])
     assert got[0][1].tolist() == [1, 0]
+
+
+def test_reading_a_whole_patch_file_leaves_resident_memory_flat(tmp_path):
+    # 60,000 patches of 32 x 32 float16: 123 MB, more than the allowed growth
+    import psutil
+
+    patches = np.lib.format.open_memmap(tmp_path / "p.npy", mode="w+", dtype=np.float16, shape=(60000, 32, 32))
+    patches[:] = np.arange(60000, dtype=np.float16)[:, None, None]
+    patches.flush()
+    del patches
+    table = pd.DataFrame({"patch_file": "p.npy", "patch_index": np.arange(60000), "label": 1, "advancement": 0.5})
+    store = PatchStore(tmp_path)
+    process = psutil.Process()
+    before = process.memory_info().rss
+    total = 0.0
+    for batch, _, _, rows in batches(table, store, 512, shuffle=True, seed=1):
+        np.testing.assert_array_equal(batch[:, 0, 0], rows.astype(np.float16).astype(np.float32))
+        total += float(batch.sum())
+    grown = process.memory_info().rss - before
+    assert total > 0
+    assert grown < 40e6, f"resident memory grew by {grown / 1e6:.0f} MB over a 123 MB file"
+    store.close()
+
+
+def test_a_truncated_patch_file_is_named(tmp_path):
+    np.save(tmp_path / "p.npy", np.zeros((10, 8, 8), np.float16))
+    data = (tmp_path / "p.npy").read_bytes()
+    (tmp_path / "p.npy").write_bytes(data[:-100])
+    from traversability.errors import InputError
+    with pytest.raises(InputError, match="p.npy: truncated"):
+        PatchStore(tmp_path).gather(np.array(["p.npy"]), np.array([0]))

@@ -8,6 +8,7 @@ roles, never trained on.
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import numpy as np
@@ -62,32 +63,80 @@ def split_runs(tables: list[pd.DataFrame], roles: dict[str, str], val_fraction: 
     return {name: splits[name] for name in SPLITS}
 
 
+class _PatchFile:
+    """One (N, size, size) ``.npy`` patch array read row by row with ``os.preadv``.
+
+    Not a memory map: the pages of a memory-mapped file that a training touches count in its
+    resident memory, which then grows with the dataset (the whole array after an epoch), while
+    positional reads leave the data in the kernel's page cache only and copy out one batch."""
+
+    def __init__(self, path: Path):
+        try:
+            with open(path, "rb") as handle:
+                version = np.lib.format.read_magic(handle)
+                read_header = (np.lib.format.read_array_header_1_0 if version == (1, 0)
+                               else np.lib.format.read_array_header_2_0)
+                shape, fortran, dtype = read_header(handle)
+                offset = handle.tell()
+        except (OSError, ValueError) as error:
+            raise InputError(f"{path}: cannot read patches ({error})") from None
+        if len(shape) != 3 or fortran or dtype.hasobject:
+            raise InputError(f"{path}: not a C-ordered (N, size, size) patch array (shape {shape}, dtype {dtype})")
+        self.path, self.shape, self.dtype, self.offset = path, shape, dtype, offset
+        self.row_bytes = int(np.prod(shape[1:])) * dtype.itemsize
+        if path.stat().st_size < offset + shape[0] * self.row_bytes:
+            raise InputError(f"{path}: truncated patch array ({path.stat().st_size} bytes for {shape[0]} patches)")
+        self.fd = os.open(path, os.O_RDONLY)
+
+    def read(self, indices: np.ndarray) -> np.ndarray:
+        """Rows ``indices`` (sorted for sequential reads) as an array of the file's dtype."""
+        out = np.empty((len(indices), *self.shape[1:]), dtype=self.dtype)
+        if len(indices) and (indices.min() < 0 or indices.max() >= self.shape[0]):
+            raise InputError(f"{self.path}: patch index out of range 0..{self.shape[0] - 1}")
+        for k, index in enumerate(indices.tolist()):
+            if os.preadv(self.fd, [out[k]], self.offset + index * self.row_bytes) != self.row_bytes:
+                raise InputError(f"{self.path}: short read at patch {index}")
+        return out
+
+    def close(self) -> None:
+        os.close(self.fd)
+
+
 class PatchStore:
-    """Reads patches by (file, index) from memory-mapped .npy arrays, so memory does not grow
-    with the dataset; gathering a batch sorts indices per file for sequential reads."""
+    """Reads patches by (file, index) from ``.npy`` arrays with positional reads, so memory
+    does not grow with the dataset; gathering a batch sorts indices per file for sequential
+    reads. Files are opened on first use and stay open until :meth:`close`."""
 
     def __init__(self, root: str | Path = "."):
         self.root = Path(root)
-        self._arrays: dict[str, np.ndarray] = {}
+        self._files: dict[str, _PatchFile] = {}
 
-    def array(self, patch_file: str) -> np.ndarray:
-        if patch_file not in self._arrays:
-            path = self.root / patch_file
-            try:
-                self._arrays[patch_file] = np.load(path, mmap_mode="r")
-            except (OSError, ValueError) as error:
-                raise InputError(f"{path}: cannot read patches ({error})") from None
-        return self._arrays[patch_file]
+    def file(self, patch_file: str) -> _PatchFile:
+        if patch_file not in self._files:
+            self._files[patch_file] = _PatchFile(self.root / patch_file)
+        return self._files[patch_file]
 
     def gather(self, files: np.ndarray, indices: np.ndarray) -> np.ndarray:
         """Patches (N, size, size) float32 for parallel arrays of files and indices."""
-        first = self.array(files[0])
+        files, indices = np.asarray(files), np.asarray(indices, dtype=np.int64)
+        first = self.file(files[0])
         out = np.empty((len(files), *first.shape[1:]), dtype=np.float32)
         for patch_file in np.unique(files):
             where = np.flatnonzero(files == patch_file)
             order = np.argsort(indices[where], kind="stable")
-            out[where[order]] = self.array(patch_file)[indices[where][order]]
+            out[where[order]] = self.file(patch_file).read(indices[where][order])
         return out
+
+    def close(self) -> None:
+        for handle in self._files.values():
+            handle.close()
+        self._files.clear()
+
+    def __del__(self):
+        try:
+            self.close()
+        except Exception:  # interpreter shutdown: os may be gone already
+            pass
 
 
 def batches(table: pd.DataFrame, store: PatchStore, batch_size: int, shuffle: bool, seed: int = 0,
