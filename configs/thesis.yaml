@@ -35,6 +35,8 @@ training:
   learning_rate: 0.001
   weight_decay: 0.0001
   pct_start: 0.8
+  precision: auto       # bfloat16 autocast where the CPU (AMX) or GPU has it
+  compile: true         # torch.compile: ~20 s per job, then ~1.2x faster (needs a C++ compiler on CPU nodes)
   samples_per_epoch: null
   augment: {p_dropout: 0.8, p_noise: 0.7}
 selection:

@@ -104,6 +104,8 @@ properties:
       samples_per_epoch: {type: [integer, "null"], minimum: 1, default: null}
       patience: {type: [integer, "null"], minimum: 1, default: null}
       seed: {type: integer, minimum: 0, default: 0}
+      precision: {enum: [auto, float32, bfloat16], default: auto, description: "bfloat16 mixed precision; auto - where the CPU (AMX, AVX512-BF16) or GPU has it natively"}
+      compile: {type: boolean, default: false, description: "torch.compile the model (needs a C++ compiler on the CPU; tens of seconds per job, then ~1.25x faster)"}
       augment:
         type: [object, "null"]
         default: null

@@ -33,6 +33,7 @@ from .augment import Augmenter, AugmentSpec
 from .dataset import PatchStore, batches
 from .errors import InputError
 from .io import atomic_path
+from . import precision as precisions
 from .metrics import classification_metrics
 from .models import build_model, count_parameters
 
@@ -40,7 +41,8 @@ log = logging.getLogger(__name__)
 
 DEFAULTS = dict(architecture="microresnet-7x7-se", task="classification", epochs=5, batch_size=128,
                 optimizer="adam", learning_rate=1e-3, weight_decay=1e-4, momentum=0.9,
-                pct_start=0.3, samples_per_epoch=None, seed=0, patience=None, augment=None)
+                pct_start=0.3, samples_per_epoch=None, seed=0, patience=None, augment=None, precision="auto",
+                compile=False)
 
 
 def device() -> torch.device:
@@ -139,6 +141,30 @@ def _read_resume(path: Path, fingerprint: str, dev) -> dict | None:
     return state
 
 
+def compiled_forward(model: nn.Module):
+    """``model``'s forward compiled by torch.compile (inductor: the batch norms, activations
+    and additions that take half a MicroResNet's training time on a CPU are fused into few
+    kernels), falling back to ``model`` itself, with a warning, where compilation fails (no
+    C++ compiler, an unsupported platform). Compilation happens on the first call and takes
+    tens of seconds; parameters and buffers stay those of ``model``."""
+    compiled = torch.compile(model)
+    state = {"forward": None}
+
+    def forward(x):
+        if state["forward"] is None:
+            try:
+                out = compiled(x)
+                state["forward"] = compiled
+                return out
+            except Exception as error:  # inductor raises many types (compiler missing, lowering)
+                log.warning("torch.compile failed (%s: %s); training eagerly", type(error).__name__,
+                            " ".join(str(error).split())[:300])
+                state["forward"] = model
+        return state["forward"](x)
+
+    return forward
+
+
 def train_model(train: pd.DataFrame, val: pd.DataFrame, store: PatchStore, settings: dict, patch: dict,
                 checkpoint_path, threads: int = 1, resume: bool = True):
     """Train and write the best checkpoint. Returns the per-epoch history DataFrame.
@@ -159,6 +185,9 @@ def train_model(train: pd.DataFrame, val: pd.DataFrame, store: PatchStore, setti
     dev = device()
     if dev.type == "cpu":
         torch.use_deterministic_algorithms(True)
+    # mixed precision (bfloat16 autocast) where the hardware has it: 1.5 to 2.7 times as fast on
+    # a CPU with AMX, the same AUC (see traversability.precision)
+    precision = precisions.resolve(settings["precision"], dev)
     model = build_model(settings["architecture"], settings["task"], int(patch["size"])).to(dev)
     model = model.to(memory_format=torch.channels_last)
     params = [p for p in model.parameters()]
@@ -182,13 +211,15 @@ def train_model(train: pd.DataFrame, val: pd.DataFrame, store: PatchStore, setti
     criterion = nn.MSELoss() if regression else nn.CrossEntropyLoss(weight=weights)
     meta = dict(architecture=settings["architecture"], task=settings["task"], patch=dict(patch),
                 parameters=count_parameters(model), settings={k: v for k, v in settings.items()},
+                precision=precision,
                 train_samples=int(len(train)), val_samples=int(len(val)))
     augment = AugmentSpec.from_config(settings["augment"])
     augmenter = Augmenter(augment, int(patch["size"]), float(patch["resolution"]), settings["seed"], dev) if augment else None
+    forward = compiled_forward(model) if settings["compile"] else model
     history, best_auc, stale, stopped = [], -1.0, 0, False  # best_auc starts below the NaN stand-in
     best = {"state_dict": {}, "epoch": 0, "val_roc_auc": float("nan")}
-    log.info("training %s (%d parameters) on %s: %d train / %d val patches, %d steps per epoch",
-             settings["architecture"], meta["parameters"], dev, len(train), len(val), steps)
+    log.info("training %s (%d parameters) on %s in %s: %d train / %d val patches, %d steps per epoch",
+             settings["architecture"], meta["parameters"], dev, precision, len(train), len(val), steps)
     resume_file = resume_path(checkpoint_path)
     fingerprint = training_fingerprint(train, val, settings, patch)
     state = _read_resume(resume_file, fingerprint, dev) if resume else None
@@ -223,11 +254,13 @@ def train_model(train: pd.DataFrame, val: pd.DataFrame, store: PatchStore, setti
             if augmenter is not None:
                 x = augmenter(x, y).contiguous(memory_format=torch.channels_last)
             optimizer.zero_grad(set_to_none=True)
+            with precisions.autocast(dev, precision):
+                output = forward(x).float()
             if regression:
                 target = torch.from_numpy(np.clip(advance, *clip)).to(dev)
-                loss = criterion(model(x)[:, 0], target)
+                loss = criterion(output[:, 0], target)
             else:
-                loss = criterion(model(x), y)
+                loss = criterion(output, y)
             loss.backward()
             optimizer.step()
             scheduler.step()

@@ -34,9 +34,9 @@ from torch import nn
 from torch.nn.utils.fusion import fuse_conv_bn_eval
 
 from .io import atomic_path
+from .precision import PRECISIONS
 from .patches import Cropper, PatchGeometry
 
-PRECISIONS = {"float32": torch.float32, "bfloat16": torch.bfloat16}
 # tolerance in pixels on the fit test: a patch edge that touches the map edge up to float
 # error (cos(pi / 2) is 6e-17, not 0) still fits
 FIT_TOLERANCE = 1e-6

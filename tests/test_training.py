@@ -1,0 +1,73 @@
+"""Training options: precision (float32, bfloat16 autocast, auto) and torch.compile."""
+import logging
+
+import numpy as np
+import pandas as pd
+import pytest
+import torch
+
+from traversability import precision, training
+from traversability.dataset import PatchStore
+from traversability.training import load_checkpoint, train_model
+
+SIZE = 24
+PATCH = {"size": SIZE, "resolution": 0.02, "ahead": 0.5, "threshold": 0.2, "behind": 0.2}
+SETTINGS = dict(architecture="microresnet-7x7-se", epochs=2, batch_size=32, seed=1)
+
+
+@pytest.fixture(scope="module")
+def data(tmp_path_factory):
+    """(train, val, store): patches whose label is whether a bump in the middle is high."""
+    root = tmp_path_factory.mktemp("patches")
+    rng = np.random.default_rng(0)
+    patches = rng.normal(0.0, 0.02, (256, SIZE, SIZE)).astype(np.float32)
+    high = rng.random(256) < 0.5
+    patches[high, 8:16, 12:20] += 0.2
+    np.save(root / "p.npy", patches)
+    table = pd.DataFrame({"patch_file": "p.npy", "patch_index": np.arange(256), "label": high.astype(np.int64),
+                          "advancement": np.where(high, 0.0, 0.5).astype(np.float32)})
+    return table.iloc[:192].reset_index(drop=True), table.iloc[192:].reset_index(drop=True), PatchStore(root)
+
+
+def test_auto_precision_is_bfloat16_exactly_where_the_hardware_has_it():
+    expected = "bfloat16" if precision.native_bfloat16("cpu") else "float32"
+    assert precision.resolve("auto", "cpu") == expected
+    assert precision.resolve("float32", "cpu") == "float32"
+    with pytest.raises(ValueError, match="unknown precision 'half'"):
+        precision.resolve("half", "cpu")
+
+
+@pytest.mark.parametrize("name", ["float32", "bfloat16"])
+def test_each_precision_learns_and_is_deterministic(data, tmp_path, name):
+    train, val, store = data
+    settings = {**SETTINGS, "precision": name, "epochs": 3, "learning_rate": 3e-3}
+    first = train_model(train, val, store, settings, PATCH, tmp_path / "a.pt")
+    second = train_model(train, val, store, settings, PATCH, tmp_path / "b.pt")
+    assert (tmp_path / "a.pt").read_bytes() == (tmp_path / "b.pt").read_bytes()
+    assert first["train_loss"].tolist() == second["train_loss"].tolist()
+    assert first["val_roc_auc"].max() > 0.9          # the bump is easy to see in either precision
+    _, meta = load_checkpoint(tmp_path / "a.pt")
+    assert meta["precision"] == name
+
+
+def test_a_compiled_training_writes_a_plain_checkpoint(data, tmp_path):
+    train, val, store = data
+    history = train_model(train, val, store, {**SETTINGS, "compile": True}, PATCH, tmp_path / "c.pt")
+    assert len(history) == 2
+    model, meta = load_checkpoint(tmp_path / "c.pt")      # no "_orig_mod." keys: the eager model's state
+    assert meta["settings"]["compile"] is True
+    assert not any(key.startswith("_orig_mod") for key in model.state_dict())
+
+
+def test_a_failed_compilation_falls_back_to_eager_training(data, tmp_path, monkeypatch, caplog):
+    def broken(model):
+        def call(x):
+            raise RuntimeError("no C++ compiler found")
+        return call
+
+    monkeypatch.setattr(torch, "compile", broken)
+    train, val, store = data
+    with caplog.at_level(logging.WARNING, logger="traversability.training"):
+        history = train_model(train, val, store, {**SETTINGS, "compile": True}, PATCH, tmp_path / "d.pt")
+    assert "torch.compile failed (RuntimeError: no C++ compiler found); training eagerly" in caplog.text
+    assert len(history) == 2 and (tmp_path / "d.pt").is_file()
