@@ -18,13 +18,15 @@ microresnet-7x7-se on the thesis's 78 px patch: its speed, not its answers, is m
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import time
 
+import cv2
 import numpy as np
 import torch
 
-from traversability import terrain
+from traversability import frames, terrain
 from traversability.models import build_model
 from traversability.patches import Cropper
 from traversability.travmap import (evaluation_grid, geometry_from_meta, heading_yaws, patch_fits, predict_poses,
@@ -49,6 +51,21 @@ def fitting_poses(meta: dict, shape, headings: int, stride: int):
     return np.concatenate(poses).T
 
 
+def reference_crop(cropper: Cropper, row: float, col: float, yaw: float) -> np.ndarray:
+    """One patch the direct way: a cv2.warpAffine of the window around the pose (the
+    project's crop before it was batched), relative to the ground under the pose."""
+    g, half, size = cropper.geometry, cropper.half, cropper.geometry.size
+    c, s = math.cos(yaw), math.sin(yaw)
+    r0, c0 = int(math.floor(row)), int(math.floor(col))
+    window = cropper.padded[r0:r0 + 2 * half + 1, c0:c0 + 2 * half + 1]
+    rp, cp, b = row - r0 + half, col - c0 + half, g.behind / g.resolution
+    m = np.array([[c, s, cp + c * (0.5 - b) - s * (size / 2 - 0.5)],
+                  [-s, c, rp - s * (0.5 - b) - c * (size / 2 - 0.5)]])
+    patch = cv2.warpAffine(window, m, (size, size), flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP,
+                           borderMode=cv2.BORDER_REPLICATE)
+    return patch - np.float32(frames.bilinear(cropper.heights, row, col))
+
+
 @torch.no_grad()
 def reference_predict(model, cropper: Cropper, rows, cols, yaws, batch_size: int = 32) -> np.ndarray:
     """The straightforward way: crop one patch at a time, predict in small batches."""
@@ -56,7 +73,7 @@ def reference_predict(model, cropper: Cropper, rows, cols, yaws, batch_size: int
     out = []
     for start in range(0, len(rows), batch_size):
         stop = min(start + batch_size, len(rows))
-        patches = np.stack([cropper.crop(rows[k], cols[k], yaws[k]) for k in range(start, stop)])
+        patches = np.stack([reference_crop(cropper, rows[k], cols[k], yaws[k]) for k in range(start, stop)])
         logits = model(torch.from_numpy(patches).unsqueeze(1))
         out.append(torch.softmax(logits, 1)[:, 1].numpy())
     return np.concatenate(out)
@@ -123,6 +140,8 @@ def main():
         "ours, float32, 1 thread": (with_threads(1, lambda: predict_poses(model, cropper, *ours_poses, workers=1)),
                                     len(pick)),
         "ours, bfloat16 weights": (lambda: predict_poses(model, cropper, *ours_poses, precision="bfloat16"), len(pick)),
+        "ours, bfloat16, 1 thread": (with_threads(1, lambda: predict_poses(model, cropper, *ours_poses, workers=1,
+                                                                          precision="bfloat16")), len(pick)),
         f"reference (by patch, batch 32, {threads} threads)":
             (lambda: reference_predict(model, cropper, *reference_poses), len(reference_poses[0])),
         "reference, 1 thread": (with_threads(1, lambda: reference_predict(model, cropper, *reference_poses)),
@@ -142,7 +161,8 @@ def main():
     got_bf16 = predict_poses(model, cropper, *reference_poses, precision="bfloat16")
     print(f"ratio ours / faster reference: float32 {rates['ours, float32'] / reference:.2f}x, bfloat16 "
           f"{rates['ours, bfloat16 weights'] / reference:.2f}x (goal 5x); one core each: "
-          f"{rates['ours, float32, 1 thread'] / rates['reference, 1 thread']:.2f}x")
+          f"float32 {rates['ours, float32, 1 thread'] / rates['reference, 1 thread']:.2f}x, bfloat16 "
+          f"{rates['ours, bfloat16, 1 thread'] / rates['reference, 1 thread']:.2f}x")
     print(f"max |difference| from the reference: float32 {np.abs(got - expected).max():.1e}, "
           f"bfloat16 {np.abs(got_bf16 - expected).max():.1e} (untrained model)")
     print(f"paper: {PAPER_MS_PER_M2:.0f} ms per m^2 ({1000 * PATCHES_PER_M2 / PAPER_MS_PER_M2:,.0f} patches/s) "

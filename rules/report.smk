@@ -13,6 +13,7 @@ rule travmap:
         stride=config["travmap"]["stride"],
         free_headings=config["travmap"]["free_headings"],
         free_stride=config["travmap"]["free_stride"],
+        precision=config["travmap"]["precision"],
     log:
         rule_log("travmap", "{map}"),
     benchmark:

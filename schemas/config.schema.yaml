@@ -161,6 +161,7 @@ properties:
       stride: {type: integer, minimum: 1, default: 5, description: evaluate every stride-th pixel}
       free_headings: {type: integer, minimum: 1, default: 32, description: headings of the orientation-free map (their minimum)}
       free_stride: {type: integer, minimum: 1, default: 10, description: px between positions of the orientation-free map}
+      precision: {enum: [auto, float32, bfloat16], default: auto, description: "inference precision; auto - bfloat16 where the CPU or GPU has it natively (probabilities within ~1e-2)"}
   maps:
     type: object
     minProperties: 1

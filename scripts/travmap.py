@@ -12,10 +12,11 @@ def main(snakemake):
     torch.set_num_threads(snakemake.threads)
     model, meta = load_checkpoint(snakemake.input.model)
     heights, resolution = load_heightmap(snakemake.input.heightmap)
+    options = dict(precision=snakemake.params.precision, source=snakemake.input.heightmap)
     result = traversability_map(model, meta, heights, resolution, snakemake.params.headings, snakemake.params.stride,
-                                source=snakemake.input.heightmap)
+                                **options)
     result.update(orientation_free_map(model, meta, heights, resolution, snakemake.params.free_headings,
-                                       snakemake.params.free_stride, source=snakemake.input.heightmap))
+                                       snakemake.params.free_stride, **options))
     save_travmap(snakemake.output.travmap, result)
     save_travmap_figure(snakemake.output.figure, heights, resolution, result, title=snakemake.wildcards.map)
 

@@ -88,8 +88,9 @@ def add_predict(commands) -> None:
     predict.add_argument("--batch-size", type=positive_int, default=256, help="patches per batch (default 256)")
     predict.add_argument("--threads", type=positive_int, default=None,
                          help="CPU worker threads (default: the CPUs this process may use)")
-    predict.add_argument("--precision", choices=("float32", "bfloat16"), default="float32",
-                         help="weights' precision; bfloat16 is faster on recent CPUs, within ~1e-2 (default float32)")
+    predict.add_argument("--precision", choices=("float32", "bfloat16", "auto"), default="float32",
+                         help="weights' precision; bfloat16 is faster on recent CPUs, within ~1e-2; auto: bfloat16 "
+                              "where the CPU (AMX, AVX512-BF16) or GPU has it (default float32)")
     predict.set_defaults(run=run_predict)
 
 

@@ -35,6 +35,7 @@ from torch.nn.utils.fusion import fuse_conv_bn_eval
 
 from .io import atomic_path
 from .precision import PRECISIONS
+from .precision import resolve as resolve_precision
 from .patches import Cropper, PatchGeometry
 
 # tolerance in pixels on the fit test: a patch edge that touches the map edge up to float
@@ -172,10 +173,10 @@ def inference_copy(model: nn.Module) -> nn.Module:
 
 
 def prepared_model(model: nn.Module, device, precision: str = "float32") -> nn.Module:
-    """An :func:`inference_copy` of ``model`` on ``device`` with ``precision`` weights and
-    channels-last memory (faster convolutions on CPU and GPU). The caller's model is untouched."""
-    if precision not in PRECISIONS:
-        raise ValueError(f"unknown precision {precision!r} (known: {', '.join(PRECISIONS)})")
+    """An :func:`inference_copy` of ``model`` on ``device`` with ``precision`` weights
+    (``auto``: see :mod:`traversability.precision`) and channels-last memory (faster
+    convolutions on CPU and GPU). The caller's model is untouched."""
+    precision = resolve_precision(precision, device)
     net = inference_copy(model)
     return net.to(device=device, dtype=PRECISIONS[precision]).to(memory_format=torch.channels_last)
 
@@ -189,8 +190,8 @@ def predict_poses(model: nn.Module, cropper: Cropper, rows, cols, yaws, batch_si
     that each crop a batch and run it (default: torch's thread count on the CPU, each worker
     then using one torch thread; 2 on a GPU, so cropping overlaps the GPU's work).
     ``precision="bfloat16"`` is 1.5 to 3 times as fast on CPUs with AMX or AVX512-BF16 and
-    moves probabilities by up to about 1e-2. The result does not depend on ``workers`` or
-    ``batch_size`` beyond float rounding.
+    moves probabilities by up to about 1e-2; ``"auto"`` picks it where the hardware has it.
+    The result does not depend on ``workers`` or ``batch_size`` beyond float rounding.
     """
     rows, cols, yaws = (np.asarray(v, dtype=float) for v in (rows, cols, yaws))
     out = np.full(len(rows), np.nan, dtype=np.float32)
@@ -201,27 +202,31 @@ def predict_poses(model: nn.Module, cropper: Cropper, rows, cols, yaws, batch_si
     dev = torch.device(device) if device is not None else next(model.parameters()).device
     on_cpu = dev.type == "cpu"
     workers = max(1, workers or (torch.get_num_threads() if on_cpu else 2))
+    precision = resolve_precision(precision, dev)
     net = prepared_model(model, dev, precision)
     dtype = PRECISIONS[precision]
 
-    def run(start: int) -> None:
+    def crop(start: int) -> np.ndarray:
         stop = min(start + batch_size, len(rows))
-        patches = cropper.crop_many(rows[start:stop], cols[start:stop], yaws[start:stop], dtype=np.float32)
+        return cropper.crop_many(rows[start:stop], cols[start:stop], yaws[start:stop], dtype=np.float32)
+
+    def infer(start: int, patches: np.ndarray, network) -> None:
+        count = len(patches)
         # inference mode is per thread: set it here, not around the pool
         with torch.inference_mode():
             x = torch.from_numpy(patches).unsqueeze(1).to(dev, dtype, non_blocking=True)
-            logits = net(x.contiguous(memory_format=torch.channels_last)).float()
-            out[start:stop] = torch.softmax(logits, 1)[:, 1].cpu().numpy()
+            logits = network(x.contiguous(memory_format=torch.channels_last)).float()
+            out[start:start + count] = torch.softmax(logits[:count], 1)[:, 1].cpu().numpy()
 
     starts = range(0, len(rows), batch_size)
     with _torch_threads(1 if on_cpu and workers > 1 else None):
         if workers == 1:
             for start in starts:
-                run(start)
+                infer(start, crop(start), net)
         else:
             with ThreadPoolExecutor(workers, thread_name_prefix="travmap") as pool:
-                for _ in pool.map(run, starts):  # consuming re-raises a worker's exception
-                    pass
+                for _ in pool.map(lambda start: infer(start, crop(start), net), starts):
+                    pass  # consuming re-raises a worker's exception
     return out
 
 
