@@ -2,6 +2,7 @@
 import re
 import shutil
 import subprocess
+from pathlib import Path
 
 import pandas as pd
 import pytest
@@ -177,3 +178,20 @@ def test_replacing_a_user_heightmap_file_reruns_that_map(finished):
     np.save(finished / "user.npy", np.full((250, 250), 0.05, np.float32))
     jobs, output = plan(finished, name)
     assert jobs.get("terrain") == 1 and "results/maps/mine.npz" in output, jobs
+
+
+def test_every_job_log_records_its_start_up_and_work(finished):
+    import sys
+    logs = [p for p in (finished / "results" / "logs").rglob("*.log") if p.stat().st_size]
+    assert len(logs) > 20
+    for log in logs:
+        text = log.read_text()
+        if "start-up" in text:
+            assert re.search(r"start-up \d+\.\d+ s", text) and re.search(r"work \d+\.\d+ s", text), log
+    script = Path(__file__).resolve().parents[1] / "benchmarks" / "overhead.py"
+    run = subprocess.run([sys.executable, str(script), str(finished / "results"), "--wall", "600"],
+                         capture_output=True, text=True)
+    assert run.returncode == 0, run.stderr
+    jobs = int(re.search(r"(\d+) jobs: start-up", run.stdout).group(1))
+    assert jobs >= 0.9 * len(logs)          # nearly every job runs a script; the robot rule may not
+    assert re.search(r"overhead \(start-up \+ outside\) \d+\.\d %", run.stdout)
