@@ -72,6 +72,10 @@ maps:
   # past the thesis: its model failed on corridors for lack of them
   corridors1: {kind: corridor, height: 0.3, role: train, runs: 50, max_time: 10, spawns: [flat], params: {widths: [0.3, 0.45, 0.6, 0.8, 1.0]}}
   corridors2: {kind: corridor, height: 0.2, role: train, runs: 50, max_time: 10, spawns: [flat], params: {widths: [0.35, 0.5, 0.7, 0.9]}}
+  # past the thesis: the rocks of arc_rocks on flat ground, which no map of Table 4.1 has; without
+  # them the model calls arc_rocks' traversable rock fields blocked (evaluation ROC AUC 0.49)
+  boulders1: {kind: boulders, height: 0.10, role: train, runs: 50, max_time: 10, params: {rock_size: 0.2}}
+  boulders2: {kind: boulders, height: 0.18, role: train, runs: 50, max_time: 10, params: {rock_size: 0.3}}
   # real elevation: 150 x 150 cells (1.5 x 1.5 km) of the USGS Jacksboro fault DEM, as 10 m x 0.5 m
   quarry: {kind: dem, height: 0.5, role: test, runs: 50, max_time: 20, params: {crop: [100, 250, 100, 250]}}
   arc_rocks: {kind: arc_rocks, height: 1.5, role: evaluation, runs: 50, max_time: 10, params: {rock_height: 0.1}}

@@ -171,7 +171,7 @@ properties:
       additionalProperties: false
       required: [kind, height, role, runs, max_time]
       properties:
-        kind: {enum: [flat, bumps, bars, rails, steps, slope, ramp, holes, arc_rocks, wall, step, corridor, dem, file]}
+        kind: {enum: [flat, bumps, bars, rails, steps, slope, ramp, holes, arc_rocks, boulders, wall, step, corridor, dem, file]}
         height: {type: number, description: height scale (m)}
         size: {type: number, exclusiveMinimum: 0, description: side of the map (m), default terrain.size}
         role: {enum: [train, test, evaluation]}

@@ -8,8 +8,8 @@ from traversability.errors import InputError
 SPEC = {"size": 4.0, "resolution": 0.02, "params": {}}
 
 
-@pytest.mark.parametrize("kind", ["flat", "bumps", "bars", "rails", "steps", "slope", "ramp", "holes", "arc_rocks", "wall",
-                                  "step", "corridor", "dem"])
+@pytest.mark.parametrize("kind", ["flat", "bumps", "bars", "rails", "steps", "slope", "ramp", "holes", "arc_rocks",
+                                  "boulders", "wall", "step", "corridor", "dem"])
 def test_every_kind_is_deterministic_with_stated_size_and_height(kind):
     spec = {**SPEC, "kind": kind, "height": 0.2}
     first, res = terrain.generate_map(spec, seed=3)

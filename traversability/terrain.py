@@ -20,7 +20,7 @@ from .errors import InputError
 
 # Kinds generated from noise, plus the ones read from files.
 GENERATED_KINDS = (
-    "flat", "bumps", "bars", "rails", "steps", "slope", "ramp", "holes", "arc_rocks", "wall", "step",
+    "flat", "bumps", "bars", "rails", "steps", "slope", "ramp", "holes", "arc_rocks", "boulders", "wall", "step",
     "corridor",
 )
 FILE_KINDS = ("dem", "file")
@@ -122,8 +122,19 @@ def arc_rocks(shape, resolution, seed, height, rock_height=0.06, rock_size=0.2):
     yy, xx = np.mgrid[0:rows, 0:cols].astype(np.float32)
     radius = np.hypot((yy - rows / 2) / (rows / 2), (xx - cols / 2) / (cols / 2))
     dome = np.where(radius < 0.8, 0.5 * (1 + np.cos(np.pi * radius / 0.8)), 0.0) * height
-    rocks = np.maximum(0.0, simplex(shape, resolution, rock_size, seed + 1)) * rock_height
-    return (dome + rocks).astype(np.float32)
+    return (dome + rock_field(shape, resolution, seed + 1, rock_height, rock_size)).astype(np.float32)
+
+
+def rock_field(shape, resolution, seed, height, rock_size=0.2):
+    """Flat ground strewn with rocks: the positive half of a simplex noise of ``rock_size``
+    metres, up to ``height`` metres tall (the rocks of arc_rocks)."""
+    return (np.maximum(0.0, simplex(shape, resolution, rock_size, seed)) * height).astype(np.float32)
+
+
+def boulders(shape, resolution, seed, height, rock_size=0.2):
+    """A field of rocks up to ``height`` metres on flat ground (arc_rocks without its dome):
+    the training counterpart of arc_rocks' rocks, which no other map has (past the thesis)."""
+    return rock_field(shape, resolution, seed, height, rock_size)
 
 
 def wall(shape, resolution, seed, height, distance=1.0, thickness=0.1, angle=0.0, length=None):
@@ -163,7 +174,7 @@ def corridor(shape, resolution, seed, height, widths=(0.4, 0.6, 0.8, 1.0), wall_
 
 RECIPES = {
     "flat": flat, "bumps": bumps, "bars": bars, "rails": rails, "steps": steps, "slope": slope,
-    "holes": holes, "ramp": ramp, "arc_rocks": arc_rocks, "wall": wall, "step": step, "corridor": corridor,
+    "holes": holes, "ramp": ramp, "arc_rocks": arc_rocks, "boulders": boulders, "wall": wall, "step": step, "corridor": corridor,
 }
 
 
