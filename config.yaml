@@ -105,6 +105,8 @@ maps:
   slope1: {kind: slope, height: 1.0, role: train, runs: 60, max_time: 10, textures: [rocks1], params: {feature_size: 4.0}}
   holes1: {kind: holes, height: 0.20, role: train, runs: 60, max_time: 10, params: {feature_size: 0.8, fill: 0.15}}
   rails1: {kind: rails, height: 0.15, role: train, runs: 60, max_time: 10, spawns: [flat], params: {feature_size: 3.0, width: 0.1}}
+  # past the thesis: arc_rocks' rock field on flat ground, so that the evaluation map's rocks are not unseen
+  boulders1: {kind: boulders, height: 0.14, role: train, runs: 60, max_time: 10, params: {rock_size: 0.25}}
   # real elevation: 150 x 150 cells (1.5 x 1.5 km) of the USGS Jacksboro fault DEM, as 10 m x 0.5 m
   quarry: {kind: dem, height: 0.5, role: test, runs: 40, max_time: 10, params: {crop: [100, 250, 100, 250]}}
   arc_rocks: {kind: arc_rocks, height: 1.5, role: evaluation, runs: 30, max_time: 10, params: {rock_height: 0.1}}

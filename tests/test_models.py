@@ -10,6 +10,11 @@ def test_parameter_counts_match_the_thesis(name, params):
     assert count_parameters(build_model(name)) == params
 
 
+def test_the_baseline_cnn_has_the_thesis_count_at_78_px():
+    assert count_parameters(build_model("original", input_size=78)) == 974_351
+    assert count_parameters(build_model("original", input_size=74)) == 877_071    # our Krock's patch
+
+
 @pytest.mark.parametrize("size", [78, 73])
 def test_output_shapes(size):
     x = torch.randn(3, 1, size, size)

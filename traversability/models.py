@@ -74,16 +74,21 @@ class MicroResNet(nn.Module):
 
 class OriginalCNN(nn.Module):
     """Chavez-Garcia et al.: conv3x3(1->5), conv3x3(5->5), max-pool 2, conv3x3(5->5), each
-    BN + ReLU, FC 128, dropout, FC out. Its size depends on the input size."""
+    BN + ReLU, FC 128, dropout, FC out. Its size depends on the input size.
+
+    The convolutions keep the resolution (padding 1) and have no bias (the batch norm after
+    each has one): exactly the 974,351 parameters the thesis gives at 78 x 78 (495 in the
+    convolutions, 30 in the batch norms, 5 x 39 x 39 x 128 + 128 in FC 128, 258 in the head).
+    """
 
     def __init__(self, input_size: int = 78, outputs: int = 2):
         super().__init__()
 
         def conv(a, b):
-            return [nn.Conv2d(a, b, 3), nn.BatchNorm2d(b), nn.ReLU(inplace=True)]
+            return [nn.Conv2d(a, b, 3, padding=1, bias=False), nn.BatchNorm2d(b), nn.ReLU(inplace=True)]
 
         self.conv = nn.Sequential(*conv(1, 5), *conv(5, 5), nn.MaxPool2d(2), *conv(5, 5))
-        side = (input_size - 4) // 2 - 2
+        side = input_size // 2
         self.head = nn.Sequential(nn.Flatten(), nn.Linear(5 * side * side, 128), nn.ReLU(inplace=True),
                                   nn.Dropout(0.5))
         self.fc = nn.Linear(128, outputs)
