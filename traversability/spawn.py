@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import numpy as np
 import pandas as pd
-from sklearn.cluster import KMeans
 
 from . import frames
 from .errors import InputError
@@ -62,6 +61,9 @@ def flat_spawns(heights: np.ndarray, resolution: float, runs: int, margin: float
     if len(candidates) < runs:
         raise InputError(f"flat spawn: only {len(candidates)} flat positions for {runs} runs "
                          f"(window {window} m, tolerance {tolerance} m); use the random strategy")
+    # imported here: scikit-learn's import (1.5 s) is most of a random-spawn job's start-up
+    from sklearn.cluster import KMeans
+
     kmeans = KMeans(n_clusters=runs, n_init=3, random_state=seed % (2**31)).fit(candidates.astype(float))
     chosen = []
     for k, centre in enumerate(kmeans.cluster_centers_):
