@@ -2,7 +2,10 @@
 against a reference crop done the thesis's way (scikit-image ``warp`` of the whole map per
 patch). Run: python benchmarks/crop.py [--patches N]
 
-Prints patches per second of each on one core, and the ratio.
+Prints patches per second of each on one core (best of ``--rounds`` rounds taken in turns, so
+that a burst of load from other processes hits both alike; the first round also pays the
+page faults of a fresh output array, 0.5 to 1 GB here), and the ratio. Ours writes float16,
+as the crop rule stores patches.
 """
 
 from __future__ import annotations
@@ -34,6 +37,7 @@ def main():
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--patches", type=int, default=20000)
     parser.add_argument("--reference-patches", type=int, default=1000)
+    parser.add_argument("--rounds", type=int, default=5)
     args = parser.parse_args()
     cv2.setNumThreads(0)
     heights = terrain.bumps((500, 500), 0.02, 1, height=0.2)
@@ -43,19 +47,24 @@ def main():
     yaws = rng.uniform(0, 2 * np.pi, args.patches)
     cropper = Cropper(heights, 0.02, geometry)
 
-    start = time.perf_counter()
-    ours = cropper.crop_many(rows, cols, yaws, dtype=np.float32)
-    ours_rate = args.patches / (time.perf_counter() - start)
-
     n = args.reference_patches
-    start = time.perf_counter()
-    reference = np.stack([reference_crop(heights, rows[k], cols[k], yaws[k], geometry) for k in range(n)])
-    reference_rate = n / (time.perf_counter() - start)
+    ours_rate = reference_rate = first_rate = 0.0
+    for round_ in range(args.rounds):
+        start = time.perf_counter()
+        ours = cropper.crop_many(rows, cols, yaws, dtype=np.float16)
+        rate = args.patches / (time.perf_counter() - start)
+        first_rate = first_rate or rate
+        ours_rate = max(ours_rate, rate)
+        del ours
+        start = time.perf_counter()
+        reference = np.stack([reference_crop(heights, rows[k], cols[k], yaws[k], geometry) for k in range(n)])
+        reference_rate = max(reference_rate, n / (time.perf_counter() - start))
+    ours = cropper.crop_many(rows, cols, yaws, dtype=np.float16)
     # agreement on absolute heights: both crops must see the same ground
     absolute = np.stack([cropper.crop(rows[k], cols[k], yaws[k], relative=False) for k in range(n)])
     error = float(np.abs(absolute - reference).max())
     print(f"patch {geometry.size} x {geometry.size} px from a 500 x 500 px map, one core")
-    print(f"ours (cv2.warpAffine on a window): {ours_rate:10,.0f} patches/s")
+    print(f"ours (cv2.warpAffine on a window): {ours_rate:10,.0f} patches/s (first round {first_rate:,.0f}/s)")
     print(f"reference (skimage warp per patch): {reference_rate:10,.0f} patches/s")
     print(f"ratio: {ours_rate / reference_rate:.1f}x   max difference: {error:.2e} m")
     assert ours.shape == (args.patches, geometry.size, geometry.size)

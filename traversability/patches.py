@@ -126,6 +126,12 @@ class Cropper:
                 i, j = corners[first + k]
                 warp(padded[i:i + width, j:j + width], matrices[first + k], dsize, dst=buffer[k], flags=flags,
                      borderMode=border)
-            np.subtract(buffer[:count], ground[first:first + count, None, None], out=out[first:first + count],
-                        casting="unsafe")
+            block = buffer[:count]
+            np.subtract(block, ground[first:first + count, None, None], out=block)
+            target = out[first:first + count]
+            if target.dtype == np.float16:
+                # OpenCV's float16 conversion is vectorised (F16C), NumPy's is not: 15x faster
+                cv2.add(block.reshape(-1, size), 0.0, dst=target.reshape(-1, size), dtype=cv2.CV_16F)
+            else:
+                target[...] = block
         return out
