@@ -1,0 +1,72 @@
+"""Quality of one training on an existing dataset, per split and per map.
+
+Run (after the data stages of a preset, e.g. ``snakemake -j2 results/dataset/train.parquet
+--configfile configs/thesis.yaml``):
+
+    python benchmarks/quality.py [--root .] [--architecture microresnet-7x7-se] [--epochs 5]
+                                 [--samples-per-epoch 150000] [--out /tmp/quality]
+
+Trains with the project's ``train_model`` (the best epoch by validation ROC AUC is kept),
+then prints ROC AUC and accuracy on validation, test and evaluation, and ROC AUC per map and
+texture: where the model errs. Writes the model and the per-patch predictions to ``--out``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+import time
+from pathlib import Path
+
+import pandas as pd
+import torch
+
+from traversability.dataset import PatchStore
+from traversability.metrics import classification_metrics
+from traversability.training import load_checkpoint, predict, train_model
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--root", type=Path, default=Path("."), help="folder holding results/ (default .)")
+    parser.add_argument("--architecture", default="microresnet-7x7-se")
+    parser.add_argument("--epochs", type=int, default=5)
+    parser.add_argument("--samples-per-epoch", type=int, default=150000)
+    parser.add_argument("--learning-rate", type=float, default=1e-3)
+    parser.add_argument("--threshold", type=float, default=0.2, help="the dataset's threshold (m), stored with the model")
+    parser.add_argument("--threads", type=int, default=2)
+    parser.add_argument("--out", type=Path, default=Path("/tmp/quality"))
+    args = parser.parse_args()
+    logging.basicConfig(level=logging.INFO, format="%(asctime)s %(message)s")
+    results = args.root / "results"
+    splits = {s: pd.read_parquet(results / "dataset" / f"{s}.parquet") for s in ("train", "val", "test", "evaluation")}
+    calibration = next((results / "calibration").glob("*.json"))
+    patch = {**json.loads(calibration.read_text())["patch"], "threshold": args.threshold}
+    store = PatchStore(args.root)
+    args.out.mkdir(parents=True, exist_ok=True)
+    model_path = args.out / f"{args.architecture}.pt"
+    torch.set_num_threads(args.threads)
+    settings = {"architecture": args.architecture, "epochs": args.epochs, "batch_size": 128,
+                "samples_per_epoch": args.samples_per_epoch, "learning_rate": args.learning_rate,
+                "augment": {"p_dropout": 0.8, "p_noise": 0.7}}
+    start = time.perf_counter()
+    history = train_model(splits["train"], splits["val"], store, settings, patch, model_path,
+                          threads=args.threads, resume=False)
+    print(history.to_string(index=False))
+    model, _ = load_checkpoint(model_path)
+    for name in ("val", "test", "evaluation"):
+        table = splits[name].assign(probability=predict(model, splits[name], store))
+        table.to_parquet(args.out / f"{name}.predictions.parquet")
+        scores = classification_metrics(table["label"].to_numpy(), table["probability"].to_numpy(), 0.5)
+        print(f"{name}: ROC AUC {scores['roc_auc']:.3f}, accuracy {scores['accuracy']:.3f}, {len(table):,} patches")
+        for (map_name, texture), group in table.groupby(["map", "texture"]):
+            auc = (classification_metrics(group["label"].to_numpy(), group["probability"].to_numpy(), 0.5)["roc_auc"]
+                   if group["label"].nunique() > 1 else float("nan"))
+            print(f"    {map_name:14s} {texture:7s} {len(group):7,d} patches, {group['label'].mean():5.0%} traversable, "
+                  f"ROC AUC {auc:.3f}")
+    print(f"{time.perf_counter() - start:.0f} s")
+
+
+if __name__ == "__main__":
+    main()
