@@ -219,10 +219,10 @@ def run_predict(args) -> int:
     heights = load_heightmap_file(args.heightmap, args.height_scale)
     geometry = geometry_from_meta(meta)
     start = time.perf_counter()
-    result = traversability_map(model, meta, heights, args.resolution, headings=args.headings, stride=args.stride,
-                                batch_size=args.batch_size, device=device,
-                                workers=args.threads or (available_cpus() if device.type == "cpu" else None),
-                                precision=args.precision, source=str(args.heightmap))
+    options = dict(stride=args.stride, batch_size=args.batch_size, device=device,
+                   workers=args.threads or (available_cpus() if device.type == "cpu" else None),
+                   precision=args.precision, source=str(args.heightmap))
+    result = traversability_map(model, meta, heights, args.resolution, headings=args.headings, **options)
     probability = fill_pixels(result, geometry, heights.shape)
     empty = [k for k in range(args.headings) if not np.isfinite(probability[k]).any()]
     where = f"the {heights.shape[0]}x{heights.shape[1]} px map"
@@ -235,10 +235,7 @@ def run_predict(args) -> int:
               f"{np.degrees(result['yaws'][k]):.0f}°: all NaN", file=sys.stderr)
     minimum = None
     if args.free_headings:
-        free = traversability_map(model, meta, heights, args.resolution, headings=args.free_headings,
-                                  stride=args.stride, batch_size=args.batch_size, device=device,
-                                  workers=args.threads or (available_cpus() if device.type == "cpu" else None),
-                                  precision=args.precision, source=str(args.heightmap))
+        free = traversability_map(model, meta, heights, args.resolution, headings=args.free_headings, **options)
         minimum = pixel_minimum(free, geometry, heights.shape)
     seconds = time.perf_counter() - start
     try:

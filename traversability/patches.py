@@ -87,15 +87,13 @@ class Cropper:
     def crop(self, row: float, col: float, yaw: float, relative: bool = True) -> np.ndarray:
         """One patch (size, size), float32; heights relative to the ground under the pose, or
         absolute with ``relative=False``."""
-        patch = self.crop_many([row], [col], [yaw], dtype=np.float32)[0]
-        if not relative:
-            patch += np.float32(frames.bilinear(self.heights, float(row), float(col)))
-        return patch
+        return self.crop_many([row], [col], [yaw], dtype=np.float32, relative=relative)[0]
 
-    def crop_many(self, rows, cols, yaws, dtype=np.float16, chunk: int = 512) -> np.ndarray:
-        """Patches (N, size, size) relative to the ground under each pose.
+    def crop_many(self, rows, cols, yaws, dtype=np.float16, chunk: int = 512, relative: bool = True) -> np.ndarray:
+        """Patches (N, size, size) relative to the ground under each pose (absolute heights
+        with ``relative=False``).
 
-        The same crops as :meth:`crop`, with the per-patch work cut to one ``cv2.warpAffine``
+        The per-patch work is cut to one ``cv2.warpAffine``
         call: the affine matrices, window corners and ground heights of all poses are
         computed at once, each warp writes straight into a float32 buffer of ``chunk``
         patches (no temporary per patch), and the ground is subtracted and the result cast
@@ -115,7 +113,8 @@ class Cropper:
         matrices[:, 0, 2] = cp + c * (0.5 - b) - s * (size / 2 - 0.5)
         matrices[:, 1, 0], matrices[:, 1, 1] = -s, c
         matrices[:, 1, 2] = rp - s * (0.5 - b) - c * (size / 2 - 0.5)
-        ground = frames.bilinear(self.heights, rows, cols).astype(np.float32)
+        if relative:
+            ground = frames.bilinear(self.heights, rows, cols).astype(np.float32)
         buffer = np.empty((min(chunk, n), size, size), dtype=np.float32)
         padded, width, dsize, warp = self.padded, 2 * half + 1, (size, size), cv2.warpAffine
         flags, border = cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP, cv2.BORDER_REPLICATE
@@ -127,7 +126,8 @@ class Cropper:
                 warp(padded[i:i + width, j:j + width], matrices[first + k], dsize, dst=buffer[k], flags=flags,
                      borderMode=border)
             block = buffer[:count]
-            np.subtract(block, ground[first:first + count, None, None], out=block)
+            if relative:
+                np.subtract(block, ground[first:first + count, None, None], out=block)
             target = out[first:first + count]
             if target.dtype == np.float16:
                 # OpenCV's float16 conversion is vectorised (F16C), NumPy's is not: 15x faster

@@ -34,8 +34,7 @@ from torch import nn
 from torch.nn.utils.fusion import fuse_conv_bn_eval
 
 from .io import atomic_path
-from .precision import PRECISIONS
-from .precision import resolve as resolve_precision
+from .precision import PRECISIONS, resolve as resolve_precision
 from .patches import Cropper, PatchGeometry
 
 # tolerance in pixels on the fit test: a patch edge that touches the map edge up to float
@@ -210,22 +209,22 @@ def predict_poses(model: nn.Module, cropper: Cropper, rows, cols, yaws, batch_si
         stop = min(start + batch_size, len(rows))
         return cropper.crop_many(rows[start:stop], cols[start:stop], yaws[start:stop], dtype=np.float32)
 
-    def infer(start: int, patches: np.ndarray, network) -> None:
-        count = len(patches)
+    def run(start: int) -> None:
+        patches = crop(start)
         # inference mode is per thread: set it here, not around the pool
         with torch.inference_mode():
             x = torch.from_numpy(patches).unsqueeze(1).to(dev, dtype, non_blocking=True)
-            logits = network(x.contiguous(memory_format=torch.channels_last)).float()
-            out[start:start + count] = torch.softmax(logits[:count], 1)[:, 1].cpu().numpy()
+            logits = net(x.contiguous(memory_format=torch.channels_last)).float()
+            out[start:start + len(patches)] = torch.softmax(logits, 1)[:, 1].cpu().numpy()
 
     starts = range(0, len(rows), batch_size)
     with _torch_threads(1 if on_cpu and workers > 1 else None):
         if workers == 1:
             for start in starts:
-                infer(start, crop(start), net)
+                run(start)
         else:
             with ThreadPoolExecutor(workers, thread_name_prefix="travmap") as pool:
-                for _ in pool.map(lambda start: infer(start, crop(start), net), starts):
+                for _ in pool.map(run, starts):
                     pass  # consuming re-raises a worker's exception
     return out
 
@@ -327,13 +326,14 @@ def free_view(result: dict) -> dict:
     (:func:`orientation_free_map`) when there is one, else the minimum over the result's own
     headings."""
     if "free_probability" in result:
-        return {"probability": np.asarray(result["free_probability"])[None], "rows": result["free_rows"],
-                "cols": result["free_cols"], "stride": result["free_stride"], "resolution": result["resolution"],
-                "yaws": np.zeros(1), "headings": int(result["free_headings"])}
-    probability = np.asarray(result["probability"])
-    return {"probability": orientation_free(probability)[None], "rows": result["rows"], "cols": result["cols"],
-            "stride": result.get("stride", 1), "resolution": result["resolution"], "yaws": np.zeros(1),
-            "headings": probability.shape[0]}
+        minimum, rows, cols = result["free_probability"], result["free_rows"], result["free_cols"]
+        stride, headings = result["free_stride"], int(result["free_headings"])
+    else:
+        probability = np.asarray(result["probability"])
+        minimum, rows, cols = orientation_free(probability), result["rows"], result["cols"]
+        stride, headings = result.get("stride", 1), probability.shape[0]
+    return {"probability": np.asarray(minimum)[None], "rows": rows, "cols": cols, "stride": stride,
+            "resolution": result["resolution"], "yaws": np.zeros(1), "headings": headings}
 
 
 def save_travmap(path, result: dict) -> None:
