@@ -23,7 +23,9 @@ from __future__ import annotations
 
 import contextlib
 import copy
+import logging
 import math
+import time
 from collections import Counter
 from concurrent.futures import ThreadPoolExecutor
 
@@ -40,6 +42,8 @@ from .patches import Cropper, PatchGeometry
 # tolerance in pixels on the fit test: a patch edge that touches the map edge up to float
 # error (cos(pi / 2) is 6e-17, not 0) still fits
 FIT_TOLERANCE = 1e-6
+
+log = logging.getLogger(__name__)
 
 
 def geometry_from_meta(meta: dict) -> PatchGeometry:
@@ -257,8 +261,14 @@ def traversability_map(model, meta: dict, heights: np.ndarray, resolution: float
     where = [np.argwhere(patch_fits(geometry, np.shape(heights), rr, cc, yaw)) for yaw in yaws]
     heading = np.concatenate([np.full(len(w), k) for k, w in enumerate(where)]).astype(int)
     cells = np.concatenate(where).reshape(-1, 2)
+    where = torch.device(device) if device is not None else next(model.parameters()).device
+    log.info("%s: %d patches (%d headings, stride %d px) on %s in %s", source, len(cells), headings, stride,
+             where, resolve_precision(precision, where))
+    start = time.perf_counter()
     values = predict_poses(model, cropper, grid_rows[cells[:, 0]], grid_cols[cells[:, 1]], yaws[heading],
                            batch_size=batch_size, device=device, workers=workers, precision=precision)
+    seconds = time.perf_counter() - start
+    log.info("%s: done in %.1f s (%.0f patches/s)", source, seconds, len(cells) / max(seconds, 1e-9))
     probability = np.full((headings, len(grid_rows), len(grid_cols)), np.nan, dtype=np.float32)
     probability[heading, cells[:, 0], cells[:, 1]] = values
     return {"probability": probability, "rows": grid_rows, "cols": grid_cols, "yaws": yaws,
