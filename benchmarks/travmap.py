@@ -1,9 +1,10 @@
 """Full-map inference throughput, side by side in one run: our ``predict_poses`` (the engine
 of ``traversability_map``: batch norms folded, channels-last, inference mode, cropping in
-worker threads next to the model) against a reference that crops patch by patch and predicts
-in batches of 32 (plain ``no_grad``; timed with torch's default threads and with one thread,
-and the faster counts). Poses are drawn from the density of Chavez-Garcia et al.: 32 headings
-every 10 cm, 3,200 patches per m^2, which they evaluate in 350 ms per m^2 on an Intel i7.
+worker threads next to the model; eager, or compiled by torch.compile) against a reference
+that crops patch by patch and predicts in batches of 32 (plain ``no_grad``; timed with torch's
+default threads and with one thread, and the faster counts). Poses are drawn from the density
+of Chavez-Garcia et al.: 32 headings every 10 cm, 3,200 patches per m^2, which they evaluate
+in 350 ms per m^2 on an Intel i7.
 
 Run: python benchmarks/travmap.py [--size PX] [--patches N] [--reference-patches N]
                                   [--rounds R] [--skip-large]
@@ -11,8 +12,10 @@ Run: python benchmarks/travmap.py [--size PX] [--patches N] [--reference-patches
 Prints patches per second and ms per m^2 of each (best of R rounds taken in turns, so that a
 burst of load from other processes hits all alike), the ratios and the agreement, then the
 wall time of a whole ``traversability_map`` at that density and of a 10 x 10 m map
-(500 x 500 px) at 4 headings every 4 cm, in float32 and bfloat16. The model is an untrained
-microresnet-7x7-se on the thesis's 78 px patch: its speed, not its answers, is measured.
+(500 x 500 px) at 4 headings every 4 cm, in float32 and bfloat16, eager and compiled (the
+compilation, 10 to 20 s, is timed apart: it is paid once per process and model). The model
+is an untrained microresnet-7x7-se on the thesis's 78 px patch: its speed, not its answers,
+is measured.
 """
 
 from __future__ import annotations
@@ -142,6 +145,8 @@ def main():
         "ours, bfloat16 weights": (lambda: predict_poses(model, cropper, *ours_poses, precision="bfloat16"), len(pick)),
         "ours, bfloat16, 1 thread": (with_threads(1, lambda: predict_poses(model, cropper, *ours_poses, workers=1,
                                                                           precision="bfloat16")), len(pick)),
+        "ours, bfloat16, compiled": (lambda: predict_poses(model, cropper, *ours_poses, precision="bfloat16",
+                                                           compile=True), len(pick)),
         f"reference (by patch, batch 32, {threads} threads)":
             (lambda: reference_predict(model, cropper, *reference_poses), len(reference_poses[0])),
         "reference, 1 thread": (with_threads(1, lambda: reference_predict(model, cropper, *reference_poses)),
@@ -151,6 +156,9 @@ def main():
     predict_poses(model, cropper, *(v[:64] for v in ours_poses))
     predict_poses(model, cropper, *(v[:64] for v in ours_poses), precision="bfloat16")
     reference_predict(model, cropper, *(v[:32] for v in reference_poses))
+    _, seconds = timed(predict_poses, model, cropper, *(v[:64] for v in ours_poses), precision="bfloat16",
+                       compile=True)
+    print(f"compiling the bfloat16 model (once per process): {seconds:.1f} s\n")
     rates = best_rates(methods, args.rounds)
     for name, rate in rates.items():
         describe(name, rate)
@@ -159,12 +167,15 @@ def main():
     expected = reference_predict(model, cropper, *reference_poses)
     got = predict_poses(model, cropper, *reference_poses)
     got_bf16 = predict_poses(model, cropper, *reference_poses, precision="bfloat16")
+    got_compiled = predict_poses(model, cropper, *reference_poses, precision="bfloat16", compile=True)
     print(f"ratio ours / faster reference: float32 {rates['ours, float32'] / reference:.2f}x, bfloat16 "
-          f"{rates['ours, bfloat16 weights'] / reference:.2f}x (goal 5x); one core each: "
+          f"{rates['ours, bfloat16 weights'] / reference:.2f}x, bfloat16 compiled "
+          f"{rates['ours, bfloat16, compiled'] / reference:.2f}x (goal 5x); one core each: "
           f"float32 {rates['ours, float32, 1 thread'] / rates['reference, 1 thread']:.2f}x, bfloat16 "
           f"{rates['ours, bfloat16, 1 thread'] / rates['reference, 1 thread']:.2f}x")
     print(f"max |difference| from the reference: float32 {np.abs(got - expected).max():.1e}, "
-          f"bfloat16 {np.abs(got_bf16 - expected).max():.1e} (untrained model)")
+          f"bfloat16 {np.abs(got_bf16 - expected).max():.1e}, compiled {np.abs(got_compiled - expected).max():.1e} "
+          f"(untrained model)")
     print(f"paper: {PAPER_MS_PER_M2:.0f} ms per m^2 ({1000 * PATCHES_PER_M2 / PAPER_MS_PER_M2:,.0f} patches/s) "
           f"on an i7, with its much smaller CNN")
 
@@ -175,11 +186,12 @@ def main():
     if not args.skip_large:
         large = terrain.bumps((500, 500), RESOLUTION, 2, height=0.2)
         print("\n10 x 10 m map (500 x 500 px), 4 headings every 4 cm (stride 2 px), goal < 60 s:")
-        for precision in ("float32", "bfloat16"):
+        for precision, compile in (("float32", False), ("bfloat16", False), ("bfloat16", True)):
             result, seconds = timed(traversability_map, model, META, large, RESOLUTION, headings=4, stride=2,
-                                    precision=precision)
+                                    precision=precision, compile=compile)
             count = int(np.isfinite(result["probability"]).sum())
-            describe(f"  {precision}: {seconds:.1f} s", count / seconds, f"({count:,} patches)")
+            label = f"{precision}{', compiled' if compile else ''}"
+            describe(f"  {label}: {seconds:.1f} s", count / seconds, f"({count:,} patches)")
     print(f"\nload average after: {os.getloadavg()[0]:.1f}")
 
 

@@ -14,6 +14,7 @@ rule travmap:
         free_headings=config["travmap"]["free_headings"],
         free_stride=config["travmap"]["free_stride"],
         precision=config["travmap"]["precision"],
+        compile=config["travmap"]["compile"],
     log:
         rule_log("travmap", "{map}"),
     benchmark:

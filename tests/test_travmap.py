@@ -13,7 +13,7 @@ from torch import nn
 from traversability import frames, terrain
 from traversability.models import build_model
 from traversability.patches import Cropper, PatchGeometry
-from traversability.travmap import (ScaleShift, fill_pixels, free_view, geometry_from_meta, inference_copy,
+from traversability.travmap import (ScaleShift, compiled_model, fill_pixels, free_view, geometry_from_meta, inference_copy,
                                     orientation_free, orientation_free_map, patch_fits, predict_poses,
                                     traversability_map)
 
@@ -205,6 +205,49 @@ def test_workers_batches_folding_and_precision_leave_the_answer_and_the_model_al
         assert value.dtype == before[key].dtype and torch.equal(value, before[key]), key
     assert next(model.parameters()).is_contiguous()
     assert len(predict_poses(model, cropper, [], [], [])) == 0
+
+
+def test_the_compiled_model_gives_the_eager_answer_on_a_partial_last_batch(bumpy):
+    geometry = geometry_from_meta(BORDER_META)
+    torch.manual_seed(0)
+    model = build_model("microresnet-7x7-se", "classification", geometry.size).eval()
+    cropper = Cropper(bumpy, RES, geometry)
+    rng = np.random.default_rng(1)
+    rows, cols, yaws = rng.uniform(40, 60, 70), rng.uniform(40, 80, 70), rng.uniform(0, 2 * np.pi, 70)
+    eager = predict_poses(model, cropper, rows, cols, yaws, batch_size=32, workers=2)
+    compiled = predict_poses(model, cropper, rows, cols, yaws, batch_size=32, workers=2, compile=True)
+    assert np.isfinite(compiled).all()          # 70 = 32 + 32 + 6: the last batch was padded
+    np.testing.assert_allclose(compiled, eager, atol=1e-4)
+    net = compiled_model(model, torch.device("cpu"), "float32", 32, geometry.size, 1)
+    assert compiled_model(model, torch.device("cpu"), "float32", 32, geometry.size, 1) is net   # kept, not redone
+
+
+def test_a_compiled_model_is_redone_when_the_weights_change_and_eager_when_compiling_fails(bumpy, monkeypatch,
+                                                                                       caplog):
+    calls = []
+
+    def fake_compile(net, **options):
+        calls.append(options)
+        return net
+
+    monkeypatch.setattr(torch, "compile", fake_compile)
+    model = build_model("microresnet-7x7", "classification", 40).eval()
+    first = compiled_model(model, torch.device("cpu"), "float32", 8, 40)
+    assert compiled_model(model, torch.device("cpu"), "float32", 8, 40) is first and len(calls) == 1
+    with torch.no_grad():
+        model.fc.bias.add_(1.0)                 # an in-place write, as an optimiser step makes
+    changed = compiled_model(model, torch.device("cpu"), "float32", 8, 40)
+    assert changed is not first and len(calls) == 2
+    assert torch.equal(changed.fc.bias, model.fc.bias.detach())
+
+    def failing(x):
+        raise RuntimeError("no C++ compiler")
+
+    monkeypatch.setattr(torch, "compile", lambda net, **options: failing)
+    with caplog.at_level("WARNING", logger="traversability.travmap"):
+        net = compiled_model(model, torch.device("cpu"), "float32", 16, 40)
+    assert isinstance(net, nn.Module) and "torch.compile failed (RuntimeError: no C++ compiler)" in caplog.text
+    assert torch.isfinite(net(torch.zeros(2, 1, 40, 40))).all()   # the eager copy answers
 
 
 @pytest.mark.parametrize("architecture", ["microresnet-7x7-se", "original"])

@@ -91,6 +91,9 @@ def add_predict(commands) -> None:
     predict.add_argument("--precision", choices=("float32", "bfloat16", "auto"), default="float32",
                          help="weights' precision; bfloat16 is faster on recent CPUs, within ~1e-2; auto: bfloat16 "
                               "where the CPU (AMX, AVX512-BF16) or GPU has it (default float32)")
+    predict.add_argument("--compile", action="store_true",
+                         help="run the model compiled by torch.compile: 10-20 s to compile, then about twice as "
+                              "fast on a CPU (worth it from about a million patches); falls back to eager")
     predict.set_defaults(run=run_predict)
 
 
@@ -221,7 +224,7 @@ def run_predict(args) -> int:
     start = time.perf_counter()
     options = dict(stride=args.stride, batch_size=args.batch_size, device=device,
                    workers=args.threads or (available_cpus() if device.type == "cpu" else None),
-                   precision=args.precision, source=str(args.heightmap))
+                   precision=args.precision, compile=args.compile, source=str(args.heightmap))
     result = traversability_map(model, meta, heights, args.resolution, headings=args.headings, **options)
     probability = fill_pixels(result, geometry, heights.shape)
     empty = [k for k in range(args.headings) if not np.isfinite(probability[k]).any()]

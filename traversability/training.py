@@ -53,16 +53,20 @@ def to_tensor(patches: np.ndarray, dev) -> torch.Tensor:
     return torch.from_numpy(patches).unsqueeze(1).to(dev, non_blocking=True)
 
 
-@torch.no_grad()
 def predict(model: nn.Module, table: pd.DataFrame, store: PatchStore, batch_size: int = 512, dev=None) -> np.ndarray:
     """Probability of traversable for every row of ``table`` (classification models), or the
-    predicted advancement (regression models)."""
+    predicted advancement (regression models). Runs a float32 copy of ``model`` with its
+    batch norms folded, in channels-last memory (:func:`traversability.travmap.prepared_model`:
+    the same answers within 1e-6, a quarter faster); ``model`` is left as it was."""
+    from .travmap import prepared_model
+
     dev = dev or next(model.parameters()).device
-    model.eval()
+    net = prepared_model(model, dev, "float32")
     out = np.empty(len(table), dtype=np.float32)
-    for patches, _, _, rows in batches(table, store, batch_size, shuffle=False):
-        logits = model(to_tensor(patches, dev))
-        out[rows] = (torch.softmax(logits, 1)[:, 1] if logits.shape[1] == 2 else logits[:, 0]).float().cpu().numpy()
+    with torch.inference_mode():
+        for patches, _, _, rows in batches(table, store, batch_size, shuffle=False):
+            logits = net(to_tensor(patches, dev).contiguous(memory_format=torch.channels_last))
+            out[rows] = (torch.softmax(logits, 1)[:, 1] if logits.shape[1] == 2 else logits[:, 0]).float().cpu().numpy()
     return out
 
 

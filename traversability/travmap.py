@@ -23,9 +23,11 @@ from __future__ import annotations
 
 import contextlib
 import copy
+import itertools
 import logging
 import math
 import time
+import weakref
 from collections import Counter
 from concurrent.futures import ThreadPoolExecutor
 
@@ -184,8 +186,54 @@ def prepared_model(model: nn.Module, device, precision: str = "float32") -> nn.M
     return net.to(device=device, dtype=PRECISIONS[precision]).to(memory_format=torch.channels_last)
 
 
+# compiled inference networks by model, for the settings and weights they were compiled for
+_COMPILED: "weakref.WeakKeyDictionary[nn.Module, dict]" = weakref.WeakKeyDictionary()
+
+
+def _weights_version(model: nn.Module) -> tuple:
+    """Changes whenever a parameter or buffer of ``model`` is written in place (an optimiser
+    step, load_state_dict): a compiled copy of older weights is stale."""
+    return tuple(t._version for t in itertools.chain(model.parameters(), model.buffers()))
+
+
+def compiled_model(model: nn.Module, device, precision: str, batch_size: int, size: int,
+                   threads: int | None = None):
+    """A :func:`prepared_model` of ``model`` compiled by torch.compile for batches of exactly
+    ``batch_size`` patches of ``size`` px, or the prepared model itself, with a warning, where
+    compilation fails (no C++ compiler, an unsupported platform).
+
+    Inductor fuses the batch norms, activations, additions and squeeze-excitations that take
+    two thirds of a bfloat16 MicroResNet's CPU time in eager mode into the convolutions or a
+    few loops, and freezes the weights into prepacked oneDNN layouts: about 3 times the eager
+    throughput on one core. Compiling takes 10 to 20 s, so the result is kept for as long as
+    ``model`` lives and its weights do not change; shapes are static (the caller pads the last
+    batch), so it never recompiles. ``threads``: the torch threads it will run with (the
+    generated loops fix their thread count when they are compiled)."""
+    precision = resolve_precision(precision, device)
+    key = (str(device), precision, batch_size, size, threads, _weights_version(model))
+    cache = _COMPILED.setdefault(model, {})
+    if key not in cache:
+        cache.clear()  # another setting or older weights: one compiled copy per model is enough
+        net = prepared_model(model, device, precision)
+        compiled = torch.compile(net, dynamic=False, options={"freezing": True})
+        example = torch.zeros(batch_size, 1, size, size, dtype=PRECISIONS[precision], device=device)
+        start = time.perf_counter()
+        try:
+            with _torch_threads(threads), torch.inference_mode():
+                compiled(example.contiguous(memory_format=torch.channels_last))
+        except Exception as error:  # inductor raises many types (compiler missing, lowering)
+            log.warning("torch.compile failed (%s: %s); inferring eagerly", type(error).__name__,
+                        " ".join(str(error).split())[:300])
+            compiled = net
+        else:
+            log.info("compiled the model for batches of %d in %.1f s", batch_size, time.perf_counter() - start)
+        cache[key] = compiled
+    return cache[key]
+
+
 def predict_poses(model: nn.Module, cropper: Cropper, rows, cols, yaws, batch_size: int = 256,
-                  device=None, workers: int | None = None, precision: str = "float32") -> np.ndarray:
+                  device=None, workers: int | None = None, precision: str = "float32",
+                  compile: bool = False) -> np.ndarray:
     """Probability of traversable (softmax[:, 1] of a classification model), float32 (N,),
     for the N poses (rows, cols in map pixels, yaws in radians), cropped by ``cropper``.
 
@@ -194,7 +242,10 @@ def predict_poses(model: nn.Module, cropper: Cropper, rows, cols, yaws, batch_si
     then using one torch thread; 2 on a GPU, so cropping overlaps the GPU's work).
     ``precision="bfloat16"`` is 1.5 to 3 times as fast on CPUs with AMX or AVX512-BF16 and
     moves probabilities by up to about 1e-2; ``"auto"`` picks it where the hardware has it.
-    The result does not depend on ``workers`` or ``batch_size`` beyond float rounding.
+    ``compile``: run the :func:`compiled_model` (worth its 10 to 20 s of compilation from
+    about a million patches on, or when the same model maps several times in one process).
+    The result does not depend on ``workers``, ``batch_size`` or ``compile`` beyond float
+    rounding.
     """
     rows, cols, yaws = (np.asarray(v, dtype=float) for v in (rows, cols, yaws))
     out = np.full(len(rows), np.nan, dtype=np.float32)
@@ -206,23 +257,32 @@ def predict_poses(model: nn.Module, cropper: Cropper, rows, cols, yaws, batch_si
     on_cpu = dev.type == "cpu"
     workers = max(1, workers or (torch.get_num_threads() if on_cpu else 2))
     precision = resolve_precision(precision, dev)
-    net = prepared_model(model, dev, precision)
+    threads = 1 if on_cpu and workers > 1 else None
+    size = cropper.geometry.size
+    if compile:
+        net = compiled_model(model, dev, precision, batch_size, size, threads)
+    else:
+        net = prepared_model(model, dev, precision)
     dtype = PRECISIONS[precision]
 
     def crop(start: int) -> np.ndarray:
         stop = min(start + batch_size, len(rows))
-        return cropper.crop_many(rows[start:stop], cols[start:stop], yaws[start:stop], dtype=np.float32)
+        patches = cropper.crop_many(rows[start:stop], cols[start:stop], yaws[start:stop], dtype=np.float32)
+        if compile and len(patches) < batch_size:  # the compiled model takes full batches only
+            patches = np.concatenate([patches, np.zeros((batch_size - len(patches), size, size), np.float32)])
+        return patches
 
     def run(start: int) -> None:
         patches = crop(start)
+        count = min(batch_size, len(rows) - start)
         # inference mode is per thread: set it here, not around the pool
         with torch.inference_mode():
             x = torch.from_numpy(patches).unsqueeze(1).to(dev, dtype, non_blocking=True)
             logits = net(x.contiguous(memory_format=torch.channels_last)).float()
-            out[start:start + len(patches)] = torch.softmax(logits, 1)[:, 1].cpu().numpy()
+            out[start:start + count] = torch.softmax(logits[:count], 1)[:, 1].cpu().numpy()
 
     starts = range(0, len(rows), batch_size)
-    with _torch_threads(1 if on_cpu and workers > 1 else None):
+    with _torch_threads(threads):
         if workers == 1:
             for start in starts:
                 run(start)
@@ -235,7 +295,7 @@ def predict_poses(model: nn.Module, cropper: Cropper, rows, cols, yaws, batch_si
 
 def traversability_map(model, meta: dict, heights: np.ndarray, resolution: float, headings: int = 4,
                        stride: int = 5, batch_size: int = 256, device=None, workers: int | None = None,
-                       precision: str = "float32", source: str = "heightmap") -> dict:
+                       precision: str = "float32", compile: bool = False, source: str = "heightmap") -> dict:
     """Probabilities on the strided grid of poses of one map, for every heading.
 
     ``heights``: (rows, cols) metres, row 0 north, at ``resolution`` m/px (must equal the
@@ -262,11 +322,12 @@ def traversability_map(model, meta: dict, heights: np.ndarray, resolution: float
     heading = np.concatenate([np.full(len(w), k) for k, w in enumerate(where)]).astype(int)
     cells = np.concatenate(where).reshape(-1, 2)
     where = torch.device(device) if device is not None else next(model.parameters()).device
-    log.info("%s: %d patches (%d headings, stride %d px) on %s in %s", source, len(cells), headings, stride,
-             where, resolve_precision(precision, where))
+    log.info("%s: %d patches (%d headings, stride %d px) on %s in %s%s", source, len(cells), headings, stride,
+             where, resolve_precision(precision, where), ", compiled" if compile else "")
     start = time.perf_counter()
     values = predict_poses(model, cropper, grid_rows[cells[:, 0]], grid_cols[cells[:, 1]], yaws[heading],
-                           batch_size=batch_size, device=device, workers=workers, precision=precision)
+                           batch_size=batch_size, device=device, workers=workers, precision=precision,
+                           compile=compile)
     seconds = time.perf_counter() - start
     log.info("%s: done in %.1f s (%.0f patches/s)", source, seconds, len(cells) / max(seconds, 1e-9))
     probability = np.full((headings, len(grid_rows), len(grid_cols)), np.nan, dtype=np.float32)
