@@ -101,8 +101,12 @@ maps:
   bumps3: {kind: bumps, height: 0.18, role: train, runs: 60, max_time: 10, params: {feature_size: 1.5}}
   bars1: {kind: bars, height: 0.20, role: train, runs: 60, max_time: 10, spawns: [flat], params: {feature_size: 3.5, width: 0.1}}
   bars2: {kind: bars, height: 0.12, role: train, runs: 60, max_time: 10, params: {feature_size: 3.0, width: 0.2}}
+  steps0: {kind: steps, height: 0.20, role: train, runs: 60, max_time: 10, params: {feature_size: 3.0, levels: 3}}
   steps1: {kind: steps, height: 0.30, role: train, runs: 60, max_time: 10, params: {feature_size: 2.0, levels: 4}}
   slope1: {kind: slope, height: 1.0, role: train, runs: 60, max_time: 10, textures: [rocks1], params: {feature_size: 4.0}}
+  # gentle steps and smooth long slopes: the real DEM's terraced hills look most like them (nearest
+  # neighbours in the features of a model trained on the thesis preset: steps 25 %, ramps 20 %)
+  ramp1: {kind: slope, height: 1.2, role: train, runs: 60, max_time: 10, params: {feature_size: 5.0}}
   holes1: {kind: holes, height: 0.20, role: train, runs: 60, max_time: 10, params: {feature_size: 0.8, fill: 0.15}}
   rails1: {kind: rails, height: 0.15, role: train, runs: 60, max_time: 10, spawns: [flat], params: {feature_size: 3.0, width: 0.1}}
   # past the thesis: arc_rocks' rock field on flat ground, so that the evaluation map's rocks are not unseen

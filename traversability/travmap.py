@@ -203,11 +203,11 @@ def compiled_model(model: nn.Module, device, precision: str, batch_size: int, si
     compilation fails (no C++ compiler, an unsupported platform).
 
     Inductor fuses the batch norms, activations, additions and squeeze-excitations that take
-    two thirds of a bfloat16 MicroResNet's CPU time in eager mode into the convolutions or a
-    few loops, and freezes the weights into prepacked oneDNN layouts: about 3 times the eager
-    throughput on one core. Compiling takes 10 to 20 s, so the result is kept for as long as
-    ``model`` lives and its weights do not change; shapes are static (the caller pads the last
-    batch), so it never recompiles. ``threads``: the torch threads it will run with (the
+    two thirds of a bfloat16 MicroResNet's CPU time in eager mode into a few loops: 2 to 3
+    times the eager throughput on one core (freezing the weights gained nothing more).
+    Compiling takes 3 to 20 s (less when inductor's cache in the temporary folder holds the
+    graph), so the result is kept for as long as ``model`` lives and its weights do not
+    change; shapes are static (the caller pads the last batch), so it never recompiles. ``threads``: the torch threads it will run with (the
     generated loops fix their thread count when they are compiled)."""
     precision = resolve_precision(precision, device)
     key = (str(device), precision, batch_size, size, threads, _weights_version(model))
@@ -215,7 +215,7 @@ def compiled_model(model: nn.Module, device, precision: str, batch_size: int, si
     if key not in cache:
         cache.clear()  # another setting or older weights: one compiled copy per model is enough
         net = prepared_model(model, device, precision)
-        compiled = torch.compile(net, dynamic=False, options={"freezing": True})
+        compiled = torch.compile(net, dynamic=False)
         example = torch.zeros(batch_size, 1, size, size, dtype=PRECISIONS[precision], device=device)
         start = time.perf_counter()
         try:
