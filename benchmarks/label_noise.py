@@ -37,35 +37,10 @@ import yaml
 from sklearn.metrics import roc_auc_score
 
 from traversability.io import load_heightmap
+from traversability.metrics import repeat_agreement, repeat_ceiling_auc
 from traversability.robot import gait_spec, robot_spec
 from traversability.robustness import flat_start_offset, simulate_ground_truth
 from traversability.simulation import physics_spec
-
-
-def leave_one_out_auc(labels: np.ndarray) -> float:
-    """ROC AUC of predicting each repeat's label (poses x repeats, NaN for a failed run) by
-    the mean of the same pose's other repeats; NaN when one class is missing."""
-    targets, scores = [], []
-    for row in labels:
-        done = row[np.isfinite(row)]
-        if len(done) < 2:
-            continue
-        for k in range(len(done)):
-            targets.append(done[k])
-            scores.append((done.sum() - done[k]) / (len(done) - 1))
-    targets = np.asarray(targets)
-    return float(roc_auc_score(targets, scores)) if len(np.unique(targets)) == 2 else float("nan")
-
-
-def pair_agreement(labels: np.ndarray) -> float:
-    """Share of pairs of finished repeats of one pose with the same label."""
-    same = pairs = 0
-    for row in labels:
-        done = row[np.isfinite(row)]
-        n, ones = len(done), int(done.sum())
-        pairs += n * (n - 1) // 2
-        same += ones * (ones - 1) // 2 + (n - ones) * (n - ones - 1) // 2
-    return same / pairs if pairs else float("nan")
 
 
 def _repeat_group(job: dict) -> list[dict]:
@@ -139,8 +114,8 @@ def main():
         labels = np.where(np.isfinite(advancements), (advancements > threshold).astype(float), np.nan)
         mean_label = np.nanmean(labels, axis=1)
         line = {"map": map_name, "texture": texture, "poses": len(group),
-                "traversable": float(np.nanmean(labels)), "agreement": pair_agreement(labels),
-                "ceiling_auc": leave_one_out_auc(labels),
+                "traversable": float(np.nanmean(labels)), "agreement": repeat_agreement(labels),
+                "ceiling_auc": repeat_ceiling_auc(labels),
                 "spread_m": float(np.nanmean(np.nanstd(advancements, axis=1)))}
         if "probability" in group and group["label"].nunique() == 2:
             line["model_auc"] = float(roc_auc_score(group["label"], group["probability"]))
@@ -154,7 +129,7 @@ def main():
     print(summary.to_string(index=False, float_format=lambda v: f"{v:.3f}"))
     advancements = np.array(table["repeats"].tolist(), dtype=float)
     labels = np.where(np.isfinite(advancements), (advancements > threshold).astype(float), np.nan)
-    print(f"\nall maps: agreement {pair_agreement(labels):.3f}, ceiling ROC AUC {leave_one_out_auc(labels):.3f}")
+    print(f"\nall maps: agreement {repeat_agreement(labels):.3f}, ceiling ROC AUC {repeat_ceiling_auc(labels):.3f}")
     if "probability" in table:
         print(f"model ROC AUC on these poses (dataset labels): {roc_auc_score(table['label'], table['probability']):.3f}")
     print(f"per-pose repeats in {args.out}")

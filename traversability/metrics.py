@@ -36,6 +36,33 @@ def reliability(labels, probability, bins: int = 10) -> dict:
             "count": count.tolist(), "ece": ece}
 
 
+def repeat_agreement(labels) -> float:
+    """Share of pairs of repeats of one pose with the same label: ``labels`` is (poses,
+    repeats) of 0/1, NaN for a repeat that did not finish. NaN when no pose has two."""
+    same = pairs = 0
+    for row in np.asarray(labels, dtype=float):
+        done = row[np.isfinite(row)]
+        n, ones = len(done), int(done.sum())
+        pairs += n * (n - 1) // 2
+        same += ones * (ones - 1) // 2 + (n - ones) * (n - ones - 1) // 2
+    return same / pairs if pairs else float("nan")
+
+
+def repeat_ceiling_auc(labels) -> float:
+    """ROC AUC of predicting each repeat's label by the mean label of the same pose's other
+    repeats (``labels`` as in :func:`repeat_agreement`): what a predictor that knows the
+    terrain exactly reaches when the outcome itself varies from walk to walk. NaN when one
+    class is missing."""
+    targets, scores = [], []
+    for row in np.asarray(labels, dtype=float):
+        done = row[np.isfinite(row)]
+        if len(done) < 2:
+            continue
+        targets.extend(done)
+        scores.extend((done.sum() - done) / (len(done) - 1))
+    return float(roc_auc_score(targets, scores)) if len(np.unique(targets)) == 2 else float("nan")
+
+
 def regression_metrics(labels, advancement, predicted, threshold: float) -> dict:
     """MSE of the predicted advancement (m^2), and the classification scores of thresholding
     it at ``threshold`` metres (ROC AUC with the prediction as the score)."""

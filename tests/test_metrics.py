@@ -1,0 +1,33 @@
+"""Metrics on probabilities, and the repeatability of labels (benchmarks/label_noise.py)."""
+
+import numpy as np
+import pytest
+
+from traversability.metrics import classification_metrics, repeat_agreement, repeat_ceiling_auc
+
+nan = np.nan
+
+
+def test_the_roc_auc_is_on_probabilities_with_labels_first():
+    scores = classification_metrics([0, 0, 1, 1], [0.1, 0.4, 0.35, 0.8])
+    assert scores["roc_auc"] == pytest.approx(0.75)    # swapped arguments would give 0.25
+    assert scores["accuracy"] == pytest.approx(0.75)
+
+
+def test_labels_that_always_repeat_have_full_agreement_and_a_perfect_ceiling():
+    labels = [[1, 1, 1, nan], [0, 0, 0, 0], [1, 1, nan, nan]]
+    assert repeat_agreement(labels) == 1.0
+    assert repeat_ceiling_auc(labels) == 1.0
+
+
+def test_coin_flip_labels_have_a_chance_ceiling():
+    labels = np.random.default_rng(0).integers(0, 2, (4000, 4)).astype(float)
+    assert repeat_agreement(labels) == pytest.approx(0.5, abs=0.02)
+    assert repeat_ceiling_auc(labels) == pytest.approx(0.5, abs=0.03)
+
+
+def test_agreement_counts_pairs_and_skips_unfinished_repeats():
+    # pose 1: pairs (1,1) same, (1,0) x2 differ -> 1 of 3; pose 2: one finished repeat, no pair
+    assert repeat_agreement([[1, 1, 0], [1, nan, nan]]) == pytest.approx(1 / 3)
+    assert np.isnan(repeat_agreement([[1, nan], [nan, 0]]))
+    assert np.isnan(repeat_ceiling_auc([[1, 1], [1, 1]]))     # one class only
