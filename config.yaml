@@ -104,9 +104,11 @@ maps:
   steps0: {kind: steps, height: 0.20, role: train, runs: 60, max_time: 10, params: {feature_size: 3.0, levels: 3}}
   steps1: {kind: steps, height: 0.30, role: train, runs: 60, max_time: 10, params: {feature_size: 2.0, levels: 4}}
   slope1: {kind: slope, height: 1.0, role: train, runs: 60, max_time: 10, textures: [rocks1], params: {feature_size: 4.0}}
-  # gentle steps and smooth long slopes: the real DEM's terraced hills look most like them (nearest
-  # neighbours in the features of a model trained on the thesis preset: steps 25 %, ramps 20 %)
+  # gentle steps, smooth long slopes and fractal hills: what the real DEM looks like. Its nearest
+  # neighbours in the features of a model trained on the thesis preset are steps (25 %) and ramps
+  # (20 %); 5-octave hills of 0.5 m have its slopes (median 15 deg, 90th percentile 21-24 deg at 10 cm)
   ramp1: {kind: slope, height: 1.2, role: train, runs: 60, max_time: 10, params: {feature_size: 5.0}}
+  hills1: {kind: slope, height: 0.5, role: train, runs: 60, max_time: 10, params: {feature_size: 3.0, octaves: 5}}
   holes1: {kind: holes, height: 0.20, role: train, runs: 60, max_time: 10, params: {feature_size: 0.8, fill: 0.15}}
   rails1: {kind: rails, height: 0.15, role: train, runs: 60, max_time: 10, spawns: [flat], params: {feature_size: 3.0, width: 0.1}}
   # past the thesis: arc_rocks' rock field on flat ground, so that the evaluation map's rocks are not unseen
