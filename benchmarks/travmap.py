@@ -147,6 +147,8 @@ def main():
                                                                           precision="bfloat16")), len(pick)),
         "ours, bfloat16, compiled": (lambda: predict_poses(model, cropper, *ours_poses, precision="bfloat16",
                                                            compile=True), len(pick)),
+        "ours, bfloat16, compiled, 1 thread": (with_threads(1, lambda: predict_poses(
+            model, cropper, *ours_poses, workers=1, precision="bfloat16", compile=True)), len(pick)),
         f"reference (by patch, batch 32, {threads} threads)":
             (lambda: reference_predict(model, cropper, *reference_poses), len(reference_poses[0])),
         "reference, 1 thread": (with_threads(1, lambda: reference_predict(model, cropper, *reference_poses)),
@@ -172,7 +174,8 @@ def main():
           f"{rates['ours, bfloat16 weights'] / reference:.2f}x, bfloat16 compiled "
           f"{rates['ours, bfloat16, compiled'] / reference:.2f}x (goal 5x); one core each: "
           f"float32 {rates['ours, float32, 1 thread'] / rates['reference, 1 thread']:.2f}x, bfloat16 "
-          f"{rates['ours, bfloat16, 1 thread'] / rates['reference, 1 thread']:.2f}x")
+          f"{rates['ours, bfloat16, 1 thread'] / rates['reference, 1 thread']:.2f}x, bfloat16 compiled "
+          f"{rates['ours, bfloat16, compiled, 1 thread'] / rates['reference, 1 thread']:.2f}x")
     print(f"max |difference| from the reference: float32 {np.abs(got - expected).max():.1e}, "
           f"bfloat16 {np.abs(got_bf16 - expected).max():.1e}, compiled {np.abs(got_compiled - expected).max():.1e} "
           f"(untrained model)")

@@ -232,12 +232,15 @@ def test_a_compiled_model_is_redone_when_the_weights_change_and_eager_when_compi
 
     monkeypatch.setattr(torch, "compile", fake_compile)
     model = build_model("microresnet-7x7", "classification", 40).eval()
-    first = compiled_model(model, torch.device("cpu"), "float32", 8, 40)
-    assert compiled_model(model, torch.device("cpu"), "float32", 8, 40) is first and len(calls) == 1
+    first = compiled_model(model, torch.device("cpu"), "float32", 8, 40, threads=1)
+    assert compiled_model(model, torch.device("cpu"), "float32", 8, 40, threads=1) is first and len(calls) == 1
+    other = compiled_model(model, torch.device("cpu"), "float32", 8, 40, threads=2)   # another setting
+    assert compiled_model(model, torch.device("cpu"), "float32", 8, 40, threads=1) is first   # both kept
+    assert other is not first and len(calls) == 2
     with torch.no_grad():
         model.fc.bias.add_(1.0)                 # an in-place write, as an optimiser step makes
-    changed = compiled_model(model, torch.device("cpu"), "float32", 8, 40)
-    assert changed is not first and len(calls) == 2
+    changed = compiled_model(model, torch.device("cpu"), "float32", 8, 40, threads=1)
+    assert changed is not first and len(calls) == 3
     assert torch.equal(changed.fc.bias, model.fc.bias.detach())
 
     def failing(x):

@@ -92,8 +92,9 @@ def add_predict(commands) -> None:
                          help="weights' precision; bfloat16 is faster on recent CPUs, within ~1e-2; auto: bfloat16 "
                               "where the CPU (AMX, AVX512-BF16) or GPU has it (default float32)")
     predict.add_argument("--compile", action="store_true",
-                         help="run the model compiled by torch.compile: 10-20 s to compile, then about twice as "
-                              "fast on a CPU (worth it from about a million patches); falls back to eager")
+                         help="run the model compiled by torch.compile: 5-20 s to compile, then 1.4 times as "
+                              "fast on a 2-core CPU (worth it from a few hundred thousand patches); falls back to "
+                              "eager")
     predict.set_defaults(run=run_predict)
 
 

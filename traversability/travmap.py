@@ -207,13 +207,17 @@ def compiled_model(model: nn.Module, device, precision: str, batch_size: int, si
     times the eager throughput on one core (freezing the weights gained nothing more).
     Compiling takes 3 to 20 s (less when inductor's cache in the temporary folder holds the
     graph), so the result is kept for as long as ``model`` lives and its weights do not
-    change; shapes are static (the caller pads the last batch), so it never recompiles. ``threads``: the torch threads it will run with (the
+    change; shapes are static (the caller pads the last batch), so it never recompiles.
+    ``threads``: the torch threads it will run with (default: the current count; the
     generated loops fix their thread count when they are compiled)."""
     precision = resolve_precision(precision, device)
-    key = (str(device), precision, batch_size, size, threads, _weights_version(model))
+    threads = threads or torch.get_num_threads()
+    version = _weights_version(model)
+    key = (str(device), precision, batch_size, size, threads)
     cache = _COMPILED.setdefault(model, {})
+    for stale in [k for k, (v, _) in cache.items() if v != version]:
+        del cache[stale]  # compiled from older weights
     if key not in cache:
-        cache.clear()  # another setting or older weights: one compiled copy per model is enough
         net = prepared_model(model, device, precision)
         compiled = torch.compile(net, dynamic=False)
         example = torch.zeros(batch_size, 1, size, size, dtype=PRECISIONS[precision], device=device)
@@ -227,8 +231,8 @@ def compiled_model(model: nn.Module, device, precision: str, batch_size: int, si
             compiled = net
         else:
             log.info("compiled the model for batches of %d in %.1f s", batch_size, time.perf_counter() - start)
-        cache[key] = compiled
-    return cache[key]
+        cache[key] = (version, compiled)
+    return cache[key][1]
 
 
 def predict_poses(model: nn.Module, cropper: Cropper, rows, cols, yaws, batch_size: int = 256,
@@ -242,8 +246,8 @@ def predict_poses(model: nn.Module, cropper: Cropper, rows, cols, yaws, batch_si
     then using one torch thread; 2 on a GPU, so cropping overlaps the GPU's work).
     ``precision="bfloat16"`` is 1.5 to 3 times as fast on CPUs with AMX or AVX512-BF16 and
     moves probabilities by up to about 1e-2; ``"auto"`` picks it where the hardware has it.
-    ``compile``: run the :func:`compiled_model` (worth its 10 to 20 s of compilation from
-    about a million patches on, or when the same model maps several times in one process).
+    ``compile``: run the :func:`compiled_model` (worth its 5 to 20 s of compilation from a
+    few hundred thousand patches on, or when the same model maps several times in a process).
     The result does not depend on ``workers``, ``batch_size`` or ``compile`` beyond float
     rounding.
     """
