@@ -4,7 +4,9 @@ Run (after the data stages of a preset, e.g. ``snakemake -j2 results/dataset/tra
 --configfile configs/thesis.yaml``):
 
     python benchmarks/quality.py [--root .] [--architecture microresnet-7x7-se] [--epochs 5]
-                                 [--samples-per-epoch 150000] [--seed 0] [--out /tmp/quality]
+                                 [--samples-per-epoch 150000] [--learning-rate 1e-3]
+                                 [--weight-decay 1e-4] [--no-augment] [--seed 0]
+                                 [--out /tmp/quality]
 
 Trains with the project's ``train_model`` (the best epoch by validation ROC AUC is kept),
 then prints ROC AUC and accuracy on validation, test and evaluation, and ROC AUC per map and
@@ -34,6 +36,8 @@ def main():
     parser.add_argument("--epochs", type=int, default=5)
     parser.add_argument("--samples-per-epoch", type=int, default=150000)
     parser.add_argument("--learning-rate", type=float, default=1e-3)
+    parser.add_argument("--weight-decay", type=float, default=1e-4)
+    parser.add_argument("--no-augment", action="store_true", help="train without augmentation")
     parser.add_argument("--threshold", type=float, default=0.2, help="the dataset's threshold (m), stored with the model")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--threads", type=int, default=2)
@@ -50,7 +54,8 @@ def main():
     torch.set_num_threads(args.threads)
     settings = {"architecture": args.architecture, "epochs": args.epochs, "batch_size": 128,
                 "samples_per_epoch": args.samples_per_epoch, "learning_rate": args.learning_rate,
-                "seed": args.seed, "augment": {"p_dropout": 0.8, "p_noise": 0.7}}
+                "weight_decay": args.weight_decay, "seed": args.seed,
+                "augment": None if args.no_augment else {"p_dropout": 0.8, "p_noise": 0.7}}
     start = time.perf_counter()
     history = train_model(splits["train"], splits["val"], store, settings, patch, model_path,
                           threads=args.threads, resume=False)
