@@ -76,6 +76,8 @@ maps:
   # them the model calls arc_rocks' traversable rock fields blocked (evaluation ROC AUC 0.49)
   boulders1: {kind: boulders, height: 0.10, role: train, runs: 50, max_time: 10, params: {rock_size: 0.2}}
   boulders2: {kind: boulders, height: 0.18, role: train, runs: 50, max_time: 10, params: {rock_size: 0.3}}
+  # past the thesis: 5-octave fractal hills with the real DEM's slopes (as in config.yaml)
+  hills1: {kind: slope, height: 0.5, role: train, runs: 50, max_time: 10, params: {feature_size: 3.0, octaves: 5}}
   # real elevation: 150 x 150 cells (1.5 x 1.5 km) of the USGS Jacksboro fault DEM, as 10 m x 0.5 m
   quarry: {kind: dem, height: 0.5, role: test, runs: 50, max_time: 20, params: {crop: [100, 250, 100, 250]}}
   arc_rocks: {kind: arc_rocks, height: 1.5, role: evaluation, runs: 50, max_time: 10, params: {rock_height: 0.1}}
