@@ -12,7 +12,8 @@ def main(snakemake):
     torch.set_num_threads(snakemake.threads)
     model, meta = load_checkpoint(snakemake.input.model)
     heights, resolution = load_heightmap(snakemake.input.heightmap)
-    options = dict(precision=snakemake.params.precision, compile=snakemake.params.compile, source=snakemake.input.heightmap)
+    options = dict(precision=snakemake.params.precision, compile=snakemake.params.compile,
+                   source=snakemake.input.heightmap)
     result = traversability_map(model, meta, heights, resolution, snakemake.params.headings, snakemake.params.stride,
                                 **options)
     result.update(orientation_free_map(model, meta, heights, resolution, snakemake.params.free_headings,
