@@ -9,10 +9,10 @@ dataset's threshold.
 
 Printed per map: the share of pairs of repeats that agree; the **ceiling ROC AUC**, that of
 predicting one repeat's label by the mean label of the others (a predictor that knows the
-terrain exactly, as well as the simulator repeats itself from a pose: no model of the patch
-can do better on average); and, given ``--predictions`` (the ``val.predictions.parquet`` that
-``benchmarks/quality.py`` writes), the model's ROC AUC on the same poses against the
-dataset's labels and against the repeats.
+terrain exactly, scored against walks that start afresh from the pose; the dataset's walks,
+already under way, can be less noisy, so a model may beat it there); and, given
+``--predictions`` (the ``val.predictions.parquet`` that ``benchmarks/quality.py`` writes),
+the model's ROC AUC on the same poses against the dataset's labels and against the repeats.
 
 Run (after the data stages of a preset; one simulation ~0.2 s):
 
@@ -36,11 +36,19 @@ import pandas as pd
 import yaml
 from sklearn.metrics import roc_auc_score
 
+from traversability.dataset import label
 from traversability.io import load_heightmap
 from traversability.metrics import repeat_agreement, repeat_ceiling_auc
 from traversability.robot import gait_spec, robot_spec
 from traversability.robustness import flat_start_offset, simulate_ground_truth
 from traversability.simulation import physics_spec
+
+
+def repeat_labels(repeats, threshold: float):
+    """(poses, repeats) advancements (NaN: the walk failed) as 0/1 labels, NaN kept."""
+    advancements = np.array(list(repeats), dtype=float)
+    done = np.isfinite(advancements)
+    return advancements, np.where(done, label(np.where(done, advancements, 0.0), threshold), np.nan)
 
 
 def _repeat_group(job: dict) -> list[dict]:
@@ -94,7 +102,7 @@ def main():
         for half in (poses[::2], poses[1::2]):
             if half:
                 jobs.append({"heightmap": str(results / "maps" / f"{map_name}-{texture}.npz"), "poses": half,
-                             "robot": {k: v for k, v in config["robot"].items() if k != "gait"},
+                             "robot": config["robot"],  # robot_spec takes the body's keys
                              "gait": config["robot"].get("gait", {}), "physics": config["simulation"],
                              "urdf": str(results / "robot" / f"{config['robot'].get('name', 'krock')}.urdf"),
                              "dt": float(dataset["dt"]), "drop_first": float(dataset.get("drop_first", 1.0)),
@@ -110,8 +118,7 @@ def main():
     table.to_parquet(args.out)
     lines = []
     for (map_name, texture), group in table.groupby(["map", "texture"]):
-        advancements = np.array(group["repeats"].tolist(), dtype=float)
-        labels = np.where(np.isfinite(advancements), (advancements > threshold).astype(float), np.nan)
+        advancements, labels = repeat_labels(group["repeats"], threshold)
         mean_label = np.nanmean(labels, axis=1)
         line = {"map": map_name, "texture": texture, "poses": len(group),
                 "traversable": float(np.nanmean(labels)), "agreement": repeat_agreement(labels),
@@ -127,8 +134,7 @@ def main():
     summary = pd.DataFrame(lines)
     pd.set_option("display.width", 200)
     print(summary.to_string(index=False, float_format=lambda v: f"{v:.3f}"))
-    advancements = np.array(table["repeats"].tolist(), dtype=float)
-    labels = np.where(np.isfinite(advancements), (advancements > threshold).astype(float), np.nan)
+    _, labels = repeat_labels(table["repeats"], threshold)
     print(f"\nall maps: agreement {repeat_agreement(labels):.3f}, ceiling ROC AUC {repeat_ceiling_auc(labels):.3f}")
     if "probability" in table:
         print(f"model ROC AUC on these poses (dataset labels): {roc_auc_score(table['label'], table['probability']):.3f}")
