@@ -1,11 +1,11 @@
 """How repeatable is a label? The ceiling that the simulator's own spread puts on ROC AUC, per map.
 
-For a sample of validation poses of each map (and texture), the robot is walked again from
-that very pose ``--repeats`` times: :func:`traversability.robustness.simulate_ground_truth`
-spawns it behind the pose so that its flat-ground walk reaches the pose after ``drop_first``
-seconds, with up to ``--jitter`` metres and ``--yaw-jitter`` radians of spawn noise, and
-measures the advancement over ``dt`` as the dataset does. Each repeat is labelled by the
-dataset's threshold.
+For a sample of the poses of each map (and texture) of a split (validation by default), the
+robot is walked again from that very pose ``--repeats`` times:
+:func:`traversability.robustness.simulate_ground_truth` spawns it behind the pose so that its
+flat-ground walk reaches the pose after ``drop_first`` seconds, with up to ``--jitter`` metres
+and ``--yaw-jitter`` radians of spawn noise, and measures the advancement over ``dt`` as the
+dataset does. Each repeat is labelled by the dataset's threshold.
 
 Printed per map: the share of pairs of repeats that agree; the **ceiling ROC AUC**, that of
 predicting one repeat's label by the mean label of the others (a predictor that knows the
@@ -18,7 +18,7 @@ Run (after the data stages of a preset; one simulation ~0.2 s):
 
     python benchmarks/label_noise.py [--root .] [--config config.yaml] [--poses 60]
                                      [--repeats 4] [--jitter 0.01] [--yaw-jitter 0.02]
-                                     [--maps bumps1,bars1]
+                                     [--maps bumps1,bars1] [--split val]
                                      [--predictions /tmp/quality/val.predictions.parquet]
                                      [--jobs 2] [--out /tmp/label_noise.parquet]
 """
@@ -75,7 +75,10 @@ def main():
                         "(default 0.01, half a pixel)")
     parser.add_argument("--yaw-jitter", type=float, default=0.02, help="spawn noise in yaw (rad, default 0.02)")
     parser.add_argument("--maps", default=None, help="comma-separated maps (default: every validation map)")
-    parser.add_argument("--predictions", type=Path, default=None, help="val.predictions.parquet of quality.py")
+    parser.add_argument("--split", default="val", choices=["val", "test", "evaluation"],
+                        help="the poses' split (default val); ignored with --predictions")
+    parser.add_argument("--predictions", type=Path, default=None,
+                        help="a {split}.predictions.parquet of quality.py: its split's poses, with the model's scores")
     parser.add_argument("--jobs", type=int, default=os.cpu_count(), help="processes (default: the CPUs)")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--out", type=Path, default=Path("/tmp/label_noise.parquet"))
@@ -85,7 +88,7 @@ def main():
     results = args.root / "results"
     dataset = config["dataset"]
     threshold = float(dataset["threshold"])
-    val = pd.read_parquet(args.predictions if args.predictions else results / "dataset" / "val.parquet")
+    val = pd.read_parquet(args.predictions if args.predictions else results / "dataset" / f"{args.split}.parquet")
     if args.maps:
         val = val[val["map"].isin(args.maps.split(","))]
     rng = np.random.default_rng(args.seed)

@@ -5,7 +5,8 @@ Run (after the data stages of a preset, e.g. ``snakemake -j2 results/dataset/tra
 
     python benchmarks/quality.py [--root .] [--architecture microresnet-7x7-se] [--epochs 5]
                                  [--samples-per-epoch 150000] [--learning-rate 1e-3]
-                                 [--weight-decay 1e-4] [--no-augment] [--seed 0]
+                                 [--weight-decay 1e-4] [--label-smoothing 0]
+                                 [--no-augment] [--seed 0]
                                  [--out /tmp/quality]
 
 Trains with the project's ``train_model`` (the best epoch by validation ROC AUC is kept),
@@ -37,6 +38,7 @@ def main():
     parser.add_argument("--samples-per-epoch", type=int, default=150000)
     parser.add_argument("--learning-rate", type=float, default=1e-3)
     parser.add_argument("--weight-decay", type=float, default=1e-4)
+    parser.add_argument("--label-smoothing", type=float, default=0.0)
     parser.add_argument("--no-augment", action="store_true", help="train without augmentation")
     parser.add_argument("--threshold", type=float, default=0.2, help="the dataset's threshold (m), stored with the model")
     parser.add_argument("--seed", type=int, default=0)
@@ -54,7 +56,8 @@ def main():
     torch.set_num_threads(args.threads)
     settings = {"architecture": args.architecture, "epochs": args.epochs, "batch_size": 128,
                 "samples_per_epoch": args.samples_per_epoch, "learning_rate": args.learning_rate,
-                "weight_decay": args.weight_decay, "seed": args.seed,
+                "weight_decay": args.weight_decay,
+                "label_smoothing": args.label_smoothing, "seed": args.seed,
                 "augment": None if args.no_augment else {"p_dropout": 0.8, "p_noise": 0.7}}
     start = time.perf_counter()
     history = train_model(splits["train"], splits["val"], store, settings, patch, model_path,

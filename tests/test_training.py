@@ -71,3 +71,19 @@ def test_a_failed_compilation_falls_back_to_eager_training(data, tmp_path, monke
         history = train_model(train, val, store, {**SETTINGS, "compile": True}, PATCH, tmp_path / "d.pt")
     assert "torch.compile failed (RuntimeError: no C++ compiler found); training eagerly" in caplog.text
     assert len(history) == 2 and (tmp_path / "d.pt").is_file()
+
+
+def test_label_smoothing_bounds_the_loss_from_below(data, tmp_path):
+    """With label_smoothing 0.4 the two-class target is 0.8 / 0.2, whose cross-entropy is at
+    least its entropy, 0.500 nats: the training loss cannot fall below it, while the same
+    easy data unsmoothed drive the loss far lower."""
+    train, val, store = data
+    settings = {**SETTINGS, "precision": "float32", "epochs": 4, "learning_rate": 3e-3}
+    sharp = train_model(train, val, store, settings, PATCH, tmp_path / "sharp.pt")
+    smooth = train_model(train, val, store, {**settings, "label_smoothing": 0.4}, PATCH, tmp_path / "smooth.pt")
+    entropy = -(0.8 * np.log(0.8) + 0.2 * np.log(0.2))
+    assert smooth["train_loss"].min() > entropy - 1e-3
+    assert sharp["train_loss"].iloc[-1] < entropy - 0.2
+    assert smooth["val_roc_auc"].max() > 0.9                 # it still separates the classes
+    _, meta = load_checkpoint(tmp_path / "smooth.pt")
+    assert meta["settings"]["label_smoothing"] == 0.4

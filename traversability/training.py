@@ -40,7 +40,7 @@ from .models import build_model, count_parameters
 log = logging.getLogger(__name__)
 
 DEFAULTS = dict(architecture="microresnet-7x7-se", task="classification", epochs=5, batch_size=128,
-                optimizer="adam", learning_rate=1e-3, weight_decay=1e-4, momentum=0.9,
+                optimizer="adam", learning_rate=1e-3, weight_decay=1e-4, momentum=0.9, label_smoothing=0.0,
                 pct_start=0.3, samples_per_epoch=None, seed=0, patience=None, augment=None, precision="auto",
                 compile=False)
 
@@ -212,7 +212,8 @@ def train_model(train: pd.DataFrame, val: pd.DataFrame, store: PatchStore, setti
     # regression targets are clipped: beyond the flat-ground advancement, or far behind the
     # robot, the exact value says nothing about traversability but dominates a squared loss
     clip = (-0.5, 1.5 * float(patch.get("ahead", 1.0)))
-    criterion = nn.MSELoss() if regression else nn.CrossEntropyLoss(weight=weights)
+    criterion = nn.MSELoss() if regression else nn.CrossEntropyLoss(
+        weight=weights, label_smoothing=settings["label_smoothing"])
     meta = dict(architecture=settings["architecture"], task=settings["task"], patch=dict(patch),
                 parameters=count_parameters(model), settings={k: v for k, v in settings.items()},
                 precision=precision,
