@@ -88,6 +88,15 @@ selection:
   epochs: 3                 # the matrix trains on a sample: 3 x 6,000 patches per model
   samples_per_epoch: 6000
 
+# how repeatable the labels are: fresh walks from sampled validation / test / evaluation poses
+# (traversability/repeatability.py), the ceiling that the simulator's spread puts on ROC AUC
+repeatability:
+  poses: 8              # per validation map and texture
+  held_out_poses: 30    # per test and evaluation map
+  repeats: 3            # walks from each pose
+  jitter: 0.01          # spawn noise in x and y (m)
+  yaw_jitter: 0.02      # spawn noise in yaw (rad)
+
 travmap:
   maps: [quarry, bars1, arc_rocks]
   headings: 4

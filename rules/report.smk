@@ -47,6 +47,7 @@ rule report:
         threshold_result="results/threshold/threshold.json",
         robustness="results/robustness/figures.json",
         robustness_summary="results/robustness/summary.json",
+        repeatability="results/repeatability/summary.json",
         example_parsed=f"results/parsed/{EXAMPLE}.parquet",
         example_labels=f"results/labels/{EXAMPLE}.parquet",
         example_spawns=f"results/spawns/{EXAMPLE}.parquet",
@@ -122,3 +123,39 @@ rule robustness:
         "../envs/traversability.yaml"
     script:
         "../scripts/robustness.py"
+
+
+rule repeatability:
+    input:
+        model=rules.select.output.model,
+        splits=[rules.merge.output[s] for s in ("val", "test", "evaluation")],
+        parsed=expand("results/parsed/{tuple}.parquet", tuple=TUPLE_IDS),
+        maps=sorted({f"results/maps/{m}-{t}.npz" for m, t, _ in TUPLES}),
+        urdf=f"results/robot/{ROBOT}.urdf",
+    output:
+        repeats="results/repeatability/repeats.parquet",
+        summary="results/repeatability/summary.json",
+    params:
+        poses=config["repeatability"]["poses"],
+        held_out_poses=config["repeatability"]["held_out_poses"],
+        repeats=config["repeatability"]["repeats"],
+        jitter=config["repeatability"]["jitter"],
+        yaw_jitter=config["repeatability"]["yaw_jitter"],
+        robot=canonical({**config["robot"], "gait": config["robot"].get("gait", {})}),
+        physics=physics(),
+        dt=config["dataset"]["dt"],
+        drop_first=config["dataset"]["drop_first"],
+        threshold=config["dataset"]["threshold"],
+        seed=derive_seed(config["seed"], "repeatability"),
+    log:
+        rule_log("repeatability"),
+    benchmark:
+        rule_benchmark("repeatability")
+    resources:
+        mem_mb=3000,
+        runtime=30,
+    threads: 2
+    conda:
+        "../envs/traversability.yaml"
+    script:
+        "../scripts/repeatability.py"

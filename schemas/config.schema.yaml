@@ -145,6 +145,17 @@ properties:
     type: [object, "null"]
     default: null
     description: overrides of the crafted-patch study (traversability/robustness.py DEFAULT_STUDY); a sweep set to null is skipped
+  repeatability:
+    type: object
+    default: {}
+    additionalProperties: false
+    description: fresh walks from sampled validation, test and evaluation poses (traversability/repeatability.py)
+    properties:
+      poses: {type: integer, minimum: 1, default: 8, description: poses per validation map and texture}
+      held_out_poses: {type: integer, minimum: 1, default: 30, description: poses per test and evaluation map and texture}
+      repeats: {type: integer, minimum: 2, default: 3, description: walks from each pose}
+      jitter: {type: number, minimum: 0, default: 0.01, description: spawn noise in x and y (m)}
+      yaw_jitter: {type: number, minimum: 0, default: 0.02, description: spawn noise in yaw (rad)}
   report:
     type: object
     default: {}

@@ -245,6 +245,46 @@ def dataset_section(inputs: dict, all_labels: pd.DataFrame, patch: dict, thresho
     return out
 
 
+def _percent(value) -> str:
+    """A share (or metres) as a whole number of percent (centimetres); a dash for NaN."""
+    return "–" if value is None or value != value else f"{100 * value:.0f}"
+
+
+def repeatability_table(records: list[dict], keys: list[str]) -> pd.DataFrame:
+    """The rows of a repeatability summary (traversability.repeatability.summarize) as the
+    report shows them."""
+    names = {"val": "validation", "test": "real test", "evaluation": "synthetic evaluation"}
+    rows = []
+    for r in records:
+        row = {k: (names.get(r[k], r[k]) if k == "split" else r[k]) for k in keys}
+        row.update({"poses": r["poses"], "traversable (%)": _percent(r["traversable"]),
+                    "walks agree (%)": _percent(r["agreement"]), "ceiling ROC AUC": r["ceiling_auc"],
+                    "model ROC AUC, same poses": r.get("model_auc", float("nan")),
+                    "spread (cm)": _percent(r["spread_m"])})
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def repeatability_section(summary: dict) -> list[str]:
+    """How repeatable the labels are: fresh walks from the same poses against each other."""
+    splits = repeatability_table(summary["splits"], ["split"])
+    maps = repeatability_table(summary["maps"], ["split", "map", "texture"])
+    return [
+        "<h2>How repeatable are the labels?</h2>",
+        "<p>A label comes from one walk. Here the robot walked again, "
+        f"{summary.get('repeats', 'several')} times, from sampled poses of the validation, test and evaluation "
+        f"runs, with up to {100 * summary.get('jitter', 0.01):g} cm and {summary.get('yaw_jitter', 0.02):g} rad of "
+        "spawn noise, and each walk was labelled by the same threshold. <b>Walks agree</b>: the share of pairs of walks from one pose with the same label. "
+        "<b>Ceiling ROC AUC</b>: that of predicting one walk's label by the others' mean, a predictor that "
+        "knows the terrain exactly. Where it is low, the simulator itself does not repeat: no model of the "
+        "patch can score much higher there. The dataset's walks are already under way at the pose, so a model "
+        "can beat the ceiling where a running start matters (steps, slopes). The model's column scores it on "
+        "the same few poses against the dataset's labels: a small sample, for comparison only.</p>",
+        _table(splits, "{:.3f}"),
+        "<details><summary>Per map</summary>" + _table(maps, "{:.3f}") + "</details>",
+    ]
+
+
 def build_report(inputs: dict, params: dict, output) -> None:
     threshold = params["threshold"]
     calibration = read_json(inputs["calibration"])
@@ -394,6 +434,8 @@ def build_report(inputs: dict, params: dict, output) -> None:
             "of decreasing width, ramps) seen by the model as one patch and walked by the robot in pybullet "
             f"from the same pose (several runs, mean and spread). Accuracy of the model against the "
             f"simulator: {html.escape(accuracy)} (the thesis: 91 % on the grid, 40 % on corridors)."))
+    if inputs.get("repeatability"):
+        parts.extend(repeatability_section(read_json(inputs["repeatability"])))
     parts.append("<h2>Throughput</h2>")
     parts.append(_table(throughput_table(params["benchmarks"], inputs["runs"], inputs["labels"], history), "{:.1f}"))
     parts.append("<h2>Time and memory per rule</h2>")

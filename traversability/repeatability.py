@@ -1,0 +1,176 @@
+"""How repeatable is a label? The ceiling that the simulator's own spread puts on ROC AUC.
+
+A pose's label comes from one walk. Walked again from that very pose, the robot does not
+always do the same: on bumps and rocks an open-loop legged gait turns on centimetres and on
+the gait's phase. This module samples poses of the dataset's splits, walks the robot again
+from each several times (:func:`traversability.robustness.simulate_ground_truth`: spawned
+behind the pose so that its flat-ground walk reaches it after ``drop_first`` seconds, with a
+little spawn noise), labels each walk by the dataset's threshold, and scores
+
+* **agreement**: the share of pairs of walks from the same pose with the same label;
+* **ceiling ROC AUC**: that of predicting one walk's label by the mean label of the other
+  walks from the same pose, a predictor that knows the terrain exactly
+  (:func:`traversability.metrics.repeat_ceiling_auc`);
+* the model's ROC AUC on the same poses, against the dataset's labels.
+
+The walks start afresh, while the dataset's walks are already under way at the pose, so the
+ceiling bounds predictions of fresh walks, not of the dataset's labels: a model can beat it
+where a running start matters (steps, slopes). It shows which maps no model of the patch can
+score well on with this simulator.
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+import warnings
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+from sklearn.metrics import roc_auc_score
+
+from .dataset import label
+from .errors import InputError
+from .io import load_heightmap, read_parquet
+from .metrics import repeat_agreement, repeat_ceiling_auc
+from .robot import gait_spec, robot_spec
+from .robustness import flat_start_offset, simulate_ground_truth
+from .simulation import physics_spec
+
+log = logging.getLogger(__name__)
+
+SPLITS = ("val", "test", "evaluation")
+POSE_COLUMNS = ["split", "map", "texture", "spawn", "run", "t", "x", "y", "yaw", "advancement", "label"]
+
+
+def sample_poses(splits: dict[str, pd.DataFrame], parsed_dir, poses: int | dict[str, int], seed: int = 0
+                 ) -> pd.DataFrame:
+    """Up to ``poses`` poses (a count, or a count per split name) of every (split, map,
+    texture) of ``splits`` (name: the split's
+    table of patches, with map, texture, spawn, run, t, advancement, label), drawn at random
+    from ``seed``, with their position and heading (x, y, yaw) from the parsed trajectory
+    ``parsed_dir/{map}-{texture}-{spawn}.parquet``. Extra columns of the tables (a model's
+    ``probability``) are kept."""
+    rng = np.random.default_rng(seed)
+    picked = []
+    for split, table in splits.items():
+        count = poses[split] if isinstance(poses, dict) else poses
+        for (map_name, texture), group in table.groupby(["map", "texture"], sort=True):
+            group = group.iloc[rng.permutation(len(group))[:count]]
+            for spawn, rows in group.groupby("spawn", sort=True):
+                path = Path(parsed_dir) / f"{map_name}-{texture}-{spawn}.parquet"
+                if not path.exists():
+                    raise InputError(f"{path}: the parsed trajectories of a {split} pose are missing")
+                parsed = read_parquet(path)[["run", "t", "x", "y", "yaw"]]
+                picked.append(rows.merge(parsed, on=["run", "t"], how="inner").assign(split=split))
+    if not picked:
+        return pd.DataFrame(columns=POSE_COLUMNS)
+    out = pd.concat(picked, ignore_index=True)
+    out["seed"] = rng.integers(0, 2**31, len(out))
+    return out
+
+
+def repeat_labels(repeats, threshold: float) -> tuple[np.ndarray, np.ndarray]:
+    """(poses, repeats) advancements (NaN: the walk failed) and their 0/1 labels, NaN kept."""
+    advancements = np.array([list(r) for r in repeats], dtype=float)
+    done = np.isfinite(advancements)
+    return advancements, np.where(done, label(np.where(done, advancements, 0.0), threshold), np.nan)
+
+
+def _walk_group(job: dict) -> list[list[float]]:
+    """Advancements of ``job["repeats"]`` walks from each of ``job["poses"]`` on one map."""
+    heights, resolution = load_heightmap(job["heightmap"])
+    robot, gait, physics = robot_spec(job["robot"]), gait_spec(job["gait"]), physics_spec(job["physics"])
+    offset = flat_start_offset(robot, gait, physics, job["drop_first"], resolution, job["urdf"])
+    out = []
+    for pose in job["poses"]:
+        truth = simulate_ground_truth(heights, resolution, (pose["x"], pose["y"], pose["yaw"]), robot, gait, physics,
+                                      dt=job["dt"], runs=job["repeats"], seed=int(pose["seed"]),
+                                      drop_first=job["drop_first"], offset=offset,
+                                      position_jitter=job["jitter"], yaw_jitter=job["yaw_jitter"],
+                                      urdf_path=job["urdf"])
+        out.append(truth["advancements"].tolist())
+    return out
+
+
+def walk_again(poses: pd.DataFrame, maps_dir, robot: dict, physics: dict, urdf: str, dt: float,
+               drop_first: float = 1.0, repeats: int = 4, jitter: float = 0.01, yaw_jitter: float = 0.02,
+               jobs: int = 1) -> pd.DataFrame:
+    """``poses`` (from :func:`sample_poses`) with a ``repeats`` column: the advancement (m) of
+    each of ``repeats`` fresh walks from the pose, NaN for a walk that failed.
+
+    ``robot``: the config's robot section (body and gait); ``physics``: its simulation
+    section; the maps are ``maps_dir/{map}-{texture}.npz``. ``jitter`` (m) and ``yaw_jitter``
+    (rad) bound the uniform spawn noise. The walks of a map run in one process (the map and
+    the start offset are loaded once), up to ``jobs`` maps at a time; the result does not
+    depend on ``jobs``.
+    """
+    poses = poses.reset_index(drop=True)
+    if repeats < 2:
+        raise ValueError(f"repeatability needs at least 2 walks per pose, got repeats={repeats}")
+    groups = list(poses.groupby(["map", "texture"], sort=True).groups.items())
+    work = [{"heightmap": str(Path(maps_dir) / f"{m}-{t}.npz"),
+             "poses": poses.loc[index, ["x", "y", "yaw", "seed"]].to_dict("records"),
+             "robot": robot, "gait": robot.get("gait", {}), "physics": physics,
+             "urdf": str(urdf) if urdf else None,
+             "dt": float(dt), "drop_first": float(drop_first), "repeats": int(repeats),
+             "jitter": float(jitter), "yaw_jitter": float(yaw_jitter)} for (m, t), index in groups]
+    for job in work:
+        if not Path(job["heightmap"]).exists():
+            raise InputError(f"{job['heightmap']}: heightmap missing")
+    start = time.perf_counter()
+    log.info("walking %d poses of %d maps %d times each (%d walks) in %d processes", len(poses), len(work), repeats,
+             len(poses) * repeats, jobs)
+    repeated = [None] * len(poses)
+    if jobs > 1 and len(work) > 1:
+        with ProcessPoolExecutor(min(jobs, len(work))) as pool:
+            results = pool.map(_walk_group, work)
+            for k, ((name, index), walks) in enumerate(zip(groups, results)):
+                for i, w in zip(index, walks):
+                    repeated[i] = w
+                log.info("map %d/%d (%s) done, %.0f s", k + 1, len(work), "-".join(name), time.perf_counter() - start)
+    else:
+        for k, ((name, index), job) in enumerate(zip(groups, work)):
+            for i, w in zip(index, _walk_group(job)):
+                repeated[i] = w
+            log.info("map %d/%d (%s) done, %.0f s", k + 1, len(work), "-".join(name), time.perf_counter() - start)
+    return poses.assign(repeats=repeated)
+
+
+def _auc(labels, scores) -> float:
+    labels, scores = np.asarray(labels), np.asarray(scores)
+    fine = np.isfinite(labels) & np.isfinite(scores)
+    if len(np.unique(labels[fine])) < 2:
+        return float("nan")
+    return float(roc_auc_score(labels[fine], scores[fine]))
+
+
+def _scores(group: pd.DataFrame, threshold: float) -> dict:
+    with warnings.catch_warnings():  # a pose whose walks all failed is NaN, and says so
+        warnings.simplefilter("ignore", RuntimeWarning)
+        return _group_scores(group, threshold)
+
+
+def _group_scores(group: pd.DataFrame, threshold: float) -> dict:
+    advancements, labels = repeat_labels(group["repeats"], threshold)
+    row = {"poses": int(len(group)), "walks": int(np.isfinite(advancements).sum()),
+           "traversable": float(np.nanmean(labels)) if np.isfinite(labels).any() else float("nan"),
+           "agreement": repeat_agreement(labels), "ceiling_auc": repeat_ceiling_auc(labels),
+           "spread_m": float(np.nanmean(np.nanstd(advancements, axis=1))) if np.isfinite(advancements).any()
+           else float("nan")}
+    if "probability" in group:
+        row["model_auc"] = _auc(group["label"], group["probability"])
+    return row
+
+
+def summarize(table: pd.DataFrame, threshold: float) -> dict:
+    """Agreement, ceiling ROC AUC, mean spread of the advancement (m) and, where ``table``
+    has a ``probability`` column, the model's ROC AUC on the same poses against the dataset's
+    labels: ``{"splits": [...], "maps": [...]}``, one record per split and per (split, map,
+    texture). NaN where a group has a single class or too few completed walks."""
+    splits = [{"split": s, **_scores(g, threshold)} for s, g in table.groupby("split", sort=False)]
+    maps = [{"split": s, "map": m, "texture": t, **_scores(g, threshold)}
+            for (s, m, t), g in table.groupby(["split", "map", "texture"], sort=False)]
+    return {"threshold": float(threshold), "splits": splits, "maps": maps}
