@@ -1,6 +1,7 @@
 """Full-map inference throughput, side by side in one run: our ``predict_poses`` (the engine
 of ``traversability_map``: batch norms folded, channels-last, inference mode, cropping in
-worker threads next to the model; eager, or compiled by torch.compile) against a reference
+worker threads next to the model; eager, or compiled by torch.compile, where one worker runs
+the model on every thread; the row "2 workers" shows the other way) against a reference
 that crops patch by patch and predicts in batches of 32 (plain ``no_grad``; timed with torch's
 default threads and with one thread, and the faster counts). Poses are drawn from the density
 of Chavez-Garcia et al.: 32 headings every 10 cm, 3,200 patches per m^2, which they evaluate
@@ -147,6 +148,8 @@ def main():
                                                                           precision="bfloat16")), len(pick)),
         "ours, bfloat16, compiled": (lambda: predict_poses(model, cropper, *ours_poses, precision="bfloat16",
                                                            compile=True), len(pick)),
+        "ours, bfloat16, compiled, 2 workers": (lambda: predict_poses(
+            model, cropper, *ours_poses, precision="bfloat16", compile=True, workers=2), len(pick)),
         "ours, bfloat16, compiled, 1 thread": (with_threads(1, lambda: predict_poses(
             model, cropper, *ours_poses, workers=1, precision="bfloat16", compile=True)), len(pick)),
         f"reference (by patch, batch 32, {threads} threads)":

@@ -242,8 +242,9 @@ def predict_poses(model: nn.Module, cropper: Cropper, rows, cols, yaws, batch_si
     for the N poses (rows, cols in map pixels, yaws in radians), cropped by ``cropper``.
 
     ``device``: where the model runs (default: where its parameters are). ``workers``: threads
-    that each crop a batch and run it (default: torch's thread count on the CPU, each worker
-    then using one torch thread; 2 on a GPU, so cropping overlaps the GPU's work).
+    that each crop a batch and run it (default: on the CPU, torch's thread count, each worker
+    then using one torch thread, or one worker using them all when compiled; 2 on a GPU, so
+    cropping overlaps the GPU's work).
     ``precision="bfloat16"`` is 1.5 to 3 times as fast on CPUs with AMX or AVX512-BF16 and
     moves probabilities by up to about 1e-2; ``"auto"`` picks it where the hardware has it.
     ``compile``: run the :func:`compiled_model` (worth its 5 to 20 s of compilation from a
@@ -259,7 +260,13 @@ def predict_poses(model: nn.Module, cropper: Cropper, rows, cols, yaws, batch_si
         raise ValueError(f"batch_size must be at least 1, got {batch_size}")
     dev = torch.device(device) if device is not None else next(model.parameters()).device
     on_cpu = dev.type == "cpu"
-    workers = max(1, workers or (torch.get_num_threads() if on_cpu else 2))
+    if not workers:
+        # eager on the CPU: small kernels scale poorly over threads, so each worker crops and
+        # runs its own batches on one thread; compiled, the fused loops use every thread well
+        # and one worker is 5 to 20 % faster (benchmarks/travmap.py, 2 cores); on a GPU two
+        # workers overlap cropping with the GPU's work
+        workers = (1 if compile else torch.get_num_threads()) if on_cpu else 2
+    workers = max(1, workers)
     precision = resolve_precision(precision, dev)
     threads = 1 if on_cpu and workers > 1 else None
     size = cropper.geometry.size
