@@ -47,7 +47,7 @@ rule report:
         threshold_result="results/threshold/threshold.json",
         robustness="results/robustness/figures.json",
         robustness_summary="results/robustness/summary.json",
-        repeatability="results/repeatability/summary.json",
+        repeatability="results/repeatability/repeats.parquet",
         example_parsed=f"results/parsed/{EXAMPLE}.parquet",
         example_labels=f"results/labels/{EXAMPLE}.parquet",
         example_spawns=f"results/spawns/{EXAMPLE}.parquet",
@@ -127,14 +127,12 @@ rule robustness:
 
 rule repeatability:
     input:
-        model=rules.select.output.model,
         splits=[rules.merge.output[s] for s in ("val", "test", "evaluation")],
         parsed=expand("results/parsed/{tuple}.parquet", tuple=TUPLE_IDS),
         maps=sorted({f"results/maps/{m}-{t}.npz" for m, t, _ in TUPLES}),
         urdf=f"results/robot/{ROBOT}.urdf",
     output:
         repeats="results/repeatability/repeats.parquet",
-        summary="results/repeatability/summary.json",
     params:
         poses=config["repeatability"]["poses"],
         held_out_poses=config["repeatability"]["held_out_poses"],
@@ -145,7 +143,6 @@ rule repeatability:
         physics=physics(),
         dt=config["dataset"]["dt"],
         drop_first=config["dataset"]["drop_first"],
-        threshold=config["dataset"]["threshold"],
         seed=derive_seed(config["seed"], "repeatability"),
     log:
         rule_log("repeatability"),

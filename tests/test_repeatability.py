@@ -101,8 +101,19 @@ def test_the_report_section_shows_each_split_and_a_dash_where_a_score_is_undefin
     from traversability.report import repeatability_section
 
     one, _ = walked
-    summary = {**repeatability.summarize(one, THRESHOLD), "repeats": 2, "jitter": 0.01, "yaw_jitter": 0.02}
+    summary = repeatability.summarize(one.assign(jitter=0.01, yaw_jitter=0.02), THRESHOLD)
+    assert summary["repeats"] == 2 and summary["jitter"] == 0.01
     html = "\n".join(repeatability_section(summary))
     assert "2 times" in html and "up to 1 cm and 0.02 rad" in html
     assert "<td>validation</td><td>4</td><td>50</td><td>100</td><td>1.000</td><td>1.000</td>" in html
     assert "<td>flat</td><td>none</td><td>2</td><td>100</td><td>100</td><td>–</td>" in html  # one class: no AUC
+
+
+def test_a_models_predictions_join_the_walks_by_pose():
+    walked = pd.DataFrame({"split": "val", "map": "a", "texture": "none", "spawn": "random", "run": [0, 1, 2],
+                           "t": [1.0, 1.0, 2.0], "probability": 0.0})
+    predictions = pd.DataFrame({"split": ["val", "val", "test"], "map": "a", "texture": "none", "spawn": "random",
+                                "run": [1, 2, 0], "t": [1.0, 2.0, 1.0], "probability": [0.3, 0.7, 0.9]})
+    joined = repeatability.with_predictions(walked, predictions)
+    assert joined["run"].tolist() == [0, 1, 2]
+    assert np.isnan(joined["probability"][0]) and joined["probability"][1:].tolist() == [0.3, 0.7]

@@ -88,8 +88,8 @@ def test_changing_the_time_window_reruns_parse_onward(finished):
 def test_changing_a_training_setting_reruns_training_onward(finished):
     name = edited(finished, lambda c: c["training"].update(learning_rate=0.002))
     jobs, _ = plan(finished, name)
-    assert set(jobs) == {"train", "evaluate", "select", "travmap", "interpret", "robustness", "repeatability",
-                         "report"}, jobs
+    # the fresh walks of rule repeatability do not depend on the model: the report joins its scores
+    assert set(jobs) == {"train", "evaluate", "select", "travmap", "interpret", "robustness", "report"}, jobs
 
 
 def test_lint_is_clean(finished):

@@ -139,6 +139,17 @@ def walk_again(poses: pd.DataFrame, maps_dir, robot: dict, physics: dict, urdf: 
     return poses.assign(repeats=repeated)
 
 
+KEYS = ["split", "map", "texture", "spawn", "run", "t"]
+
+
+def with_predictions(walked: pd.DataFrame, predictions: pd.DataFrame) -> pd.DataFrame:
+    """``walked`` with the ``probability`` of a model's ``predictions`` (the evaluate rule's
+    table: split, map, texture, spawn, run, t, probability) for the same poses; NaN where
+    the model has none."""
+    scores = predictions[KEYS + ["probability"]].drop_duplicates(KEYS)
+    return walked.drop(columns="probability", errors="ignore").merge(scores, on=KEYS, how="left")
+
+
 def _auc(labels, scores) -> float:
     labels, scores = np.asarray(labels), np.asarray(scores)
     fine = np.isfinite(labels) & np.isfinite(scores)
@@ -169,8 +180,15 @@ def summarize(table: pd.DataFrame, threshold: float) -> dict:
     """Agreement, ceiling ROC AUC, mean spread of the advancement (m) and, where ``table``
     has a ``probability`` column, the model's ROC AUC on the same poses against the dataset's
     labels: ``{"splits": [...], "maps": [...]}``, one record per split and per (split, map,
-    texture). NaN where a group has a single class or too few completed walks."""
+    texture), with the walks per pose and, where :func:`walk_again`'s caller recorded them
+    in ``jitter`` and ``yaw_jitter`` columns, the spawn noise. NaN where a group has a
+    single class or too few completed walks."""
     splits = [{"split": s, **_scores(g, threshold)} for s, g in table.groupby("split", sort=False)]
     maps = [{"split": s, "map": m, "texture": t, **_scores(g, threshold)}
             for (s, m, t), g in table.groupby(["split", "map", "texture"], sort=False)]
-    return {"threshold": float(threshold), "splits": splits, "maps": maps}
+    out = {"threshold": float(threshold), "splits": splits, "maps": maps,
+           "repeats": int(table["repeats"].map(len).max()) if len(table) else 0}
+    for key in ("jitter", "yaw_jitter"):
+        if key in table and len(table):
+            out[key] = float(table[key].iloc[0])
+    return out

@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from . import planning, plots
+from . import planning, plots, repeatability
 from .config import parse_tuple_id
 from .io import atomic_path, load_heightmap, read_json, read_parquet
 
@@ -435,7 +435,11 @@ def build_report(inputs: dict, params: dict, output) -> None:
             f"from the same pose (several runs, mean and spread). Accuracy of the model against the "
             f"simulator: {html.escape(accuracy)} (the thesis: 91 % on the grid, 40 % on corridors)."))
     if inputs.get("repeatability"):
-        parts.extend(repeatability_section(read_json(inputs["repeatability"])))
+        walked = read_parquet(inputs["repeatability"])
+        if inputs.get("predictions"):
+            walked = repeatability.with_predictions(
+                walked, read_parquet(_named(_as_list(inputs["predictions"]), best, ".predictions.parquet")))
+        parts.extend(repeatability_section(repeatability.summarize(walked, threshold)))
     parts.append("<h2>Throughput</h2>")
     parts.append(_table(throughput_table(params["benchmarks"], inputs["runs"], inputs["labels"], history), "{:.1f}"))
     parts.append("<h2>Time and memory per rule</h2>")
