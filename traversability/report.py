@@ -270,7 +270,7 @@ def repeatability_section(summary: dict) -> list[str]:
     splits = repeatability_table(summary["splits"], ["split"])
     maps = repeatability_table(summary["maps"], ["split", "map", "texture"])
     return [
-        "<h2>How repeatable are the labels?</h2>",
+        "<h2 id='repeatability'>How repeatable are the labels?</h2>",
         "<p>A label comes from one walk. Here the robot walked again, "
         f"{summary.get('repeats', 'several')} times, from sampled poses of the validation, test and evaluation "
         f"runs, with up to {100 * summary.get('jitter', 0.01):g} cm and {summary.get('yaw_jitter', 0.02):g} rad of "
@@ -310,6 +310,19 @@ def build_report(inputs: dict, params: dict, output) -> None:
         return pattern.format(d[key]) if key in d and d[key] == d[key] else "–"
 
     total_runs, failed = int(per_map["runs"].sum()), int(per_map["failed runs"].sum())
+    repeat_summary, ceiling = None, ""
+    if inputs.get("repeatability"):
+        walked = read_parquet(inputs["repeatability"])
+        if inputs.get("predictions"):
+            walked = repeatability.with_predictions(
+                walked, read_parquet(_named(_as_list(inputs["predictions"]), best, ".predictions.parquet")))
+        repeat_summary = repeatability.summarize(walked, threshold)
+        by_split = {r["split"]: r for r in repeat_summary["splits"]}
+        if "val" in by_split and by_split["val"]["ceiling_auc"] == by_split["val"]["ceiling_auc"]:
+            ceiling = (f" Walked again from the same validation poses, the robot repeats its label "
+                       f"{100 * by_split['val']['agreement']:.0f} % of the time: a predictor that knows the terrain "
+                       f"exactly scores ROC AUC {by_split['val']['ceiling_auc']:.2f} against such walks "
+                       "(see <a href='#repeatability'>How repeatable are the labels?</a>).")
     parts.append(
         "<div class='summary'><p><b>Summary.</b> "
         f"A Krock-like robot walked {total_runs} runs on {len(maps)} terrains in pybullet "
@@ -318,7 +331,7 @@ def build_report(inputs: dict, params: dict, output) -> None:
         f"{threshold * 100:.0f} cm in {params['dt']:g} s. "
         f"The selected {html.escape(metrics['model'].get('architecture', '?'))} estimator reaches "
         f"ROC AUC <b>{fmt(val, 'roc_auc')}</b> on validation runs and <b>{fmt(test, 'roc_auc')}</b> on the held-out "
-        f"test terrain (accuracy {fmt(val, 'accuracy')} / {fmt(test, 'accuracy')}).</p></div>")
+        f"test terrain (accuracy {fmt(val, 'accuracy')} / {fmt(test, 'accuracy')}).{ceiling}</p></div>")
 
     parts.append("<h2>Terrains</h2>")
     parts.append(_img(plots.figure_bytes(plots.map_gallery(maps)), "map gallery"))
@@ -434,12 +447,8 @@ def build_report(inputs: dict, params: dict, output) -> None:
             "of decreasing width, ramps) seen by the model as one patch and walked by the robot in pybullet "
             f"from the same pose (several runs, mean and spread). Accuracy of the model against the "
             f"simulator: {html.escape(accuracy)} (the thesis: 91 % on the grid, 40 % on corridors)."))
-    if inputs.get("repeatability"):
-        walked = read_parquet(inputs["repeatability"])
-        if inputs.get("predictions"):
-            walked = repeatability.with_predictions(
-                walked, read_parquet(_named(_as_list(inputs["predictions"]), best, ".predictions.parquet")))
-        parts.extend(repeatability_section(repeatability.summarize(walked, threshold)))
+    if repeat_summary is not None:
+        parts.extend(repeatability_section(repeat_summary))
     parts.append("<h2>Throughput</h2>")
     parts.append(_table(throughput_table(params["benchmarks"], inputs["runs"], inputs["labels"], history), "{:.1f}"))
     parts.append("<h2>Time and memory per rule</h2>")
