@@ -92,7 +92,7 @@ selection:
 # (traversability/repeatability.py), the ceiling that the simulator's spread puts on ROC AUC
 repeatability:
   poses: 8              # per validation map and texture
-  held_out_poses: 30    # per test and evaluation map
+  held_out_poses: 30    # per test and evaluation map and texture
   repeats: 3            # walks from each pose
   jitter: 0.01          # spawn noise in x and y (m)
   yaw_jitter: 0.02      # spawn noise in yaw (rad)

@@ -67,6 +67,8 @@ def main():
     if args.maps:
         table = table[table["map"].isin(args.maps.split(","))]
     poses = sample_poses({args.split: table}, results / "parsed", args.poses, seed=args.seed)
+    if poses.empty:
+        raise SystemExit(f"no {args.split} poses" + (f" on the maps {args.maps}" if args.maps else ""))
     start = time.perf_counter()
     walked = walk_again(poses, results / "maps", config["robot"], config["simulation"],
                         results / "robot" / f"{config['robot'].get('name', 'krock')}.urdf", dt=float(dataset["dt"]),

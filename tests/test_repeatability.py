@@ -117,3 +117,17 @@ def test_a_models_predictions_join_the_walks_by_pose():
     joined = repeatability.with_predictions(walked, predictions)
     assert joined["run"].tolist() == [0, 1, 2]
     assert np.isnan(joined["probability"][0]) and joined["probability"][1:].tolist() == [0.3, 0.7]
+
+
+def test_walks_survive_a_parquet_round_trip(walked, tmp_path):
+    from traversability.io import read_parquet
+
+    one, _ = walked
+    failed = one.copy()
+    failed.at[0, "repeats"] = [0.5, nan]                    # a failed walk is stored as null, read as NaN
+    write_parquet(failed, tmp_path / "repeats.parquet")
+    back = read_parquet(tmp_path / "repeats.parquet")
+    after, before = (repeatability.summarize(t, THRESHOLD) for t in (back, failed))
+    for key in ("splits", "maps"):                         # frames: NaN equals NaN there
+        pd.testing.assert_frame_equal(pd.DataFrame(after[key]), pd.DataFrame(before[key]))
+    assert after["splits"][0]["walks"] == 7

@@ -75,7 +75,8 @@ def test_a_failed_compilation_falls_back_to_eager_training(data, tmp_path, monke
 
 def test_label_smoothing_bounds_the_loss_from_below(data, tmp_path):
     """With label_smoothing 0.4 the two-class target is 0.8 / 0.2, whose cross-entropy is at
-    least its entropy, 0.500 nats: the training loss cannot fall below it, while the same
+    least its entropy, 0.500 nats: the training loss cannot fall below it on average over an
+    epoch (a single batch weighted by class can), while the same
     easy data unsmoothed drive the loss far lower."""
     train, val, store = data
     settings = {**SETTINGS, "precision": "float32", "epochs": 4, "learning_rate": 3e-3}

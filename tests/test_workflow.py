@@ -38,7 +38,7 @@ def test_tiny_run_produces_the_report(finished):
     report = (finished / TARGET).read_text()
     for section in ("Summary", "Terrains", "Simulation and dataset per map", "Robot calibration and patch geometry",
                     "Training of the best model", "Model selection", "Metrics of the best model", "Traversability maps",
-                    "Throughput", "Time and memory per rule"):
+                    "How repeatable are the labels?", "Throughput", "Time and memory per rule"):
         assert section in report, section
     assert len(re.findall(r'<img alt="[^"]*" src="data:image/png;base64,', report)) >= 5
     histories = sorted((finished / "results" / "models").glob("*/*.history.csv"))
@@ -106,12 +106,12 @@ def test_profiles_build_the_dag(tmp_path, profile):
 
 
 def test_two_runs_from_scratch_give_identical_files(finished, tmp_path):
-    """Same config and seed: byte-identical trajectories, patches and labels, same metrics."""
+    """Same config and seed: byte-identical trajectories, patches, labels and fresh walks, same metrics."""
     again = copy_workflow(tmp_path)
     model = "results/metrics/final/microresnet-7x7-se-classification-0.json"
-    snakemake(again, "-j2", model, "--configfile", "configs/tiny.yaml")
+    snakemake(again, "-j2", model, "results/repeatability/repeats.parquet", "--configfile", "configs/tiny.yaml")
     compared = 0
-    for folder in ("runs", "patches", "labels", "dataset"):
+    for folder in ("runs", "patches", "labels", "dataset", "repeatability"):
         for first in sorted((finished / "results" / folder).iterdir()):
             second = again / "results" / folder / first.name
             assert second.read_bytes() == first.read_bytes(), first.name

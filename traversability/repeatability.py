@@ -42,6 +42,7 @@ from .simulation import physics_spec
 log = logging.getLogger(__name__)
 
 SPLITS = ("val", "test", "evaluation")
+CHUNK = 10  # poses per process task
 POSE_COLUMNS = ["split", "map", "texture", "spawn", "run", "t", "x", "y", "yaw", "advancement", "label"]
 
 
@@ -103,39 +104,47 @@ def walk_again(poses: pd.DataFrame, maps_dir, robot: dict, physics: dict, urdf: 
 
     ``robot``: the config's robot section (body and gait); ``physics``: its simulation
     section; the maps are ``maps_dir/{map}-{texture}.npz``. ``jitter`` (m) and ``yaw_jitter``
-    (rad) bound the uniform spawn noise. The walks of a map run in one process (the map and
-    the start offset are loaded once), up to ``jobs`` maps at a time; the result does not
-    depend on ``jobs``.
+    (rad) bound the uniform spawn noise. The poses of a map run in chunks of ``CHUNK``, each
+    in one process that loads the map and measures the start offset once, up to ``jobs``
+    chunks at a time; the result does not depend on ``jobs``.
     """
     poses = poses.reset_index(drop=True)
     if repeats < 2:
         raise ValueError(f"repeatability needs at least 2 walks per pose, got repeats={repeats}")
-    groups = list(poses.groupby(["map", "texture"], sort=True).groups.items())
+    # chunks of a fixed size (not of jobs): a map of many poses keeps every process busy,
+    # and the split, like each pose's own seed, does not depend on the process count
+    chunks = [(name, index[first:first + CHUNK])
+              for name, index in poses.groupby(["map", "texture"], sort=True).groups.items()
+              for first in range(0, len(index), CHUNK)]
     work = [{"heightmap": str(Path(maps_dir) / f"{m}-{t}.npz"),
              "poses": poses.loc[index, ["x", "y", "yaw", "seed"]].to_dict("records"),
              "robot": robot, "gait": robot.get("gait", {}), "physics": physics,
              "urdf": str(urdf) if urdf else None,
              "dt": float(dt), "drop_first": float(drop_first), "repeats": int(repeats),
-             "jitter": float(jitter), "yaw_jitter": float(yaw_jitter)} for (m, t), index in groups]
+             "jitter": float(jitter), "yaw_jitter": float(yaw_jitter)} for (m, t), index in chunks]
     for job in work:
         if not Path(job["heightmap"]).exists():
             raise InputError(f"{job['heightmap']}: heightmap missing")
     start = time.perf_counter()
-    log.info("walking %d poses of %d maps %d times each (%d walks) in %d processes", len(poses), len(work), repeats,
-             len(poses) * repeats, jobs)
+    log.info("walking %d poses of %d maps %d times each (%d walks) in %d processes", len(poses),
+             len({name for name, _ in chunks}), repeats, len(poses) * repeats, jobs)
     repeated = [None] * len(poses)
+
+    def done(k, name, index, walks):
+        for i, w in zip(index, walks):
+            repeated[i] = w
+        log.info("chunk %d/%d (%s, %d poses) done, %.0f s", k + 1, len(work), "-".join(name), len(index),
+                 time.perf_counter() - start)
+
     if jobs > 1 and len(work) > 1:
+        # forked workers (not spawned: a Snakemake script has no __main__ guard to re-import
+        # safely); they run pybullet and NumPy only, never an OpenMP region of torch's
         with ProcessPoolExecutor(min(jobs, len(work))) as pool:
-            results = pool.map(_walk_group, work)
-            for k, ((name, index), walks) in enumerate(zip(groups, results)):
-                for i, w in zip(index, walks):
-                    repeated[i] = w
-                log.info("map %d/%d (%s) done, %.0f s", k + 1, len(work), "-".join(name), time.perf_counter() - start)
+            for k, ((name, index), walks) in enumerate(zip(chunks, pool.map(_walk_group, work))):
+                done(k, name, index, walks)
     else:
-        for k, ((name, index), job) in enumerate(zip(groups, work)):
-            for i, w in zip(index, _walk_group(job)):
-                repeated[i] = w
-            log.info("map %d/%d (%s) done, %.0f s", k + 1, len(work), "-".join(name), time.perf_counter() - start)
+        for k, ((name, index), job) in enumerate(zip(chunks, work)):
+            done(k, name, index, _walk_group(job))
     return poses.assign(repeats=repeated)
 
 
@@ -166,11 +175,12 @@ def _scores(group: pd.DataFrame, threshold: float) -> dict:
 
 def _group_scores(group: pd.DataFrame, threshold: float) -> dict:
     advancements, labels = repeat_labels(group["repeats"], threshold)
+    paired = np.isfinite(advancements).sum(axis=1) >= 2
     row = {"poses": int(len(group)), "walks": int(np.isfinite(advancements).sum()),
            "traversable": float(np.nanmean(labels)) if np.isfinite(labels).any() else float("nan"),
            "agreement": repeat_agreement(labels), "ceiling_auc": repeat_ceiling_auc(labels),
-           "spread_m": float(np.nanmean(np.nanstd(advancements, axis=1))) if np.isfinite(advancements).any()
-           else float("nan")}
+           # the spread between walks, over the poses with at least two finished ones
+           "spread_m": float(np.nanmean(np.nanstd(advancements[paired], axis=1))) if paired.any() else float("nan")}
     if "probability" in group:
         row["model_auc"] = _auc(group["label"], group["probability"])
     return row

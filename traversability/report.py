@@ -267,12 +267,15 @@ def repeatability_table(records: list[dict], keys: list[str]) -> pd.DataFrame:
 
 def repeatability_section(summary: dict) -> list[str]:
     """How repeatable the labels are: fresh walks from the same poses against each other."""
+    names = {"val": "validation", "test": "test", "evaluation": "evaluation"}
+    present = [names.get(r["split"], r["split"]) for r in summary["splits"]]
+    which = ", ".join(present[:-1]) + (" and " if len(present) > 1 else "") + present[-1] if present else "held-out"
     splits = repeatability_table(summary["splits"], ["split"])
     maps = repeatability_table(summary["maps"], ["split", "map", "texture"])
     return [
         "<h2 id='repeatability'>How repeatable are the labels?</h2>",
         "<p>A label comes from one walk. Here the robot walked again, "
-        f"{summary.get('repeats', 'several')} times, from sampled poses of the validation, test and evaluation "
+        f"{summary.get('repeats', 'several')} times, from sampled poses of the {which} "
         f"runs, with up to {100 * summary.get('jitter', 0.01):g} cm and {summary.get('yaw_jitter', 0.02):g} rad of "
         "spawn noise, and each walk was labelled by the same threshold. <b>Walks agree</b>: the share of pairs of walks from one pose with the same label. "
         "<b>Ceiling ROC AUC</b>: that of predicting one walk's label by the others' mean, a predictor that "

@@ -263,7 +263,7 @@ def predict_poses(model: nn.Module, cropper: Cropper, rows, cols, yaws, batch_si
     if not workers:
         # eager on the CPU: small kernels scale poorly over threads, so each worker crops and
         # runs its own batches on one thread; compiled, the fused loops use every thread well
-        # and one worker is 5 to 20 % faster (benchmarks/travmap.py, 2 cores); on a GPU two
+        # and one worker is 5 to 40 % faster (benchmarks/travmap.py, 2 cores); on a GPU two
         # workers overlap cropping with the GPU's work
         workers = (1 if compile else torch.get_num_threads()) if on_cpu else 2
     workers = max(1, workers)
