@@ -260,18 +260,20 @@ def predict_poses(model: nn.Module, cropper: Cropper, rows, cols, yaws, batch_si
         raise ValueError(f"batch_size must be at least 1, got {batch_size}")
     dev = torch.device(device) if device is not None else next(model.parameters()).device
     on_cpu = dev.type == "cpu"
-    if not workers:
-        # eager on the CPU: small kernels scale poorly over threads, so each worker crops and
-        # runs its own batches on one thread; compiled, the fused loops use every thread well
-        # and one worker is 5 to 40 % faster (benchmarks/travmap.py, 2 cores); on a GPU two
-        # workers overlap cropping with the GPU's work
-        workers = (1 if compile else torch.get_num_threads()) if on_cpu else 2
-    workers = max(1, workers)
+    chosen = workers
+    # eager on the CPU: small kernels scale poorly over threads, so each worker crops and runs
+    # its own batches on one thread; compiled, the fused loops use every thread well and one
+    # worker is 5 to 40 % faster (benchmarks/travmap.py, 2 cores); on a GPU two workers
+    # overlap cropping with the GPU's work
+    workers = max(1, chosen or ((1 if compile else torch.get_num_threads()) if on_cpu else 2))
     precision = resolve_precision(precision, dev)
     threads = 1 if on_cpu and workers > 1 else None
     size = cropper.geometry.size
     if compile:
         net = compiled_model(model, dev, precision, batch_size, size, threads)
+        if not chosen and on_cpu and not isinstance(net, torch._dynamo.eval_frame.OptimizedModule):
+            workers = max(1, torch.get_num_threads())  # compilation fell back to eager
+            threads = 1 if workers > 1 else None
     else:
         net = prepared_model(model, dev, precision)
     dtype = PRECISIONS[precision]
