@@ -36,8 +36,7 @@ from pathlib import Path
 import pandas as pd
 import yaml
 
-from traversability.repeatability import repeat_labels, sample_poses, summarize, walk_again
-from traversability.metrics import repeat_agreement, repeat_ceiling_auc
+from traversability.repeatability import sample_poses, summarize, walk_again
 
 
 def main():
@@ -79,9 +78,8 @@ def main():
     summary = summarize(walked, threshold)
     pd.set_option("display.width", 200)
     print(pd.DataFrame(summary["maps"]).drop(columns="split").to_string(index=False, float_format=lambda v: f"{v:.3f}"))
-    _, labels = repeat_labels(walked["repeats"], threshold)
     line = summary["splits"][0]
-    print(f"\nall maps: agreement {repeat_agreement(labels):.3f}, ceiling ROC AUC {repeat_ceiling_auc(labels):.3f}")
+    print(f"\nall maps: agreement {line['agreement']:.3f}, ceiling ROC AUC {line['ceiling_auc']:.3f}")
     if "model_auc" in line:
         print(f"model ROC AUC on these poses (dataset labels): {line['model_auc']:.3f}")
     print(f"per-pose repeats in {args.out}")

@@ -41,9 +41,9 @@ from .simulation import physics_spec
 
 log = logging.getLogger(__name__)
 
-SPLITS = ("val", "test", "evaluation")
 CHUNK = 10  # poses per process task
 POSE_COLUMNS = ["split", "map", "texture", "spawn", "run", "t", "x", "y", "yaw", "advancement", "label"]
+KEYS = ["split", "map", "texture", "spawn", "run", "t"]  # a pose of the dataset
 
 
 def sample_poses(splits: dict[str, pd.DataFrame], parsed_dir, poses: int | dict[str, int], seed: int = 0
@@ -146,9 +146,6 @@ def walk_again(poses: pd.DataFrame, maps_dir, robot: dict, physics: dict, urdf: 
         for k, ((name, index), job) in enumerate(zip(chunks, work)):
             done(k, name, index, _walk_group(job))
     return poses.assign(repeats=repeated)
-
-
-KEYS = ["split", "map", "texture", "spawn", "run", "t"]
 
 
 def with_predictions(walked: pd.DataFrame, predictions: pd.DataFrame) -> pd.DataFrame:

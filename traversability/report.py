@@ -245,6 +245,10 @@ def dataset_section(inputs: dict, all_labels: pd.DataFrame, patch: dict, thresho
     return out
 
 
+# how the report names the dataset's splits
+SPLIT_NAMES = {"val": "validation", "test": "real test", "evaluation": "synthetic evaluation"}
+
+
 def _percent(value) -> str:
     """A share (or metres) as a whole number of percent (centimetres); a dash for NaN."""
     return "–" if value is None or value != value else f"{100 * value:.0f}"
@@ -253,10 +257,9 @@ def _percent(value) -> str:
 def repeatability_table(records: list[dict], keys: list[str]) -> pd.DataFrame:
     """The rows of a repeatability summary (traversability.repeatability.summarize) as the
     report shows them."""
-    names = {"val": "validation", "test": "real test", "evaluation": "synthetic evaluation"}
     rows = []
     for r in records:
-        row = {k: (names.get(r[k], r[k]) if k == "split" else r[k]) for k in keys}
+        row = {k: (SPLIT_NAMES.get(r[k], r[k]) if k == "split" else r[k]) for k in keys}
         row.update({"poses": r["poses"], "traversable (%)": _percent(r["traversable"]),
                     "walks agree (%)": _percent(r["agreement"]), "ceiling ROC AUC": r["ceiling_auc"],
                     "model ROC AUC, same poses": r.get("model_auc", float("nan")),
@@ -267,9 +270,8 @@ def repeatability_table(records: list[dict], keys: list[str]) -> pd.DataFrame:
 
 def repeatability_section(summary: dict) -> list[str]:
     """How repeatable the labels are: fresh walks from the same poses against each other."""
-    names = {"val": "validation", "test": "test", "evaluation": "evaluation"}
-    present = [names.get(r["split"], r["split"]) for r in summary["splits"]]
-    which = ", ".join(present[:-1]) + (" and " if len(present) > 1 else "") + present[-1] if present else "held-out"
+    present = [{"val": "validation"}.get(r["split"], r["split"]) for r in summary["splits"]] or ["held-out"]
+    which = " and ".join(filter(None, [", ".join(present[:-1]), present[-1]]))
     splits = repeatability_table(summary["splits"], ["split"])
     maps = repeatability_table(summary["maps"], ["split", "map", "texture"])
     return [
@@ -277,7 +279,8 @@ def repeatability_section(summary: dict) -> list[str]:
         "<p>A label comes from one walk. Here the robot walked again, "
         f"{summary.get('repeats', 'several')} times, from sampled poses of the {which} "
         f"runs, with up to {100 * summary.get('jitter', 0.01):g} cm and {summary.get('yaw_jitter', 0.02):g} rad of "
-        "spawn noise, and each walk was labelled by the same threshold. <b>Walks agree</b>: the share of pairs of walks from one pose with the same label. "
+        "spawn noise, and each walk was labelled by the same threshold. <b>Walks agree</b>: the share of "
+        "pairs of walks from one pose with the same label. "
         "<b>Ceiling ROC AUC</b>: that of predicting one walk's label by the others' mean, a predictor that "
         "knows the terrain exactly. Where it is low, the simulator itself does not repeat: no model of the "
         "patch can score much higher there. The dataset's walks are already under way at the pose, so a model "
@@ -313,12 +316,14 @@ def build_report(inputs: dict, params: dict, output) -> None:
         return pattern.format(d[key]) if key in d and d[key] == d[key] else "–"
 
     total_runs, failed = int(per_map["runs"].sum()), int(per_map["failed runs"].sum())
+    # the best model's per-patch predictions: its ROC curves and its scores on the repeated poses
+    predictions = (read_parquet(_named(_as_list(inputs["predictions"]), best, ".predictions.parquet"))
+                   if inputs.get("predictions") else None)
     repeat_summary, ceiling = None, ""
     if inputs.get("repeatability"):
         walked = read_parquet(inputs["repeatability"])
-        if inputs.get("predictions"):
-            walked = repeatability.with_predictions(
-                walked, read_parquet(_named(_as_list(inputs["predictions"]), best, ".predictions.parquet")))
+        if predictions is not None:
+            walked = repeatability.with_predictions(walked, predictions)
         repeat_summary = repeatability.summarize(walked, threshold)
         by_split = {r["split"]: r for r in repeat_summary["splits"]}
         if "val" in by_split and by_split["val"]["ceiling_auc"] == by_split["val"]["ceiling_auc"]:
@@ -391,19 +396,17 @@ def build_report(inputs: dict, params: dict, output) -> None:
         parts.append(_table(tables["5.4"]))
 
     parts.append("<h2>Metrics of the best model</h2>")
-    names = {"val": "validation", "test": "real test", "evaluation": "synthetic evaluation"}
-    rows = [{"set": names.get(name, name), "samples": m.get("samples", 0),
+    rows = [{"set": SPLIT_NAMES.get(name, name), "samples": m.get("samples", 0),
              "traversable (%)": 100 * m.get("traversable_share", float("nan")),
              "accuracy": m.get("accuracy", float("nan")), "ROC AUC": m.get("roc_auc", float("nan")),
              "ECE": m.get("reliability", {}).get("ece", float("nan"))}
             for name, m in metrics.items() if name != "model"]
     parts.append("<p>(Thesis Table 5.2.)</p>" + _table(pd.DataFrame(rows)))
-    reliabilities = {names.get(k, k): m["reliability"] for k, m in metrics.items()
+    reliabilities = {SPLIT_NAMES.get(k, k): m["reliability"] for k, m in metrics.items()
                      if k != "model" and m.get("reliability") and m.get("samples")}
-    if inputs.get("predictions"):
+    if predictions is not None:
         from sklearn.metrics import roc_curve
 
-        predictions = read_parquet(_named(_as_list(inputs["predictions"]), best, ".predictions.parquet"))
         curves = {}
         for name, group in predictions.groupby("split"):
             if group["label"].nunique() == 2:
