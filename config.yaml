@@ -88,14 +88,15 @@ selection:
   epochs: 3                 # the matrix trains on a sample: 3 x 6,000 patches per model
   samples_per_epoch: 6000
 
-# how repeatable the labels are: fresh walks from sampled validation / test / evaluation poses
+# how repeatable the labels are: walks again from sampled validation / test / evaluation poses
 # (traversability/repeatability.py), the ceiling that the simulator's spread puts on ROC AUC
 repeatability:
+  starts: [under_way]   # under_way: replay the pose's run to it, then branch; fresh: spawn anew behind it
   poses: 8              # per validation map and texture
   held_out_poses: 30    # per test and evaluation map and texture
   repeats: 3            # walks from each pose
-  jitter: 0.01          # spawn noise in x and y (m)
-  yaw_jitter: 0.02      # spawn noise in yaw (rad)
+  jitter: 0.01          # noise in x and y (m): of the nudge under way, of the spawn when fresh
+  yaw_jitter: 0.02      # noise in yaw (rad)
 
 travmap:
   maps: [quarry, bars1, arc_rocks]

@@ -49,7 +49,7 @@ selection:
     original: [classification, regression]
   baselines: [majority, hog_rf]
   baseline_samples: 50000
-repeatability: {poses: 20, held_out_poses: 100, repeats: 4}
+repeatability: {starts: [under_way, fresh], poses: 20, held_out_poses: 100, repeats: 4}
 report: {interpret_sample: 2000, clusters: 50}
 travmap: {maps: [quarry, bars1, arc_rocks, corridors1], headings: 4, stride: 5}
 maps:

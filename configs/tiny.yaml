@@ -17,7 +17,7 @@ selection:
   baseline_samples: 500
   epochs: 1
   samples_per_epoch: 256
-repeatability: {poses: 2, held_out_poses: 2, repeats: 2}
+repeatability: {starts: [under_way, fresh], poses: 2, held_out_poses: 2, repeats: 2}
 report: {interpret_sample: 100, clusters: 5}
 travmap: {maps: [bars1], headings: 4, stride: 10}
 maps:

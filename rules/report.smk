@@ -129,11 +129,13 @@ rule repeatability:
     input:
         splits=[rules.merge.output[s] for s in ("val", "test", "evaluation")],
         parsed=expand("results/parsed/{tuple}.parquet", tuple=TUPLE_IDS),
+        runs=expand("results/runs/{tuple}.runs.parquet", tuple=TUPLE_IDS),
         maps=sorted({f"results/maps/{m}-{t}.npz" for m, t, _ in TUPLES}),
         urdf=f"results/robot/{ROBOT}.urdf",
     output:
         repeats="results/repeatability/repeats.parquet",
     params:
+        starts=config["repeatability"]["starts"],
         poses=config["repeatability"]["poses"],
         held_out_poses=config["repeatability"]["held_out_poses"],
         repeats=config["repeatability"]["repeats"],

@@ -149,13 +149,20 @@ properties:
     type: object
     default: {}
     additionalProperties: false
-    description: fresh walks from sampled validation, test and evaluation poses (traversability/repeatability.py)
+    description: walks again from sampled validation, test and evaluation poses (traversability/repeatability.py)
     properties:
+      starts:
+        type: array
+        minItems: 1
+        uniqueItems: true
+        items: {enum: [under_way, fresh]}
+        default: [under_way]
+        description: under_way replays the pose's run to it and branches there; fresh spawns the robot anew behind the pose
       poses: {type: integer, minimum: 1, default: 8, description: poses per validation map and texture}
       held_out_poses: {type: integer, minimum: 1, default: 30, description: poses per test and evaluation map and texture}
       repeats: {type: integer, minimum: 2, default: 3, description: walks from each pose}
-      jitter: {type: number, minimum: 0, default: 0.01, description: spawn noise in x and y (m)}
-      yaw_jitter: {type: number, minimum: 0, default: 0.02, description: spawn noise in yaw (rad)}
+      jitter: {type: number, minimum: 0, default: 0.01, description: noise in x and y (m), of the nudge under way or of the spawn}
+      yaw_jitter: {type: number, minimum: 0, default: 0.02, description: noise in yaw (rad)}
   report:
     type: object
     default: {}

@@ -1,5 +1,7 @@
-"""Snakemake entry point of rule repeatability: fresh walks from sampled held-out poses."""
+"""Snakemake entry point of rule repeatability: walks again from sampled held-out poses."""
 from pathlib import Path
+
+import pandas as pd
 
 from traversability.io import read_parquet, write_parquet
 from traversability.repeatability import sample_poses, walk_again
@@ -10,10 +12,12 @@ def main(snakemake):
     p = snakemake.params
     splits = {Path(f).stem: read_parquet(f) for f in snakemake.input.splits}
     counts = {"val": p.poses, "test": p.held_out_poses, "evaluation": p.held_out_poses}
-    poses = sample_poses(splits, Path(snakemake.input.parsed[0]).parent, counts, seed=p.seed)
-    walked = walk_again(poses, Path(snakemake.input.maps[0]).parent, p.robot, p.physics, snakemake.input.urdf,
-                        dt=p.dt, drop_first=p.drop_first, repeats=p.repeats, jitter=p.jitter,
-                        yaw_jitter=p.yaw_jitter, jobs=snakemake.threads)
+    poses = sample_poses(splits, Path(snakemake.input.parsed[0]).parent, counts, seed=p.seed,
+                         runs_dir=Path(snakemake.input.runs[0]).parent)
+    walked = pd.concat([walk_again(poses, Path(snakemake.input.maps[0]).parent, p.robot, p.physics,
+                                   snakemake.input.urdf, dt=p.dt, drop_first=p.drop_first, repeats=p.repeats,
+                                   jitter=p.jitter, yaw_jitter=p.yaw_jitter, jobs=snakemake.threads, start=start)
+                        for start in p.starts], ignore_index=True)
     write_parquet(walked.assign(jitter=p.jitter, yaw_jitter=p.yaw_jitter), snakemake.output.repeats)
 
 

@@ -1,4 +1,5 @@
-"""Repeatability of labels: sampling poses of the splits, fresh walks in pybullet, the summary."""
+"""Repeatability of labels: sampling poses of the splits, walks again in pybullet (under way and fresh),
+the summary."""
 
 import numpy as np
 import pandas as pd
@@ -8,7 +9,9 @@ from traversability import repeatability
 from traversability.errors import InputError
 from traversability.io import save_heightmap, write_parquet
 from traversability.patches import PatchGeometry
-from traversability.robustness import wall_terrain
+from traversability.robot import GaitSpec, RobotSpec
+from traversability.robustness import flat_start_offset, spawn_pose, wall_terrain
+from traversability.simulation import World
 
 nan = np.nan
 THRESHOLD = 0.2
@@ -35,6 +38,22 @@ def test_sample_poses_takes_at_most_n_per_split_and_map_with_their_positions(tmp
     pd.testing.assert_frame_equal(poses, again)                  # the seed decides the sample
     per_split = repeatability.sample_poses(splits, tmp_path, {"val": 2, "test": 5}, seed=3)
     assert per_split.groupby(["split", "map"]).size().to_dict() == {("test", "b"): 5, ("val", "a"): 2, ("val", "b"): 2}
+
+
+def test_sample_poses_joins_the_spawn_of_each_poses_run_and_names_a_missing_run_table(tmp_path):
+    parsed = pd.DataFrame({"run": np.arange(3), "t": 1.0, "x": 0.0, "y": 0.0, "yaw": 0.0})
+    write_parquet(parsed, tmp_path / "a-none-random.parquet")
+    split = {"val": _split("a", np.arange(3), [1, 0, 1])}
+    with pytest.raises(InputError, match="a-none-random.runs.parquet"):
+        repeatability.sample_poses(split, tmp_path, 3, runs_dir=tmp_path)
+    runs = pd.DataFrame({"run": np.arange(3), "spawn_x": [0.0, 1.0, 2.0], "spawn_y": -1.0, "spawn_yaw": 0.5,
+                         "status": "ok"})
+    write_parquet(runs, tmp_path / "a-none-random.runs.parquet")
+    poses = repeatability.sample_poses(split, tmp_path, 3, runs_dir=tmp_path)
+    assert np.allclose(poses["spawn_x"], poses["run"].astype(float)) and (poses["spawn_yaw"] == 0.5).all()
+    with pytest.raises(ValueError, match="spawn_x"):  # under way needs the spawns
+        repeatability.walk_again(poses.drop(columns="spawn_x"), tmp_path, {}, {}, None, 2.0, repeats=2,
+                                 start="under_way")
 
 
 def test_sample_poses_names_a_missing_trajectory_file(tmp_path):
@@ -105,8 +124,11 @@ def test_the_report_section_shows_each_split_and_a_dash_where_a_score_is_undefin
     assert summary["repeats"] == 2 and summary["jitter"] == 0.01
     html = "\n".join(repeatability_section(summary))
     assert "2 times" in html and "up to 1 cm and 0.02 rad" in html
-    assert "<td>validation</td><td>4</td><td>50</td><td>100</td><td>1.000</td><td>1.000</td>" in html
+    # walks, split, poses, traversable, agree, ceiling, dataset labels by the walks, model
+    assert ("<td>fresh</td><td>validation</td><td>4</td><td>50</td><td>100</td><td>1.000</td><td>1.000</td>"
+            "<td>1.000</td>") in html
     assert "<td>flat</td><td>none</td><td>2</td><td>100</td><td>100</td><td>–</td>" in html  # one class: no AUC
+    assert "Fresh" in html and "Under way" not in html      # only the starts that ran are explained
 
 
 def test_a_models_predictions_join_the_walks_by_pose():
@@ -131,3 +153,71 @@ def test_walks_survive_a_parquet_round_trip(walked, tmp_path):
     for key in ("splits", "maps"):                         # frames: NaN equals NaN there
         pd.testing.assert_frame_equal(pd.DataFrame(after[key]), pd.DataFrame(before[key]))
     assert after["splits"][0]["walks"] == 7
+
+
+@pytest.fixture(scope="module")
+def under_way(tmp_path_factory):
+    """Runs that reach a pose 1 s after the gait starts, on flat ground and 20 cm before a
+    30 cm wall, and two under-way walks from each pose, with one process and with two."""
+    folder = tmp_path_factory.mktemp("maps")
+    geometry = PatchGeometry(0.71, 0.765, 0.02)
+    wall, resolution, pose = wall_terrain(0.2, 0.3, geometry, ahead=1.6)
+    robot, gait = RobotSpec(), GaitSpec()
+    spawn = spawn_pose(pose, flat_start_offset(robot, gait, drop_first=1.0, resolution=resolution))
+    rows, recorded = [], {}
+    for name, heights in (("flat", np.zeros_like(wall)), ("wall", wall)):
+        save_heightmap(folder / f"{name}-none.npz", heights, resolution)
+        with World(heights, resolution, robot) as world:
+            recorded[name], status, _ = world.run(*spawn, 3.5, gait)
+        assert status == "ok"
+        for t in (1.0, 1.5):
+            i = int(round(t * 50))
+            rows.append({"split": "val", "map": name, "texture": "none", "spawn": "random", "run": 0, "t": t,
+                         "x": recorded[name][i, 1], "y": recorded[name][i, 2], "yaw": pose[2],
+                         "label": int(name == "flat"), "seed": len(rows) + 1,
+                         "spawn_x": spawn[0], "spawn_y": spawn[1], "spawn_yaw": spawn[2]})
+    poses = pd.DataFrame(rows)
+    one = repeatability.walk_again(poses, folder, {"gait": {}}, {}, None, dt=2.0, repeats=2, jobs=1,
+                                   start="under_way")
+    two = repeatability.walk_again(poses, folder, {"gait": {}}, {}, None, dt=2.0, repeats=2, jobs=2,
+                                   start="under_way")
+    return one, two, recorded, folder, spawn, pose[2]
+
+
+def test_a_branch_replays_its_run_exactly_to_the_pose(under_way):
+    from traversability.io import load_heightmap
+
+    *_, recorded, folder, spawn, yaw = under_way
+    heights, resolution = load_heightmap(folder / "flat-none.npz")
+    run = recorded["flat"]  # 50 Hz: row 75 is t = 1.5 s, row 175 t = 3.5 s
+    with World(heights, resolution, RobotSpec()) as world:
+        branch = world.branch(*spawn, GaitSpec(), at=1.5, dt=2.0, nudges=[(0, 0, 0), (0.01, -0.01, 0.02)])
+    assert np.array_equal(branch["pose"], run[75])          # the replay is the run, step for step
+    assert np.all(branch["advancements"] > 0.4)             # flat ground: about 0.6 m in 2 s
+    recorded_advancement = (run[175, 1] - run[75, 1]) * np.cos(yaw) + (run[175, 2] - run[75, 2]) * np.sin(yaw)
+    # restoring a saved state is not bit-exact in pybullet (contact caches), so the un-nudged
+    # branch only comes close to the recorded walk
+    assert branch["advancements"][0] == pytest.approx(recorded_advancement, abs=0.03)
+
+
+def test_under_way_walks_go_on_flat_ground_and_stop_at_a_wall(under_way):
+    one, two, *_ = under_way
+    advancements = np.array(one["repeats"].tolist())
+    assert (one["start"] == "under_way").all()
+    assert advancements.shape == (4, 2) and np.isfinite(advancements).all()
+    assert (advancements[:2] > 0.4).all()
+    assert (advancements[2:] < THRESHOLD).all()
+    assert np.array_equal(advancements, np.array(two["repeats"].tolist()))  # whatever the process count
+    summary = repeatability.summarize(one, THRESHOLD)["splits"][0]
+    assert summary["start"] == "under_way" and summary["agreement"] == 1.0 and summary["label_auc"] == 1.0
+
+
+def test_the_summary_keeps_starts_apart_and_the_report_explains_both(walked, under_way):
+    from traversability.report import repeatability_section
+
+    both = pd.concat([under_way[0], walked[0]], ignore_index=True)
+    summary = repeatability.summarize(both, THRESHOLD)
+    assert [(r["start"], r["split"], r["poses"]) for r in summary["splits"]] == [("under_way", "val", 4),
+                                                                                ("fresh", "val", 4)]
+    html = "\n".join(repeatability_section(summary))
+    assert "Under way" in html and "Fresh" in html and "<td>under way</td><td>validation</td>" in html

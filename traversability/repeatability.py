@@ -2,21 +2,30 @@
 
 A pose's label comes from one walk. Walked again from that very pose, the robot does not
 always do the same: on bumps and rocks an open-loop legged gait turns on centimetres and on
-the gait's phase. This module samples poses of the dataset's splits, walks the robot again
-from each several times (:func:`traversability.robustness.simulate_ground_truth`: spawned
-behind the pose so that its flat-ground walk reaches it after ``drop_first`` seconds, with a
-little spawn noise), labels each walk by the dataset's threshold, and scores
+the gait's phase. This module samples poses of the dataset's splits and walks the robot again
+from each several times, in one of two ways (``start``):
+
+* ``under_way``: the pose's own run is replayed in pybullet up to the pose
+  (:meth:`traversability.simulation.World.branch`), which it reaches exactly, and from that
+  state (joints, velocities, gait phase) the robot walks on once per repeat after a nudge of
+  its base of up to ``jitter`` metres and ``yaw_jitter`` radians. These walks share
+  everything the dataset's walk had at the pose but a centimetre: their spread is the
+  simulator's own, and their mean label is what a predictor that knew the robot's exact state
+  as well as the terrain would say;
+* ``fresh``: the robot is spawned behind the pose so that its flat-ground walk reaches it
+  after ``drop_first`` seconds (:func:`traversability.robustness.simulate_ground_truth`),
+  with as much spawn noise; these walks arrive with another gait phase and speed than the
+  dataset's, so they measure how repeatable a label is for a robot that starts there.
+
+Each walk is labelled by the dataset's threshold, and per split and map this scores
 
 * **agreement**: the share of pairs of walks from the same pose with the same label;
 * **ceiling ROC AUC**: that of predicting one walk's label by the mean label of the other
-  walks from the same pose, a predictor that knows the terrain exactly
-  (:func:`traversability.metrics.repeat_ceiling_auc`);
+  walks from the same pose (:func:`traversability.metrics.repeat_ceiling_auc`);
+* **label ROC AUC**: that of predicting the dataset's own label by the walks' mean label;
+  under way, a predictor that knows the exact state and the terrain and reads the outcome
+  from the walks: a model that sees only the patch knows less;
 * the model's ROC AUC on the same poses, against the dataset's labels.
-
-The walks start afresh, while the dataset's walks are already under way at the pose, so the
-ceiling bounds predictions of fresh walks, not of the dataset's labels: a model can beat it
-where a running start matters (steps, slopes). It shows which maps no model of the patch can
-score well on with this simulator.
 """
 
 from __future__ import annotations
@@ -37,23 +46,27 @@ from .io import load_heightmap, read_parquet
 from .metrics import repeat_agreement, repeat_ceiling_auc
 from .robot import gait_spec, robot_spec
 from .robustness import flat_start_offset, simulate_ground_truth
-from .simulation import physics_spec
+from .simulation import World, physics_spec
 
 log = logging.getLogger(__name__)
 
 CHUNK = 10  # poses per process task
 POSE_COLUMNS = ["split", "map", "texture", "spawn", "run", "t", "x", "y", "yaw", "advancement", "label"]
+SPAWN_COLUMNS = ["spawn_x", "spawn_y", "spawn_yaw"]  # where the pose's run started (its last attempt)
+STARTS = ("under_way", "fresh")
 KEYS = ["split", "map", "texture", "spawn", "run", "t"]  # a pose of the dataset
 
 
-def sample_poses(splits: dict[str, pd.DataFrame], parsed_dir, poses: int | dict[str, int], seed: int = 0
-                 ) -> pd.DataFrame:
+def sample_poses(splits: dict[str, pd.DataFrame], parsed_dir, poses: int | dict[str, int], seed: int = 0,
+                 runs_dir=None) -> pd.DataFrame:
     """Up to ``poses`` poses (a count, or a count per split name) of every (split, map,
     texture) of ``splits`` (name: the split's
     table of patches, with map, texture, spawn, run, t, advancement, label), drawn at random
     from ``seed``, with their position and heading (x, y, yaw) from the parsed trajectory
-    ``parsed_dir/{map}-{texture}-{spawn}.parquet``. Extra columns of the tables (a model's
-    ``probability``) are kept."""
+    ``parsed_dir/{map}-{texture}-{spawn}.parquet`` and, given ``runs_dir``, the spawn of
+    their run (SPAWN_COLUMNS, from ``runs_dir/{map}-{texture}-{spawn}.runs.parquet``), which
+    the ``under_way`` walks replay. Extra columns of the tables (a model's ``probability``)
+    are kept."""
     rng = np.random.default_rng(seed)
     picked = []
     for split, table in splits.items():
@@ -65,7 +78,14 @@ def sample_poses(splits: dict[str, pd.DataFrame], parsed_dir, poses: int | dict[
                 if not path.exists():
                     raise InputError(f"{path}: the parsed trajectories of a {split} pose are missing")
                 parsed = read_parquet(path)[["run", "t", "x", "y", "yaw"]]
-                picked.append(rows.merge(parsed, on=["run", "t"], how="inner").assign(split=split))
+                rows = rows.merge(parsed, on=["run", "t"], how="inner")
+                if runs_dir is not None:
+                    runs_path = Path(runs_dir) / f"{map_name}-{texture}-{spawn}.runs.parquet"
+                    if not runs_path.exists():
+                        raise InputError(f"{runs_path}: the run table of a {split} pose is missing")
+                    runs = read_parquet(runs_path)[["run", *SPAWN_COLUMNS]]
+                    rows = rows.merge(runs, on="run", how="inner")
+                picked.append(rows.assign(split=split))
     if not picked:
         return pd.DataFrame(columns=POSE_COLUMNS)
     out = pd.concat(picked, ignore_index=True)
@@ -84,6 +104,17 @@ def _walk_group(job: dict) -> list[list[float]]:
     """Advancements of ``job["repeats"]`` walks from each of ``job["poses"]`` on one map."""
     heights, resolution = load_heightmap(job["heightmap"])
     robot, gait, physics = robot_spec(job["robot"]), gait_spec(job["gait"]), physics_spec(job["physics"])
+    if job["start"] == "under_way":
+        out = []
+        with World(heights, resolution, robot, physics, job["urdf"]) as world:
+            for pose in job["poses"]:
+                rng = np.random.default_rng(int(pose["seed"]))
+                nudges = np.column_stack([rng.uniform(-job["jitter"], job["jitter"], (job["repeats"], 2)),
+                                          rng.uniform(-job["yaw_jitter"], job["yaw_jitter"], job["repeats"])])
+                walked = world.branch(pose["spawn_x"], pose["spawn_y"], pose["spawn_yaw"], gait, pose["t"],
+                                      job["dt"], nudges)
+                out.append(walked["advancements"].tolist())
+        return out
     offset = flat_start_offset(robot, gait, physics, job["drop_first"], resolution, job["urdf"])
     out = []
     for pose in job["poses"]:
@@ -98,26 +129,36 @@ def _walk_group(job: dict) -> list[list[float]]:
 
 def walk_again(poses: pd.DataFrame, maps_dir, robot: dict, physics: dict, urdf: str, dt: float,
                drop_first: float = 1.0, repeats: int = 4, jitter: float = 0.01, yaw_jitter: float = 0.02,
-               jobs: int = 1) -> pd.DataFrame:
+               jobs: int = 1, start: str = "fresh") -> pd.DataFrame:
     """``poses`` (from :func:`sample_poses`) with a ``repeats`` column: the advancement (m) of
-    each of ``repeats`` fresh walks from the pose, NaN for a walk that failed.
+    each of ``repeats`` walks from the pose, NaN for a walk that failed, and a ``start``
+    column.
 
-    ``robot``: the config's robot section (body and gait); ``physics``: its simulation
-    section; the maps are ``maps_dir/{map}-{texture}.npz``. ``jitter`` (m) and ``yaw_jitter``
-    (rad) bound the uniform spawn noise. The poses of a map run in chunks of ``CHUNK``, each
-    in one process that loads the map and measures the start offset once, up to ``jobs``
-    chunks at a time; the result does not depend on ``jobs``.
+    ``start``: ``"under_way"`` replays each pose's run to the pose and branches from there
+    (``poses`` needs SPAWN_COLUMNS: :func:`sample_poses` with ``runs_dir``), ``"fresh"``
+    spawns the robot anew behind the pose (see the module's text). ``robot``: the config's
+    robot section (body and gait); ``physics``: its simulation section; the maps are
+    ``maps_dir/{map}-{texture}.npz``. ``jitter`` (m) and ``yaw_jitter`` (rad) bound the
+    uniform noise: of the spawn, or of the nudge under way. The poses of a map run in chunks
+    of ``CHUNK``, each in one process that loads the map (and measures the start offset of
+    fresh walks) once, up to ``jobs`` chunks at a time; the result does not depend on ``jobs``.
     """
     poses = poses.reset_index(drop=True)
     if repeats < 2:
         raise ValueError(f"repeatability needs at least 2 walks per pose, got repeats={repeats}")
+    if start not in STARTS:
+        raise ValueError(f"repeatability start must be one of {', '.join(STARTS)}, got {start!r}")
+    columns = ["x", "y", "yaw", "seed"] + (["t", *SPAWN_COLUMNS] if start == "under_way" else [])
+    missing = [c for c in columns if c not in poses]
+    if missing:
+        raise ValueError(f"{start} walks need the poses' {', '.join(missing)} (sample_poses with runs_dir)")
     # chunks of a fixed size (not of jobs): a map of many poses keeps every process busy,
     # and the split, like each pose's own seed, does not depend on the process count
     chunks = [(name, index[first:first + CHUNK])
               for name, index in poses.groupby(["map", "texture"], sort=True).groups.items()
               for first in range(0, len(index), CHUNK)]
     work = [{"heightmap": str(Path(maps_dir) / f"{m}-{t}.npz"),
-             "poses": poses.loc[index, ["x", "y", "yaw", "seed"]].to_dict("records"),
+             "poses": poses.loc[index, columns].to_dict("records"), "start": start,
              "robot": robot, "gait": robot.get("gait", {}), "physics": physics,
              "urdf": str(urdf) if urdf else None,
              "dt": float(dt), "drop_first": float(drop_first), "repeats": int(repeats),
@@ -125,16 +166,16 @@ def walk_again(poses: pd.DataFrame, maps_dir, robot: dict, physics: dict, urdf: 
     for job in work:
         if not Path(job["heightmap"]).exists():
             raise InputError(f"{job['heightmap']}: heightmap missing")
-    start = time.perf_counter()
-    log.info("walking %d poses of %d maps %d times each (%d walks) in %d processes", len(poses),
-             len({name for name, _ in chunks}), repeats, len(poses) * repeats, jobs)
+    began = time.perf_counter()
+    log.info("walking %d poses of %d maps %d times each (%d walks, %s) in %d processes", len(poses),
+             len({name for name, _ in chunks}), repeats, len(poses) * repeats, start.replace("_", " "), jobs)
     repeated = [None] * len(poses)
 
     def done(k, name, index, walks):
         for i, w in zip(index, walks):
             repeated[i] = w
         log.info("chunk %d/%d (%s, %d poses) done, %.0f s", k + 1, len(work), "-".join(name), len(index),
-                 time.perf_counter() - start)
+                 time.perf_counter() - began)
 
     if jobs > 1 and len(work) > 1:
         # forked workers (not spawned: a Snakemake script has no __main__ guard to re-import
@@ -145,7 +186,7 @@ def walk_again(poses: pd.DataFrame, maps_dir, robot: dict, physics: dict, urdf: 
     else:
         for k, ((name, index), job) in enumerate(zip(chunks, work)):
             done(k, name, index, _walk_group(job))
-    return poses.assign(repeats=repeated)
+    return poses.assign(repeats=repeated, start=start)
 
 
 def with_predictions(walked: pd.DataFrame, predictions: pd.DataFrame) -> pd.DataFrame:
@@ -178,21 +219,27 @@ def _group_scores(group: pd.DataFrame, threshold: float) -> dict:
            "agreement": repeat_agreement(labels), "ceiling_auc": repeat_ceiling_auc(labels),
            # the spread between walks, over the poses with at least two finished ones
            "spread_m": float(np.nanmean(np.nanstd(advancements[paired], axis=1))) if paired.any() else float("nan")}
+    if "label" in group:  # the dataset's own label, predicted by the walks' mean label
+        row["label_auc"] = _auc(group["label"], np.nanmean(labels, axis=1))
     if "probability" in group:
         row["model_auc"] = _auc(group["label"], group["probability"])
     return row
 
 
 def summarize(table: pd.DataFrame, threshold: float) -> dict:
-    """Agreement, ceiling ROC AUC, mean spread of the advancement (m) and, where ``table``
-    has a ``probability`` column, the model's ROC AUC on the same poses against the dataset's
-    labels: ``{"splits": [...], "maps": [...]}``, one record per split and per (split, map,
-    texture), with the walks per pose and, where :func:`walk_again`'s caller recorded them
-    in ``jitter`` and ``yaw_jitter`` columns, the spawn noise. NaN where a group has a
-    single class or too few completed walks."""
-    splits = [{"split": s, **_scores(g, threshold)} for s, g in table.groupby("split", sort=False)]
-    maps = [{"split": s, "map": m, "texture": t, **_scores(g, threshold)}
-            for (s, m, t), g in table.groupby(["split", "map", "texture"], sort=False)]
+    """Agreement, ceiling ROC AUC, label ROC AUC (the dataset's labels predicted by the
+    walks' mean label), mean spread of the advancement (m) and, where ``table`` has a
+    ``probability`` column, the model's ROC AUC on the same poses against the dataset's
+    labels: ``{"splits": [...], "maps": [...]}``, one record per (start, split) and per
+    (start, split, map, texture), with the walks per pose and, where :func:`walk_again`'s
+    caller recorded them in ``jitter`` and ``yaw_jitter`` columns, the noise. NaN where a
+    group has a single class or too few completed walks."""
+    if "start" not in table:  # a table from before walks could start under way
+        table = table.assign(start="fresh")
+    splits = [{"start": a, "split": s, **_scores(g, threshold)}
+              for (a, s), g in table.groupby(["start", "split"], sort=False)]
+    maps = [{"start": a, "split": s, "map": m, "texture": t, **_scores(g, threshold)}
+            for (a, s, m, t), g in table.groupby(["start", "split", "map", "texture"], sort=False)]
     out = {"threshold": float(threshold), "splits": splits, "maps": maps,
            "repeats": int(table["repeats"].map(len).max()) if len(table) else 0}
     for key in ("jitter", "yaw_jitter"):

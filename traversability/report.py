@@ -254,14 +254,20 @@ def _percent(value) -> str:
     return "–" if value is None or value != value else f"{100 * value:.0f}"
 
 
+START_NAMES = {"under_way": "under way", "fresh": "fresh"}
+
+
 def repeatability_table(records: list[dict], keys: list[str]) -> pd.DataFrame:
     """The rows of a repeatability summary (traversability.repeatability.summarize) as the
     report shows them."""
     rows = []
+    names = {"split": SPLIT_NAMES, "start": START_NAMES}
     for r in records:
-        row = {k: (SPLIT_NAMES.get(r[k], r[k]) if k == "split" else r[k]) for k in keys}
+        row = {("walks" if k == "start" else k): names.get(k, {}).get(r.get(k, "fresh"), r.get(k, "fresh"))
+               for k in keys}
         row.update({"poses": r["poses"], "traversable (%)": _percent(r["traversable"]),
                     "walks agree (%)": _percent(r["agreement"]), "ceiling ROC AUC": r["ceiling_auc"],
+                    "dataset labels by the walks, ROC AUC": r.get("label_auc", float("nan")),
                     "model ROC AUC, same poses": r.get("model_auc", float("nan")),
                     "spread (cm)": _percent(r["spread_m"])})
         rows.append(row)
@@ -269,23 +275,38 @@ def repeatability_table(records: list[dict], keys: list[str]) -> pd.DataFrame:
 
 
 def repeatability_section(summary: dict) -> list[str]:
-    """How repeatable the labels are: fresh walks from the same poses against each other."""
-    present = [{"val": "validation"}.get(r["split"], r["split"]) for r in summary["splits"]] or ["held-out"]
+    """How repeatable the labels are: walks again from the same poses, against each other and
+    against the dataset's labels."""
+    splits_present = list(dict.fromkeys(r["split"] for r in summary["splits"]))
+    present = [{"val": "validation"}.get(s, s) for s in splits_present] or ["held-out"]
     which = " and ".join(filter(None, [", ".join(present[:-1]), present[-1]]))
-    splits = repeatability_table(summary["splits"], ["split"])
-    maps = repeatability_table(summary["maps"], ["split", "map", "texture"])
+    starts = {r.get("start", "fresh") for r in summary["splits"]}
+    splits = repeatability_table(summary["splits"], ["start", "split"])
+    maps = repeatability_table(summary["maps"], ["start", "split", "map", "texture"])
+    jitter = f"{100 * summary.get('jitter', 0.01):g} cm and {summary.get('yaw_jitter', 0.02):g} rad"
+    how = []
+    if "under_way" in starts:
+        how.append("<b>Under way</b>: the pose's own run was replayed in the simulator up to the pose, which it "
+                   f"reaches exactly, and from there the robot walked on after a nudge of its body of up to {jitter}, "
+                   "its joints, speed and gait phase kept. These walks share all the dataset's walk had at the pose "
+                   "but a centimetre, so their mean label is what a predictor that knew the robot's exact state and "
+                   "the terrain would say: a model that sees only the patch knows less, and its ROC AUC against the "
+                   "dataset's labels has that column, <b>dataset labels by the walks</b>, above it (up to the few "
+                   "walks' coarse mean).")
+    if "fresh" in starts:
+        how.append(f"<b>Fresh</b>: the robot was spawned anew behind the pose, with up to {jitter} of spawn noise, so "
+                   "that its flat-ground walk reaches the pose; it arrives with another speed and gait phase than "
+                   "the dataset's walk, so these walks show how repeatable a label is for a robot starting there, "
+                   "and a model can beat their ceiling where a running start matters (steps, slopes).")
     return [
         "<h2 id='repeatability'>How repeatable are the labels?</h2>",
         "<p>A label comes from one walk. Here the robot walked again, "
         f"{summary.get('repeats', 'several')} times, from sampled poses of the {which} "
-        f"runs, with up to {100 * summary.get('jitter', 0.01):g} cm and {summary.get('yaw_jitter', 0.02):g} rad of "
-        "spawn noise, and each walk was labelled by the same threshold. <b>Walks agree</b>: the share of "
+        "runs, and each walk was labelled by the same threshold. <b>Walks agree</b>: the share of "
         "pairs of walks from one pose with the same label. "
-        "<b>Ceiling ROC AUC</b>: that of predicting one walk's label by the others' mean, a predictor that "
-        "knows the terrain exactly. Where it is low, the simulator itself does not repeat: no model of the "
-        "patch can score much higher there. The dataset's walks are already under way at the pose, so a model "
-        "can beat the ceiling where a running start matters (steps, slopes). The model's column scores it on "
-        "the same few poses against the dataset's labels: a small sample, for comparison only.</p>",
+        "<b>Ceiling ROC AUC</b>: that of predicting one walk's label by the others' mean. Where both are low, "
+        "the simulator itself does not repeat. " + " ".join(how) + " The model's column scores it on the same "
+        "few poses against the dataset's labels: a small sample, for comparison only.</p>",
         _table(splits, "{:.3f}"),
         "<details><summary>Per map</summary>" + _table(maps, "{:.3f}") + "</details>",
     ]
@@ -325,12 +346,20 @@ def build_report(inputs: dict, params: dict, output) -> None:
         if predictions is not None:
             walked = repeatability.with_predictions(walked, predictions)
         repeat_summary = repeatability.summarize(walked, threshold)
-        by_split = {r["split"]: r for r in repeat_summary["splits"]}
-        if "val" in by_split and by_split["val"]["ceiling_auc"] == by_split["val"]["ceiling_auc"]:
+        rows = {(r.get("start", "fresh"), r["split"]): r for r in repeat_summary["splits"]}
+        under, fresh = rows.get(("under_way", "val")), rows.get(("fresh", "val"))
+        link = "(see <a href='#repeatability'>How repeatable are the labels?</a>)."
+        if under and under["label_auc"] == under["label_auc"]:
+            model = (f"; the model reaches {under['model_auc']:.2f} on those poses"
+                     if under.get("model_auc", float("nan")) == under.get("model_auc", float("nan")) else "")
+            ceiling = (f" Replayed to sampled validation poses and walked on after a centimetre's nudge, the robot "
+                       f"repeats its label {100 * under['agreement']:.0f} % of the time; a predictor that knew its "
+                       f"exact state would score ROC AUC {under['label_auc']:.2f} against the dataset's labels"
+                       f"{model} {link}")
+        elif fresh and fresh["ceiling_auc"] == fresh["ceiling_auc"]:
             ceiling = (f" Walked again from the same validation poses, the robot repeats its label "
-                       f"{100 * by_split['val']['agreement']:.0f} % of the time: a predictor that knows the terrain "
-                       f"exactly scores ROC AUC {by_split['val']['ceiling_auc']:.2f} against such walks "
-                       "(see <a href='#repeatability'>How repeatable are the labels?</a>).")
+                       f"{100 * fresh['agreement']:.0f} % of the time: a predictor that knows the terrain "
+                       f"exactly scores ROC AUC {fresh['ceiling_auc']:.2f} against such walks {link}")
     parts.append(
         "<div class='summary'><p><b>Summary.</b> "
         f"A Krock-like robot walked {total_runs} runs on {len(maps)} terrains in pybullet "

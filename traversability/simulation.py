@@ -165,7 +165,6 @@ class World:
         """
         self.reset_robot(x, y, yaw)
         phys = self.physics
-        substeps = phys.substeps
         self._command(joint_targets(0.0, gait))
         for _ in range(int(round(phys.settle_time / phys.timestep))):
             self._call(pybullet.stepSimulation)
@@ -204,10 +203,63 @@ class World:
             previous = position
             if i == samples:
                 break
-            self._command(joint_targets(t, gait))
-            for _ in range(substeps):
-                self._call(pybullet.stepSimulation)
+            self._step(t, gait)
         return poses[:n], status, reason
+
+    def _step(self, t: float, gait: GaitSpec) -> None:
+        """Send the gait's targets for time ``t`` and advance one recording period."""
+        self._command(joint_targets(t, gait))
+        for _ in range(self.physics.substeps):
+            self._call(pybullet.stepSimulation)
+
+    def branch(self, x: float, y: float, yaw: float, gait: GaitSpec, at: float, dt: float, nudges) -> dict:
+        """Replay the run spawned at (x, y, yaw) up to ``at`` seconds of gait, then walk on
+        for ``dt`` seconds once per nudge, each time from the state the replay reached.
+
+        ``nudges``: (dx, dy, dyaw) in metres and radians added to the base's position and
+        heading at ``at`` (its joints, velocities and gait phase are kept), one branch each. The
+        replay is the run of :meth:`run` step for step, so it reaches the pose that the run
+        recorded at ``at``. Returns a dict: ``pose`` (t, x, y, z, qx, qy, qz, qw) reached at
+        ``at``, and ``advancements`` (one per nudge, metres: the displacement over ``dt``
+        projected on the heading at the start of the branch; NaN where the branch diverged or
+        was thrown off, or where the replay itself ended before ``at``).
+        """
+        nudges = [tuple(map(float, n)) for n in nudges]
+        phys = self.physics
+        self.reset_robot(x, y, yaw)
+        self._command(joint_targets(0.0, gait))
+        for _ in range(int(round(phys.settle_time / phys.timestep))):
+            self._call(pybullet.stepSimulation)
+        start, steps = int(round(at * phys.rate)), int(round(dt * phys.rate))
+        for i in range(start):
+            self._step(i / phys.rate, gait)
+        position, orientation = self.pose()
+        pose = np.array([start / phys.rate, *position, *orientation])
+        advancements = np.full(len(nudges), np.nan)
+        if not np.all(np.isfinite(pose)):
+            return {"pose": pose, "advancements": advancements}
+        state = self._call(pybullet.saveState)
+        try:
+            for k, (dx, dy, dyaw) in enumerate(nudges):
+                self._call(pybullet.restoreState, state)
+                roll, pitch, heading = pybullet.getEulerFromQuaternion(orientation)
+                heading += dyaw
+                first = np.array([position[0] + dx, position[1] + dy])
+                self._call(pybullet.resetBasePositionAndOrientation, self.body,
+                           [first[0], first[1], position[2]], pybullet.getQuaternionFromEuler([roll, pitch, heading]))
+                last, fine = first, True
+                for i in range(steps):
+                    self._step((start + i) / phys.rate, gait)
+                    here = np.asarray(self.pose()[0])
+                    if not np.all(np.isfinite(here)) or math.dist(here[:2], last) * phys.rate > 10.0:
+                        fine = False  # diverged or thrown off, as run() fails such a run
+                        break
+                    last = here[:2]
+                if fine:
+                    advancements[k] = (last[0] - first[0]) * math.cos(heading) + (last[1] - first[1]) * math.sin(heading)
+        finally:
+            self._call(pybullet.removeState, state)
+        return {"pose": pose, "advancements": advancements}
 
 
 def retry_spawn(x: float, y: float, yaw: float, seed: int, run: int, attempt: int = 1) -> tuple[float, float, float]:
