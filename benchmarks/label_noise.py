@@ -67,6 +67,8 @@ def main():
     dataset = config["dataset"]
     threshold = float(dataset["threshold"])
     table = pd.read_parquet(args.predictions if args.predictions else results / "dataset" / f"{args.split}.parquet")
+    if "split" in table:  # the evaluate rule's predictions hold every split
+        table = table[table["split"] == args.split].drop(columns="split")
     if args.maps:
         table = table[table["map"].isin(args.maps.split(","))]
     poses = sample_poses({args.split: table}, results / "parsed", args.poses, seed=args.seed,

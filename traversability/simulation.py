@@ -219,7 +219,9 @@ class World:
         ``nudges``: (dx, dy, dyaw) in metres and radians added to the base's position and
         heading at ``at`` (its joints, velocities and gait phase are kept), one branch each. The
         replay is the run of :meth:`run` step for step, so it reaches the pose that the run
-        recorded at ``at``. Returns a dict: ``pose`` (t, x, y, z, qx, qy, qz, qw) reached at
+        recorded at ``at`` bit for bit; the branches start from pybullet's saved state, which
+        it restores closely but not exactly, so that even a zero nudge walks on a little
+        differently from the run. Returns a dict: ``pose`` (t, x, y, z, qx, qy, qz, qw) reached at
         ``at``, and ``advancements`` (one per nudge, metres: the displacement over ``dt``
         projected on the heading at the start of the branch; NaN where the branch diverged or
         was thrown off, or where the replay itself ended before ``at``).
@@ -241,12 +243,16 @@ class World:
         state = self._call(pybullet.saveState)
         try:
             for k, (dx, dy, dyaw) in enumerate(nudges):
+                # restoring is close to, not bit for bit, the state saved (pybullet keeps no
+                # solver warm start), and moving the base drops its contacts' caches too:
+                # perturbations of their own, far below a centimetre, the smallest this can do
                 self._call(pybullet.restoreState, state)
                 roll, pitch, heading = pybullet.getEulerFromQuaternion(orientation)
                 heading += dyaw
                 first = np.array([position[0] + dx, position[1] + dy])
-                self._call(pybullet.resetBasePositionAndOrientation, self.body,
-                           [first[0], first[1], position[2]], pybullet.getQuaternionFromEuler([roll, pitch, heading]))
+                if dx or dy or dyaw:
+                    self._call(pybullet.resetBasePositionAndOrientation, self.body, [first[0], first[1], position[2]],
+                               pybullet.getQuaternionFromEuler([roll, pitch, heading]))
                 last, fine = first, True
                 for i in range(steps):
                     self._step((start + i) / phys.rate, gait)
