@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from traversability.metrics import classification_metrics, repeat_agreement, repeat_ceiling_auc
+from traversability.metrics import classification_metrics, reliability, repeat_agreement, repeat_ceiling_auc
 
 nan = np.nan
 
@@ -31,3 +31,22 @@ def test_agreement_counts_pairs_and_skips_unfinished_repeats():
     assert repeat_agreement([[1, 1, 0], [1, nan, nan]]) == pytest.approx(1 / 3)
     assert np.isnan(repeat_agreement([[1, nan], [nan, 0]]))
     assert np.isnan(repeat_ceiling_auc([[1, 1], [1, 1]]))     # one class only
+
+
+def test_calibrated_probabilities_have_zero_expected_calibration_error():
+    # 4 patches at 0.25 of which 1 traversable, 4 at 0.75 of which 3: each bin as predicted
+    r = reliability([1, 0, 0, 0, 1, 1, 1, 0], [0.25] * 4 + [0.75] * 4)
+    assert r["ece"] == pytest.approx(0.0)
+    assert r["count"][2] == 4 and r["count"][7] == 4 and sum(r["count"]) == 8
+    assert r["observed"][2] == pytest.approx(0.25) and r["predicted"][7] == pytest.approx(0.75)
+    assert len(r["edges"]) == 11
+
+
+def test_overconfident_probabilities_weigh_their_gap_by_the_bin_share():
+    # the two calibrated bins above plus 4 patches at 0.95 of which only half traversable:
+    # ECE = 4/12 x |0.5 - 0.95| = 0.15; 1.0 and 0.0 land in the end bins
+    labels = [1, 0, 0, 0, 1, 1, 1, 0, 1, 1, 0, 0]
+    r = reliability(labels, [0.25] * 4 + [0.75] * 4 + [0.95] * 4)
+    assert r["ece"] == pytest.approx(0.15)
+    ends = reliability([1, 0], [1.0, 0.0])
+    assert ends["count"][9] == 1 and ends["count"][0] == 1 and ends["ece"] == pytest.approx(0.0)

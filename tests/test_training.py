@@ -88,3 +88,28 @@ def test_label_smoothing_bounds_the_loss_from_below(data, tmp_path):
     assert smooth["val_roc_auc"].max() > 0.9                 # it still separates the classes
     _, meta = load_checkpoint(tmp_path / "smooth.pt")
     assert meta["settings"]["label_smoothing"] == 0.4
+
+
+def test_the_schedule_is_one_cycle_and_the_checkpoint_is_the_best_epoch(data, tmp_path):
+    train, val, store = data
+    settings = {**SETTINGS, "precision": "float32", "epochs": 4, "learning_rate": 3e-3, "pct_start": 0.3}
+    history = train_model(train, val, store, settings, PATCH, tmp_path / "m.pt")
+    rates = history["learning_rate"].to_numpy()
+    # one cycle: warm up from max / 25 towards the maximum, then anneal to far below the start
+    assert rates[0] > 3e-3 / 25 and rates.max() > 0.5 * 3e-3
+    assert rates[-1] < 0.25 * 3e-3 / 25 and all(np.diff(rates[1:]) < 0)
+    _, meta = load_checkpoint(tmp_path / "m.pt")
+    best = int(history["val_roc_auc"].to_numpy().argmax())      # the first of equal bests
+    assert meta["epoch"] == best + 1
+    assert meta["val_roc_auc"] == pytest.approx(history["val_roc_auc"].max())
+
+
+def test_early_stopping_ends_training_after_patience_epochs_without_gain(data, tmp_path, caplog):
+    train, val, store = data
+    one_class = val[val["label"] == 1].reset_index(drop=True)     # an AUC that can never improve
+    settings = {**SETTINGS, "precision": "float32", "epochs": 6, "patience": 2}
+    with caplog.at_level(logging.INFO, logger="traversability.training"):
+        history = train_model(train, one_class, store, settings, PATCH, tmp_path / "m.pt")
+    assert len(history) == 3                   # epoch 1 kept, then two epochs without gain
+    assert "early stop: no improvement for 2 epochs" in caplog.text
+    assert load_checkpoint(tmp_path / "m.pt")[1]["epoch"] == 1

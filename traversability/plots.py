@@ -164,6 +164,31 @@ def roc_curves(curves: dict):
     return fig
 
 
+def regression_scatter(sets: dict, threshold: float, title: str, points: int = 4000):
+    """Predicted against real advancement per set (thesis Figure 5.1): {name: (real, predicted)}
+    in metres. At most ``points`` per set are drawn, a fixed sample, so that a large set stays
+    legible; the threshold splits each panel into agreeing and wrongly labelled quadrants."""
+    fig, axes = plt.subplots(1, len(sets), figsize=(4.2 * len(sets), 4.2), squeeze=False)
+    rng = np.random.default_rng(0)
+    for ax, (name, (real, predicted)) in zip(axes[0], sets.items()):
+        real, predicted = np.asarray(real, dtype=float), np.asarray(predicted, dtype=float)
+        keep = rng.permutation(len(real))[:points]
+        ax.scatter(real[keep], predicted[keep], s=3, alpha=0.3, color="tab:blue", linewidths=0)
+        lo = min(float(np.nanmin(real)), float(np.nanmin(predicted)), 0.0) if len(real) else 0.0
+        hi = max(float(np.nanmax(real)), float(np.nanmax(predicted)), threshold) if len(real) else 1.0
+        ax.plot([lo, hi], [lo, hi], color="grey", ls=":", lw=1, label="exact")
+        ax.axvline(threshold, color="tab:red", ls="--", lw=1, label=f"threshold {threshold * 100:.0f} cm")
+        ax.axhline(threshold, color="tab:red", ls="--", lw=1)
+        mse = float(np.mean((predicted - real) ** 2)) if len(real) else float("nan")
+        ax.set_title(f"{name}: MSE {mse * 1e4:.0f} cm², {len(real)} patches")
+        ax.set_xlabel("real advancement in Δt (m)")
+        ax.set_ylabel("predicted advancement (m)")
+        ax.legend(loc="upper left", fontsize=8)
+    fig.suptitle(f"{title}: on the diagonal = exact; top-left and bottom-right of the red lines = wrong label")
+    fig.tight_layout()
+    return fig
+
+
 def reliability_diagram(reliabilities: dict):
     """Observed traversable share against predicted probability per bin, per split:
     {name: reliability dict from metrics.reliability}. On the diagonal = calibrated."""

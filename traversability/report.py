@@ -115,6 +115,27 @@ def selection_tables(metric_files, baseline_files) -> dict[str, pd.DataFrame]:
     return {"5.1": table_51, "5.3": table_53, "5.4": pd.DataFrame(rows)}
 
 
+def regression_figure(metric_files, prediction_files, threshold: float):
+    """Thesis Figure 5.1 for the regressor with the lowest validation MSE: its predicted
+    against the real advancement on each held-out set; None without a regressor."""
+    from .selection import model_table
+
+    table = model_table(metric_files)
+    regressors = table[table["task"] == "regression"].sort_values(["val_mse", "model"])
+    if not len(regressors):
+        return None
+    model = regressors.iloc[0]["model"]
+    try:
+        predictions = read_parquet(_named(prediction_files, model, ".predictions.parquet"))
+    except KeyError:
+        return None
+    sets = {SPLIT_NAMES.get(name, name): (group["advancement"], group["probability"])
+            for name, group in predictions.groupby("split", sort=False) if name != "val" and len(group)}
+    if not sets:
+        return None
+    return plots.regression_scatter(sets, threshold, f"Regression by {model.split('/')[-1]}")
+
+
 def write_figures(figures: dict, path) -> None:
     """Figures {title: Figure} as a JSON list of {title, png (base64)}: one file that the
     report embeds, written atomically."""
@@ -423,6 +444,9 @@ def build_report(inputs: dict, params: dict, output) -> None:
         parts.append("<p>Regression thresholded at the label threshold against the classifier of the same "
                      "architecture (thesis Table 5.4).</p>")
         parts.append(_table(tables["5.4"]))
+        figure = regression_figure(metric_files, _as_list(inputs.get("predictions", [])), threshold)
+        if figure is not None:
+            parts.append(_img(plots.figure_bytes(figure), "regression scatter"))
 
     parts.append("<h2>Metrics of the best model</h2>")
     rows = [{"set": SPLIT_NAMES.get(name, name), "samples": m.get("samples", 0),

@@ -199,6 +199,8 @@ def train_model(train: pd.DataFrame, val: pd.DataFrame, store: PatchStore, setti
         optimizer = torch.optim.SGD(params, lr=settings["learning_rate"], momentum=settings["momentum"],
                                     weight_decay=settings["weight_decay"], nesterov=True)
     else:
+        # decoupled weight decay: fastai, with which the thesis trained, applies weight decay
+        # to Adam this way by default (true_wd)
         optimizer = torch.optim.AdamW(params, lr=settings["learning_rate"], weight_decay=settings["weight_decay"])
     per_epoch = min(len(train), settings["samples_per_epoch"] or len(train))
     steps = math.ceil(per_epoch / settings["batch_size"])
