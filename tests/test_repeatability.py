@@ -177,10 +177,16 @@ def under_way(tmp_path_factory):
                          "label": int(name == "flat"), "seed": len(rows) + 1,
                          "spawn_x": spawn[0], "spawn_y": spawn[1], "spawn_yaw": spawn[2]})
     poses = pd.DataFrame(rows)
+    # one process whose World walks both poses of a map, against two processes and a new
+    # World per pose: pybullet's history must not matter
     one = repeatability.walk_again(poses, folder, {"gait": {}}, {}, None, dt=2.0, repeats=2, jobs=1,
                                    start="under_way")
-    two = repeatability.walk_again(poses, folder, {"gait": {}}, {}, None, dt=2.0, repeats=2, jobs=2,
-                                   start="under_way")
+    chunk, repeatability.CHUNK = repeatability.CHUNK, 1
+    try:
+        two = repeatability.walk_again(poses, folder, {"gait": {}}, {}, None, dt=2.0, repeats=2, jobs=2,
+                                       start="under_way")
+    finally:
+        repeatability.CHUNK = chunk
     return one, two, recorded, folder, spawn, pose[2]
 
 
@@ -197,7 +203,50 @@ def test_a_branch_replays_its_run_exactly_to_the_pose(under_way):
     recorded_advancement = (run[175, 1] - run[75, 1]) * np.cos(yaw) + (run[175, 2] - run[75, 2]) * np.sin(yaw)
     # restoring a saved state is not bit-exact in pybullet (contact caches), so the un-nudged
     # branch only comes close to the recorded walk
-    assert branch["advancements"][0] == pytest.approx(recorded_advancement, abs=0.03)
+    assert branch["advancements"][0] == pytest.approx(recorded_advancement, abs=0.01)
+    assert branch["reasons"] == ["", ""]
+
+
+def test_a_replay_is_exact_for_a_run_recorded_after_others_and_after_other_branches():
+    from traversability.simulation import simulate_runs
+
+    heights = np.zeros((300, 300))
+    spawns = pd.DataFrame({"x": [-1.0, -0.5], "y": [0.3, -0.4], "yaw": [0.2, -0.3]})
+    poses, runs = simulate_runs(heights, 0.02, RobotSpec(), GaitSpec(), spawns, max_time=1.5)
+    assert (runs["status"] == "ok").all()
+    second = poses[poses["run"] == 1].to_numpy()[:, 1:]      # recorded after run 0 in the same World
+    with World(heights, 0.02, RobotSpec()) as world:
+        world.branch(*runs.loc[0, ["spawn_x", "spawn_y", "spawn_yaw"]], GaitSpec(), at=0.5, dt=0.5, nudges=[(0.01, 0, 0)])
+        branch = world.branch(*runs.loc[1, ["spawn_x", "spawn_y", "spawn_yaw"]], GaitSpec(), at=1.2, dt=0.2, nudges=[(0, 0, 0)])
+    assert np.array_equal(branch["pose"], second[60])
+
+
+def test_a_nudge_moves_and_turns_the_base_and_keeps_its_velocity():
+    heights = np.zeros((200, 200))
+    with World(heights, 0.02, RobotSpec()) as world:
+        world.reset_robot(0.0, 0.0, 0.0)
+        import pybullet
+
+        pybullet.resetBaseVelocity(world.body, [0.3, 0.0, 0.05], [0.0, 0.0, 0.2], physicsClientId=world.client)
+        (x, y, z), _ = world.pose()
+        world.nudge(0.01, -0.02, np.pi / 2)
+        (x2, y2, z2), orientation = world.pose()
+        linear, angular = pybullet.getBaseVelocity(world.body, physicsClientId=world.client)
+    assert (x2 - x, y2 - y, z2 - z) == pytest.approx((0.01, -0.02, 0.0), abs=1e-9)
+    assert pybullet.getEulerFromQuaternion(orientation)[2] == pytest.approx(np.pi / 2)
+    assert linear == pytest.approx((0.0, 0.3, 0.05), abs=1e-9)      # turned by 90 degrees with the base
+    assert angular == pytest.approx((0.0, 0.0, 0.2), abs=1e-9)
+
+
+def test_a_replay_that_misses_its_pose_gives_no_walks_and_says_why(under_way):
+    one, _, _, folder, *_ = under_way
+    shifted = one.drop(columns=["repeats", "reasons", "replay_error_m", "start"]).iloc[:1].assign(
+        x=lambda t: t["x"] + 0.01)                                   # a pose 1 cm off its run
+    walked = repeatability.walk_again(shifted, folder, {"gait": {}}, {}, None, dt=2.0, repeats=2,
+                                      start="under_way")
+    assert np.isnan(walked["repeats"].iloc[0]).all()
+    assert walked["reasons"].iloc[0] == ["replay missed the pose by 10 mm"] * 2
+    assert walked["replay_error_m"].iloc[0] == pytest.approx(0.01)
 
 
 def test_under_way_walks_go_on_flat_ground_and_stop_at_a_wall(under_way):
@@ -207,7 +256,9 @@ def test_under_way_walks_go_on_flat_ground_and_stop_at_a_wall(under_way):
     assert advancements.shape == (4, 2) and np.isfinite(advancements).all()
     assert (advancements[:2] > 0.4).all()
     assert (advancements[2:] < THRESHOLD).all()
-    assert np.array_equal(advancements, np.array(two["repeats"].tolist()))  # whatever the process count
+    assert np.array_equal(advancements, np.array(two["repeats"].tolist()))  # whatever the processes and Worlds
+    assert (one["replay_error_m"] == 0).all() and (two["replay_error_m"] == 0).all()
+    assert all(reasons == ["", ""] for reasons in one["reasons"])
     summary = repeatability.summarize(one, THRESHOLD)["splits"][0]
     assert summary["start"] == "under_way" and summary["agreement"] == 1.0 and summary["label_auc"] == 1.0
 

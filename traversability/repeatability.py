@@ -10,8 +10,9 @@ from each several times, in one of two ways (``start``):
   state (joints, velocities, gait phase) the robot walks on once per repeat after a nudge of
   its base of up to ``jitter`` metres and ``yaw_jitter`` radians. These walks share
   everything the dataset's walk had at the pose but a centimetre: their spread is the
-  simulator's own, and their mean label is what a predictor that knew the robot's exact state
-  as well as the terrain would say;
+  simulator's own, and their mean label estimates, from a few walks, what a predictor that
+  knew the robot's exact state as well as the terrain would say. A replay that does not end
+  within REPLAY_TOLERANCE of the recorded pose gives no walks (its reason is recorded);
 * ``fresh``: the robot is spawned behind the pose so that its flat-ground walk reaches it
   after ``drop_first`` seconds (:func:`traversability.robustness.simulate_ground_truth`),
   with as much spawn noise; these walks arrive with another gait phase and speed than the
@@ -24,7 +25,8 @@ Each walk is labelled by the dataset's threshold, and per split and map this sco
   walks from the same pose (:func:`traversability.metrics.repeat_ceiling_auc`);
 * **label ROC AUC**: that of predicting the dataset's own label by the walks' mean label;
   under way, a predictor that knows the exact state and the terrain and reads the outcome
-  from the walks: a model that sees only the patch knows less;
+  from a few walks (its score takes only repeats + 1 values, so it is an estimate, not a
+  bound): a model that sees only the patch knows less;
 * the model's ROC AUC on the same poses, against the dataset's labels.
 """
 
@@ -38,6 +40,7 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
+import pybullet
 from sklearn.metrics import roc_auc_score
 
 from .dataset import label
@@ -46,11 +49,14 @@ from .io import load_heightmap, read_parquet
 from .metrics import repeat_agreement, repeat_ceiling_auc
 from .robot import gait_spec, robot_spec
 from .robustness import flat_start_offset, simulate_ground_truth
-from .simulation import World, physics_spec
+from .simulation import PYBULLET_ERROR, World, physics_spec
 
 log = logging.getLogger(__name__)
 
 CHUNK = 10  # poses per process task
+# how far (m) a replay may end from its recorded pose: it retraces the run bit for bit, so
+# anything above float rounding means pybullet's history made it walk differently
+REPLAY_TOLERANCE = 1e-6
 POSE_COLUMNS = ["split", "map", "texture", "spawn", "run", "t", "x", "y", "yaw", "advancement", "label"]
 SPAWN_COLUMNS = ["spawn_x", "spawn_y", "spawn_yaw"]  # where the pose's run started (its last attempt)
 STARTS = ("under_way", "fresh")
@@ -77,20 +83,32 @@ def sample_poses(splits: dict[str, pd.DataFrame], parsed_dir, poses: int | dict[
                 path = Path(parsed_dir) / f"{map_name}-{texture}-{spawn}.parquet"
                 if not path.exists():
                     raise InputError(f"{path}: the parsed trajectories of a {split} pose are missing")
-                parsed = read_parquet(path)[["run", "t", "x", "y", "yaw"]]
+                parsed = _columns(path, ["run", "t", "x", "y", "yaw"])
+                wanted = len(rows)
                 rows = rows.merge(parsed, on=["run", "t"], how="inner")
                 if runs_dir is not None:
                     runs_path = Path(runs_dir) / f"{map_name}-{texture}-{spawn}.runs.parquet"
                     if not runs_path.exists():
                         raise InputError(f"{runs_path}: the run table of a {split} pose is missing")
-                    runs = read_parquet(runs_path)[["run", *SPAWN_COLUMNS]]
-                    rows = rows.merge(runs, on="run", how="inner")
+                    rows = rows.merge(_columns(runs_path, ["run", *SPAWN_COLUMNS]), on="run", how="inner")
+                if len(rows) < wanted:
+                    log.warning("%s-%s-%s: %d of %d sampled %s poses have no trajectory pose or run; left out",
+                                map_name, texture, spawn, wanted - len(rows), wanted, split)
                 picked.append(rows.assign(split=split))
     if not picked:
         return pd.DataFrame(columns=POSE_COLUMNS)
     out = pd.concat(picked, ignore_index=True)
     out["seed"] = rng.integers(0, 2**31, len(out))
     return out
+
+
+def _columns(path, columns) -> pd.DataFrame:
+    """``columns`` of the table at ``path``; an InputError naming the file and what it lacks."""
+    table = read_parquet(path)
+    missing = [c for c in columns if c not in table]
+    if missing:
+        raise InputError(f"{path}: no column {', '.join(missing)}")
+    return table[columns]
 
 
 def repeat_labels(repeats, threshold: float) -> tuple[np.ndarray, np.ndarray]:
@@ -100,21 +118,46 @@ def repeat_labels(repeats, threshold: float) -> tuple[np.ndarray, np.ndarray]:
     return advancements, np.where(done, label(np.where(done, advancements, 0.0), threshold), np.nan)
 
 
-def _walk_group(job: dict) -> list[list[float]]:
-    """Advancements of ``job["repeats"]`` walks from each of ``job["poses"]`` on one map."""
+def _under_way(job: dict, heights, resolution, robot, gait, physics) -> list[dict]:
+    """Walks from each pose of ``job`` after replaying its run (``World.branch``)."""
+    out, world = [], None
+    try:
+        for pose in job["poses"]:
+            rng = np.random.default_rng(int(pose["seed"]))
+            nudges = np.column_stack([rng.uniform(-job["jitter"], job["jitter"], (job["repeats"], 2)),
+                                      rng.uniform(-job["yaw_jitter"], job["yaw_jitter"], job["repeats"])])
+            world = world or World(heights, resolution, robot, physics, job["urdf"])
+            try:
+                walked = world.branch(pose["spawn_x"], pose["spawn_y"], pose["spawn_yaw"], gait, pose["t"],
+                                      job["dt"], nudges)
+            except pybullet.error as error:
+                # the client's state is unknown: the next pose gets a new one
+                world.close()
+                world = None
+                out.append({"repeats": [np.nan] * job["repeats"],
+                            "reasons": [f"{PYBULLET_ERROR}: {error}"] * job["repeats"], "replay_error_m": np.nan})
+                continue
+            missed = float(np.hypot(walked["pose"][1] - pose["x"], walked["pose"][2] - pose["y"]))
+            advancements, reasons = walked["advancements"], walked["reasons"]
+            if not missed <= REPLAY_TOLERANCE:
+                # the replay did not retrace the recorded run: its branches would not start at the pose
+                advancements = np.full(job["repeats"], np.nan)
+                reasons = [f"replay missed the pose by {missed * 1000:.3g} mm"] * job["repeats"]
+            out.append({"repeats": advancements.tolist(), "reasons": list(reasons), "replay_error_m": missed})
+    finally:
+        if world is not None:
+            world.close()
+    return out
+
+
+def _walk_group(job: dict) -> list[dict]:
+    """Per pose of ``job["poses"]`` on one map: the advancements of ``job["repeats"]`` walks
+    (``repeats``), why each NaN one has none (``reasons``), and under way how far the replay
+    ended from the recorded pose (``replay_error_m``; NaN for fresh walks)."""
     heights, resolution = load_heightmap(job["heightmap"])
     robot, gait, physics = robot_spec(job["robot"]), gait_spec(job["gait"]), physics_spec(job["physics"])
     if job["start"] == "under_way":
-        out = []
-        with World(heights, resolution, robot, physics, job["urdf"]) as world:
-            for pose in job["poses"]:
-                rng = np.random.default_rng(int(pose["seed"]))
-                nudges = np.column_stack([rng.uniform(-job["jitter"], job["jitter"], (job["repeats"], 2)),
-                                          rng.uniform(-job["yaw_jitter"], job["yaw_jitter"], job["repeats"])])
-                walked = world.branch(pose["spawn_x"], pose["spawn_y"], pose["spawn_yaw"], gait, pose["t"],
-                                      job["dt"], nudges)
-                out.append(walked["advancements"].tolist())
-        return out
+        return _under_way(job, heights, resolution, robot, gait, physics)
     offset = flat_start_offset(robot, gait, physics, job["drop_first"], resolution, job["urdf"])
     out = []
     for pose in job["poses"]:
@@ -123,7 +166,9 @@ def _walk_group(job: dict) -> list[list[float]]:
                                       drop_first=job["drop_first"], offset=offset,
                                       position_jitter=job["jitter"], yaw_jitter=job["yaw_jitter"],
                                       urdf_path=job["urdf"])
-        out.append(truth["advancements"].tolist())
+        reasons = ["" if np.isfinite(a) else (r or "ended before the window")
+                   for a, r in zip(truth["advancements"], truth["reason"])]
+        out.append({"repeats": truth["advancements"].tolist(), "reasons": reasons, "replay_error_m": np.nan})
     return out
 
 
@@ -144,14 +189,18 @@ def walk_again(poses: pd.DataFrame, maps_dir, robot: dict, physics: dict, urdf: 
     fresh walks) once, up to ``jobs`` chunks at a time; the result does not depend on ``jobs``.
     """
     poses = poses.reset_index(drop=True)
-    if repeats < 2:
-        raise ValueError(f"repeatability needs at least 2 walks per pose, got repeats={repeats}")
     if start not in STARTS:
         raise ValueError(f"repeatability start must be one of {', '.join(STARTS)}, got {start!r}")
+    if repeats < 2:
+        raise ValueError(f"repeatability needs at least 2 walks per pose, got repeats={repeats}")
+    if len(poses) == 0:
+        return poses.assign(repeats=pd.Series(dtype=object), reasons=pd.Series(dtype=object),
+                            replay_error_m=pd.Series(dtype=float), start=start)
     columns = ["x", "y", "yaw", "seed"] + (["t", *SPAWN_COLUMNS] if start == "under_way" else [])
     missing = [c for c in columns if c not in poses]
     if missing:
-        raise ValueError(f"{start} walks need the poses' {', '.join(missing)} (sample_poses with runs_dir)")
+        origin = "sample_poses with runs_dir" if start == "under_way" else "sample_poses"
+        raise ValueError(f"{start.replace('_', ' ')} walks need the poses' {', '.join(missing)} ({origin})")
     # chunks of a fixed size (not of jobs): a map of many poses keeps every process busy,
     # and the split, like each pose's own seed, does not depend on the process count
     chunks = [(name, index[first:first + CHUNK])
@@ -174,8 +223,9 @@ def walk_again(poses: pd.DataFrame, maps_dir, robot: dict, physics: dict, urdf: 
     def done(k, name, index, walks):
         for i, w in zip(index, walks):
             repeated[i] = w
-        log.info("chunk %d/%d (%s, %d poses) done, %.0f s", k + 1, len(work), "-".join(name), len(index),
-                 time.perf_counter() - began)
+        failed = sum(1 for w in walks for r in w["reasons"] if r)
+        log.info("chunk %d/%d (%s, %d poses) done, %.0f s%s", k + 1, len(work), "-".join(name), len(index),
+                 time.perf_counter() - began, f"; {failed} walks without an advancement" if failed else "")
 
     if jobs > 1 and len(work) > 1:
         # forked workers (not spawned: a Snakemake script has no __main__ guard to re-import
@@ -186,7 +236,13 @@ def walk_again(poses: pd.DataFrame, maps_dir, robot: dict, physics: dict, urdf: 
     else:
         for k, ((name, index), job) in enumerate(zip(chunks, work)):
             done(k, name, index, _walk_group(job))
-    return poses.assign(repeats=repeated, start=start)
+    out = poses.assign(repeats=[w["repeats"] for w in repeated], reasons=[w["reasons"] for w in repeated],
+                       replay_error_m=[w["replay_error_m"] for w in repeated], start=start)
+    failed = pd.Series([r for w in repeated for r in w["reasons"] if r], dtype=object)
+    if len(failed):
+        log.warning("%d of %d walks have no advancement: %s", len(failed), len(poses) * repeats,
+                    "; ".join(f"{n} {reason}" for reason, n in failed.value_counts().items()))
+    return out
 
 
 def with_predictions(walked: pd.DataFrame, predictions: pd.DataFrame) -> pd.DataFrame:
@@ -219,6 +275,9 @@ def _group_scores(group: pd.DataFrame, threshold: float) -> dict:
            "agreement": repeat_agreement(labels), "ceiling_auc": repeat_ceiling_auc(labels),
            # the spread between walks, over the poses with at least two finished ones
            "spread_m": float(np.nanmean(np.nanstd(advancements[paired], axis=1))) if paired.any() else float("nan")}
+    errors = group["replay_error_m"].to_numpy(dtype=float) if "replay_error_m" in group else np.array([])
+    if np.isfinite(errors).any():  # under way: how closely the replays retraced the recorded runs
+        row["replay_error_max_m"] = float(np.nanmax(errors))
     if "label" in group:  # the dataset's own label, predicted by the walks' mean label
         row["label_auc"] = _auc(group["label"], np.nanmean(labels, axis=1))
     if "probability" in group:

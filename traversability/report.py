@@ -306,14 +306,18 @@ def repeatability_section(summary: dict) -> list[str]:
     maps = repeatability_table(summary["maps"], ["start", "split", "map", "texture"])
     jitter = f"{100 * summary.get('jitter', 0.01):g} cm and {summary.get('yaw_jitter', 0.02):g} rad"
     how = []
+    errors = [r["replay_error_max_m"] for r in summary["splits"] if r.get("replay_error_max_m") is not None
+              and r["replay_error_max_m"] == r["replay_error_max_m"]]
+    replayed = (" exactly" if errors and max(errors) == 0 else f" within {max(errors) * 1e6:.2g} µm" if errors
+                else "")
     if "under_way" in starts:
         how.append("<b>Under way</b>: the pose's own run was replayed in the simulator up to the pose, which it "
-                   f"reaches exactly, and from there the robot walked on after a nudge of its body of up to {jitter}, "
-                   "its joints, speed and gait phase kept. These walks share all the dataset's walk had at the pose "
-                   "but a centimetre, so their mean label is what a predictor that knew the robot's exact state and "
-                   "the terrain would say: a model that sees only the patch knows less, and its ROC AUC against the "
-                   "dataset's labels has that column, <b>dataset labels by the walks</b>, above it (up to the few "
-                   "walks' coarse mean).")
+                   f"reaches{replayed}, and from there the robot walked on after a nudge of its body of up to "
+                   f"{jitter}, its joints, speed and gait phase kept. These walks share all the dataset's walk had at "
+                   "the pose but a centimetre, so their mean label estimates what a predictor that knew the robot's "
+                   "exact state and the terrain would say: a model that sees only the patch knows less, and its ROC "
+                   "AUC against the dataset's labels has that column, <b>dataset labels by the walks</b>, above it "
+                   "(up to the few walks' coarse mean: an estimate, not a bound).")
     if "fresh" in starts:
         how.append(f"<b>Fresh</b>: the robot was spawned anew behind the pose, with up to {jitter} of spawn noise, so "
                    "that its flat-ground walk reaches the pose; it arrives with another speed and gait phase than "

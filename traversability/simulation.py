@@ -170,10 +170,7 @@ class World:
             self._call(pybullet.stepSimulation)
         samples = int(round(max_time * phys.rate))
         poses = np.empty((samples + 1, 8))
-        lowest = float(self.heights.min()) - 0.5
-        # half extent of the map, less a body width: past it the robot walks off the terrain
-        inside_x = self.heights.shape[1] * self.resolution / 2 - 0.1
-        inside_y = self.heights.shape[0] * self.resolution / 2 - 0.1
+        limits = self._limits()
         status, reason = "ok", ""
         flipped_for = 0
         previous = None
@@ -183,22 +180,8 @@ class World:
             position, orientation = self.pose()
             poses[i] = (t, *position, *orientation)
             n = i + 1
-            if not np.all(np.isfinite(poses[i])):
-                status, reason = "failed", NON_FINITE
-                break
-            if previous is not None and math.dist(position, previous) * phys.rate > 10.0:
-                status, reason = "failed", THROWN_OFF
-                break
-            if abs(position[0]) > inside_x or abs(position[1]) > inside_y:
-                reason = LEFT_MAP  # a normal end: parsing cuts runs at the border anyway
-                break
-            if position[2] < lowest:
-                status, reason = "failed", FELL_THROUGH
-                break
-            roll, pitch, _ = pybullet.getEulerFromQuaternion(orientation)
-            flipped_for = flipped_for + 1 if max(abs(roll), abs(pitch)) > 2.0 else 0
-            if flipped_for > phys.rate:
-                status, reason = "failed", FLIPPED
+            status, reason, flipped_for = self._verdict(position, orientation, previous, flipped_for, limits)
+            if reason:
                 break
             previous = position
             if i == samples:
@@ -206,28 +189,75 @@ class World:
             self._step(t, gait)
         return poses[:n], status, reason
 
+    def _limits(self) -> tuple[float, float, float]:
+        """(lowest z, half extents x and y) past which a walk has fallen through or left the map."""
+        lowest = float(self.heights.min()) - 0.5
+        # half extent of the map, less a body width: past it the robot walks off the terrain
+        inside_x = self.heights.shape[1] * self.resolution / 2 - 0.1
+        inside_y = self.heights.shape[0] * self.resolution / 2 - 0.1
+        return lowest, inside_x, inside_y
+
+    def _verdict(self, position, orientation, previous, flipped_for: int, limits) -> tuple[str, str, int]:
+        """The checks of one recorded pose: (status, reason, recorded poses flipped in a
+        row so far); the reason is empty while the walk goes on. Leaving the map is a normal
+        end (status ok): parsing cuts runs at the border anyway."""
+        lowest, inside_x, inside_y = limits
+        rate = self.physics.rate
+        if not (np.all(np.isfinite(position)) and np.all(np.isfinite(orientation))):
+            return "failed", NON_FINITE, flipped_for
+        if previous is not None and math.dist(position, previous) * rate > 10.0:
+            return "failed", THROWN_OFF, flipped_for
+        if abs(position[0]) > inside_x or abs(position[1]) > inside_y:
+            return "ok", LEFT_MAP, flipped_for
+        if position[2] < lowest:
+            return "failed", FELL_THROUGH, flipped_for
+        roll, pitch, _ = pybullet.getEulerFromQuaternion(orientation)
+        flipped_for = flipped_for + 1 if max(abs(roll), abs(pitch)) > 2.0 else 0
+        if flipped_for > rate:
+            return "failed", FLIPPED, flipped_for
+        return "ok", "", flipped_for
+
     def _step(self, t: float, gait: GaitSpec) -> None:
         """Send the gait's targets for time ``t`` and advance one recording period."""
         self._command(joint_targets(t, gait))
         for _ in range(self.physics.substeps):
             self._call(pybullet.stepSimulation)
 
+    def nudge(self, dx: float, dy: float, dyaw: float) -> None:
+        """Move the base by (dx, dy) metres and turn it by ``dyaw`` radians about the vertical,
+        joints untouched. Moving a base in pybullet stops it: its linear and angular velocity
+        are given back, turned by ``dyaw`` with it."""
+        position, orientation = self.pose()
+        linear, angular = self._call(pybullet.getBaseVelocity, self.body)
+        roll, pitch, heading = pybullet.getEulerFromQuaternion(orientation)
+        self._call(pybullet.resetBasePositionAndOrientation, self.body,
+                   [position[0] + dx, position[1] + dy, position[2]],
+                   pybullet.getQuaternionFromEuler([roll, pitch, heading + dyaw]))
+        c, s = math.cos(dyaw), math.sin(dyaw)
+        turn = lambda v: [c * v[0] - s * v[1], s * v[0] + c * v[1], v[2]]  # noqa: E731 - a 2-D rotation
+        self._call(pybullet.resetBaseVelocity, self.body, turn(linear), turn(angular))
+
     def branch(self, x: float, y: float, yaw: float, gait: GaitSpec, at: float, dt: float, nudges) -> dict:
         """Replay the run spawned at (x, y, yaw) up to ``at`` seconds of gait, then walk on
         for ``dt`` seconds once per nudge, each time from the state the replay reached.
 
         ``nudges``: (dx, dy, dyaw) in metres and radians added to the base's position and
-        heading at ``at`` (its joints, velocities and gait phase are kept), one branch each. The
-        replay is the run of :meth:`run` step for step, so it reaches the pose that the run
-        recorded at ``at`` bit for bit; the branches start from pybullet's saved state, which
-        it restores closely but not exactly, so that even a zero nudge walks on a little
-        differently from the run. Returns a dict: ``pose`` (t, x, y, z, qx, qy, qz, qw) reached at
-        ``at``, and ``advancements`` (one per nudge, metres: the displacement over ``dt``
-        projected on the heading at the start of the branch; NaN where the branch diverged or
-        was thrown off, or where the replay itself ended before ``at``).
+        heading at ``at``, one branch each; the joints, the gait phase and the base's linear
+        and angular velocity (turned by dyaw with the base) are kept. The replay is the run
+        of :meth:`run` step for step, so it reaches the pose that the run recorded at ``at``
+        bit for bit; the branches start from pybullet's saved state, which it restores
+        closely but not exactly, so that even a zero nudge walks on a little differently
+        from the run. Each branch is checked as :meth:`run` checks a walk.
+
+        Returns a dict: ``pose`` (t, x, y, z, qx, qy, qz, qw) reached at ``at``;
+        ``advancements`` (one per nudge, metres: the displacement over ``dt`` projected on
+        the heading at the start of the branch), NaN where the branch failed, left the map
+        or the replay itself did not reach ``at``; ``reasons``, one per nudge: why its
+        advancement is NaN, empty where it is not.
         """
         nudges = [tuple(map(float, n)) for n in nudges]
         phys = self.physics
+        limits = self._limits()
         self.reset_robot(x, y, yaw)
         self._command(joint_targets(0.0, gait))
         for _ in range(int(round(phys.settle_time / phys.timestep))):
@@ -239,7 +269,8 @@ class World:
         pose = np.array([start / phys.rate, *position, *orientation])
         advancements = np.full(len(nudges), np.nan)
         if not np.all(np.isfinite(pose)):
-            return {"pose": pose, "advancements": advancements}
+            return {"pose": pose, "advancements": advancements, "reasons": [f"replay: {NON_FINITE}"] * len(nudges)}
+        reasons = [""] * len(nudges)
         state = self._call(pybullet.saveState)
         try:
             for k, (dx, dy, dyaw) in enumerate(nudges):
@@ -247,25 +278,26 @@ class World:
                 # solver warm start), and moving the base drops its contacts' caches too:
                 # perturbations of their own, far below a centimetre, the smallest this can do
                 self._call(pybullet.restoreState, state)
-                roll, pitch, heading = pybullet.getEulerFromQuaternion(orientation)
-                heading += dyaw
-                first = np.array([position[0] + dx, position[1] + dy])
                 if dx or dy or dyaw:
-                    self._call(pybullet.resetBasePositionAndOrientation, self.body, [first[0], first[1], position[2]],
-                               pybullet.getQuaternionFromEuler([roll, pitch, heading]))
-                last, fine = first, True
+                    self.nudge(dx, dy, dyaw)
+                here, turned = self.pose()
+                first, heading = np.asarray(here), pybullet.getEulerFromQuaternion(turned)[2]
+                previous, flipped_for, reason = first, 0, ""
                 for i in range(steps):
                     self._step((start + i) / phys.rate, gait)
-                    here = np.asarray(self.pose()[0])
-                    if not np.all(np.isfinite(here)) or math.dist(here[:2], last) * phys.rate > 10.0:
-                        fine = False  # diverged or thrown off, as run() fails such a run
+                    here, turned = self.pose()
+                    _, reason, flipped_for = self._verdict(here, turned, previous, flipped_for, limits)
+                    if reason:
                         break
-                    last = here[:2]
-                if fine:
-                    advancements[k] = (last[0] - first[0]) * math.cos(heading) + (last[1] - first[1]) * math.sin(heading)
+                    previous = here
+                if reason:
+                    reasons[k] = reason
+                else:
+                    advancements[k] = ((previous[0] - first[0]) * math.cos(heading)
+                                       + (previous[1] - first[1]) * math.sin(heading))
         finally:
             self._call(pybullet.removeState, state)
-        return {"pose": pose, "advancements": advancements}
+        return {"pose": pose, "advancements": advancements, "reasons": reasons}
 
 
 def retry_spawn(x: float, y: float, yaw: float, seed: int, run: int, attempt: int = 1) -> tuple[float, float, float]:
