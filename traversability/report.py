@@ -379,7 +379,8 @@ def build_report(inputs: dict, params: dict, output) -> None:
                      if under.get("model_auc", float("nan")) == under.get("model_auc", float("nan")) else "")
             ceiling = (f" Replayed to sampled validation poses and walked on after a centimetre's nudge, the robot "
                        f"repeats its label {100 * under['agreement']:.0f} % of the time; a predictor that knew its "
-                       f"exact state would score ROC AUC {under['label_auc']:.2f} against the dataset's labels"
+                       f"exact state would score about ROC AUC {under['label_auc']:.2f} against the dataset's labels "
+                       f"(estimated from {repeat_summary.get('repeats', 'a few')} walks per pose)"
                        f"{model} {link}")
         elif fresh and fresh["ceiling_auc"] == fresh["ceiling_auc"]:
             ceiling = (f" Walked again from the same validation poses, the robot repeats its label "
