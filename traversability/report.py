@@ -306,8 +306,7 @@ def repeatability_section(summary: dict) -> list[str]:
     maps = repeatability_table(summary["maps"], ["start", "split", "map", "texture"])
     jitter = f"{100 * summary.get('jitter', 0.01):g} cm and {summary.get('yaw_jitter', 0.02):g} rad"
     how = []
-    errors = [r["replay_error_max_m"] for r in summary["splits"] if r.get("replay_error_max_m") is not None
-              and r["replay_error_max_m"] == r["replay_error_max_m"]]
+    errors = [r["replay_error_max_m"] for r in summary["splits"] if np.isfinite(r.get("replay_error_max_m", np.nan))]
     replayed = (" exactly" if errors and max(errors) == 0 else f" within {max(errors) * 1e6:.2g} µm" if errors
                 else "")
     if "under_way" in starts:

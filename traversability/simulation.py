@@ -163,11 +163,8 @@ class World:
         Returns (poses array of shape (samples, 8): t, x, y, z, qx, qy, qz, qw; status; reason).
         Time 0 is the moment the gait starts; the robot settles for ``settle_time`` before.
         """
-        self.reset_robot(x, y, yaw)
+        self._start(x, y, yaw, gait)
         phys = self.physics
-        self._command(joint_targets(0.0, gait))
-        for _ in range(int(round(phys.settle_time / phys.timestep))):
-            self._call(pybullet.stepSimulation)
         samples = int(round(max_time * phys.rate))
         poses = np.empty((samples + 1, 8))
         limits = self._limits()
@@ -188,6 +185,13 @@ class World:
                 break
             self._step(t, gait)
         return poses[:n], status, reason
+
+    def _start(self, x: float, y: float, yaw: float, gait: GaitSpec) -> None:
+        """Spawn at (x, y, yaw) and let the robot settle in the gait's first posture: time 0."""
+        self.reset_robot(x, y, yaw)
+        self._command(joint_targets(0.0, gait))
+        for _ in range(int(round(self.physics.settle_time / self.physics.timestep))):
+            self._call(pybullet.stepSimulation)
 
     def _limits(self) -> tuple[float, float, float]:
         """(lowest z, half extents x and y) past which a walk has fallen through or left the map."""
@@ -258,10 +262,7 @@ class World:
         nudges = [tuple(map(float, n)) for n in nudges]
         phys = self.physics
         limits = self._limits()
-        self.reset_robot(x, y, yaw)
-        self._command(joint_targets(0.0, gait))
-        for _ in range(int(round(phys.settle_time / phys.timestep))):
-            self._call(pybullet.stepSimulation)
+        self._start(x, y, yaw, gait)
         start, steps = int(round(at * phys.rate)), int(round(dt * phys.rate))
         for i in range(start):
             self._step(i / phys.rate, gait)
