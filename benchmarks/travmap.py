@@ -7,16 +7,21 @@ default threads and with one thread, and the faster counts). Poses are drawn fro
 of Chavez-Garcia et al.: 32 headings every 10 cm, 3,200 patches per m^2, which they evaluate
 in 350 ms per m^2 on an Intel i7.
 
-Run: python benchmarks/travmap.py [--size PX] [--patches N] [--reference-patches N]
-                                  [--rounds R] [--skip-large]
+Run: python benchmarks/travmap.py [--architecture NAME] [--size PX] [--patches N]
+                                  [--reference-patches N] [--rounds R] [--skip-large]
 
 Prints patches per second and ms per m^2 of each (best of R rounds taken in turns, so that a
 burst of load from other processes hits all alike), the ratios and the agreement, then the
 wall time of a whole ``traversability_map`` at that density and of a 10 x 10 m map
 (500 x 500 px) at 4 headings every 4 cm, in float32 and bfloat16, eager and compiled (the
 compilation, 10 to 20 s, is timed apart: it is paid once per process and model). The model
-is an untrained microresnet-7x7-se on the thesis's 78 px patch: its speed, not its answers,
-is measured.
+is an untrained network (``--architecture``, default microresnet-7x7-se) on the thesis's
+78 px patch: its speed, not its answers, is measured.
+
+Two more rows bound what any exact per-pose engine can reach: the compiled bfloat16 network
+alone on patches cropped beforehand (no engine that gives every pose its own patch runs the
+network faster), and ``crop_many`` alone. Their ratio to the reference is printed as the
+ceiling of ours.
 """
 
 from __future__ import annotations
@@ -31,10 +36,11 @@ import numpy as np
 import torch
 
 from traversability import frames, terrain
-from traversability.models import build_model
+from traversability.models import ARCHITECTURES, build_model
 from traversability.patches import Cropper
-from traversability.travmap import (evaluation_grid, geometry_from_meta, heading_yaws, patch_fits, predict_poses,
-                                    traversability_map)
+from traversability.precision import PRECISIONS
+from traversability.travmap import (compiled_model, evaluation_grid, geometry_from_meta, heading_yaws, patch_fits,
+                                    predict_poses, traversability_map)
 
 RESOLUTION = 0.02
 META = {"architecture": "microresnet-7x7-se", "task": "classification",
@@ -83,6 +89,20 @@ def reference_predict(model, cropper: Cropper, rows, cols, yaws, batch_size: int
     return np.concatenate(out)
 
 
+def network_alone(model, patches: np.ndarray, batch_size: int = 256):
+    """The compiled bfloat16 network on patches cropped beforehand, in the batches and memory
+    layout predict_poses uses, with nothing else: what ours would reach if cropping were free."""
+    net = compiled_model(model, torch.device("cpu"), "bfloat16", batch_size, patches.shape[-1])
+    x = torch.from_numpy(patches[:len(patches) // batch_size * batch_size]).unsqueeze(1)
+    x = x.to(PRECISIONS["bfloat16"]).contiguous(memory_format=torch.channels_last)
+
+    def run():
+        with torch.inference_mode():
+            for start in range(0, len(x), batch_size):
+                net(x[start:start + batch_size])
+    return run, len(x)
+
+
 def timed(function, *args, **kwargs):
     start = time.perf_counter()
     value = function(*args, **kwargs)
@@ -123,7 +143,10 @@ def main():
                         help="poses the reference evaluates per round, a subset of ours (default 1024)")
     parser.add_argument("--rounds", type=int, default=3, help="rounds, best of which counts (default 3)")
     parser.add_argument("--skip-large", action="store_true", help="skip the 10 x 10 m map")
+    parser.add_argument("--architecture", default=META["architecture"], choices=sorted(ARCHITECTURES),
+                        help=f"network to time (default {META['architecture']})")
     args = parser.parse_args()
+    META["architecture"] = args.architecture
 
     torch.manual_seed(0)
     model = build_model(META["architecture"], META["task"], META["patch"]["size"]).eval()
@@ -136,7 +159,7 @@ def main():
     reference_poses = tuple(v[:args.reference_patches] for v in ours_poses)
     threads = torch.get_num_threads()
     print(f"CPU: {os.cpu_count()} cores, torch {threads} threads; load average before: {os.getloadavg()[0]:.1f}")
-    print(f"patch {geometry.size} x {geometry.size} px from a {args.size} x {args.size} px map at 2 cm; poses drawn "
+    print(f"{args.architecture}, patch {geometry.size} x {geometry.size} px from a {args.size} x {args.size} px map at 2 cm; poses drawn "
           f"from 32 headings every 10 cm; best of {args.rounds} rounds\n")
 
     methods = {
@@ -156,6 +179,7 @@ def main():
             (lambda: reference_predict(model, cropper, *reference_poses), len(reference_poses[0])),
         "reference, 1 thread": (with_threads(1, lambda: reference_predict(model, cropper, *reference_poses)),
                                 len(reference_poses[0])),
+        "bound: crop_many alone (1 thread)": (lambda: cropper.crop_many(*ours_poses, dtype=np.float32), len(pick)),
     }
     # warm-up: oneDNN picks its kernels on the first call of each shape
     predict_poses(model, cropper, *(v[:64] for v in ours_poses))
@@ -164,6 +188,8 @@ def main():
     _, seconds = timed(predict_poses, model, cropper, *(v[:64] for v in ours_poses), precision="bfloat16",
                        compile=True)
     print(f"compiling the bfloat16 model (once per process): {seconds:.1f} s\n")
+    methods["bound: bfloat16 compiled network alone"] = network_alone(model, cropper.crop_many(*ours_poses,
+                                                                                              dtype=np.float32))
     rates = best_rates(methods, args.rounds)
     for name, rate in rates.items():
         describe(name, rate)
@@ -179,6 +205,9 @@ def main():
           f"float32 {rates['ours, float32, 1 thread'] / rates['reference, 1 thread']:.2f}x, bfloat16 "
           f"{rates['ours, bfloat16, 1 thread'] / rates['reference, 1 thread']:.2f}x, bfloat16 compiled "
           f"{rates['ours, bfloat16, compiled, 1 thread'] / rates['reference, 1 thread']:.2f}x")
+    print(f"ceiling: the network alone is {rates['bound: bfloat16 compiled network alone'] / reference:.2f}x the "
+          f"reference; ours reaches {rates['ours, bfloat16, compiled'] / rates['bound: bfloat16 compiled network alone']:.0%} "
+          f"of the network alone")
     print(f"max |difference| from the reference: float32 {np.abs(got - expected).max():.1e}, "
           f"bfloat16 {np.abs(got_bf16 - expected).max():.1e}, compiled {np.abs(got_compiled - expected).max():.1e} "
           f"(untrained model)")
