@@ -13,6 +13,7 @@ from traversability import frames, terrain
 from traversability.cli import main
 from traversability.models import build_model
 from traversability.patches import Cropper, PatchGeometry
+from traversability.precision import resolve as resolve_precision
 from traversability.training import save_checkpoint
 from traversability.travmap import patch_fits
 
@@ -128,6 +129,18 @@ def test_python_m_predict_writes_every_file_in_the_pixel_grid(untrained_model, t
         image = cv2.imread(str(out / name))
         assert image is not None and image.shape[0] > 300, name
     assert not (out / "heading-03.png").exists()
+    # the default precision is auto, and the summary line says what it resolved to here
+    assert f" in {resolve_precision('auto', 'cpu')} in " in run.stdout
+
+
+def test_float32_gives_the_exact_values_that_the_default_auto_approximates(untrained_model, tmp_path):
+    np.save(tmp_path / "map.npy", terrain.bumps((90, 90), RES, 2, height=0.1))
+    assert predict(untrained_model, tmp_path / "map.npy", tmp_path / "auto", "--stride", "5") == 0
+    assert predict(untrained_model, tmp_path / "map.npy", tmp_path / "f32", "--stride", "5",
+                   "--precision", "float32") == 0
+    auto, exact = (np.load(tmp_path / name / "probability.npy") for name in ("auto", "f32"))
+    np.testing.assert_array_equal(np.isfinite(auto), np.isfinite(exact))
+    np.testing.assert_allclose(auto, exact, atol=2e-2)
 
 
 def test_a_trained_model_finds_a_flat_map_traversable_in_every_heading(trained_model, tmp_path):

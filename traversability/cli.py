@@ -88,9 +88,10 @@ def add_predict(commands) -> None:
     predict.add_argument("--batch-size", type=positive_int, default=256, help="patches per batch (default 256)")
     predict.add_argument("--threads", type=positive_int, default=None,
                          help="CPU worker threads (default: the CPUs this process may use)")
-    predict.add_argument("--precision", choices=("float32", "bfloat16", "auto"), default="float32",
-                         help="weights' precision; bfloat16 is faster on recent CPUs, within ~1e-2; auto: bfloat16 "
-                              "where the CPU (AMX, AVX512-BF16) or GPU has it (default float32)")
+    predict.add_argument("--precision", choices=("float32", "bfloat16", "auto"), default="auto",
+                         help="weights' precision; bfloat16 is 1.5 to 2 times as fast on recent CPUs and moves "
+                              "probabilities by up to ~1e-2; auto (the default): bfloat16 where the CPU (AMX, "
+                              "AVX512-BF16) or GPU has it, else float32; float32 for the exact values")
     predict.add_argument("--compile", action="store_true",
                          help="run the model compiled by torch.compile: 5-20 s to compile, then 1.4 times as "
                               "fast on a 2-core CPU (worth it from a few hundred thousand patches); falls back to "
@@ -250,7 +251,9 @@ def run_predict(args) -> int:
         raise InputError(f"{culprit}: cannot write the outputs ({error.strerror or error})") from None
     patches = int(np.isfinite(result["probability"]).sum()) + (
         int(np.isfinite(free["probability"]).sum()) if args.free_headings else 0)
-    print(f"{patches:,} patches on {device} in {seconds:.1f} s ({patches / max(seconds, 1e-9):,.0f} per s); "
+    from .precision import resolve
+
+    print(f"{patches:,} patches on {device} in {resolve(args.precision, device)} in {seconds:.1f} s ({patches / max(seconds, 1e-9):,.0f} per s); "
           f"map {heights.shape[0]}x{heights.shape[1]} px, {args.headings} headings, stride {args.stride} px")
     for path in paths:
         print(f"wrote {path}")
