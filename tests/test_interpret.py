@@ -188,6 +188,18 @@ def test_select_examples_on_a_hand_made_table():
     assert len(interpret.select_examples(table.iloc[[0, 2]], n=3)["worst"]) == 0
 
 
+def test_select_examples_take_one_pose_per_run_before_a_second():
+    # run 0 holds the four most confident correct rows; runs 1 and 2 one each, less confident
+    table = pd.DataFrame({"map": ["a"] * 6, "texture": "none", "spawn": "random",
+                          "run": [0, 0, 0, 0, 1, 2],
+                          "label": [1, 1, 1, 1, 1, 0],
+                          "probability": [0.99, 0.98, 0.97, 0.96, 0.8, 0.3]})
+    best = interpret.select_examples(table, n=4)["best"]
+    np.testing.assert_array_equal(best, [0, 4, 5, 1])    # each run's best, then run 0's second
+    table["map"] = ["a", "b", "c", "d", "e", "f"]         # every row its own run: by confidence only
+    np.testing.assert_array_equal(interpret.select_examples(table, n=4)["best"], [0, 1, 2, 3])
+
+
 def test_balanced_sample():
     labels = np.array([0] * 10 + [1] * 90)
     rows = interpret.balanced_sample(labels, 40, seed=0)

@@ -142,6 +142,19 @@ def test_advancement_falls_with_wall_height(offset, stub):
     assert (table["advancement_std"] >= 0).all()
 
 
+def test_every_terrain_of_a_sweep_is_walked_from_the_same_starts(offset, stub):
+    # the same terrain twice in one sweep gets the same runs (common random numbers), and a
+    # different seed gives other starts
+    model, meta = stub
+    twice = robustness.sweep("wall_height", [0.15, 0.15], model, meta, RobotSpec(), GaitSpec(), Physics(), dt=1.0,
+                             runs=2, params={"distance": 0.25}, offset=offset)
+    assert twice["advancement_mean"].iloc[0] == twice["advancement_mean"].iloc[1]
+    assert twice["start_shift"].iloc[0] == twice["start_shift"].iloc[1]
+    other = robustness.sweep("wall_height", [0.15], model, meta, RobotSpec(), GaitSpec(), Physics(), dt=1.0,
+                             runs=2, seed=1, params={"distance": 0.25}, offset=offset)
+    assert other["start_shift"].iloc[0] != twice["start_shift"].iloc[0]
+
+
 def test_study_runs_every_sweep_and_scores_it(stub):
     model, meta = stub
     config = {"runs": 1, "wall_distance": {"values": [0.5]}, "wall_height": {"values": [0.3]},
@@ -218,3 +231,10 @@ def test_unknown_sweep_or_parameter_is_refused_before_simulating(stub):
         robustness.sweep("stairs", [0.1], model, meta, RobotSpec(), GaitSpec())
     with pytest.raises(ValueError, match=r"unknown parameters \['hieght'\]"):
         robustness.sweep("wall_distance", [0.1], model, meta, RobotSpec(), GaitSpec(), params={"hieght": 0.2})
+
+
+def test_fixed_parameters_name_what_a_sweep_holds_fixed():
+    assert robustness.fixed_parameters({"values": [0.1], "height": 0.25, "thickness": 0.1}) == \
+        "height 25 cm, thickness 10 cm"
+    assert robustness.fixed_parameters({"heights": [0.1], "distances": [0.2]}) == ""
+    assert robustness.fixed_parameters(None) == ""

@@ -301,6 +301,10 @@ def grad_cam(model, patches: np.ndarray, target_class: int = 1, batch_size: int 
     return out
 
 
+# columns that name one run of the robot: consecutive poses of a run look alike
+RUN_KEY = ("map", "texture", "spawn", "run")
+
+
 def select_examples(table: pd.DataFrame, n: int = 20, threshold: float = 0.5) -> dict[str, np.ndarray]:
     """Positional indices (into ``table``, columns label and probability) of up to ``n`` rows each:
 
@@ -309,16 +313,26 @@ def select_examples(table: pd.DataFrame, n: int = 20, threshold: float = 0.5) ->
     highest probability first; false_negatives: traversable predicted not, lowest first.
     Confidence is the distance of the probability from ``threshold`` (the predicted class is
     probability > threshold, as in :mod:`traversability.metrics`). Ties keep table order.
+
+    Where ``table`` names runs (the :data:`RUN_KEY` columns it has), each run gives its best
+    row before any run gives a second: the poses of one run are a few centimetres apart, and
+    twenty of them would show one terrain twenty times.
     """
     labels = table["label"].to_numpy().astype(int)
     probability = table["probability"].to_numpy(dtype=float)
     predicted = (probability > threshold).astype(int)
     confidence = np.abs(probability - threshold)
     correct = predicted == labels
+    run_columns = [c for c in RUN_KEY if c in table.columns]
+    runs = (table.groupby(run_columns, sort=False, dropna=False).ngroup().to_numpy() if run_columns
+            else np.arange(len(table)))
 
     def top(mask, key):
         rows = np.flatnonzero(mask)
-        return rows[np.argsort(key[rows], kind="stable")][:n].astype(np.int64)
+        rows = rows[np.argsort(key[rows], kind="stable")]
+        # rank of each row within its run, in that order; then rank first, key second
+        rank = pd.Series(runs[rows]).groupby(runs[rows], sort=False).cumcount().to_numpy()
+        return rows[np.argsort(rank, kind="stable")][:n].astype(np.int64)
 
     return {
         "best": top(correct, -confidence),

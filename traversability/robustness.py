@@ -13,7 +13,10 @@ see :mod:`traversability.robot`), widths across it, heights above the ground und
 all in metres. The ground truth of one terrain is the advancement (:func:`trajectory.advancement`)
 from the pose the robot has ``drop_first`` seconds after the gait starts (the same spawn lag the
 dataset drops) to ``dt`` seconds later, averaged over a few runs with a small random jitter of
-the spawn pose; the label is ``mean > threshold`` as for the dataset.
+the spawn pose; the label is ``mean > threshold`` as for the dataset. Every terrain of a study
+is walked from the same jittered spawns (common random numbers): near the robot's limits a
+run's outcome hangs on where its feet land, and with draws of their own, two neighbouring
+terrains of a sweep would differ by the draw as much as by the terrain.
 
 Sweeps (``KINDS``): a wall at increasing distance, a wall of increasing height, the grid of wall
 heights x distances, corridors of decreasing width and ramps of increasing maximum height.
@@ -52,9 +55,9 @@ KINDS = {
 }
 
 # A default study affordable on two cores (a run of 3 s simulated costs 0.15 to 0.4 s):
-# 9 + 10 + 36 + 9 + 7 terrains x 3 runs. Values in metres; see the terrain functions.
+# 9 + 10 + 36 + 9 + 7 terrains x 5 runs. Values in metres; see the terrain functions.
 DEFAULT_STUDY = {
-    "runs": 3,
+    "runs": 5,
     "seed": 0,
     "drop_first": 1.0,
     "jitter": {"position": 0.02, "yaw": 0.05},
@@ -321,7 +324,8 @@ def sweep(kind: str, values, model, meta: dict, robot: RobotSpec, gait: GaitSpec
 
     ``values`` are numbers (metres), or (height, distance) pairs for ``grid``; ``params`` the
     kind's fixed parameters (see ``DEFAULT_STUDY``). ``threshold`` (metres) defaults to the
-    model's ``meta["patch"]["threshold"]``. Terrain k is simulated with seed ``seed + k``.
+    model's ``meta["patch"]["threshold"]``. Every terrain is simulated with ``seed``: the same
+    jittered spawns on each (see the module docstring).
 
     Returns a DataFrame, one row per value: the kind's parameter columns (``KINDS[kind]``),
     then ``TABLE_COLUMNS``: probability (classification models) or predicted_advancement
@@ -341,8 +345,8 @@ def sweep(kind: str, values, model, meta: dict, robot: RobotSpec, gait: GaitSpec
     terrains, patches = sweep_terrains(kind, values, geometry, params)
     probability, predicted = model_outputs(model, meta, patches)
     rows = []
-    for k, ((heights, resolution, pose), value) in enumerate(zip(terrains, values)):
-        truth = simulate_ground_truth(heights, resolution, pose, robot, gait, physics, dt, runs, seed + k, drop_first,
+    for (heights, resolution, pose), value in zip(terrains, values):
+        truth = simulate_ground_truth(heights, resolution, pose, robot, gait, physics, dt, runs, seed, drop_first,
                                       offset, position_jitter, yaw_jitter, urdf_path)
         shifts = truth["start_shift"][np.isfinite(truth["start_shift"])]
         rows.append({**dict(zip(KINDS[kind], value if kind == "grid" else (value,))),
@@ -402,7 +406,7 @@ def robustness_study(model, meta: dict, robot: RobotSpec, gait: GaitSpec, physic
     jitter = config.get("jitter") or {}
     offset = flat_start_offset(robot, gait, physics, drop_first, geometry.resolution, urdf_path)
     tables, patches, seconds = {}, {}, {}
-    for index, kind in enumerate(KINDS):
+    for kind in KINDS:
         spec = config.get(kind)
         if not spec:
             continue
@@ -415,7 +419,7 @@ def robustness_study(model, meta: dict, robot: RobotSpec, gait: GaitSpec, physic
         started = time.perf_counter()
         tables[kind], patches[kind] = sweep(
             kind, values, model, meta, robot, gait, physics, dt, int(config["runs"]),
-            seed=int(config["seed"]) * 1000 + index * 100, params=spec, drop_first=drop_first, offset=offset,
+            seed=int(config["seed"]), params=spec, drop_first=drop_first, offset=offset,
             position_jitter=float(jitter.get("position", 0.02)), yaw_jitter=float(jitter.get("yaw", 0.05)),
             threshold=threshold, urdf_path=urdf_path, return_patches=True)
         seconds[kind] = time.perf_counter() - started
@@ -464,12 +468,19 @@ def _thumbnails(fig, grid_row, patches, values, label, resolution, sensor=None, 
         plt.colorbar(image, ax=fig.axes[-len(picks):], label="height (cm)", shrink=0.8, pad=0.01)
 
 
+def fixed_parameters(params: dict | None) -> str:
+    """The parameters a sweep holds fixed, for a title: ``"height 25 cm, thickness 10 cm"``."""
+    return ", ".join(f"{key.replace('_', ' ')} {float(value) * 100:.0f} cm" for key, value in (params or {}).items()
+                     if key not in ("values", "heights", "distances"))
+
+
 def sweep_figure(kind: str, table: pd.DataFrame, threshold: float, patches=None, resolution: float = 0.02,
-                 sensor: float | None = None):
+                 sensor: float | None = None, params: dict | None = None):
     """Model vs simulator along one 1-D sweep: the simulated advancement (mean and spread of
     the runs, cm) with the threshold, the model's probability on a second axis, each point
     marked agree / disagree; above it, some of the crafted patches (heading to the right, the
-    pose sensor ``sensor`` metres from their left edge)."""
+    pose sensor ``sensor`` metres from their left edge). ``params``: the sweep's fixed
+    parameters, named in the title."""
     (name,) = KINDS[kind]
     x = table[name].to_numpy() * 100
     fig = plt.figure(figsize=(9, 7.4 if patches is not None else 5.0))
@@ -506,12 +517,14 @@ def sweep_figure(kind: str, table: pd.DataFrame, threshold: float, patches=None,
     # below the axes: inside, it would hide points wherever they lie
     ax.legend(lines[0] + more[0], lines[1] + more[1], fontsize=8, loc="upper center", ncol=3,
               bbox_to_anchor=(0.5, -0.14), frameon=False)
-    score_text = accuracy(table)
-    fig.suptitle(f"{_TITLES[kind]}\nmodel agrees with the simulator on {score_text:.0%} of the terrains")
+    fixed = fixed_parameters(params)
+    runs = int(table["runs"].max()) if len(table) else 0
+    fig.suptitle(f"{_TITLES[kind]}\nmodel agrees with the simulator on {accuracy(table):.0%} of the terrains"
+                 f" ({fixed + '; ' if fixed else ''}{runs} runs per terrain, the same starts on each)")
     return fig
 
 
-def grid_figure(table: pd.DataFrame, threshold: float):
+def grid_figure(table: pd.DataFrame, threshold: float, params: dict | None = None):
     """The grid of wall heights x distances: the model's probability (left) and the simulated
     advancement (right, coloured around the threshold), disagreeing cells framed in black."""
     heights = np.sort(table["height"].unique())
@@ -552,8 +565,11 @@ def grid_figure(table: pd.DataFrame, threshold: float):
         ax.set_xlabel(_AXIS["distance"])
         ax.set_ylabel(_AXIS["height"])
         ax.set_title(title)
+    fixed = fixed_parameters(params)
+    runs = int(table["runs"].max()) if len(table) else 0
     fig.suptitle(f"Walls of every height and distance: model and simulator agree on {accuracy(table):.0%} "
-                 f"of the cells (framed: they disagree; threshold {threshold * 100:.0f} cm)")
+                 f"of the cells (framed: they disagree)\nthreshold {threshold * 100:.0f} cm; "
+                 f"{fixed + '; ' if fixed else ''}{runs} runs per cell, the same starts in each")
     fig.tight_layout()
     return fig
 
@@ -563,7 +579,8 @@ def accuracy_figure(scores: dict):
     names = [k for k in scores if k != "all"]
     fig, ax = plt.subplots(figsize=(6, 3.4))
     values = [scores[k] * 100 for k in names]
-    ax.bar(names, values, color=["tab:green" if v >= 75 else "tab:orange" if v >= 50 else "tab:red" for v in values])
+    ax.bar([k.replace("_", " ") for k in names], values,
+           color=["tab:green" if v >= 75 else "tab:orange" if v >= 50 else "tab:red" for v in values])
     for k, v in enumerate(values):
         ax.text(k, v + 1, f"{v:.0f} %", ha="center", fontsize=9)
     ax.axhline(scores.get("all", np.nan) * 100, color="black", ls="--", lw=1,
@@ -571,7 +588,8 @@ def accuracy_figure(scores: dict):
     ax.set_ylim(0, 110)
     ax.set_ylabel("accuracy against the simulator (%)")
     ax.set_xlabel("sweep of crafted terrains")
-    ax.set_title("Where the model agrees with the simulator on crafted terrains")
+    ax.set_title("Where the model agrees with the simulator on crafted terrains\n"
+                 "(green: 75 % or more, orange: 50 to 75 %, red: below 50 %)", fontsize=10)
     ax.legend(fontsize=8, loc="lower right")
     fig.tight_layout()
     return fig
@@ -589,10 +607,11 @@ def robustness_figures(results: dict) -> dict:
     figures = {}
     for kind, table in tables.items():
         if kind == "grid":
-            figures["Walls: grid of heights and distances, model vs simulator"] = grid_figure(table, threshold)
+            figures["Walls: grid of heights and distances, model vs simulator"] = grid_figure(
+                table, threshold, (results.get("config") or {}).get(kind))
         else:
             figures[f"{kind.replace('_', ' ').capitalize()}: model vs simulator"] = sweep_figure(
-                kind, table, threshold, patches.get(kind), resolution, sensor)
+                kind, table, threshold, patches.get(kind), resolution, sensor, (results.get("config") or {}).get(kind))
     if tables:
         figures["Accuracy against the simulator per sweep"] = accuracy_figure(results["accuracy"])
     return figures
