@@ -294,3 +294,25 @@ def test_the_orientation_free_map_takes_the_worst_of_32_headings():
     view = free_view({**four, **free})
     assert view["headings"] == 32 and view["probability"].shape == (1, *free["free_probability"].shape)
     assert free_view(four)["headings"] == 4
+
+
+def test_the_3d_render_has_a_panel_per_heading_and_one_for_the_worst():
+    from traversability import plots
+
+    meta = meta_for(0.2, 0.5)
+    geometry = geometry_from_meta(meta)
+    heights = terrain.wall((120, 120), RES, 0, height=0.3, angle=0.0, **WALL)
+    model = ObstacleAhead(geometry)
+    result = traversability_map(model, meta, heights, RES, headings=4, stride=4)
+    fig = plots.travmap_render_3d(heights, RES, result, "wall")
+    titles = [ax.get_title() for ax in fig.axes]
+    assert titles == ["facing 0° (east)", "facing 90° (north)", "facing 180° (west)", "facing 270° (south)",
+                      "worst of 4 headings"]
+    assert all(ax.name == "3d" for ax in fig.axes)
+    assert "heights drawn ×" in fig._suptitle.get_text()
+    plots.plt.close(fig)
+    many = traversability_map(model, meta, heights, RES, headings=12, stride=8)
+    fig = plots.travmap_render_3d(heights, RES, many, "wall")   # too many headings: the worst only
+    assert [ax.get_title() for ax in fig.axes] == ["worst of 12 headings"]
+    plots.plt.close(fig)
+    assert plots.compass(np.pi / 4) == " (north-east)" and plots.compass(np.radians(30)) == ""

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import io
+import math
 
 import matplotlib
 
@@ -327,33 +328,65 @@ def map_gallery_3d(maps: dict[str, tuple[np.ndarray, float]], ncols: int = 4):
     return fig
 
 
-def travmap_render_3d(heights, resolution, result: dict, title: str = "", step: int | None = None):
-    """The terrain as a 3-D surface coloured by the minimum probability over headings (red
-    not traversable, green traversable, grey where no patch fits)."""
+def _probability_surface(ax, heights, resolution, rows, cols, probability, step: int) -> float:
+    """``probability`` (on the grid ``rows`` x ``cols``) as the colour of the terrain's 3-D
+    surface on ``ax``: red not traversable, green traversable, grey where no patch fits.
+    Returns how many times the heights are drawn exaggerated."""
     from matplotlib import colormaps
 
-    from .travmap import free_view
-
-    free = free_view(result)
-    minimum = free["probability"][0]
-    rows, cols = np.asarray(free["rows"]), np.asarray(free["cols"])
-    step = step or max(1, len(rows) // 60)
-    rows, cols, minimum = rows[::step], cols[::step], minimum[::step, ::step]
+    rows, cols, probability = rows[::step], cols[::step], probability[::step, ::step]
     z = heights[np.ix_(rows, cols)]
     x, _ = frames.pixel_to_world(0, cols, heights.shape, resolution)
     _, y = frames.pixel_to_world(rows, 0, heights.shape, resolution)
     gx, gy = np.meshgrid(x, y)
-    colours = colormaps[TRAVERSABILITY_CMAP](np.nan_to_num(minimum, nan=0.5))
-    colours[np.isnan(minimum)] = (0.75, 0.75, 0.75, 1.0)
-    fig = plt.figure(figsize=(7, 5.5))
-    ax = fig.add_subplot(projection="3d")
+    colours = colormaps[TRAVERSABILITY_CMAP](np.nan_to_num(probability, nan=0.5))
+    colours[np.isnan(probability)] = (0.75, 0.75, 0.75, 1.0)
     ax.plot_surface(gx, gy, z, facecolors=colours, linewidth=0, rstride=1, cstride=1, shade=False)
     ax.set_xlabel("x, east (m)")
     ax.set_ylabel("y, north (m)")
     ax.set_zlabel("height (m)")
     span = max(float(x.max() - x.min()), float(y.max() - y.min()), 1e-6)
-    ax.set_box_aspect((1, 1, max(float(z.max() - z.min()) / span * 2, 0.05)))
-    ax.zaxis.set_major_locator(MaxNLocator(3))   # a flat box has room for few height ticks
-    ax.set_title(f"{title}: traversability in 3-D (worst of {free['headings']} headings; "
-                 "red blocked, green free)")
+    relief = float(z.max() - z.min()) / span
+    aspect = max(relief * 2, 0.05)
+    ax.set_box_aspect((1, 1, aspect))
+    ax.zaxis.set_major_locator(MaxNLocator(2))   # a flat box has room for few height ticks
+    ax.tick_params(axis="z", labelsize=7)
+    return aspect / relief if relief > 0 else 1.0
+
+
+def travmap_render_3d(heights, resolution, result: dict, title: str = "", step: int | None = None,
+                      max_headings: int = 8):
+    """The terrain as 3-D surfaces coloured by the probability (red not traversable, green
+    traversable, grey where no patch fits): one per heading of ``result`` (up to
+    ``max_headings``; more are left to the 2-D figure) and one for the minimum over headings."""
+    from .travmap import free_view
+
+    probability = np.asarray(result["probability"])
+    rows, cols = np.asarray(result["rows"]), np.asarray(result["cols"])
+    yaws = np.asarray(result["yaws"], dtype=float)
+    free = free_view(result)
+    panels = [] if len(yaws) > max_headings else [
+        (probability[k], rows, cols, f"facing {np.degrees(yaw):.0f}°{compass(yaw)}") for k, yaw in enumerate(yaws)]
+    panels.append((free["probability"][0], np.asarray(free["rows"]), np.asarray(free["cols"]),
+                   f"worst of {free['headings']} headings"))
+    ncols = min(3, len(panels))
+    nrows = int(np.ceil(len(panels) / ncols))
+    fig = plt.figure(figsize=(5.2 * ncols, 4.4 * nrows))
+    exaggeration = 1.0
+    for k, (values, grid_rows, grid_cols, name) in enumerate(panels):
+        ax = fig.add_subplot(nrows, ncols, k + 1, projection="3d")
+        exaggeration = _probability_surface(ax, heights, resolution, grid_rows, grid_cols, values,
+                                            step or max(1, len(grid_rows) // 60))
+        ax.set_title(name)
+    fig.suptitle(f"{title}: traversability in 3-D per heading and in the worst heading\n"
+                 f"red: the robot is stopped, green: it advances; heights drawn ×{exaggeration:.0f}")
+    fig.tight_layout()
     return fig
+
+
+def compass(yaw: float) -> str:
+    """`` (north-east)`` for a heading (radians counter-clockwise from east) on one of the eight
+    compass points, else an empty string."""
+    names = ["east", "north-east", "north", "north-west", "west", "south-west", "south", "south-east"]
+    eighths = math.degrees(yaw) / 45
+    return f" ({names[int(round(eighths)) % 8]})" if abs(eighths - round(eighths)) < 1e-6 else ""
