@@ -102,6 +102,8 @@ travmap:
   maps: [quarry, bars1, arc_rocks]
   headings: 4
   stride: 5             # px between evaluated positions (10 cm)
+  paths:                # start and goal (x east, y north, m from the map centre) of the report's path;
+    quarry: {start: [-4.0, 4.0], goal: [4.0, -4.0]}   # other maps: their largest region's far corners
 
 # name: kind (see traversability/terrain.py), height (m), role (train | test | evaluation),
 #       runs per (texture, spawn) row, max_time (s), spawns, textures, params of the kind

@@ -58,6 +58,7 @@ rule report:
         threshold=config["dataset"]["threshold"],
         dt=config["dataset"]["dt"],
         roles=map_roles(),
+        paths=config["travmap"]["paths"],
         benchmarks="results/benchmarks",
     log:
         rule_log("report"),

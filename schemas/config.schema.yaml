@@ -182,6 +182,17 @@ properties:
       free_stride: {type: integer, minimum: 1, default: 10, description: px between positions of the orientation-free map}
       precision: {enum: [auto, float32, bfloat16], default: auto, description: "inference precision; auto - bfloat16 where the CPU or GPU has it natively (probabilities within ~1e-2)"}
       compile: {type: boolean, default: false, description: "run the model compiled by torch.compile (5-20 s to compile, then 1.4 times as fast on a 2-core CPU; falls back to eager with a warning)"}
+      paths:
+        type: object
+        default: {}
+        description: "start and goal (x east, y north, metres from the map centre) of the path the report plans on a map of travmap.maps; maps not named here get the far corners of their largest connected region"
+        additionalProperties:
+          type: object
+          additionalProperties: false
+          required: [start, goal]
+          properties:
+            start: {type: array, items: {type: number}, minItems: 2, maxItems: 2}
+            goal: {type: array, items: {type: number}, minItems: 2, maxItems: 2}
   maps:
     type: object
     minProperties: 1

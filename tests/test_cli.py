@@ -245,6 +245,13 @@ def test_bad_options_are_usage_errors(untrained_model, tmp_path, capsys):
     capsys.readouterr()
 
 
+def test_a_stride_that_skips_every_fitting_pixel_asks_for_a_smaller_stride(untrained_model, tmp_path, capsys):
+    np.save(tmp_path / "map.npy", np.zeros((100, 100), dtype=np.float32))
+    assert predict(untrained_model, tmp_path / "map.npy", tmp_path / "out", "--stride", "250") == 2
+    error = capsys.readouterr().err.strip()
+    assert error.startswith("trav: error: --stride 250: no evaluated pixel") and "smaller stride" in error, error
+
+
 def test_free_headings_gives_the_minimum_over_that_many_headings(untrained_model, tmp_path):
     heights = terrain.bumps((100, 120), RES, 2, height=0.1)
     np.save(tmp_path / "map.npy", heights)

@@ -31,6 +31,11 @@ CASES = [
     ("unknown texture", lambda c: c["maps"]["bars1"].update(textures=["gravel"]), "maps.bars1.textures: unknown texture"),
     ("no train map", lambda c: [m.update(role="test") for m in c["maps"].values()], "no map has role 'train'"),
     ("travmap of unknown map", lambda c: c["travmap"].update(maps=["nowhere"]), "travmap.maps: unknown map"),
+    ("path on a map without a travmap", lambda c: c["travmap"].update(paths={"nowhere": {"start": [0, 0],
+                                                                                        "goal": [1, 1]}}),
+     "travmap.paths.nowhere: not a map of travmap.maps"),
+    ("path without a goal", lambda c: c["travmap"].update(paths={c["travmap"]["maps"][0]: {"start": [0, 0]}}),
+     "travmap.paths.bars1.goal: required but missing"),
 ]
 
 

@@ -138,8 +138,10 @@ def test_report_renders_in_a_real_browser(finished, tmp_path):
     broken = re.search(r'data-broken-images="(\d+)"', dom.stdout)
     assert images and broken, dom.stderr[-2000:]
     assert int(images.group(1)) >= 10 and int(broken.group(1)) == 0
-    assert "image does not decode" not in dom.stderr
-    assert "Uncaught" not in dom.stderr
+    # the report writes nothing to the console when it renders (its own check logs only a
+    # broken image); chromium logs every console message and uncaught error as a CONSOLE line
+    console = [line for line in dom.stderr.splitlines() if ":CONSOLE" in line]
+    assert not console, console[:5]
     shot = tmp_path / "report.png"
     subprocess.run([CHROMIUM, *flags, "--window-size=1200,3000", f"--screenshot={shot}", url],
                    capture_output=True, text=True, timeout=120)

@@ -214,7 +214,7 @@ def pixel_minimum(result: dict, geometry, shape) -> np.ndarray:
 
 def run_predict(args) -> int:
     from .terrain import load_heightmap_file
-    from .travmap import fill_pixels, geometry_from_meta, traversability_map
+    from .travmap import fill_pixels, geometry_from_meta, patch_fits, traversability_map
 
     device = choose_device(args.device)
     if args.out.exists() and not args.out.is_dir():
@@ -232,6 +232,10 @@ def run_predict(args) -> int:
     empty = [k for k in range(args.headings) if not np.isfinite(probability[k]).any()]
     where = f"the {heights.shape[0]}x{heights.shape[1]} px map"
     if len(empty) == args.headings:
+        if args.stride > 1 and any(patch_fits(geometry, heights.shape, *np.mgrid[:heights.shape[0], :heights.shape[1]],
+                                              yaw).any() for yaw in result["yaws"]):
+            raise UsageError(f"--stride {args.stride}: no evaluated pixel of {where} has a patch that fits inside it; "
+                             f"use a smaller stride")
         # e.g. a map of exactly one patch: the pose sensor sits between pixel centres there
         raise InputError(f"{args.heightmap}: no patch of {geometry.size} px fits inside {where} at any pixel "
                          f"and heading; use a larger map")

@@ -74,6 +74,10 @@ def validate_config(config: dict, schema_path) -> dict:
     for name in config["travmap"]["maps"]:
         if name not in config["maps"]:
             raise ConfigError(f"config key travmap.maps: unknown map {name!r}")
+    for name in config["travmap"].get("paths", {}):
+        if name not in config["travmap"]["maps"]:
+            raise ConfigError(f"config key travmap.paths.{name}: not a map of travmap.maps "
+                              f"({', '.join(config['travmap']['maps'])})")
     if not any("classification" in tasks for tasks in config["selection"]["models"].values()):
         raise ConfigError("config key selection.models: no classification model to select the best from")
     roles = [spec["role"] for spec in config["maps"].values()]

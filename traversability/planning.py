@@ -331,7 +331,9 @@ def path_figure(heights: np.ndarray, resolution: float, result: dict, plan: dict
     free = orientation_free(np.asarray(result["probability"], dtype=float))
     image = ax.imshow(free, cmap=plots.TRAVERSABILITY_CMAP, vmin=0, vmax=1, alpha=0.65, origin="upper",
                       extent=grid_extent(result, heights.shape), interpolation="nearest")
-    fig.colorbar(image, ax=ax, label="probability of traversing, worst heading", shrink=0.8)
+    headings = np.asarray(result["probability"]).shape[0]
+    fig.colorbar(image, ax=ax, label=f"probability of traversing, worst of the {headings} headings planned over",
+                 shrink=0.8)
     outline = [patheffects.withStroke(linewidth=4.5, foreground="white")]
     if plan["reachable"]:
         ax.plot(plan["xy"][:, 0], plan["xy"][:, 1], color="tab:blue", lw=2.2, path_effects=outline,

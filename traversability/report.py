@@ -487,7 +487,9 @@ def build_report(inputs: dict, params: dict, output) -> None:
         parts.append(_img(plots.figure_bytes(plots.travmap_render_3d(heights, resolution, result, name)),
                           f"travmap 3-D {name}"))
         # past the thesis: the map's point is planning; a least-risk path between two far points
-        ends = planning.default_endpoints(result, shape=heights.shape)
+        chosen = (params.get("paths") or {}).get(name)
+        ends = ((tuple(chosen["start"]), tuple(chosen["goal"])) if chosen
+                else planning.default_endpoints(result, shape=heights.shape))
         if ends:
             plan = planning.plan_path(result, *ends, shape=heights.shape)
             parts.append(_img(plots.figure_bytes(planning.path_figure(heights, resolution, result, plan, name)),
