@@ -332,7 +332,7 @@ def path_figure(heights: np.ndarray, resolution: float, result: dict, plan: dict
     image = ax.imshow(free, cmap=plots.TRAVERSABILITY_CMAP, vmin=0, vmax=1, alpha=0.65, origin="upper",
                       extent=grid_extent(result, heights.shape), interpolation="nearest")
     headings = np.asarray(result["probability"]).shape[0]
-    fig.colorbar(image, ax=ax, label=f"probability of traversing, worst of the {headings} headings planned over",
+    fig.colorbar(image, ax=ax, label=f"probability of traversing, worst of {headings} headings",
                  shrink=0.8)
     outline = [patheffects.withStroke(linewidth=4.5, foreground="white")]
     if plan["reachable"]:
