@@ -266,3 +266,16 @@ def test_interpretation_figures_end_to_end(model, patches):
                                                 n_examples=1)) >= 8
     with pytest.raises(ValueError, match="no prediction"):
         interpret.with_probability(test, predictions[predictions["patch_index"] != 3])
+
+
+def test_spread_boxes_leaves_no_overlap_and_isolated_boxes_alone():
+    rng = np.random.default_rng(0)
+    crowd = rng.normal(300, 40, size=(40, 2))                   # 40 boxes of 50 px around one point
+    lonely = np.array([[950.0, 950.0]])
+    centres = np.concatenate([crowd, lonely, crowd[:1]])         # one exact duplicate too
+    placed = interpret.spread_boxes(centres, 50.0, (0, 1000, 0, 1000))
+    gaps = np.abs(placed[:, None, :] - placed[None, :, :]).max(axis=2)
+    np.fill_diagonal(gaps, np.inf)
+    assert gaps.min() >= 50.0 - 1e-9                             # no two squares overlap
+    assert ((placed >= 25) & (placed <= 975)).all()              # all inside the bounds
+    np.testing.assert_array_equal(placed[40], lonely[0])         # nothing near it: not moved

@@ -207,12 +207,48 @@ def feature_density(xy: np.ndarray, labels: np.ndarray, explained_variance_ratio
     return fig
 
 
+def spread_boxes(centres: np.ndarray, size: float, bounds, iterations: int = 500) -> np.ndarray:
+    """Centres (N, 2) of squares of side ``size`` moved apart until none overlaps another,
+    each kept inside ``bounds`` (x0, x1, y0, y1); squares that overlap nothing stay put.
+
+    Written here because no dependency of the project lays out labels: each round pushes
+    every overlapping pair apart, half each, along the axis where they overlap least (the
+    shortest way out), then clamps to the bounds. Stops when nothing overlaps or after
+    ``iterations`` rounds (a crowd denser than the bounds can hold keeps some overlap).
+    """
+    centres = np.array(centres, dtype=float).reshape(-1, 2)
+    x0, x1, y0, y1 = bounds
+    low = np.array([x0, y0]) + size / 2
+    high = np.maximum(np.array([x1, y1]) - size / 2, low)
+    centres = np.clip(centres, low, high)
+    gap = size * 1.02   # a hair apart, so that rounding does not leave them touching
+    for _ in range(iterations):
+        delta = centres[None, :, :] - centres[:, None, :]          # [i, j] = j - i
+        overlap = gap - np.abs(delta)
+        hits = (overlap > 0).all(axis=2)
+        np.fill_diagonal(hits, False)
+        if not hits.any():
+            break
+        axis = np.argmin(overlap, axis=2)                          # the shallower overlap
+        # coincident centres: split them along a fixed diagonal by index
+        sign = np.where(delta != 0, np.sign(delta), np.sign(np.arange(len(centres))[None, :] -
+                                                             np.arange(len(centres))[:, None])[:, :, None])
+        push = np.zeros_like(delta)
+        rows, cols = np.nonzero(hits)
+        push[rows, cols, axis[rows, cols]] = (overlap[rows, cols, axis[rows, cols]] / 2
+                                              * sign[rows, cols, axis[rows, cols]])
+        centres = np.clip(centres - push.sum(axis=1), low, high)  # i moves away from each j
+    return centres
+
+
 def exemplar_figure(xy: np.ndarray, labels: np.ndarray, exemplars: np.ndarray, exemplar_patches: np.ndarray,
                     explained_variance_ratio, split: str = "train", thumbnail_points: float = 34.0):
     """Figures 6.6-6.7: the patch nearest each K-Means centre, drawn as a thumbnail at its PCA
     coordinates over all patches (grey). ``exemplars`` indexes ``xy``/``labels``;
     ``exemplar_patches`` (len(exemplars), H, W) holds their heights in metres. Thumbnails
-    are coloured by height on one scale, heading to the right, framed in their class colour."""
+    are coloured by height on one scale, heading to the right, framed in their class colour;
+    where they would hide each other they are moved apart (:func:`spread_boxes`), a line
+    leading from each to the black dot at its true coordinates."""
     from matplotlib.colors import Normalize
     from matplotlib.offsetbox import AnnotationBbox, OffsetImage
 
@@ -221,24 +257,34 @@ def exemplar_figure(xy: np.ndarray, labels: np.ndarray, exemplars: np.ndarray, e
     heights_cm = 100 * np.asarray(exemplar_patches, dtype=np.float32)
     fig, ax = plt.subplots(figsize=(10, 8))
     ax.scatter(xy[:, 0], xy[:, 1], s=4, color="0.75", alpha=0.5, linewidths=0, label="all patches")
+    ax.set_xlim(*_robust_range(xy[:, 0], 0.12))
+    ax.set_ylim(*_robust_range(xy[:, 1], 0.12))
     if len(exemplars):
         lo, hi = np.percentile(heights_cm, [1, 99])
         norm = Normalize(vmin=lo, vmax=hi if hi > lo else lo + 1)
         cmap = plt.get_cmap(HEIGHT_CMAP)
+        fig.colorbar(plt.cm.ScalarMappable(norm=norm, cmap=cmap), ax=ax, shrink=0.7,
+                     label="thumbnail height relative to the robot (cm)")
         # OffsetImage's zoom is in points per image pixel
         zoom = thumbnail_points / max(heights_cm.shape[1:])
         colours = class_colours()
-        for index, heights in zip(exemplars, heights_cm):
+        # lay the thumbnails out in display pixels, now that the colour bar has fixed the axes
+        anchors = xy[exemplars]
+        to_pixels = ax.transData
+        extent = ax.get_window_extent()
+        side = (thumbnail_points + 6) * fig.dpi / 72        # image, pad and frame
+        placed = spread_boxes(to_pixels.transform(anchors), side, (extent.x0, extent.x1, extent.y0, extent.y1))
+        placed = to_pixels.inverted().transform(placed)
+        ax.plot(anchors[:, 0], anchors[:, 1], "o", color="black", ms=2.5, zorder=3)
+        for index, heights, (bx, by) in zip(exemplars, heights_cm, placed):
             image = OffsetImage(cmap(norm(heights)), zoom=zoom, interpolation="nearest")
-            box = AnnotationBbox(image, (xy[index, 0], xy[index, 1]), frameon=True, pad=0.15,
-                                 bboxprops=dict(edgecolor=colours[labels[index]], linewidth=2.2))
+            box = AnnotationBbox(image, (xy[index, 0], xy[index, 1]), xybox=(bx, by), frameon=True, pad=0.15,
+                                 bboxprops=dict(edgecolor=colours[labels[index]], linewidth=2.2),
+                                 arrowprops=dict(arrowstyle="-", color="0.25", lw=0.7, shrinkA=0, shrinkB=0))
             ax.add_artist(box)
-        fig.colorbar(plt.cm.ScalarMappable(norm=norm, cmap=cmap), ax=ax, shrink=0.7,
-                     label="thumbnail height relative to the robot (cm)")
         for value, colour in enumerate(colours):
-            ax.plot([], [], "s", mfc="none", mec=colour, mew=2, ms=10, label=f"frame: {CLASS_NAMES[value]}")
-    ax.set_xlim(*_robust_range(xy[:, 0], 0.12))
-    ax.set_ylim(*_robust_range(xy[:, 1], 0.12))
+            ax.plot([], [], "s", mfc="none", mec=colour, mew=2, ms=10, label=f"frame: labelled {CLASS_NAMES[value]}")
+        ax.plot([], [], "o", color="black", ms=2.5, label="the thumbnail's true coordinates")
     _pc_labels(ax, explained_variance_ratio)
     ax.set_title(f"{split.capitalize()} patches nearest the {len(exemplars)} K-Means centres "
                  "(heading → right):\nneighbouring thumbnails show the terrain the model groups together")
