@@ -288,7 +288,8 @@ def exemplar_figure(xy: np.ndarray, labels: np.ndarray, exemplars: np.ndarray, e
     _pc_labels(ax, explained_variance_ratio)
     ax.set_title(f"{split.capitalize()} patches nearest the {len(exemplars)} K-Means centres "
                  "(heading → right):\nneighbouring thumbnails show the terrain the model groups together")
-    ax.legend(loc="lower right", fontsize=8)
+    # below the axes: inside, it would hide thumbnails
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.08), ncol=4, fontsize=8, frameon=False)
     return fig
 
 
