@@ -14,7 +14,7 @@ Prints patches per second and ms per m^2 of each (best of R rounds taken in turn
 burst of load from other processes hits all alike), the ratios and the agreement, then the
 wall time of a whole ``traversability_map`` at that density and of a 10 x 10 m map
 (500 x 500 px) at 4 headings every 4 cm, in float32 and bfloat16, eager and compiled (the
-compilation, 10 to 20 s, is timed apart: it is paid once per process and model). The model
+compilation, 5 to 40 s, is timed apart: it is paid once per process and model). The model
 is an untrained network (``--architecture``, default microresnet-7x7-se) on the thesis's
 78 px patch: its speed, not its answers, is measured.
 
@@ -92,6 +92,7 @@ def reference_predict(model, cropper: Cropper, rows, cols, yaws, batch_size: int
 def network_alone(model, patches: np.ndarray, batch_size: int = 256):
     """The compiled bfloat16 network on patches cropped beforehand, in the batches and memory
     layout predict_poses uses, with nothing else: what ours would reach if cropping were free."""
+    batch_size = min(batch_size, len(patches))
     net = compiled_model(model, torch.device("cpu"), "bfloat16", batch_size, patches.shape[-1])
     x = torch.from_numpy(patches[:len(patches) // batch_size * batch_size]).unsqueeze(1)
     x = x.to(PRECISIONS["bfloat16"]).contiguous(memory_format=torch.channels_last)

@@ -10,6 +10,7 @@ from traversability.config import (
     validate_config,
 )
 from traversability.errors import ConfigError
+from traversability.study import study_config
 
 try:
     validate_config(config, workflow.source_path("../schemas/config.schema.yaml"))

@@ -58,7 +58,7 @@ rule report:
         threshold=config["dataset"]["threshold"],
         dt=config["dataset"]["dt"],
         roles=map_roles(),
-        paths=config["travmap"]["paths"],
+        paths=canonical(config["travmap"]["paths"]),
         benchmarks="results/benchmarks",
     log:
         rule_log("report"),
@@ -111,7 +111,8 @@ rule robustness:
         gait=gait(),
         physics=physics(),
         dt=config["dataset"]["dt"],
-        study=canonical(config.get("robustness") or {}),
+        # the whole study, defaults included: a new default reruns it as a config change does
+        study=canonical(study_config(config.get("robustness"))),
     log:
         rule_log("robustness"),
     benchmark:

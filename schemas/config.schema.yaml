@@ -181,7 +181,7 @@ properties:
       free_headings: {type: integer, minimum: 1, default: 32, description: headings of the orientation-free map (their minimum)}
       free_stride: {type: integer, minimum: 1, default: 10, description: px between positions of the orientation-free map}
       precision: {enum: [auto, float32, bfloat16], default: auto, description: "inference precision; auto - bfloat16 where the CPU or GPU has it natively (probabilities within ~1e-2)"}
-      compile: {type: boolean, default: false, description: "run the model compiled by torch.compile (5-20 s to compile, then 1.4 times as fast on a 2-core CPU; falls back to eager with a warning)"}
+      compile: {type: boolean, default: false, description: "run the model compiled by torch.compile (5-40 s to compile, then 1.5 to 1.7 times as fast on a 2-core CPU; falls back to eager with a warning)"}
       paths:
         type: object
         default: {}

@@ -36,6 +36,9 @@ CASES = [
      "travmap.paths.nowhere: not a map of travmap.maps"),
     ("path without a goal", lambda c: c["travmap"].update(paths={c["travmap"]["maps"][0]: {"start": [0, 0]}}),
      "travmap.paths.bars1.goal: required but missing"),
+    ("path to nowhere", lambda c: c["travmap"].update(paths={c["travmap"]["maps"][0]: {"start": [0, 0],
+                                                                                       "goal": [float("nan"), 1]}}),
+     "travmap.paths.bars1.goal: [nan, 1] is not a finite point"),
 ]
 
 

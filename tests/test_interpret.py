@@ -279,3 +279,5 @@ def test_spread_boxes_leaves_no_overlap_and_isolated_boxes_alone():
     assert gaps.min() >= 50.0 - 1e-9                             # no two squares overlap
     assert ((placed >= 25) & (placed <= 975)).all()              # all inside the bounds
     np.testing.assert_array_equal(placed[40], lonely[0])         # nothing near it: not moved
+    narrow = interpret.spread_boxes([[5.0, 50.0]], 50.0, (0, 20, 0, 100))   # bounds narrower than a box
+    np.testing.assert_array_equal(narrow, [[10.0, 50.0]])

@@ -315,4 +315,12 @@ def test_the_3d_render_has_a_panel_per_heading_and_one_for_the_worst():
     fig = plots.travmap_render_3d(heights, RES, many, "wall")   # too many headings: the worst only
     assert [ax.get_title() for ax in fig.axes] == ["worst of 12 headings"]
     plots.plt.close(fig)
+    one = traversability_map(model, meta, heights, RES, headings=1, stride=8)
+    fig = plots.travmap_render_3d(heights, RES, one, "wall")    # one heading: no separate worst panel
+    assert [ax.get_title() for ax in fig.axes] == ["facing 0° (east)"]
+    plots.plt.close(fig)
+    flat = np.zeros_like(heights)
+    fig = plots.travmap_render_3d(flat, RES, traversability_map(model, meta, flat, RES, headings=2, stride=8), "flat")
+    assert "a flat map" in fig._suptitle.get_text()
+    plots.plt.close(fig)
     assert plots.compass(np.pi / 4) == " (north-east)" and plots.compass(np.radians(30)) == ""

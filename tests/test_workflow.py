@@ -92,6 +92,20 @@ def test_changing_a_training_setting_reruns_training_onward(finished):
     assert set(jobs) == {"train", "evaluate", "select", "travmap", "interpret", "robustness", "report"}, jobs
 
 
+def test_the_robustness_rule_sees_the_whole_study_defaults_included(finished):
+    from traversability.study import DEFAULT_STUDY
+
+    # tiny.yaml sets robustness.runs: 1; spelling out a default of the study changes nothing
+    same = edited(finished, lambda c: c["robustness"].update(seed=DEFAULT_STUDY["seed"]), "same_study.yaml")
+    jobs, _ = plan(finished, same)
+    assert not jobs, jobs
+    # one default of the study differing reruns the study and the report only
+    other = edited(finished, lambda c: c["robustness"].update(drop_first=DEFAULT_STUDY["drop_first"] + 0.5),
+                   "other_study.yaml")
+    jobs, _ = plan(finished, other)
+    assert set(jobs) == {"robustness", "report"}, jobs
+
+
 def test_lint_is_clean(finished):
     result = snakemake(finished, "--lint", "--configfile", "configs/tiny.yaml", check=False)
     assert result.returncode == 0, result.stdout + result.stderr

@@ -89,11 +89,11 @@ def add_predict(commands) -> None:
     predict.add_argument("--threads", type=positive_int, default=None,
                          help="CPU worker threads (default: the CPUs this process may use)")
     predict.add_argument("--precision", choices=("float32", "bfloat16", "auto"), default="auto",
-                         help="weights' precision; bfloat16 is 1.5 to 2 times as fast on recent CPUs and moves "
+                         help="weights' precision; bfloat16 is about 1.4 times as fast on recent CPUs and moves "
                               "probabilities by up to ~1e-2; auto (the default): bfloat16 where the CPU (AMX, "
                               "AVX512-BF16) or GPU has it, else float32; float32 for the exact values")
     predict.add_argument("--compile", action="store_true",
-                         help="run the model compiled by torch.compile: 5-20 s to compile, then 1.4 times as "
+                         help="run the model compiled by torch.compile: 5-40 s to compile, then 1.5 to 1.7 times as "
                               "fast on a 2-core CPU (worth it from a few hundred thousand patches); falls back to "
                               "eager")
     predict.set_defaults(run=run_predict)
@@ -214,7 +214,7 @@ def pixel_minimum(result: dict, geometry, shape) -> np.ndarray:
 
 def run_predict(args) -> int:
     from .terrain import load_heightmap_file
-    from .travmap import fill_pixels, geometry_from_meta, patch_fits, traversability_map
+    from .travmap import fill_pixels, fits_somewhere, geometry_from_meta, traversability_map
 
     device = choose_device(args.device)
     if args.out.exists() and not args.out.is_dir():
@@ -232,16 +232,17 @@ def run_predict(args) -> int:
     empty = [k for k in range(args.headings) if not np.isfinite(probability[k]).any()]
     where = f"the {heights.shape[0]}x{heights.shape[1]} px map"
     if len(empty) == args.headings:
-        if args.stride > 1 and any(patch_fits(geometry, heights.shape, *np.mgrid[:heights.shape[0], :heights.shape[1]],
-                                              yaw).any() for yaw in result["yaws"]):
+        if args.stride > 1 and any(fits_somewhere(geometry, heights.shape, yaw) for yaw in result["yaws"]):
             raise UsageError(f"--stride {args.stride}: no evaluated pixel of {where} has a patch that fits inside it; "
                              f"use a smaller stride")
         # e.g. a map of exactly one patch: the pose sensor sits between pixel centres there
         raise InputError(f"{args.heightmap}: no patch of {geometry.size} px fits inside {where} at any pixel "
                          f"and heading; use a larger map")
     for k in empty:
-        print(f"trav: warning: {args.heightmap}: no patch of {geometry.size} px fits inside {where} facing "
-              f"{np.degrees(result['yaws'][k]):.0f}°: all NaN", file=sys.stderr)
+        skipped = args.stride > 1 and fits_somewhere(geometry, heights.shape, result["yaws"][k])
+        print(f"trav: warning: {args.heightmap}: no {'evaluated pixel' if skipped else 'pixel'} of {where} has a "
+              f"patch of {geometry.size} px inside it facing {np.degrees(result['yaws'][k]):.0f}°"
+              f"{f' at --stride {args.stride}' if skipped else ''}: all NaN", file=sys.stderr)
     minimum = None
     if args.free_headings:
         free = traversability_map(model, meta, heights, args.resolution, headings=args.free_headings, **options)

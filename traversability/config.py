@@ -7,6 +7,7 @@ below), so that a change reruns only what it affects.
 from __future__ import annotations
 
 import hashlib
+import math
 import re
 from pathlib import Path
 
@@ -74,10 +75,13 @@ def validate_config(config: dict, schema_path) -> dict:
     for name in config["travmap"]["maps"]:
         if name not in config["maps"]:
             raise ConfigError(f"config key travmap.maps: unknown map {name!r}")
-    for name in config["travmap"].get("paths", {}):
+    for name, ends in config["travmap"].get("paths", {}).items():
         if name not in config["travmap"]["maps"]:
             raise ConfigError(f"config key travmap.paths.{name}: not a map of travmap.maps "
                               f"({', '.join(config['travmap']['maps'])})")
+        for end in ("start", "goal"):
+            if not all(math.isfinite(v) for v in ends[end]):
+                raise ConfigError(f"config key travmap.paths.{name}.{end}: {ends[end]} is not a finite point")
     if not any("classification" in tasks for tasks in config["selection"]["models"].values()):
         raise ConfigError("config key selection.models: no classification model to select the best from")
     roles = [spec["role"] for spec in config["maps"].values()]

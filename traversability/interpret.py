@@ -208,18 +208,22 @@ def feature_density(xy: np.ndarray, labels: np.ndarray, explained_variance_ratio
 
 
 def spread_boxes(centres: np.ndarray, size: float, bounds, iterations: int = 500) -> np.ndarray:
-    """Centres (N, 2) of squares of side ``size`` moved apart until none overlaps another,
-    each kept inside ``bounds`` (x0, x1, y0, y1); squares that overlap nothing stay put.
+    """Centres (N, 2) of squares of side ``size`` moved apart until no two lie closer than
+    1.02 ``size`` along both axes, each kept inside ``bounds`` (x0, x1, y0, y1; centred there
+    along an axis shorter than ``size``); a square inside the bounds and that far from every
+    other stays put.
 
     Written here because no dependency of the project lays out labels: each round pushes
-    every overlapping pair apart, half each, along the axis where they overlap least (the
-    shortest way out), then clamps to the bounds. Stops when nothing overlaps or after
+    every pair too close apart, half each, along the axis where they overlap least (the
+    shortest way out), then clamps to the bounds. Stops when no pair is too close or after
     ``iterations`` rounds (a crowd denser than the bounds can hold keeps some overlap).
     """
     centres = np.array(centres, dtype=float).reshape(-1, 2)
     x0, x1, y0, y1 = bounds
     low = np.array([x0, y0]) + size / 2
-    high = np.maximum(np.array([x1, y1]) - size / 2, low)
+    high = np.array([x1, y1]) - size / 2
+    middle = (np.array([x0, y0]) + np.array([x1, y1])) / 2
+    low, high = np.where(low <= high, low, middle), np.where(low <= high, high, middle)
     centres = np.clip(centres, low, high)
     gap = size * 1.02   # a hair apart, so that rounding does not leave them touching
     for _ in range(iterations):
@@ -278,7 +282,9 @@ def exemplar_figure(xy: np.ndarray, labels: np.ndarray, exemplars: np.ndarray, e
         ax.plot(anchors[:, 0], anchors[:, 1], "o", color="black", ms=2.5, zorder=3)
         for index, heights, (bx, by) in zip(exemplars, heights_cm, placed):
             image = OffsetImage(cmap(norm(heights)), zoom=zoom, interpolation="nearest")
+            # annotation_clip off: a thumbnail whose true point lies past the plotted range is drawn too
             box = AnnotationBbox(image, (xy[index, 0], xy[index, 1]), xybox=(bx, by), frameon=True, pad=0.15,
+                                 annotation_clip=False,
                                  bboxprops=dict(edgecolor=colours[labels[index]], linewidth=2.2),
                                  arrowprops=dict(arrowstyle="-", color="0.25", lw=0.7, shrinkA=0, shrinkB=0))
             ax.add_artist(box)

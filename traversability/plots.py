@@ -328,10 +328,10 @@ def map_gallery_3d(maps: dict[str, tuple[np.ndarray, float]], ncols: int = 4):
     return fig
 
 
-def _probability_surface(ax, heights, resolution, rows, cols, probability, step: int) -> float:
+def _probability_surface(ax, heights, resolution, rows, cols, probability, step: int, aspect: float) -> None:
     """``probability`` (on the grid ``rows`` x ``cols``) as the colour of the terrain's 3-D
-    surface on ``ax``: red not traversable, green traversable, grey where no patch fits.
-    Returns how many times the heights are drawn exaggerated."""
+    surface on ``ax``: red not traversable, green traversable, grey where no patch fits; the
+    box's height is ``aspect`` times its width."""
     from matplotlib import colormaps
 
     rows, cols, probability = rows[::step], cols[::step], probability[::step, ::step]
@@ -345,13 +345,9 @@ def _probability_surface(ax, heights, resolution, rows, cols, probability, step:
     ax.set_xlabel("x, east (m)")
     ax.set_ylabel("y, north (m)")
     ax.set_zlabel("height (m)")
-    span = max(float(x.max() - x.min()), float(y.max() - y.min()), 1e-6)
-    relief = float(z.max() - z.min()) / span
-    aspect = max(relief * 2, 0.05)
     ax.set_box_aspect((1, 1, aspect))
     ax.zaxis.set_major_locator(MaxNLocator(2))   # a flat box has room for few height ticks
     ax.tick_params(axis="z", labelsize=7)
-    return aspect / relief if relief > 0 else 1.0
 
 
 def travmap_render_3d(heights, resolution, result: dict, title: str = "", step: int | None = None,
@@ -367,19 +363,25 @@ def travmap_render_3d(heights, resolution, result: dict, title: str = "", step: 
     free = free_view(result)
     panels = [] if len(yaws) > max_headings else [
         (probability[k], rows, cols, f"facing {np.degrees(yaw):.0f}°{compass(yaw)}") for k, yaw in enumerate(yaws)]
-    panels.append((free["probability"][0], np.asarray(free["rows"]), np.asarray(free["cols"]),
-                   f"worst of {free['headings']} headings"))
+    if not (len(panels) == 1 and free["headings"] == 1):    # the worst of one heading is that heading
+        panels.append((free["probability"][0], np.asarray(free["rows"]), np.asarray(free["cols"]),
+                       f"worst of {free['headings']} headings"))
+    # one height scale for every panel, from the whole map: its relief doubled, at least 5 %
+    # of the width so that a flat map still shows as a surface
+    span = max(heights.shape) * resolution
+    relief = float(np.nanmax(heights) - np.nanmin(heights)) / span
+    aspect = max(relief * 2, 0.05)
+    scale = f"heights drawn ×{aspect / relief:.0f}" if relief > 0 else "a flat map"
     ncols = min(3, len(panels))
     nrows = int(np.ceil(len(panels) / ncols))
     fig = plt.figure(figsize=(5.2 * ncols, 4.4 * nrows))
-    exaggeration = 1.0
     for k, (values, grid_rows, grid_cols, name) in enumerate(panels):
         ax = fig.add_subplot(nrows, ncols, k + 1, projection="3d")
-        exaggeration = _probability_surface(ax, heights, resolution, grid_rows, grid_cols, values,
-                                            step or max(1, len(grid_rows) // 60))
+        _probability_surface(ax, heights, resolution, grid_rows, grid_cols, values,
+                             step or max(1, len(grid_rows) // 60), aspect)
         ax.set_title(name)
     fig.suptitle(f"{title}: traversability in 3-D per heading and in the worst heading\n"
-                 f"red: the robot is stopped, green: it advances; heights drawn ×{exaggeration:.0f}")
+                 f"red: the robot is stopped, green: it advances; {scale}")
     fig.tight_layout()
     return fig
 

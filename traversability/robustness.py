@@ -41,36 +41,11 @@ from .patches import Cropper, PatchGeometry
 from .plots import TRAVERSABILITY_CMAP, plt  # plots selects the Agg backend before pyplot
 from .robot import GaitSpec, RobotSpec
 from .simulation import Physics, World
+from .study import DEFAULT_STUDY, KINDS, study_config  # noqa: F401  (DEFAULT_STUDY: part of this module's API)
 from .trajectory import advancement
 
 log = logging.getLogger(__name__)
 
-# kind -> the terrain parameters that vary along the sweep (the columns of its table)
-KINDS = {
-    "wall_distance": ("distance",),
-    "wall_height": ("height",),
-    "grid": ("height", "distance"),
-    "corridor": ("width",),
-    "ramp": ("max_height",),
-}
-
-# A default study affordable on two cores (a run of 3 s simulated costs 0.15 to 0.4 s):
-# 9 + 10 + 36 + 9 + 7 terrains x 5 runs. Values in metres; see the terrain functions.
-DEFAULT_STUDY = {
-    "runs": 5,
-    "seed": 0,
-    "drop_first": 1.0,
-    "jitter": {"position": 0.02, "yaw": 0.05},
-    "wall_distance": {"values": [0.15, 0.2, 0.25, 0.3, 0.35, 0.4, 0.5, 0.6, 0.7], "height": 0.25,
-                      "thickness": 0.1},
-    "wall_height": {"values": [0.02, 0.04, 0.06, 0.08, 0.1, 0.12, 0.15, 0.2, 0.25, 0.3], "distance": 0.25,
-                    "thickness": 0.1},
-    "grid": {"heights": [0.04, 0.08, 0.12, 0.16, 0.20, 0.25], "distances": [0.15, 0.25, 0.35, 0.45, 0.55, 0.65],
-             "thickness": 0.1},
-    "corridor": {"values": [1.0, 0.8, 0.7, 0.6, 0.55, 0.5, 0.45, 0.4, 0.3], "height": 0.3, "thickness": 0.1,
-                 "entrance": 0.2},
-    "ramp": {"values": [0.05, 0.1, 0.15, 0.2, 0.25, 0.3, 0.4], "start": 0.2, "length": 0.5},
-}
 
 _EPS = 1e-6  # metres: a pixel centre this close to a face counts as on its far side
 
@@ -377,18 +352,6 @@ def accuracy(table: pd.DataFrame) -> float:
     return float((labels == predicted).mean())
 
 
-def study_config(config: dict | None = None) -> dict:
-    """``DEFAULT_STUDY`` updated by ``config`` (one level deep per sweep; a sweep set to None
-    is left out)."""
-    merged = {key: (dict(value) if isinstance(value, dict) else value) for key, value in DEFAULT_STUDY.items()}
-    for key, value in (config or {}).items():
-        if isinstance(value, dict) and isinstance(merged.get(key), dict):
-            merged[key].update(value)
-        else:
-            merged[key] = value
-    return merged
-
-
 def robustness_study(model, meta: dict, robot: RobotSpec, gait: GaitSpec, physics: Physics = Physics(),
                      dt: float = 2.0, config: dict | None = None, urdf_path: str | None = None) -> dict:
     """Every sweep of the study, from ``config`` (see :func:`study_config`, ``DEFAULT_STUDY``).
@@ -474,6 +437,14 @@ def fixed_parameters(params: dict | None) -> str:
                      if key not in ("values", "heights", "distances"))
 
 
+def _runs_text(table: pd.DataFrame, unit: str, where: str) -> str:
+    """``"5 runs per terrain, the same starts on each"``, and how many failed if any did."""
+    runs = int(table["runs"].max()) if len(table) else 0
+    failed = int(table["failed"].sum()) if len(table) else 0
+    text = f"{runs} runs per {unit}, the same starts {where}"
+    return text + (f"; {failed} of {runs * len(table)} failed" if failed else "")
+
+
 def sweep_figure(kind: str, table: pd.DataFrame, threshold: float, patches=None, resolution: float = 0.02,
                  sensor: float | None = None, params: dict | None = None):
     """Model vs simulator along one 1-D sweep: the simulated advancement (mean and spread of
@@ -518,9 +489,8 @@ def sweep_figure(kind: str, table: pd.DataFrame, threshold: float, patches=None,
     ax.legend(lines[0] + more[0], lines[1] + more[1], fontsize=8, loc="upper center", ncol=3,
               bbox_to_anchor=(0.5, -0.14), frameon=False)
     fixed = fixed_parameters(params)
-    runs = int(table["runs"].max()) if len(table) else 0
     fig.suptitle(f"{_TITLES[kind]}\nmodel agrees with the simulator on {accuracy(table):.0%} of the terrains"
-                 f" ({fixed + '; ' if fixed else ''}{runs} runs per terrain, the same starts on each)")
+                 f" ({fixed + '; ' if fixed else ''}{_runs_text(table, 'terrain', 'on each')})")
     return fig
 
 
@@ -566,10 +536,9 @@ def grid_figure(table: pd.DataFrame, threshold: float, params: dict | None = Non
         ax.set_ylabel(_AXIS["height"])
         ax.set_title(title)
     fixed = fixed_parameters(params)
-    runs = int(table["runs"].max()) if len(table) else 0
     fig.suptitle(f"Walls of every height and distance: model and simulator agree on {accuracy(table):.0%} "
                  f"of the cells (framed: they disagree)\nthreshold {threshold * 100:.0f} cm; "
-                 f"{fixed + '; ' if fixed else ''}{runs} runs per cell, the same starts in each")
+                 f"{fixed + '; ' if fixed else ''}{_runs_text(table, 'cell', 'in each')}")
     fig.tight_layout()
     return fig
 

@@ -101,6 +101,14 @@ def patch_fits(geometry: PatchGeometry, shape, rows, cols, yaw: float) -> np.nda
     return (rows >= row_min) & (rows <= row_max) & (cols >= col_min) & (cols <= col_max)
 
 
+def fits_somewhere(geometry: PatchGeometry, shape, yaw: float) -> bool:
+    """True when some pixel centre of the map of ``shape`` has its whole patch inside the map
+    at heading ``yaw`` (the fitting poses form the box of :func:`fit_limits`)."""
+    row_min, row_max, col_min, col_max = fit_limits(geometry, shape, yaw)
+    return (max(math.ceil(row_min), 0) <= min(math.floor(row_max), shape[0] - 1)
+            and max(math.ceil(col_min), 0) <= min(math.floor(col_max), shape[1] - 1))
+
+
 @contextlib.contextmanager
 def _torch_threads(count: int | None):
     """Use ``count`` intra-op threads for what runs inside, then restore the caller's count
@@ -247,7 +255,7 @@ def predict_poses(model: nn.Module, cropper: Cropper, rows, cols, yaws, batch_si
     cropping overlaps the GPU's work).
     ``precision="bfloat16"`` is 1.5 to 3 times as fast on CPUs with AMX or AVX512-BF16 and
     moves probabilities by up to about 1e-2; ``"auto"`` picks it where the hardware has it.
-    ``compile``: run the :func:`compiled_model` (worth its 5 to 20 s of compilation from a
+    ``compile``: run the :func:`compiled_model` (worth its 5 to 40 s of compilation from a
     few hundred thousand patches on, or when the same model maps several times in a process).
     The result does not depend on ``workers``, ``batch_size`` or ``compile`` beyond float
     rounding.

@@ -1,0 +1,46 @@
+"""The crafted-terrain study's settings (see :mod:`traversability.robustness`): its sweeps,
+their default values and how a config overrides them. Light on purpose (no torch, no
+pybullet): the Snakefile reads it to pass the rule the whole study, so that a change of the
+defaults here reruns the study as a change of the config does.
+"""
+
+from __future__ import annotations
+
+# kind -> the terrain parameters that vary along the sweep (the columns of its table)
+KINDS = {
+    "wall_distance": ("distance",),
+    "wall_height": ("height",),
+    "grid": ("height", "distance"),
+    "corridor": ("width",),
+    "ramp": ("max_height",),
+}
+
+# A default study affordable on two cores (a run of 3 s simulated costs 0.15 to 0.4 s):
+# 9 + 10 + 36 + 9 + 7 terrains x 5 runs. Values in metres; see the terrain functions.
+DEFAULT_STUDY = {
+    "runs": 5,
+    "seed": 0,
+    "drop_first": 1.0,
+    "jitter": {"position": 0.02, "yaw": 0.05},
+    "wall_distance": {"values": [0.15, 0.2, 0.25, 0.3, 0.35, 0.4, 0.5, 0.6, 0.7], "height": 0.25,
+                      "thickness": 0.1},
+    "wall_height": {"values": [0.02, 0.04, 0.06, 0.08, 0.1, 0.12, 0.15, 0.2, 0.25, 0.3], "distance": 0.25,
+                    "thickness": 0.1},
+    "grid": {"heights": [0.04, 0.08, 0.12, 0.16, 0.20, 0.25], "distances": [0.15, 0.25, 0.35, 0.45, 0.55, 0.65],
+             "thickness": 0.1},
+    "corridor": {"values": [1.0, 0.8, 0.7, 0.6, 0.55, 0.5, 0.45, 0.4, 0.3], "height": 0.3, "thickness": 0.1,
+                 "entrance": 0.2},
+    "ramp": {"values": [0.05, 0.1, 0.15, 0.2, 0.25, 0.3, 0.4], "start": 0.2, "length": 0.5},
+}
+
+
+def study_config(config: dict | None = None) -> dict:
+    """``DEFAULT_STUDY`` updated by ``config`` (one level deep per sweep; a sweep set to None
+    is left out)."""
+    merged = {key: (dict(value) if isinstance(value, dict) else value) for key, value in DEFAULT_STUDY.items()}
+    for key, value in (config or {}).items():
+        if isinstance(value, dict) and isinstance(merged.get(key), dict):
+            merged[key].update(value)
+        else:
+            merged[key] = value
+    return merged
