@@ -213,6 +213,7 @@ def pixel_minimum(result: dict, geometry, shape) -> np.ndarray:
 
 
 def run_predict(args) -> int:
+    from .precision import resolve
     from .terrain import load_heightmap_file
     from .travmap import fill_pixels, fits_somewhere, geometry_from_meta, traversability_map
 
@@ -256,10 +257,8 @@ def run_predict(args) -> int:
         raise InputError(f"{culprit}: cannot write the outputs ({error.strerror or error})") from None
     patches = int(np.isfinite(result["probability"]).sum()) + (
         int(np.isfinite(free["probability"]).sum()) if args.free_headings else 0)
-    from .precision import resolve
-
-    print(f"{patches:,} patches on {device} in {resolve(args.precision, device)} in {seconds:.1f} s ({patches / max(seconds, 1e-9):,.0f} per s); "
-          f"map {heights.shape[0]}x{heights.shape[1]} px, {args.headings} headings, stride {args.stride} px")
+    print(f"{patches:,} patches on {device} in {resolve(args.precision, device)} in {seconds:.1f} s "
+          f"({patches / max(seconds, 1e-9):,.0f} per s); map {heights.shape[0]}x{heights.shape[1]} px, {args.headings} headings, stride {args.stride} px")
     for path in paths:
         print(f"wrote {path}")
     return 0

@@ -226,6 +226,10 @@ def spread_boxes(centres: np.ndarray, size: float, bounds, iterations: int = 500
     low, high = np.where(low <= high, low, middle), np.where(low <= high, high, middle)
     centres = np.clip(centres, low, high)
     gap = size * 1.02   # a hair apart, so that rounding does not leave them touching
+    index = np.arange(len(centres))
+    # coincident centres: split them along a fixed diagonal by index
+    ties = np.sign(index[None, :] - index[:, None])[:, :, None]
+    axes = np.arange(2)
     for _ in range(iterations):
         delta = centres[None, :, :] - centres[:, None, :]          # [i, j] = j - i
         overlap = gap - np.abs(delta)
@@ -233,14 +237,10 @@ def spread_boxes(centres: np.ndarray, size: float, bounds, iterations: int = 500
         np.fill_diagonal(hits, False)
         if not hits.any():
             break
-        axis = np.argmin(overlap, axis=2)                          # the shallower overlap
-        # coincident centres: split them along a fixed diagonal by index
-        sign = np.where(delta != 0, np.sign(delta), np.sign(np.arange(len(centres))[None, :] -
-                                                             np.arange(len(centres))[:, None])[:, :, None])
-        push = np.zeros_like(delta)
-        rows, cols = np.nonzero(hits)
-        push[rows, cols, axis[rows, cols]] = (overlap[rows, cols, axis[rows, cols]] / 2
-                                              * sign[rows, cols, axis[rows, cols]])
+        # each pair too close moves along its shallower overlap only, half of it each
+        along = hits[:, :, None] & (np.argmin(overlap, axis=2)[:, :, None] == axes)
+        sign = np.where(delta != 0, np.sign(delta), ties)
+        push = np.where(along, overlap / 2 * sign, 0.0)
         centres = np.clip(centres - push.sum(axis=1), low, high)  # i moves away from each j
     return centres
 

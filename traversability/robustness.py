@@ -573,14 +573,15 @@ def robustness_figures(results: dict) -> dict:
     patches = results.get("patches") or {}
     resolution = float(results.get("resolution", 0.02))
     sensor = results.get("sensor")
+    config = results.get("config") or {}
     figures = {}
     for kind, table in tables.items():
         if kind == "grid":
             figures["Walls: grid of heights and distances, model vs simulator"] = grid_figure(
-                table, threshold, (results.get("config") or {}).get(kind))
+                table, threshold, config.get(kind))
         else:
             figures[f"{kind.replace('_', ' ').capitalize()}: model vs simulator"] = sweep_figure(
-                kind, table, threshold, patches.get(kind), resolution, sensor, (results.get("config") or {}).get(kind))
+                kind, table, threshold, patches.get(kind), resolution, sensor, config.get(kind))
     if tables:
         figures["Accuracy against the simulator per sweep"] = accuracy_figure(results["accuracy"])
     return figures

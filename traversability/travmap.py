@@ -101,12 +101,20 @@ def patch_fits(geometry: PatchGeometry, shape, rows, cols, yaw: float) -> np.nda
     return (rows >= row_min) & (rows <= row_max) & (cols >= col_min) & (cols <= col_max)
 
 
+def fitting_pixels(geometry: PatchGeometry, shape, yaw: float) -> tuple[int, int, int, int]:
+    """(r0, r1, c0, c1): the pixels of the map of ``shape`` whose patch fits at heading
+    ``yaw`` are rows r0..r1 and columns c0..c1, both ends included (empty when r0 > r1 or
+    c0 > c1): the integer part of the box of :func:`fit_limits`."""
+    row_min, row_max, col_min, col_max = fit_limits(geometry, shape, yaw)
+    return (max(math.ceil(row_min), 0), min(math.floor(row_max), shape[0] - 1),
+            max(math.ceil(col_min), 0), min(math.floor(col_max), shape[1] - 1))
+
+
 def fits_somewhere(geometry: PatchGeometry, shape, yaw: float) -> bool:
     """True when some pixel centre of the map of ``shape`` has its whole patch inside the map
-    at heading ``yaw`` (the fitting poses form the box of :func:`fit_limits`)."""
-    row_min, row_max, col_min, col_max = fit_limits(geometry, shape, yaw)
-    return (max(math.ceil(row_min), 0) <= min(math.floor(row_max), shape[0] - 1)
-            and max(math.ceil(col_min), 0) <= min(math.floor(col_max), shape[1] - 1))
+    at heading ``yaw``."""
+    r0, r1, c0, c1 = fitting_pixels(geometry, shape, yaw)
+    return r0 <= r1 and c0 <= c1
 
 
 @contextlib.contextmanager
@@ -253,7 +261,7 @@ def predict_poses(model: nn.Module, cropper: Cropper, rows, cols, yaws, batch_si
     that each crop a batch and run it (default: on the CPU, torch's thread count, each worker
     then using one torch thread, or one worker using them all when compiled; 2 on a GPU, so
     cropping overlaps the GPU's work).
-    ``precision="bfloat16"`` is 1.5 to 3 times as fast on CPUs with AMX or AVX512-BF16 and
+    ``precision="bfloat16"`` is about 1.4 times as fast on CPUs with AMX or AVX512-BF16 and
     moves probabilities by up to about 1e-2; ``"auto"`` picks it where the hardware has it.
     ``compile``: run the :func:`compiled_model` (worth its 5 to 40 s of compilation from a
     few hundred thousand patches on, or when the same model maps several times in a process).
@@ -379,8 +387,7 @@ def fill_pixels(result: dict, geometry: PatchGeometry, shape) -> np.ndarray:
     out = np.full((probability.shape[0], *shape), np.nan, dtype=np.float32)
     for k, yaw in enumerate(np.asarray(result["yaws"], dtype=float)):
         row_min, row_max, col_min, col_max = fit_limits(geometry, shape, yaw)
-        r0, r1 = max(math.ceil(row_min), 0), min(math.floor(row_max), shape[0] - 1)
-        c0, c1 = max(math.ceil(col_min), 0), min(math.floor(col_max), shape[1] - 1)
+        r0, r1, c0, c1 = fitting_pixels(geometry, shape, yaw)
         inside_rows = np.flatnonzero((grid_rows >= row_min) & (grid_rows <= row_max))
         inside_cols = np.flatnonzero((grid_cols >= col_min) & (grid_cols <= col_max))
         if r0 > r1 or c0 > c1 or len(inside_rows) == 0 or len(inside_cols) == 0:
