@@ -131,6 +131,9 @@ def test_python_m_predict_writes_every_file_in_the_pixel_grid(untrained_model, t
     assert not (out / "heading-03.png").exists()
     # the default precision is auto, and the summary line says what it resolved to here
     assert f" in {resolve_precision('auto', 'cpu')} in " in run.stdout
+    # progress while it runs: what is predicted where, then the time it took
+    assert "trav: " in run.stdout and "patches (3 headings, stride 4 px) on cpu" in run.stdout, run.stdout
+    assert "done in" in run.stdout and "done in" not in run.stderr, run.stderr
 
 
 def test_float32_gives_the_exact_values_that_the_default_auto_approximates(untrained_model, tmp_path):

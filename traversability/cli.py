@@ -13,11 +13,15 @@ Commands (one sub-parser each, added by an ``add_*`` function):
 
 Errors the user can fix (a missing or unreadable file, a resolution that differs from the
 model's, a map smaller than one patch) print one line naming the file and exit with status 2.
+The package's progress lines (what is predicted where, compilation, the time taken) go to
+standard output while a command runs, its warnings to standard error.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
+import logging
 import os
 import pickle
 import sys
@@ -264,12 +268,38 @@ def run_predict(args) -> int:
     return 0
 
 
+@contextlib.contextmanager
+def progress_lines():
+    """While inside: the package's INFO log lines on standard output as ``trav: ...``, its
+    warnings on standard error as ``trav: warning: ...``. The handlers are bound to the
+    streams of the moment and removed after, so that nothing outlives the command."""
+    logger = logging.getLogger("traversability")
+    out = logging.StreamHandler(sys.stdout)
+    out.setLevel(logging.INFO)
+    out.addFilter(lambda record: record.levelno < logging.WARNING)
+    out.setFormatter(logging.Formatter("trav: %(message)s"))
+    err = logging.StreamHandler(sys.stderr)
+    err.setLevel(logging.WARNING)
+    err.setFormatter(logging.Formatter("trav: warning: %(message)s"))
+    level = logger.level
+    logger.setLevel(logging.INFO)
+    logger.addHandler(out)
+    logger.addHandler(err)
+    try:
+        yield
+    finally:
+        logger.removeHandler(out)
+        logger.removeHandler(err)
+        logger.setLevel(level)
+
+
 def main(argv=None) -> int:
     """Run the command line ``argv`` (default: sys.argv[1:]); returns the exit status."""
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
-        return args.run(args)
+        with progress_lines():
+            return args.run(args)
     except (InputError, UsageError) as error:
         print(f"trav: error: {one_line(error)}", file=sys.stderr)
         return EXIT_USAGE
