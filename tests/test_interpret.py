@@ -257,6 +257,14 @@ def test_interpretation_figures_end_to_end(model, patches):
     for fig in figures.values():
         assert_labelled_figure(fig)
     plt.close("all")
+    # every test patch labelled not traversable: the most confident wrong predictions are the
+    # false positives, drawn once under both names
+    blocked = test.assign(label=0)
+    figures = interpret.interpretation_figures(model, meta, train, blocked, probability, store, sample=60, k=6,
+                                               n_examples=4)
+    grad_cams = [t for t in figures if t.startswith("Grad-CAM")]
+    assert grad_cams == ["Grad-CAM: best", "Grad-CAM: worst = false positives"], grad_cams
+    plt.close("all")
     # an array parallel to the test table works too, and the model's own predictions by default
     np.testing.assert_array_equal(interpret.with_probability(test, probability)["probability"], probability)
     np.testing.assert_array_equal(interpret.with_probability(test, predictions)["probability"], probability)

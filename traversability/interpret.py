@@ -554,12 +554,20 @@ def interpretation_figures(model, meta: dict, train_table: pd.DataFrame, test_ta
                 xy, labels, exemplars, _gather(table, store, exemplars), explained, name)
 
     groups = select_examples(tested, n_examples, threshold)
+    drawn = {}  # the rows of each group drawn so far -> its figure's key
     for name, rows in groups.items():
         if len(rows) == 0:
             continue
+        key = f"Grad-CAM: {name.replace('_', ' ')}"
+        same = drawn.get(frozenset(rows.tolist()))
+        if same is not None:
+            # e.g. the most confident wrong predictions all false positives: one figure for both
+            figures[f"{same} = {name.replace('_', ' ')}"] = figures.pop(same)
+            continue
+        drawn[frozenset(rows.tolist())] = key
         patches = _gather(tested, store, rows)
         cams = grad_cam(model, patches, target_class=1, batch_size=batch_size)
-        figures[f"Grad-CAM: {name.replace('_', ' ')}"] = grad_cam_figure(
+        figures[key] = grad_cam_figure(
             patches, cams, float(patch["resolution"]), float(patch["behind"]),
             labels=tested["label"].to_numpy()[rows], probabilities=tested["probability"].to_numpy()[rows],
             title=GROUP_TITLES[name])
