@@ -44,6 +44,12 @@ class PatchGeometry:
     def to_dict(self) -> dict:
         return {**asdict(self), "size": self.size}
 
+    @classmethod
+    def from_dict(cls, patch: dict) -> "PatchGeometry":
+        """The geometry of a ``to_dict`` record: a calibration's or a checkpoint's ``patch``
+        (extra keys such as ``size`` or ``threshold`` are ignored)."""
+        return cls(float(patch["behind"]), float(patch["ahead"]), float(patch["resolution"]))
+
 
 def patch_geometry(footprint_behind: float, sensor_to_head: float, advancement: float,
                    resolution: float) -> PatchGeometry:

@@ -13,8 +13,8 @@ import numpy as np  # noqa: E402
 from matplotlib.colors import LightSource  # noqa: E402
 from matplotlib.ticker import MaxNLocator  # noqa: E402
 
-from . import frames  # noqa: E402
-from .io import atomic_path  # noqa: E402
+from .. import frames  # noqa: E402
+from ..io import atomic_path  # noqa: E402
 
 TRAVERSABILITY_CMAP = "RdYlGn"  # red: not traversable, green: traversable
 
@@ -111,7 +111,7 @@ def save_travmap_figure(path, heights, resolution, result: dict, title: str = ""
 
 def travmap_figure(heights, resolution, result: dict, title: str = ""):
     """Probability of traversing per heading, over the shaded terrain; arrows give the heading."""
-    from .travmap import free_view
+    from ..travmap import free_view
     probability = result["probability"]
     headings = probability.shape[0]
     panels = headings + 1                       # and the orientation-free minimum
@@ -120,7 +120,7 @@ def travmap_figure(heights, resolution, result: dict, title: str = ""):
     fig, axes = plt.subplots(nrows, ncols, figsize=(3.8 * ncols + 1, 3.6 * nrows), squeeze=False)
     extent = frames.map_extent(heights.shape, resolution)
     relief = shaded(heights, resolution)
-    from .planning import grid_extent
+    from ..planning import grid_extent
 
     cells = grid_extent(result, heights.shape)   # each grid cell centred on its pose
     image = None
@@ -209,7 +209,7 @@ def reliability_diagram(reliabilities: dict):
 
 def patch_outline(ax, geometry, x, y, yaw, color, lw=0.8):
     """Draw a patch's border on a map axis (world metres)."""
-    from .patches import patch_to_world
+    from ..patches import patch_to_world
 
     m = patch_to_world(geometry, x, y, yaw)
     size = geometry.size
@@ -355,7 +355,7 @@ def travmap_render_3d(heights, resolution, result: dict, title: str = "", step: 
     """The terrain as 3-D surfaces coloured by the probability (red not traversable, green
     traversable, grey where no patch fits): one per heading of ``result`` (up to
     ``max_headings``; more are left to the 2-D figure) and one for the minimum over headings."""
-    from .travmap import free_view
+    from ..travmap import free_view
 
     probability = np.asarray(result["probability"])
     rows, cols = np.asarray(result["rows"]), np.asarray(result["cols"])
