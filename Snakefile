@@ -13,11 +13,17 @@ if not workflow.overwrite_configfiles:
     configfile: "config.yaml"
 
 
+# the stages in the order of the DAG: a rule refers only to rules included above it
 include: "rules/common.smk"
 include: "rules/terrain.smk"
+include: "rules/robot.smk"
 include: "rules/simulate.smk"
 include: "rules/dataset.smk"
 include: "rules/train.smk"
+include: "rules/travmap.smk"
+include: "rules/interpret.smk"
+include: "rules/robustness.smk"
+include: "rules/repeatability.smk"
 include: "rules/report.smk"
 
 

@@ -1,0 +1,26 @@
+# Inside the selected model: feature space, K-Means exemplars and Grad-CAM.
+
+
+rule interpret:
+    input:
+        model=rules.select.output.model,
+        train=rules.merge.output.train,
+        test=rules.merge.output.test,
+    output:
+        figures="results/interpret/figures.json",
+    params:
+        sample=config["report"]["interpret_sample"],
+        clusters=config["report"]["clusters"],
+        seed=derive_seed(config["seed"], "interpret"),
+    log:
+        rule_log("interpret"),
+    benchmark:
+        rule_benchmark("interpret")
+    resources:
+        mem_mb=3000,
+        runtime=30,
+    threads: 2
+    conda:
+        "../envs/traversability.yaml"
+    script:
+        "../scripts/interpret.py"

@@ -1,0 +1,36 @@
+# Repeatability: fresh walks from sampled held-out poses (independent of the model).
+
+
+rule repeatability:
+    input:
+        splits=[rules.merge.output[s] for s in ("val", "test", "evaluation")],
+        parsed=expand("results/parsed/{tuple}.parquet", tuple=TUPLE_IDS),
+        runs=expand("results/runs/{tuple}.runs.parquet", tuple=TUPLE_IDS),
+        maps=sorted({f"results/maps/{m}-{t}.npz" for m, t, _ in TUPLES}),
+        urdf=f"results/robot/{ROBOT}.urdf",
+    output:
+        repeats="results/repeatability/repeats.parquet",
+    params:
+        starts=config["repeatability"]["starts"],
+        poses=config["repeatability"]["poses"],
+        held_out_poses=config["repeatability"]["held_out_poses"],
+        repeats=config["repeatability"]["repeats"],
+        jitter=config["repeatability"]["jitter"],
+        yaw_jitter=config["repeatability"]["yaw_jitter"],
+        robot=canonical({**config["robot"], "gait": config["robot"].get("gait", {})}),
+        physics=physics(),
+        dt=config["dataset"]["dt"],
+        drop_first=config["dataset"]["drop_first"],
+        seed=derive_seed(config["seed"], "repeatability"),
+    log:
+        rule_log("repeatability"),
+    benchmark:
+        rule_benchmark("repeatability")
+    resources:
+        mem_mb=3000,
+        runtime=30,
+    threads: 2
+    conda:
+        "../envs/traversability.yaml"
+    script:
+        "../scripts/repeatability.py"

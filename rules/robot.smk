@@ -1,0 +1,77 @@
+# Robot: the URDF model, its flat-ground calibration (patch geometry) and the label threshold's check
+# against a bump and a slope.
+
+
+rule robot:
+    output:
+        urdf="results/robot/{robot}.urdf",
+    params:
+        body=robot_body(config),
+    log:
+        rule_log("robot", "{robot}"),
+    benchmark:
+        rule_benchmark("robot", "{robot}")
+    resources:
+        mem_mb=500,
+        runtime=5,
+    threads: 1
+    conda:
+        "../envs/traversability.yaml"
+    script:
+        "../scripts/robot.py"
+
+
+rule calibrate:
+    input:
+        urdf=rules.robot.output.urdf,
+    output:
+        calibration="results/calibration/{robot}.json",
+    params:
+        body=robot_body(config),
+        gait=gait(),
+        physics=physics(),
+        calibration=canonical(config["calibration"]),
+        dt=config["dataset"]["dt"],
+        drop_first=config["dataset"]["drop_first"],
+        resolution=config["terrain"]["resolution"],
+    log:
+        rule_log("calibrate", "{robot}"),
+    benchmark:
+        rule_benchmark("calibrate", "{robot}")
+    resources:
+        mem_mb=1000,
+        runtime=30,
+    threads: 1
+    conda:
+        "../envs/traversability.yaml"
+    script:
+        "../scripts/calibrate.py"
+
+
+rule threshold:
+    input:
+        obstacle=f"results/maps/{config['threshold_calibration']['obstacle']}.npz",
+        slope=f"results/maps/{config['threshold_calibration']['slope']}.npz",
+        urdf=rules.robot.output.urdf.format(robot=ROBOT),
+    output:
+        result="results/threshold/threshold.json",
+        figures="results/threshold/figures.json",
+    params:
+        body=robot_body(config),
+        gait=gait(),
+        physics=physics(),
+        dt=config["dataset"]["dt"],
+        threshold=config["dataset"]["threshold"],
+        settings=canonical(config["threshold_calibration"]),
+    log:
+        rule_log("threshold"),
+    benchmark:
+        rule_benchmark("threshold")
+    resources:
+        mem_mb=1000,
+        runtime=10,
+    threads: 1
+    conda:
+        "../envs/traversability.yaml"
+    script:
+        "../scripts/threshold.py"

@@ -1,0 +1,29 @@
+# Robustness: crafted patches walked in the simulator against the selected model.
+
+
+rule robustness:
+    input:
+        model=rules.select.output.model,
+        urdf=f"results/robot/{ROBOT}.urdf",
+    output:
+        figures="results/robustness/figures.json",
+        summary="results/robustness/summary.json",
+    params:
+        body=robot_body(config),
+        gait=gait(),
+        physics=physics(),
+        dt=config["dataset"]["dt"],
+        # the whole study, defaults included: a new default reruns it as a config change does
+        study=canonical(study_config(config.get("robustness"))),
+    log:
+        rule_log("robustness"),
+    benchmark:
+        rule_benchmark("robustness")
+    resources:
+        mem_mb=2000,
+        runtime=30,
+    threads: 1
+    conda:
+        "../envs/traversability.yaml"
+    script:
+        "../scripts/robustness.py"
