@@ -3,7 +3,13 @@
 #   snakemake -j2 results/report.html --configfile configs/thesis.yaml  another preset
 from snakemake.utils import min_version
 
-min_version("9.0")
+min_version("9.13")
+
+
+# <results> is Snakemake's default path variable ("results"); logs and benchmarks go inside it
+pathvars:
+    logs="<results>/logs",
+    benchmarks="<results>/benchmarks",
 
 
 # A preset given with --configfile stands on its own (a --configfile is deep-merged over
@@ -29,5 +35,5 @@ include: "rules/report.smk"
 
 rule all:
     input:
-        "results/report.html",
+        rules.report.output.report,
     default_target: True

@@ -50,7 +50,7 @@ def main():
     splits = {s: pd.read_parquet(results / "dataset" / f"{s}.parquet") for s in ("train", "val", "test", "evaluation")}
     calibration = next((results / "calibration").glob("*.json"))
     patch = {**json.loads(calibration.read_text())["patch"], "threshold": args.threshold}
-    store = PatchStore(args.root)
+    store = PatchStore(root=args.root)
     args.out.mkdir(parents=True, exist_ok=True)
     model_path = args.out / f"{args.architecture}.pt"
     torch.set_num_threads(args.threads)

@@ -47,7 +47,7 @@ def plain_loop(patches: np.ndarray, labels: np.ndarray, batch_size: int, archite
 def project_loop(folder: Path, table: pd.DataFrame, args, **settings) -> pd.DataFrame:
     """History of two epochs of the project's training loop (the second is the steady state:
     the first holds oneDNN's kernel choice and, compiled, the compilation)."""
-    return train_model(table, table.iloc[:256], PatchStore(folder),
+    return train_model(table, table.iloc[:256], PatchStore(root=folder),
                        {"architecture": args.architecture, "epochs": 2, "batch_size": args.batch_size,
                         "augment": {"p_dropout": 0.8, "p_noise": 0.7}, **settings},
                        {"behind": 0.71, "ahead": 0.84, "resolution": 0.02, "size": 78, "threshold": 0.2},

@@ -2,6 +2,7 @@
 import sys
 
 from traversability.config import (
+    TUPLE,
     canonical,
     derive_seed,
     simulation_tuples,
@@ -38,17 +39,45 @@ TRAINING = canonical(
     {k: v for k, v in config["training"].items() if k not in ("architecture", "task", "seed")}
 )
 SELECTION = config["selection"]
-# the final model gets the full training budget; the selection matrix the sample budget of
-# selection.epochs / selection.samples_per_epoch. Names are "{stage}/{arch}-{task}-{seed}".
-FINAL = f"final/{config['training']['architecture']}-classification-{config['training']['seed']}"
+# A model is named "{stage}/{arch}-{task}-{seed}" (MODEL). The final model gets the full
+# training budget; the selection matrix the budget of selection.epochs / samples_per_epoch.
+MODEL = "{stage}/{arch}-{task}-{seed}"
+FINAL = dict(
+    stage="final",
+    arch=config["training"]["architecture"],
+    task="classification",
+    seed=config["training"]["seed"],
+)
 SELECTED = [
-    f"selection/{arch}-{task}-{seed}"
+    dict(stage="selection", arch=arch, task=task, seed=seed)
     for arch, tasks in SELECTION["models"].items()
     for task in tasks
     for seed in SELECTION["seeds"]
 ]
-MODELS = [FINAL] + SELECTED
-CLASSIFIERS = [m for m in MODELS if "-classification-" in m]
+MODEL_ROWS = [FINAL] + SELECTED
+CLASSIFIER_ROWS = [m for m in MODEL_ROWS if m["task"] == "classification"]
+MODELS = [MODEL.format(**m) for m in MODEL_ROWS]
+
+
+def zipped(rows):
+    """Rows of wildcards (dicts with the same keys) as expand(..., zip)'s columns."""
+    return {key: [row[key] for row in rows] for key in rows[0]}
+
+
+# the wildcards of every job of a per-row rule, per-model rule and per-map rule
+TUPLE_ROWS = [dict(map=m, texture=t, spawn=s) for m, t, s in TUPLES]
+TEXTURE_ROWS = [dict(map=m, texture=t) for m, t in dict.fromkeys((m, t) for m, t, _ in TUPLES)]
+MAP_ROWS = [dict(map=m) for m in config["maps"]]
+
+
+def per_tuple(pattern):
+    """``pattern`` (a path with {map}, {texture} and {spawn}) for every simulation row, in config order."""
+    return expand(pattern, zip, **zipped(TUPLE_ROWS))
+
+
+def per_model(pattern, rows=MODEL_ROWS):
+    """``pattern`` (a path with {stage}, {arch}, {task} and {seed}) for every model of ``rows``."""
+    return expand(pattern, zip, **zipped(rows))
 
 
 def training_settings(wildcards):
@@ -115,20 +144,19 @@ def map_roles():
 
 
 def rule_log(name, pattern=""):
-    return f"results/logs/{name}/{pattern or name}.log"
+    return f"<logs>/{name}/{pattern or name}.log"
 
 
 def rule_benchmark(name, pattern=""):
-    return f"results/benchmarks/{name}/{pattern or name}.tsv"
+    return f"<benchmarks>/{name}/{pattern or name}.tsv"
 
 
 def example_tuple():
     """The simulation row drawn in the report's dataset figures: a bars map if there is one
     (walls make both labels visible), else the first training row."""
-    train = [t for t in TUPLES if config["maps"][t[0]]["role"] == "train"]
-    bars = [t for t in train if config["maps"][t[0]]["kind"] == "bars"]
+    train = [t for t in TUPLE_ROWS if config["maps"][t["map"]]["role"] == "train"]
+    bars = [t for t in train if config["maps"][t["map"]]["kind"] == "bars"]
     return (bars or train)[0]
 
 
-EXAMPLE = tuple_id(*example_tuple())
-EXAMPLE_MAP = f"{example_tuple()[0]}-{example_tuple()[1]}"
+EXAMPLE = example_tuple()

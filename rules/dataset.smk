@@ -7,16 +7,16 @@ rule parse:
         runs=rules.simulate.output.runs,
         heightmap=rules.texture.output.heightmap,
     output:
-        parsed="results/parsed/{map}-{texture}-{spawn}.parquet",
+        parsed=f"<results>/parsed/{TUPLE}.parquet",
     params:
         dt=config["dataset"]["dt"],
         drop_first=config["dataset"]["drop_first"],
         border=config["dataset"]["border"],
         body=robot_body(config),
     log:
-        rule_log("parse", "{map}-{texture}-{spawn}"),
+        rule_log("parse", TUPLE),
     benchmark:
-        rule_benchmark("parse", "{map}-{texture}-{spawn}")
+        rule_benchmark("parse", TUPLE)
     resources:
         mem_mb=1000,
         runtime=10,
@@ -31,13 +31,13 @@ rule crop:
     input:
         parsed=rules.parse.output.parsed,
         heightmap=rules.texture.output.heightmap,
-        calibration=f"results/calibration/{ROBOT}.json",
+        calibration=CALIBRATION,
     output:
-        patches="results/patches/{map}-{texture}-{spawn}.npy",
+        patches=f"<results>/patches/{TUPLE}.npy",
     log:
-        rule_log("crop", "{map}-{texture}-{spawn}"),
+        rule_log("crop", TUPLE),
     benchmark:
-        rule_benchmark("crop", "{map}-{texture}-{spawn}")
+        rule_benchmark("crop", TUPLE)
     resources:
         mem_mb=2000,
         runtime=10,
@@ -48,18 +48,22 @@ rule crop:
         "../scripts/crop.py"
 
 
+# every patch file: an input of every rule whose job reads patches through a table's patch_file
+PATCHES = per_tuple(rules.crop.output.patches)
+
+
 rule label:
     input:
         parsed=rules.parse.output.parsed,
         patches=rules.crop.output.patches,
     output:
-        labels="results/labels/{map}-{texture}-{spawn}.parquet",
+        labels=f"<results>/labels/{TUPLE}.parquet",
     params:
         threshold=config["dataset"]["threshold"],
     log:
-        rule_log("label", "{map}-{texture}-{spawn}"),
+        rule_log("label", TUPLE),
     benchmark:
-        rule_benchmark("label", "{map}-{texture}-{spawn}")
+        rule_benchmark("label", TUPLE)
     resources:
         mem_mb=500,
         runtime=5,
@@ -72,14 +76,14 @@ rule label:
 
 rule merge:
     input:
-        labels=expand("results/labels/{tuple}.parquet", tuple=TUPLE_IDS),
-        patches=expand("results/patches/{tuple}.npy", tuple=TUPLE_IDS),
+        labels=per_tuple(rules.label.output.labels),
+        patches=PATCHES,
     output:
-        train="results/dataset/train.parquet",
-        val="results/dataset/val.parquet",
-        test="results/dataset/test.parquet",
-        evaluation="results/dataset/evaluation.parquet",
-        summary="results/dataset/summary.json",
+        train="<results>/dataset/train.parquet",
+        val="<results>/dataset/val.parquet",
+        test="<results>/dataset/test.parquet",
+        evaluation="<results>/dataset/evaluation.parquet",
+        summary="<results>/dataset/summary.json",
     params:
         roles=map_roles(),
         val_fraction=config["dataset"]["val_fraction"],

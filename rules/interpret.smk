@@ -6,8 +6,9 @@ rule interpret:
         model=rules.select.output.model,
         train=rules.merge.output.train,
         test=rules.merge.output.test,
+        patches=PATCHES,
     output:
-        figures="results/interpret/figures.json",
+        figures="<results>/interpret/figures.json",
     params:
         sample=config["report"]["interpret_sample"],
         clusters=config["report"]["clusters"],

@@ -4,12 +4,12 @@
 rule repeatability:
     input:
         splits=[rules.merge.output[s] for s in ("val", "test", "evaluation")],
-        parsed=expand("results/parsed/{tuple}.parquet", tuple=TUPLE_IDS),
-        runs=expand("results/runs/{tuple}.runs.parquet", tuple=TUPLE_IDS),
-        maps=sorted({f"results/maps/{m}-{t}.npz" for m, t, _ in TUPLES}),
-        urdf=f"results/robot/{ROBOT}.urdf",
+        parsed=per_tuple(rules.parse.output.parsed),
+        runs=per_tuple(rules.simulate.output.runs),
+        maps=sorted(expand(rules.texture.output.heightmap, zip, **zipped(TEXTURE_ROWS))),
+        urdf=URDF,
     output:
-        repeats="results/repeatability/repeats.parquet",
+        repeats="<results>/repeatability/repeats.parquet",
     params:
         starts=config["repeatability"]["starts"],
         poses=config["repeatability"]["poses"],

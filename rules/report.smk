@@ -1,37 +1,76 @@
 # The self-contained HTML report of the whole run.
 
 
+# The wildcards of every job upstream of the report, per rule: the report tabulates their
+# benchmark files, so these are its inputs (its own benchmark, written after it, is not).
+UPSTREAM_JOBS = {
+    "terrain": MAP_ROWS,
+    "texture": TEXTURE_ROWS,
+    "robot": [dict(robot=ROBOT)],
+    "calibrate": [dict(robot=ROBOT)],
+    "threshold": [{}],
+    "spawns": TUPLE_ROWS,
+    "simulate": TUPLE_ROWS,
+    "parse": TUPLE_ROWS,
+    "crop": TUPLE_ROWS,
+    "label": TUPLE_ROWS,
+    "merge": [{}],
+    "train": MODEL_ROWS,
+    "evaluate": MODEL_ROWS,
+    "baseline": [dict(baseline=b) for b in SELECTION["baselines"]],
+    "select": [{}],
+    "travmap": [dict(map=m) for m in config["travmap"]["maps"]],
+    "interpret": [{}],
+    "robustness": [{}],
+    "repeatability": [{}],
+}
+_benchmarked = {r.name for r in workflow.rules if r.benchmark} - {"report"}
+if set(UPSTREAM_JOBS) != _benchmarked:
+    sys.exit(
+        f"rules/report.smk: UPSTREAM_JOBS names {sorted(UPSTREAM_JOBS)}, "
+        f"the rules with a benchmark are {sorted(_benchmarked)}"
+    )
+BENCHMARKS = [
+    (getattr(rules, name).benchmark.format(**row), name)
+    for name, rows in UPSTREAM_JOBS.items()
+    for row in rows
+]
+
+
 rule report:
     input:
-        maps=expand("results/maps/{map}.npz", map=config["maps"]),
-        calibration=f"results/calibration/{ROBOT}.json",
-        runs=expand("results/runs/{tuple}.runs.parquet", tuple=TUPLE_IDS),
-        labels=expand("results/labels/{tuple}.parquet", tuple=TUPLE_IDS),
+        maps=list(HEIGHTMAPS.values()),
+        calibration=CALIBRATION,
+        runs=per_tuple(rules.simulate.output.runs),
+        labels=per_tuple(rules.label.output.labels),
+        patches=PATCHES,
         summary=rules.merge.output.summary,
         selection=rules.select.output.selection,
-        histories=expand("results/models/{model}.history.csv", model=MODELS),
-        metrics=expand("results/metrics/{model}.json", model=MODELS),
-        predictions=expand("results/metrics/{model}.predictions.parquet", model=MODELS),
-        baselines=expand("results/baselines/{baseline}.json", baseline=SELECTION["baselines"]),
-        travmaps=expand("results/travmaps/{map}.npz", map=config["travmap"]["maps"]),
-        interpret="results/interpret/figures.json",
-        threshold="results/threshold/figures.json",
-        threshold_result="results/threshold/threshold.json",
-        robustness="results/robustness/figures.json",
-        robustness_summary="results/robustness/summary.json",
-        repeatability="results/repeatability/repeats.parquet",
-        example_parsed=f"results/parsed/{EXAMPLE}.parquet",
-        example_labels=f"results/labels/{EXAMPLE}.parquet",
-        example_spawns=f"results/spawns/{EXAMPLE}.parquet",
-        example_map=f"results/maps/{EXAMPLE_MAP}.npz",
+        histories=per_model(rules.train.output.history),
+        metrics=per_model(rules.evaluate.output.metrics),
+        predictions=per_model(rules.evaluate.output.predictions),
+        baselines=expand(rules.baseline.output.metrics, baseline=SELECTION["baselines"]),
+        travmaps=expand(rules.travmap.output.travmap, map=config["travmap"]["maps"]),
+        interpret=rules.interpret.output.figures,
+        threshold=rules.threshold.output.figures,
+        threshold_result=rules.threshold.output.result,
+        robustness=rules.robustness.output.figures,
+        robustness_summary=rules.robustness.output.summary,
+        repeatability=rules.repeatability.output.repeats,
+        example_parsed=rules.parse.output.parsed.format(**EXAMPLE),
+        example_labels=rules.label.output.labels.format(**EXAMPLE),
+        example_spawns=rules.spawns.output.spawns.format(**EXAMPLE),
+        example_map=rules.texture.output.heightmap.format(**EXAMPLE),
+        benchmarks=[path for path, _ in BENCHMARKS],
     output:
-        report="results/report.html",
+        report="<results>/report.html",
     params:
         threshold=config["dataset"]["threshold"],
         dt=config["dataset"]["dt"],
         roles=map_roles(),
         paths=canonical(config["travmap"]["paths"]),
-        benchmarks="results/benchmarks",
+        # the rule of each benchmark file, in the order of input.benchmarks
+        benchmark_rules=[name for _, name in BENCHMARKS],
     log:
         rule_log("report"),
     benchmark:

@@ -4,7 +4,7 @@
 
 rule robot:
     output:
-        urdf="results/robot/{robot}.urdf",
+        urdf="<results>/robot/{robot}.urdf",
     params:
         body=robot_body(config),
     log:
@@ -21,11 +21,14 @@ rule robot:
         "../scripts/robot.py"
 
 
+URDF = rules.robot.output.urdf.format(robot=ROBOT)
+
+
 rule calibrate:
     input:
         urdf=rules.robot.output.urdf,
     output:
-        calibration="results/calibration/{robot}.json",
+        calibration="<results>/calibration/{robot}.json",
     params:
         body=robot_body(config),
         gait=gait(),
@@ -48,14 +51,17 @@ rule calibrate:
         "../scripts/calibrate.py"
 
 
+CALIBRATION = rules.calibrate.output.calibration.format(robot=ROBOT)
+
+
 rule threshold:
     input:
-        obstacle=f"results/maps/{config['threshold_calibration']['obstacle']}.npz",
-        slope=f"results/maps/{config['threshold_calibration']['slope']}.npz",
-        urdf=rules.robot.output.urdf.format(robot=ROBOT),
+        obstacle=HEIGHTMAPS[config["threshold_calibration"]["obstacle"]],
+        slope=HEIGHTMAPS[config["threshold_calibration"]["slope"]],
+        urdf=URDF,
     output:
-        result="results/threshold/threshold.json",
-        figures="results/threshold/figures.json",
+        result="<results>/threshold/threshold.json",
+        figures="<results>/threshold/figures.json",
     params:
         body=robot_body(config),
         gait=gait(),

@@ -4,10 +4,10 @@
 rule robustness:
     input:
         model=rules.select.output.model,
-        urdf=f"results/robot/{ROBOT}.urdf",
+        urdf=URDF,
     output:
-        figures="results/robustness/figures.json",
-        summary="results/robustness/summary.json",
+        figures="<results>/robustness/figures.json",
+        summary="<results>/robustness/summary.json",
     params:
         body=robot_body(config),
         gait=gait(),

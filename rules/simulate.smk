@@ -5,13 +5,13 @@ rule spawns:
     input:
         heightmap=rules.texture.output.heightmap,
     output:
-        spawns="results/spawns/{map}-{texture}-{spawn}.parquet",
+        spawns=f"<results>/spawns/{TUPLE}.parquet",
     params:
         spawn=spawn_spec,
     log:
-        rule_log("spawns", "{map}-{texture}-{spawn}"),
+        rule_log("spawns", TUPLE),
     benchmark:
-        rule_benchmark("spawns", "{map}-{texture}-{spawn}")
+        rule_benchmark("spawns", TUPLE)
     resources:
         mem_mb=1000,
         runtime=10,
@@ -26,22 +26,22 @@ rule simulate:
     input:
         heightmap=rules.texture.output.heightmap,
         spawns=rules.spawns.output.spawns,
-        urdf=f"results/robot/{ROBOT}.urdf",
+        urdf=URDF,
     output:
-        trajectories="results/runs/{map}-{texture}-{spawn}.parquet",
-        runs="results/runs/{map}-{texture}-{spawn}.runs.parquet",
+        trajectories=f"<results>/runs/{TUPLE}.parquet",
+        runs=f"<results>/runs/{TUPLE}.runs.parquet",
     params:
         body=robot_body(config),
         gait=gait(),
         physics=physics(),
-        max_time=lambda wc: config["maps"][wc.map]["max_time"],
+        max_time=lookup(dpath="maps/{map}/max_time", within=config),
         seed=lambda wc: derive_seed(
             config["seed"], "simulate", wc.map, wc.texture, wc.spawn
         ),
     log:
-        rule_log("simulate", "{map}-{texture}-{spawn}"),
+        rule_log("simulate", TUPLE),
     benchmark:
-        rule_benchmark("simulate", "{map}-{texture}-{spawn}")
+        rule_benchmark("simulate", TUPLE)
     resources:
         mem_mb=2000,
         runtime=120,

@@ -6,8 +6,8 @@ rule terrain:
         # a user heightmap file is an input: replacing it reruns its map onward
         user_file=map_file,
     output:
-        heightmap="results/maps/{map}.npz",
-        preview="results/maps/{map}.png",
+        heightmap="<results>/maps/{map}.npz",
+        preview="<results>/maps/{map}.png",
     params:
         spec=map_spec,
     log:
@@ -24,11 +24,15 @@ rule terrain:
         "../scripts/terrain.py"
 
 
+# the heightmap file of each map of the config, without texture
+HEIGHTMAPS = {name: rules.terrain.output.heightmap.format(map=name) for name in config["maps"]}
+
+
 rule texture:
     input:
         heightmap=rules.terrain.output.heightmap,
     output:
-        heightmap="results/maps/{map}-{texture}.npz",
+        heightmap="<results>/maps/{map}-{texture}.npz",
     params:
         texture=texture_spec,
     log:

@@ -5,17 +5,18 @@ rule train:
     input:
         train=rules.merge.output.train,
         val=rules.merge.output.val,
-        calibration=f"results/calibration/{ROBOT}.json",
+        calibration=CALIBRATION,
+        patches=PATCHES,
     output:
-        model="results/models/{stage}/{arch}-{task}-{seed}.pt",
-        history="results/models/{stage}/{arch}-{task}-{seed}.history.csv",
+        model=f"<results>/models/{MODEL}.pt",
+        history=f"<results>/models/{MODEL}.history.csv",
     params:
         training=training_settings,
         threshold=config["dataset"]["threshold"],
     log:
-        rule_log("train", "{stage}/{arch}-{task}-{seed}"),
+        rule_log("train", MODEL),
     benchmark:
-        rule_benchmark("train", "{stage}/{arch}-{task}-{seed}")
+        rule_benchmark("train", MODEL)
     resources:
         mem_mb=3000,
         runtime=240,
@@ -32,13 +33,14 @@ rule evaluate:
         val=rules.merge.output.val,
         test=rules.merge.output.test,
         evaluation=rules.merge.output.evaluation,
+        patches=PATCHES,
     output:
-        metrics="results/metrics/{stage}/{arch}-{task}-{seed}.json",
-        predictions="results/metrics/{stage}/{arch}-{task}-{seed}.predictions.parquet",
+        metrics=f"<results>/metrics/{MODEL}.json",
+        predictions=f"<results>/metrics/{MODEL}.predictions.parquet",
     log:
-        rule_log("evaluate", "{stage}/{arch}-{task}-{seed}"),
+        rule_log("evaluate", MODEL),
     benchmark:
-        rule_benchmark("evaluate", "{stage}/{arch}-{task}-{seed}")
+        rule_benchmark("evaluate", MODEL)
     resources:
         mem_mb=2000,
         runtime=30,
@@ -55,8 +57,9 @@ rule baseline:
         val=rules.merge.output.val,
         test=rules.merge.output.test,
         evaluation=rules.merge.output.evaluation,
+        patches=PATCHES,
     output:
-        metrics="results/baselines/{baseline}.json",
+        metrics="<results>/baselines/{baseline}.json",
     params:
         samples=SELECTION["baseline_samples"],
         seed=derive_seed(config["seed"], "baseline"),
@@ -76,11 +79,11 @@ rule baseline:
 
 rule select:
     input:
-        metrics=expand("results/metrics/{model}.json", model=CLASSIFIERS),
-        models=expand("results/models/{model}.pt", model=CLASSIFIERS),
+        metrics=per_model(rules.evaluate.output.metrics, CLASSIFIER_ROWS),
+        models=per_model(rules.train.output.model, CLASSIFIER_ROWS),
     output:
-        model="results/models/best.pt",
-        selection="results/models/best.json",
+        model="<results>/models/best.pt",
+        selection="<results>/models/best.json",
     log:
         rule_log("select"),
     benchmark:

@@ -4,10 +4,10 @@
 rule travmap:
     input:
         model=rules.select.output.model,
-        heightmap="results/maps/{map}.npz",
+        heightmap=rules.terrain.output.heightmap,
     output:
-        travmap="results/travmaps/{map}.npz",
-        figure="results/travmaps/{map}.png",
+        travmap="<results>/travmaps/{map}.npz",
+        figure="<results>/travmaps/{map}.png",
     params:
         headings=config["travmap"]["headings"],
         stride=config["travmap"]["stride"],

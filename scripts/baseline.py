@@ -7,7 +7,8 @@ from traversability.workflow import run_script
 
 def main(snakemake):
     splits = {name: read_parquet(snakemake.input[name]) for name in ("val", "test", "evaluation")}
-    metrics = run_baseline(snakemake.wildcards.baseline, read_parquet(snakemake.input.train), splits, PatchStore(),
+    store = PatchStore(snakemake.input.patches)
+    metrics = run_baseline(snakemake.wildcards.baseline, read_parquet(snakemake.input.train), splits, store,
                            snakemake.params.samples, snakemake.params.seed, snakemake.threads)
     write_json(metrics, snakemake.output.metrics)
 

@@ -13,8 +13,9 @@ def main(snakemake):
     torch.set_num_threads(snakemake.threads)
     model, meta = load_checkpoint(snakemake.input.model, map_location=device())
     p = snakemake.params
+    store = PatchStore(snakemake.input.patches)
     figures = interpretation_figures(model, meta, read_parquet(snakemake.input.train), read_parquet(snakemake.input.test),
-                                     None, PatchStore(), sample=p.sample, seed=p.seed, k=p.clusters)
+                                     None, store, sample=p.sample, seed=p.seed, k=p.clusters)
     write_figures(figures, snakemake.output.figures)
 
 

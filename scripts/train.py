@@ -11,7 +11,8 @@ from traversability.workflow import run_script
 def main(snakemake):
     patch = read_json(snakemake.input.calibration)["patch"]
     patch = {**patch, "threshold": snakemake.params.threshold}
-    history = train_model(read_parquet(snakemake.input.train), read_parquet(snakemake.input.val), PatchStore(),
+    store = PatchStore(snakemake.input.patches)
+    history = train_model(read_parquet(snakemake.input.train), read_parquet(snakemake.input.val), store,
                           snakemake.params.training, patch, snakemake.output.model, snakemake.threads)
     with atomic_path(snakemake.output.history) as tmp:
         history.to_csv(tmp, index=False)

@@ -16,7 +16,7 @@ def test_hog_features_and_baselines_on_separable_patches(tmp_path):
                           "advancement": labels * 0.5})
     assert hog_features(patches[:2].astype(np.float32)).shape[0] == 2
     train, test = table.iloc[:200].reset_index(drop=True), table.iloc[200:].reset_index(drop=True)
-    store = PatchStore(tmp_path)
+    store = PatchStore(root=tmp_path)
     majority = run_baseline("majority", train, {"test": test}, store)
     assert majority["test"]["roc_auc"] == 0.5
     forest = run_baseline("hog_rf", train, {"test": test}, store)

@@ -37,7 +37,7 @@ def test_batches_gather_the_right_patches(tmp_path):
     np.save(tmp_path / "p.npy", patches)
     frame = pd.DataFrame({"patch_file": "p.npy", "patch_index": [7, 2, 5], "label": [1, 0, 1],
                           "advancement": [0.3, 0.1, 0.4]})
-    got = list(batches(frame, PatchStore(tmp_path), batch_size=2, shuffle=False))
+    got = list(batches(frame, PatchStore(root=tmp_path), batch_size=2, shuffle=False))
     np.testing.assert_array_equal(got[0][0][0], patches[7])
     np.testing.assert_array_equal(got[0][0][1], patches[2])
     np.testing.assert_array_equal(got[1][0][0], patches[5])
@@ -53,7 +53,7 @@ def test_reading_a_whole_patch_file_leaves_resident_memory_flat(tmp_path):
     patches.flush()
     del patches
     table = pd.DataFrame({"patch_file": "p.npy", "patch_index": np.arange(60000), "label": 1, "advancement": 0.5})
-    store = PatchStore(tmp_path)
+    store = PatchStore(root=tmp_path)
     process = psutil.Process()
     before = process.memory_info().rss
     total = 0.0
@@ -72,4 +72,17 @@ def test_a_truncated_patch_file_is_named(tmp_path):
     (tmp_path / "p.npy").write_bytes(data[:-100])
     from traversability.errors import InputError
     with pytest.raises(InputError, match="p.npy: truncated"):
-        PatchStore(tmp_path).gather(np.array(["p.npy"]), np.array([0]))
+        PatchStore(root=tmp_path).gather(np.array(["p.npy"]), np.array([0]))
+
+
+def test_a_store_of_declared_files_refuses_any_other(tmp_path):
+    from traversability.errors import InputError
+
+    for name in ("a.npy", "b.npy"):
+        np.save(tmp_path / name, np.full((4, 8, 8), 1.0, np.float16))
+    store = PatchStore(["a.npy", "./sub/../a.npy"], root=tmp_path)   # the rule's inputs, spelled as Snakemake may
+    assert store.gather(np.array(["a.npy", "a.npy"]), np.array([3, 0])).shape == (2, 8, 8)
+    with pytest.raises(InputError, match=r"^b\.npy: .* not among the rule's inputs"):
+        store.gather(np.array(["a.npy", "b.npy"]), np.array([0, 1]))
+    assert PatchStore(root=tmp_path).gather(np.array(["b.npy"]), np.array([1])).shape == (1, 8, 8)  # library use
+    store.close()

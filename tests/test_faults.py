@@ -44,7 +44,7 @@ def patches(tmp_path_factory):
     centre = data[:, SIZE // 3:2 * SIZE // 3, SIZE // 3:2 * SIZE // 3].mean(axis=(1, 2))
     table = pd.DataFrame({"patch_file": "p.npy", "patch_index": np.arange(len(data)),
                           "label": (centre > 0).astype(np.int64), "advancement": centre.astype(np.float32)})
-    return table.iloc[:160].reset_index(drop=True), table.iloc[160:].reset_index(drop=True), PatchStore(root)
+    return table.iloc[:160].reset_index(drop=True), table.iloc[160:].reset_index(drop=True), PatchStore(root=root)
 
 
 def crash_in_epoch(monkeypatch, epoch: int):

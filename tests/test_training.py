@@ -26,7 +26,7 @@ def data(tmp_path_factory):
     np.save(root / "p.npy", patches)
     table = pd.DataFrame({"patch_file": "p.npy", "patch_index": np.arange(256), "label": high.astype(np.int64),
                           "advancement": np.where(high, 0.0, 0.5).astype(np.float32)})
-    return table.iloc[:192].reset_index(drop=True), table.iloc[192:].reset_index(drop=True), PatchStore(root)
+    return table.iloc[:192].reset_index(drop=True), table.iloc[192:].reset_index(drop=True), PatchStore(root=root)
 
 
 def test_auto_precision_is_bfloat16_exactly_where_the_hardware_has_it():

@@ -124,8 +124,13 @@ def simulation_tuples(config: dict) -> list[tuple[str, str, str]]:
             for texture in spec["textures"] for spawn in spec["spawns"]]
 
 
+# The name of one (map, texture, spawn) row in file names, the rules' wildcard pattern; the one
+# place it is spelled (tuple_id builds it, parse_tuple_id reads it back).
+TUPLE = "{map}-{texture}-{spawn}"
+
+
 def tuple_id(map_name: str, texture: str, spawn: str) -> str:
-    return f"{map_name}-{texture}-{spawn}"
+    return TUPLE.format(map=map_name, texture=texture, spawn=spawn)
 
 
 def parse_tuple_id(name: str) -> tuple[str, str, str]:

@@ -105,14 +105,23 @@ class _PatchFile:
 class PatchStore:
     """Reads patches by (file, index) from ``.npy`` arrays with positional reads, so memory
     does not grow with the dataset; gathering a batch sorts indices per file for sequential
-    reads. Files are opened on first use and stay open until :meth:`close`."""
+    reads. Files are opened on first use and stay open until :meth:`close`.
 
-    def __init__(self, root: str | Path = "."):
+    ``files``: the patch files a rule declares as inputs; a table's ``patch_file`` outside them
+    is an InputError (a file Snakemake cannot see would break reruns, ``temp()`` and remote
+    storage). None (library use: benchmarks, notebooks) opens any file. ``patch_file`` values
+    and ``files`` are paths relative to ``root``."""
+
+    def __init__(self, files=None, *, root: str | Path = "."):
         self.root = Path(root)
+        self.declared = None if files is None else {os.path.normpath(str(f)) for f in files}
         self._files: dict[str, _PatchFile] = {}
 
     def file(self, patch_file: str) -> _PatchFile:
         if patch_file not in self._files:
+            if self.declared is not None and os.path.normpath(str(patch_file)) not in self.declared:
+                raise InputError(f"{patch_file}: a table points to this patch file, which is not among the "
+                                 f"rule's inputs ({len(self.declared)} declared patch files)")
             self._files[patch_file] = _PatchFile(self.root / patch_file)
         return self._files[patch_file]
 
@@ -154,7 +163,7 @@ def batches(table: pd.DataFrame, store: PatchStore, batch_size: int, shuffle: bo
         yield store.gather(files[rows], indices[rows]), labels[rows], adv[rows], rows
 
 
-def summarise_splits(splits: dict[str, pd.DataFrame]) -> dict:
+def summarize_splits(splits: dict[str, pd.DataFrame]) -> dict:
     """Size, runs and traversable share of each split (for the report)."""
     summary = {}
     for name, table in splits.items():
