@@ -7,7 +7,7 @@ the dataset's threshold. ``--start under_way`` (the default) replays the pose's 
 the pose and walks on from that state after a nudge of that size
 (:meth:`traversability.simulation.World.branch`); ``--start fresh`` spawns the robot behind
 the pose so that its flat-ground walk reaches it after ``drop_first`` seconds
-(:func:`traversability.robustness.simulate_ground_truth`).
+(:func:`traversability.simulation.simulate_ground_truth`).
 
 Printed per map: the share of pairs of repeats that agree; the **ceiling ROC AUC**, that of
 predicting one repeat's label by the mean label of the others (a predictor that knows the
@@ -15,8 +15,8 @@ terrain exactly); the **label ROC AUC**, that of predicting the dataset's own la
 walks' mean label (under way: a predictor that knows the robot's exact state); and, given
 ``--predictions`` (the ``val.predictions.parquet`` that ``benchmarks/quality.py`` writes),
 the model's ROC AUC on the same poses against the dataset's labels. The work is done by
-:mod:`traversability.repeatability`, which the pipeline's ``repeatability`` rule runs on a
-smaller sample for the report.
+:mod:`traversability.repeat_walks` (the walks) and :mod:`traversability.repeatability` (the
+scores), which the pipeline's ``repeatability`` rule and the report run on a smaller sample.
 
 Run (after the data stages of a preset; one walk takes about 0.4 s on a core):
 
@@ -38,7 +38,8 @@ from pathlib import Path
 import pandas as pd
 import yaml
 
-from traversability.repeatability import sample_poses, summarize, walk_again
+from traversability.repeat_walks import sample_poses, walk_again
+from traversability.repeatability import summarize
 
 
 def main():
@@ -71,12 +72,12 @@ def main():
         table = table[table["split"] == args.split].drop(columns="split")
     if args.maps:
         table = table[table["map"].isin(args.maps.split(","))]
-    poses = sample_poses({args.split: table}, results / "parsed", args.poses, seed=args.seed,
-                         runs_dir=results / "runs")
+    poses = sample_poses({args.split: table}, sorted((results / "parsed").glob("*.parquet")), args.poses,
+                         seed=args.seed, runs=sorted((results / "runs").glob("*.runs.parquet")))
     if poses.empty:
         raise SystemExit(f"no {args.split} poses" + (f" on the maps {args.maps}" if args.maps else ""))
     start = time.perf_counter()
-    walked = walk_again(poses, results / "maps", config["robot"], config["simulation"],
+    walked = walk_again(poses, sorted((results / "maps").glob("*.npz")), config["robot"], config["simulation"],
                         results / "robot" / f"{config['robot'].get('name', 'krock')}.urdf", dt=float(dataset["dt"]),
                         drop_first=float(dataset.get("drop_first", 1.0)), repeats=args.repeats, jitter=args.jitter,
                         yaw_jitter=args.yaw_jitter, jobs=args.jobs, start=args.start)

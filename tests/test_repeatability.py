@@ -5,16 +5,21 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from traversability import repeatability
+from traversability import repeat_walks, repeatability
 from traversability.errors import InputError
 from traversability.io import save_heightmap, write_parquet
 from traversability.patches import PatchGeometry
 from traversability.robot import GaitSpec, RobotSpec
-from traversability.robustness import flat_start_offset, spawn_pose, wall_terrain
-from traversability.simulation import World
+from traversability.robustness import wall_terrain
+from traversability.simulation import World, flat_start_offset, spawn_pose
 
 nan = np.nan
 THRESHOLD = 0.2
+
+
+def maps(folder):
+    """The heightmap files of ``folder``: the declared maps a rule would pass."""
+    return sorted(folder.glob("*.npz"))
 
 
 def _split(map_name, runs, label):
@@ -29,14 +34,15 @@ def test_sample_poses_takes_at_most_n_per_split_and_map_with_their_positions(tmp
         write_parquet(parsed, tmp_path / f"{name}-none-random.parquet")
     splits = {"val": pd.concat([_split("a", np.arange(10), np.arange(10) % 2), _split("b", np.arange(3), [1, 1, 0])]),
               "test": _split("b", np.arange(10), np.ones(10, int))}
-    poses = repeatability.sample_poses(splits, tmp_path, 4, seed=3)
+    parsed = sorted(tmp_path.glob("*.parquet"))
+    poses = repeat_walks.sample_poses(splits, parsed, 4, seed=3)
     counts = poses.groupby(["split", "map"]).size().to_dict()
     assert counts == {("test", "b"): 4, ("val", "a"): 4, ("val", "b"): 3}
     assert np.allclose(poses["x"], poses["run"] * 0.1)          # joined on (run, t) to its own trajectory
     assert poses["seed"].nunique() == len(poses)
-    again = repeatability.sample_poses(splits, tmp_path, 4, seed=3)
+    again = repeat_walks.sample_poses(splits, parsed, 4, seed=3)
     pd.testing.assert_frame_equal(poses, again)                  # the seed decides the sample
-    per_split = repeatability.sample_poses(splits, tmp_path, {"val": 2, "test": 5}, seed=3)
+    per_split = repeat_walks.sample_poses(splits, parsed, {"val": 2, "test": 5}, seed=3)
     assert per_split.groupby(["split", "map"]).size().to_dict() == {("test", "b"): 5, ("val", "a"): 2, ("val", "b"): 2}
 
 
@@ -44,21 +50,31 @@ def test_sample_poses_joins_the_spawn_of_each_poses_run_and_names_a_missing_run_
     parsed = pd.DataFrame({"run": np.arange(3), "t": 1.0, "x": 0.0, "y": 0.0, "yaw": 0.0})
     write_parquet(parsed, tmp_path / "a-none-random.parquet")
     split = {"val": _split("a", np.arange(3), [1, 0, 1])}
+    parsed = [tmp_path / "a-none-random.parquet"]
     with pytest.raises(InputError, match="a-none-random.runs.parquet"):
-        repeatability.sample_poses(split, tmp_path, 3, runs_dir=tmp_path)
+        repeat_walks.sample_poses(split, parsed, 3, runs=[])
     runs = pd.DataFrame({"run": np.arange(3), "spawn_x": [0.0, 1.0, 2.0], "spawn_y": -1.0, "spawn_yaw": 0.5,
                          "status": "ok"})
     write_parquet(runs, tmp_path / "a-none-random.runs.parquet")
-    poses = repeatability.sample_poses(split, tmp_path, 3, runs_dir=tmp_path)
+    poses = repeat_walks.sample_poses(split, parsed, 3, runs=[tmp_path / "a-none-random.runs.parquet"])
     assert np.allclose(poses["spawn_x"], poses["run"].astype(float)) and (poses["spawn_yaw"] == 0.5).all()
     with pytest.raises(ValueError, match="spawn_x"):  # under way needs the spawns
-        repeatability.walk_again(poses.drop(columns="spawn_x"), tmp_path, {}, {}, None, 2.0, repeats=2,
+        repeat_walks.walk_again(poses.drop(columns="spawn_x"), [], {}, {}, None, 2.0, repeats=2,
                                  start="under_way")
 
 
-def test_sample_poses_names_a_missing_trajectory_file(tmp_path):
+def test_sample_poses_names_a_trajectory_file_missing_from_its_inputs(tmp_path):
+    other = pd.DataFrame({"run": [0], "t": 1.0, "x": 0.0, "y": 0.0, "yaw": 0.0})
+    write_parquet(other, tmp_path / "b-none-random.parquet")   # another tuple's: not the one wanted
     with pytest.raises(InputError, match="a-none-random.parquet"):
-        repeatability.sample_poses({"val": _split("a", [0], [1])}, tmp_path, 4)
+        repeat_walks.sample_poses({"val": _split("a", [0], [1])}, [tmp_path / "b-none-random.parquet"], 4)
+
+
+def test_walks_need_their_maps_among_the_inputs(tmp_path):
+    poses = pd.DataFrame({"split": "val", "map": ["a"], "texture": "none", "x": 0.0, "y": 0.0, "yaw": 0.0,
+                          "seed": 1})
+    with pytest.raises(InputError, match="a-none.npz: heightmap not among the inputs"):
+        repeat_walks.walk_again(poses, [tmp_path / "b-none.npz"], {}, {}, None, 2.0, repeats=2)
 
 
 def test_summary_scores_agreement_and_ceiling_per_split_and_map():
@@ -91,8 +107,8 @@ def walked(tmp_path_factory):
                           "x": x, "y": [y, y + 0.1] * 2, "yaw": yaw, "label": [1, 1, 0, 0],
                           "probability": [0.8, 0.7, 0.3, 0.4], "seed": [1, 2, 3, 4]})
     robot = {"gait": {}}
-    one = repeatability.walk_again(poses, folder, robot, {}, None, dt=2.0, repeats=2, jobs=1)
-    two = repeatability.walk_again(poses, folder, robot, {}, None, dt=2.0, repeats=2, jobs=2)
+    one = repeat_walks.walk_again(poses, maps(folder), robot, {}, None, dt=2.0, repeats=2, jobs=1)
+    two = repeat_walks.walk_again(poses, maps(folder), robot, {}, None, dt=2.0, repeats=2, jobs=2)
     return one, two
 
 
@@ -113,7 +129,7 @@ def test_fresh_walks_do_not_depend_on_the_process_count(walked):
 
 def test_one_walk_per_pose_is_refused():
     with pytest.raises(ValueError, match="at least 2 walks"):
-        repeatability.walk_again(pd.DataFrame(columns=["map", "texture"]), ".", {}, {}, None, 2.0, repeats=1)
+        repeat_walks.walk_again(pd.DataFrame(columns=["map", "texture"]), [], {}, {}, None, 2.0, repeats=1)
 
 
 def test_the_report_section_shows_each_split_and_a_dash_where_a_score_is_undefined(walked):
@@ -179,14 +195,14 @@ def under_way(tmp_path_factory):
     poses = pd.DataFrame(rows)
     # one process whose World walks both poses of a map, against two processes and a new
     # World per pose: pybullet's history must not matter
-    one = repeatability.walk_again(poses, folder, {"gait": {}}, {}, None, dt=2.0, repeats=2, jobs=1,
+    one = repeat_walks.walk_again(poses, maps(folder), {"gait": {}}, {}, None, dt=2.0, repeats=2, jobs=1,
                                    start="under_way")
-    chunk, repeatability.CHUNK = repeatability.CHUNK, 1
+    chunk, repeat_walks.CHUNK = repeat_walks.CHUNK, 1
     try:
-        two = repeatability.walk_again(poses, folder, {"gait": {}}, {}, None, dt=2.0, repeats=2, jobs=2,
+        two = repeat_walks.walk_again(poses, maps(folder), {"gait": {}}, {}, None, dt=2.0, repeats=2, jobs=2,
                                        start="under_way")
     finally:
-        repeatability.CHUNK = chunk
+        repeat_walks.CHUNK = chunk
     return one, two, recorded, folder, spawn, pose[2]
 
 
@@ -242,7 +258,7 @@ def test_a_replay_that_misses_its_pose_gives_no_walks_and_says_why(under_way):
     one, _, _, folder, *_ = under_way
     shifted = one.drop(columns=["repeats", "reasons", "replay_error_m", "start"]).iloc[:1].assign(
         x=lambda t: t["x"] + 0.01)                                   # a pose 1 cm off its run
-    walked = repeatability.walk_again(shifted, folder, {"gait": {}}, {}, None, dt=2.0, repeats=2,
+    walked = repeat_walks.walk_again(shifted, maps(folder), {"gait": {}}, {}, None, dt=2.0, repeats=2,
                                       start="under_way")
     assert np.isnan(walked["repeats"].iloc[0]).all()
     assert walked["reasons"].iloc[0] == ["replay missed the pose by 10 mm"] * 2

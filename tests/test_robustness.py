@@ -5,7 +5,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from traversability import robustness
+from traversability import robustness, simulation
 from traversability.models import build_model
 from traversability.patches import PatchGeometry
 from traversability.robot import GaitSpec, RobotSpec
@@ -30,7 +30,7 @@ def row_centres(geometry):
 
 @pytest.fixture(scope="module")
 def offset():
-    return robustness.flat_start_offset(RobotSpec(), GaitSpec(), Physics())
+    return simulation.flat_start_offset(RobotSpec(), GaitSpec(), Physics())
 
 
 @pytest.fixture(scope="module")
@@ -106,9 +106,9 @@ def test_terrain_holds_the_patch_and_room_to_walk():
 
 
 def test_spawn_pose_composed_with_the_offset_gives_the_pose_back():
-    offset = robustness.StartOffset(forward=0.27, left=-0.05, yaw=-0.03)
+    offset = simulation.StartOffset(forward=0.27, left=-0.05, yaw=-0.03)
     pose = (0.4, -0.2, 0.7)
-    x, y, yaw = robustness.spawn_pose(pose, offset)
+    x, y, yaw = simulation.spawn_pose(pose, offset)
     c, s = math.cos(yaw), math.sin(yaw)
     reached = (x + c * offset.forward - s * offset.left, y + s * offset.forward + c * offset.left, yaw + offset.yaw)
     assert reached == pytest.approx(pose)

@@ -5,7 +5,7 @@ import pybullet
 from traversability import terrain
 from traversability.robot import GaitSpec, RobotSpec
 from traversability.simulation import (FELL_THROUGH, FLIPPED, PYBULLET_ERROR, RETRY_JITTER_XY, RETRY_JITTER_YAW,
-                                       THROWN_OFF, World, retry_spawn, simulate_runs)
+                                       THROWN_OFF, Physics, World, branch_walks, retry_spawn, simulate_runs)
 from traversability.trajectory import parse_trajectories
 
 SPAWNS = pd.DataFrame({"x": [0.0, -0.5], "y": [0.0, 0.5], "yaw": [0.0, 1.0]})
@@ -108,3 +108,29 @@ def test_a_flip_is_an_outcome_and_not_retried(monkeypatch):
     _, runs = simulate_runs(heights, 0.02, RobotSpec(), GaitSpec(), SPAWNS, 1.0)
     assert runs["attempts"].tolist() == [1, 1]
     assert runs.loc[0, "status"] == "failed" and runs.loc[0, "reason"] == FLIPPED
+
+
+def test_a_pybullet_error_in_a_branch_names_it_and_the_next_branch_gets_a_new_world(monkeypatch):
+    heights = np.zeros((150, 150), dtype=np.float32)
+    branch, init = World.branch, World.__init__
+    calls, worlds = {"n": 0}, {"n": 0}
+
+    def crashing_branch(self, *args, **kwargs):
+        calls["n"] += 1
+        if calls["n"] == 1:
+            raise pybullet.error("Not connected to physics server.")
+        return branch(self, *args, **kwargs)
+
+    def counted_init(self, *args, **kwargs):
+        worlds["n"] += 1
+        init(self, *args, **kwargs)
+
+    monkeypatch.setattr(World, "branch", crashing_branch)
+    monkeypatch.setattr(World, "__init__", counted_init)
+    nudges = np.zeros((2, 3))
+    walked = branch_walks(heights, 0.02, RobotSpec(), GaitSpec(), Physics(), [((0.0, 0.0, 0.0), 0.2, nudges)] * 2,
+                          dt=0.2)
+    assert worlds["n"] == 2
+    assert walked[0]["pose"] is None and np.isnan(walked[0]["advancements"]).all()
+    assert all(r.startswith(PYBULLET_ERROR) and "Not connected" in r for r in walked[0]["reasons"])
+    assert walked[1]["reasons"] == ["", ""] and np.isfinite(walked[1]["advancements"]).all()

@@ -28,7 +28,6 @@ import inspect
 import logging
 import math
 import time
-from dataclasses import dataclass
 
 import numpy as np
 import pandas as pd
@@ -40,9 +39,8 @@ from . import frames
 from .patches import Cropper, PatchGeometry
 from .plots import TRAVERSABILITY_CMAP, plt  # plots selects the Agg backend before pyplot
 from .robot import GaitSpec, RobotSpec
-from .simulation import Physics, World
+from .simulation import Physics, StartOffset, flat_start_offset, simulate_ground_truth
 from .study import DEFAULT_STUDY, KINDS, study_config  # noqa: F401  (DEFAULT_STUDY: part of this module's API)
-from .trajectory import advancement
 
 log = logging.getLogger(__name__)
 
@@ -167,95 +165,6 @@ def crafted_patch(heights: np.ndarray, resolution: float, pose, geometry: PatchG
     the Cropper cuts at ``pose`` (the dataset's own crop)."""
     row, col = frames.world_to_pixel(pose[0], pose[1], heights.shape, resolution)
     return Cropper(heights, resolution, geometry, source="crafted terrain").crop(float(row), float(col), pose[2])
-
-
-# -- ground truth from the simulator ----------------------------------------------------
-
-@dataclass(frozen=True)
-class StartOffset:
-    """Where the robot is ``drop_first`` seconds after the gait starts on flat ground, in the
-    frame of its spawn pose: ``forward`` and ``left`` metres, ``yaw`` radians."""
-
-    forward: float = 0.0
-    left: float = 0.0
-    yaw: float = 0.0
-
-
-def flat_start_offset(robot: RobotSpec, gait: GaitSpec, physics: Physics = Physics(), drop_first: float = 1.0,
-                      resolution: float = 0.02, urdf_path: str | None = None) -> StartOffset:
-    """Measure :class:`StartOffset` with one run on flat ground (the walk is deterministic).
-
-    Spawning a run that far behind the intended pose puts the robot near it when the
-    measured window starts, so the ground it meets is the ground of the patch.
-    """
-    pixels = int(round(3.0 / resolution))
-    heights = np.zeros((pixels, pixels), dtype=np.float32)
-    with World(heights, resolution, robot, physics, urdf_path) as world:
-        poses, status, reason = world.run(0.0, 0.0, 0.0, drop_first, gait)
-    if status != "ok" or poses[-1, 0] < drop_first - 1e-9:
-        raise RuntimeError(f"flat-ground run for the start offset ended early: {status} {reason}")
-    _, _, yaw = frames.quaternion_to_euler(*poses[-1, 4:8])
-    return StartOffset(forward=float(poses[-1, 1]), left=float(poses[-1, 2]), yaw=float(yaw))
-
-
-def spawn_pose(pose, offset: StartOffset):
-    """Spawn (x, y, yaw) from which a flat-ground walk reaches ``pose`` after the offset's
-    time: the inverse of composing the spawn with ``offset``."""
-    x, y, yaw = pose
-    spawn_yaw = yaw - offset.yaw
-    c, s = math.cos(spawn_yaw), math.sin(spawn_yaw)
-    return x - (c * offset.forward - s * offset.left), y - (s * offset.forward + c * offset.left), spawn_yaw
-
-
-def simulate_ground_truth(heights: np.ndarray, resolution: float, pose, robot: RobotSpec, gait: GaitSpec,
-                          physics: Physics = Physics(), dt: float = 2.0, runs: int = 3, seed: int = 0,
-                          drop_first: float = 1.0, offset: StartOffset | None = None, position_jitter: float = 0.02,
-                          yaw_jitter: float = 0.05, urdf_path: str | None = None) -> dict:
-    """Walk the robot ``runs`` times on one crafted terrain and measure its advancement.
-
-    ``pose`` (x, y, yaw) is where the pose sensor should be when the measured window starts.
-    Each run spawns at :func:`spawn_pose` of that pose (``offset`` from
-    :func:`flat_start_offset`; None measures it here) plus a uniform jitter of up to
-    ``position_jitter`` metres in x and y and ``yaw_jitter`` radians, drawn from ``seed``.
-    The advancement is measured from where the robot actually is at ``drop_first`` seconds
-    (not from the intended pose) to ``dt`` seconds later, as the dataset measures it.
-
-    Returns a dict: ``mean`` and ``std`` (metres, over the completed runs; NaN if none),
-    ``advancements`` (runs,) metres with NaN for a run that failed or ended before the window
-    did, ``start_shift`` (runs,) metres the actual start lies ahead (+) or behind (-) of the
-    intended pose along its heading, ``status`` and ``reason`` per run, and ``failed``
-    (runs without an advancement).
-    """
-    if offset is None:
-        offset = flat_start_offset(robot, gait, physics, drop_first, resolution, urdf_path)
-    rng = np.random.default_rng(seed)
-    x, y, yaw = spawn_pose(pose, offset)
-    start = int(round(drop_first * physics.rate))
-    advancements = np.full(runs, np.nan)
-    shifts = np.full(runs, np.nan)
-    statuses, reasons = [], []
-    with World(heights, resolution, robot, physics, urdf_path) as world:
-        for k in range(runs):
-            jx, jy = rng.uniform(-position_jitter, position_jitter, 2)
-            jyaw = rng.uniform(-yaw_jitter, yaw_jitter)
-            poses, status, reason = world.run(x + jx, y + jy, yaw + jyaw, drop_first + dt, gait)
-            statuses.append(status)
-            reasons.append(reason)
-            if len(poses) <= start:
-                continue
-            ahead_x, ahead_y = poses[start, 1] - pose[0], poses[start, 2] - pose[1]
-            shifts[k] = ahead_x * math.cos(pose[2]) + ahead_y * math.sin(pose[2])
-            if status != "ok":
-                continue  # as in parsing: a diverged or flipped run says nothing of the terrain
-            _, _, run_yaw = frames.quaternion_to_euler(*poses[:, 4:8].T)
-            advancements[k] = advancement(poses[:, 0], poses[:, 1], poses[:, 2], run_yaw, dt)[start]
-    done = advancements[np.isfinite(advancements)]
-    return {
-        "mean": float(done.mean()) if len(done) else float("nan"),
-        "std": float(done.std()) if len(done) else float("nan"),
-        "advancements": advancements, "start_shift": shifts, "status": statuses, "reason": reasons,
-        "failed": int(runs - len(done)),
-    }
 
 
 # -- the model on crafted patches -------------------------------------------------------

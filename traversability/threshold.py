@@ -11,8 +11,7 @@ import numpy as np
 
 from . import frames
 from .robot import GaitSpec, RobotSpec
-from .simulation import Physics, World
-from .trajectory import advancement
+from .simulation import Physics, advancement_series
 
 STUCK_QUANTILE = 0.90   # "upper bound" of the advancement of a stuck robot
 CLIMB_QUANTILE = 0.10   # "lower bound" of the advancement of a climbing robot
@@ -57,19 +56,6 @@ def uphill_pose(heights: np.ndarray, resolution: float, run_length: float = 2.0,
     back = run_length / 2
     return x - back * math.cos(uphill), y - back * math.sin(uphill), uphill % (2 * math.pi), \
         math.degrees(math.atan(slope[row, col]))
-
-
-def advancement_series(heights, resolution, pose, robot: RobotSpec, gait: GaitSpec, physics: Physics,
-                       max_time: float, dt: float, drop_first: float = 1.0, urdf_path: str | None = None):
-    """Walk from ``pose`` for ``max_time`` seconds; (times, advancement in dt) after the first
-    ``drop_first`` seconds."""
-    with World(heights, resolution, robot, physics, urdf_path) as world:
-        poses, status, reason = world.run(*pose, max_time, gait)
-    t, x, y = poses[:, 0], poses[:, 1], poses[:, 2]
-    _, _, yaw = frames.quaternion_to_euler(*poses[:, 4:8].T)
-    adv = advancement(t, x, y, yaw, dt)
-    keep = (t >= drop_first) & np.isfinite(adv)
-    return t[keep], adv[keep], status, reason
 
 
 def calibrate_threshold(obstacle_map, slope_map, robot: RobotSpec, gait: GaitSpec, physics: Physics, dt: float,
