@@ -2,7 +2,7 @@
 from traversability.dataset import PatchStore
 from traversability.interpret import interpretation_figures
 from traversability.io import read_parquet
-from traversability.report import write_figures
+from traversability.plots import write_figures
 from traversability.training import device, load_checkpoint
 from traversability.workflow import run_script
 

@@ -1,8 +1,9 @@
 """Snakemake entry point of rule robustness: crafted patches against the simulator."""
 from traversability.io import write_json
-from traversability.report import write_figures
+from traversability.plots import write_figures
+from traversability.plots.robustness import robustness_figures
 from traversability.robot import gait_spec, robot_spec
-from traversability.robustness import robustness_figures, robustness_study
+from traversability.robustness import robustness_study
 from traversability.simulation import physics_spec
 from traversability.training import load_checkpoint
 from traversability.workflow import run_script

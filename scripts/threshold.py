@@ -1,9 +1,10 @@
 """Snakemake entry point of rule threshold: the robot against a bump and up a slope (§4.5)."""
 from traversability.io import load_heightmap, write_json
-from traversability.report import write_figures
+from traversability.plots import write_figures
+from traversability.plots.threshold import threshold_figures
 from traversability.robot import gait_spec, robot_spec
 from traversability.simulation import physics_spec
-from traversability.threshold import calibrate_threshold, threshold_figures
+from traversability.threshold import calibrate_threshold
 from traversability.workflow import run_script
 
 

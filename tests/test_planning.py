@@ -14,7 +14,8 @@ from matplotlib.figure import Figure
 
 from traversability import frames
 from traversability.planning import (cell_centres, default_endpoints, direction_probability, grid_extent,
-                                     movement_graph, path_figure, plan_path)
+                                     movement_graph, plan_path)
+from traversability.plots import path_figure
 from traversability.travmap import evaluation_grid, heading_yaws, orientation_free
 
 RES = 0.02
@@ -256,3 +257,14 @@ def test_path_figure_has_units_and_a_telling_title():
     blocked = plan_path(result, cell_xy(result, shape, 15, 5), cell_xy(result, shape, 15, 25), shape=shape)
     fig = path_figure(heights, RES, result, blocked, "")
     assert fig.axes[0].get_title().startswith("No path from")
+
+
+def test_planning_is_pure_computation_and_the_report_pulls_no_simulator():
+    # planning draws nothing (its figure is plots.path_figure), and the report scores the
+    # repeatability walks without importing pybullet
+    import subprocess
+    import sys
+
+    code = ("import sys, traversability.planning as p; assert 'matplotlib' not in sys.modules, 'planning'; "
+            "import traversability.report; assert 'pybullet' not in sys.modules, 'report'")
+    subprocess.run([sys.executable, "-c", code], check=True)

@@ -6,6 +6,7 @@ import pandas as pd
 import pytest
 
 from traversability import robustness, simulation
+from traversability.plots import robustness as robustness_plots
 from traversability.models import build_model
 from traversability.patches import PatchGeometry
 from traversability.robot import GaitSpec, RobotSpec
@@ -166,7 +167,7 @@ def test_study_runs_every_sweep_and_scores_it(stub):
     assert results["patches"]["grid"].shape == (2, meta["patch"]["size"], meta["patch"]["size"])
     assert set(results["accuracy"]) == {*robustness.KINDS, "all"}
     assert all(0 <= v <= 1 for v in results["accuracy"].values())
-    figures = robustness.robustness_figures(results)
+    figures = robustness_plots.robustness_figures(results)
     assert len(figures) == len(robustness.KINDS) + 1
     for figure in figures.values():
         plt.close(figure)
@@ -202,7 +203,7 @@ def test_figures_of_hand_made_results():
     results = {"tables": {"wall_distance": table, "grid": grid}, "threshold": THRESHOLD,
                "accuracy": {"wall_distance": 0.5, "grid": 2 / 3, "all": 4 / 7},
                "patches": {"wall_distance": np.zeros((5, 74, 74), dtype=np.float32)}}
-    figures = robustness.robustness_figures(results)
+    figures = robustness_plots.robustness_figures(results)
     assert len(figures) == 3
     for title, figure in figures.items():
         assert title and figure.axes
@@ -234,7 +235,7 @@ def test_unknown_sweep_or_parameter_is_refused_before_simulating(stub):
 
 
 def test_fixed_parameters_name_what_a_sweep_holds_fixed():
-    assert robustness.fixed_parameters({"values": [0.1], "height": 0.25, "thickness": 0.1}) == \
+    assert robustness_plots.fixed_parameters({"values": [0.1], "height": 0.25, "thickness": 0.1}) == \
         "height 25 cm, thickness 10 cm"
-    assert robustness.fixed_parameters({"heights": [0.1], "distances": [0.2]}) == ""
-    assert robustness.fixed_parameters(None) == ""
+    assert robustness_plots.fixed_parameters({"heights": [0.1], "distances": [0.2]}) == ""
+    assert robustness_plots.fixed_parameters(None) == ""

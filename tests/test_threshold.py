@@ -1,9 +1,12 @@
 import numpy as np
 
 from traversability import terrain
+from traversability.plots import write_figures
+from traversability.plots.threshold import threshold_figures
+from traversability.report import figures_section
 from traversability.robot import GaitSpec, RobotSpec
 from traversability.simulation import Physics
-from traversability.threshold import calibrate_threshold, obstacle_pose, threshold_figures, uphill_pose
+from traversability.threshold import calibrate_threshold, obstacle_pose, uphill_pose
 
 
 def test_poses_face_the_obstacle_and_uphill():
@@ -18,7 +21,7 @@ def test_poses_face_the_obstacle_and_uphill():
     assert abs(np.sin(uphill) - 1) < 1e-3 and 5 < degrees < 15
 
 
-def test_a_wall_stops_the_robot_a_gentle_ramp_does_not():
+def test_a_wall_stops_the_robot_a_gentle_ramp_does_not(tmp_path):
     wall = terrain.wall((300, 300), 0.02, 0, height=0.3, distance=0.5, thickness=0.3, length=1.5)
     ramp = terrain.ramp((400, 400), 0.02, 0, height=0.6, angle=0.0)
     result = calibrate_threshold((wall, 0.02), (ramp, 0.02), RobotSpec(), GaitSpec(), Physics(), 2.0,
@@ -29,3 +32,7 @@ def test_a_wall_stops_the_robot_a_gentle_ramp_does_not():
     assert len(figures) == 2
     for fig in figures.values():
         assert fig.axes[0].get_xlabel() == "time (s)"
+    # written by plots as one JSON of titled PNGs, read back by the report section by section
+    write_figures(figures, tmp_path / "figures.json")
+    html = "\n".join(figures_section(tmp_path / "figures.json", "Choosing the label threshold", "intro"))
+    assert html.count("<img") == 2 and "Advancement over time on wall" in html

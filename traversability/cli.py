@@ -147,33 +147,6 @@ def check_resolution(resolution: float, meta: dict, model_path: Path, heightmap_
                          f"the model {model_path} was trained at; resample the heightmap to {trained:g} m/px")
 
 
-def heading_figure(heights: np.ndarray, resolution: float, probability: np.ndarray, title: str,
-                   yaw: float | None = None):
-    """Probability (rows, cols; NaN uncoloured) over the hill-shaded terrain, axes in metres
-    east and north of the map centre; an arrow shows the heading ``yaw`` (radians) if given."""
-    import matplotlib.pyplot as plt
-
-    from . import frames, plots
-
-    fig, ax = plt.subplots(figsize=(6.4, 5.4))
-    extent = frames.map_extent(heights.shape, resolution)
-    ax.imshow(plots.shaded(heights, resolution), cmap="gray", extent=extent, origin="upper")
-    image = ax.imshow(probability, cmap=plots.TRAVERSABILITY_CMAP, vmin=0, vmax=1, alpha=0.7, extent=extent,
-                      origin="upper", interpolation="nearest")
-    if yaw is not None:
-        west, east, south, north = extent
-        length = 0.1 * min(east - west, north - south)
-        start = (west + 0.08 * (east - west), north - 0.08 * (north - south) - length)
-        tip = (start[0] + length * np.cos(yaw), start[1] + length * np.sin(yaw))
-        ax.annotate("", xy=tip, xytext=start, arrowprops=dict(arrowstyle="-|>", color="black", lw=2))
-    ax.set_xlabel("x, east (m)")
-    ax.set_ylabel("y, north (m)")
-    ax.set_title(title, fontsize=10)
-    fig.colorbar(image, ax=ax, shrink=0.85, label="probability of traversing (red: no, green: yes)")
-    fig.text(0.01, 0.01, "uncoloured: no patch fits inside the map there", fontsize=8, color="dimgrey")
-    return fig
-
-
 def write_outputs(out: Path, heights: np.ndarray, resolution: float, probability: np.ndarray,
                   yaws: np.ndarray, name: str, minimum: np.ndarray | None = None,
                   free_headings: int | None = None) -> list[Path]:
@@ -181,7 +154,7 @@ def write_outputs(out: Path, heights: np.ndarray, resolution: float, probability
     ``minimum``: the orientation-free map over ``free_headings`` headings (default: the
     minimum of ``probability`` over its own headings)."""
     from .io import write_npy
-    from .plots import save_figure
+    from .plots import heading_figure, save_figure
     from .travmap import orientation_free
 
     if minimum is None:

@@ -28,11 +28,7 @@ import numpy as np
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import connected_components, dijkstra
 
-from . import frames, plots
-from .travmap import orientation_free
-
-import matplotlib.pyplot as plt  # noqa: E402  (after plots, which selects the Agg backend)
-from matplotlib import patheffects  # noqa: E402
+from . import frames
 
 DEFAULT_RISK_WEIGHT = 2.0
 # the classification threshold: a move the model predicts to fail is not taken at all
@@ -186,7 +182,8 @@ def _point(xy, name: str) -> np.ndarray:
     return point
 
 
-def _fmt(xy) -> str:
+def format_point(xy) -> str:
+    """A world point (x, y) in metres as a reader sees it: ``(1.20, -0.35) m``."""
     return f"({xy[0]:.2f}, {xy[1]:.2f}) m"
 
 
@@ -203,8 +200,9 @@ def _snap(point: np.ndarray, valid: np.ndarray, xx: np.ndarray, yy: np.ndarray) 
 
 def _snap_note(name: str, requested, cell, distance: float, kind: str) -> str:
     if distance < 1e-9:
-        return f"{name} on the grid cell at {_fmt(cell)}"
-    return f"{name} {_fmt(requested)} moved {distance:.2f} m to the nearest grid cell {kind}, {_fmt(cell)}"
+        return f"{name} on the grid cell at {format_point(cell)}"
+    return (f"{name} {format_point(requested)} moved {distance:.2f} m to the nearest grid cell {kind}, "
+            f"{format_point(cell)}")
 
 
 def plan_path(result: dict, start_xy, goal_xy, *, shape=None, risk_weight: float = DEFAULT_RISK_WEIGHT,
@@ -265,8 +263,8 @@ def plan_path(result: dict, start_xy, goal_xy, *, shape=None, risk_weight: float
     distance, predecessors = dijkstra(graph, directed=True, indices=s, return_predecessors=True)
     if g < 0 or not np.isfinite(distance[g]):
         reached = int(np.isfinite(distance).sum())
-        plan["message"] = (f"No path from {_fmt(start)} to {_fmt(goal)}: every route needs a move with a "
-                           f"probability of traversing below min_probability={min_probability:g} or unknown; "
+        plan["message"] = (f"No path from {format_point(start)} to {format_point(goal)}: every route needs a move "
+                           f"with a probability of traversing below min_probability={min_probability:g} or unknown; "
                            f"the start reaches {reached} of {graph.shape[0]} grid cells ({snapped}).")
         return plan
 
@@ -284,8 +282,9 @@ def plan_path(result: dict, start_xy, goal_xy, *, shape=None, risk_weight: float
     lowest = float(steps.min()) if len(steps) else math.nan
     plan.update(reachable=True, xy=xy, pixels=np.rint(pixels).astype(int), cells=cells, step_probability=steps,
                 lowest_probability=lowest, cost=float(distance[g]), length=length)
-    plan["message"] = (f"Path from {_fmt(start_cell)} to {_fmt(goal_cell)}: {length:.2f} m in {len(steps)} steps, "
-                       f"cost {plan['cost']:.2f}, lowest step probability {lowest:.2f} ({snapped}).")
+    plan["message"] = (f"Path from {format_point(start_cell)} to {format_point(goal_cell)}: {length:.2f} m in "
+                       f"{len(steps)} steps, cost {plan['cost']:.2f}, lowest step probability {lowest:.2f} "
+                       f"({snapped}).")
     return plan
 
 
@@ -311,61 +310,3 @@ def default_endpoints(result: dict, *, shape=None, min_probability: float = DEFA
     along = np.where(labels == largest, (xx + yy).ravel(), np.nan)
     s, g = int(np.nanargmin(along)), int(np.nanargmax(along))
     return (float(xx.flat[s]), float(yy.flat[s])), (float(xx.flat[g]), float(yy.flat[g]))
-
-
-# ----------------------------------------------------------------------------------- figure
-
-def path_figure(heights: np.ndarray, resolution: float, result: dict, plan: dict, title: str = ""):
-    """The plan of :func:`plan_path` drawn on its map: the orientation-free traversability
-    (minimum over headings) over the shaded terrain, the path with start and goal markers
-    (and the requested points where snapping moved them), axes in world metres.
-
-    ``heights``: (rows, cols) m, row 0 north, the map ``result`` was computed on, at
-    ``resolution`` m/px. ``title``: the map's name, prefixed to a title that states the path's
-    length and its lowest step probability (or that no path exists). Returns the Figure.
-    """
-    heights = np.asarray(heights, dtype=float)
-    fig, ax = plt.subplots(figsize=(6.8, 5.6))
-    extent = frames.map_extent(heights.shape, resolution)
-    ax.imshow(plots.shaded(heights, resolution), cmap="gray", extent=extent, origin="upper")
-    free = orientation_free(np.asarray(result["probability"], dtype=float))
-    image = ax.imshow(free, cmap=plots.TRAVERSABILITY_CMAP, vmin=0, vmax=1, alpha=0.65, origin="upper",
-                      extent=grid_extent(result, heights.shape), interpolation="nearest")
-    headings = np.asarray(result["probability"]).shape[0]
-    fig.colorbar(image, ax=ax, label=f"probability of traversing, worst of {headings} headings",
-                 shrink=0.8)
-    outline = [patheffects.withStroke(linewidth=4.5, foreground="white")]
-    if plan["reachable"]:
-        ax.plot(plan["xy"][:, 0], plan["xy"][:, 1], color="tab:blue", lw=2.2, path_effects=outline,
-                label="least-risk path (heading-aware cost)")
-    cell = max(abs(extent[1] - extent[0]) / max(len(result["cols"]), 1), 1e-12)
-    for name, marker, key in (("start", "o", "start"), ("goal", "*", "goal")):
-        snapped, requested = plan.get(key), plan[f"requested_{key}"]
-        if snapped is not None:
-            ax.plot(*snapped, marker=marker, color="white", mec="black", ms=11 if marker == "*" else 8,
-                    ls="none", label=name)
-        # show where the point was asked for when snapping moved it by more than half a cell
-        if snapped is None or np.hypot(*(np.asarray(snapped) - requested)) > cell / 2:
-            ax.plot(*requested, marker="x", color="black", ms=7, ls="none", label=f"{name} as requested")
-            if snapped is not None:
-                ax.plot([requested[0], snapped[0]], [requested[1], snapped[1]], color="black", lw=0.8, ls=":")
-    # the map, widened to show a requested point that lies off it
-    asked = np.array([plan["requested_start"], plan["requested_goal"]], dtype=float)
-    margin = 2 * cell
-    ax.set_xlim(min(extent[0], asked[:, 0].min() - margin), max(extent[1], asked[:, 0].max() + margin))
-    ax.set_ylim(min(extent[2], asked[:, 1].min() - margin), max(extent[3], asked[:, 1].max() + margin))
-    ax.set_xlabel("x, east (m)")
-    ax.set_ylabel("y, north (m)")
-    ax.legend(loc="best", fontsize=8, framealpha=0.85)
-    a, b = plan.get("start"), plan.get("goal")
-    a = a if a is not None else plan["requested_start"]
-    b = b if b is not None else plan["requested_goal"]
-    if plan["reachable"]:
-        lowest = plan["lowest_probability"]
-        lowest_text = f"lowest step probability {lowest:.2f}" if np.isfinite(lowest) else "no step needed"
-        sentence = f"Least-risk path from {_fmt(a)} to {_fmt(b)}\n{plan['length']:.1f} m, {lowest_text}"
-    else:
-        sentence = (f"No path from {_fmt(a)} to {_fmt(b)}\nwith every step's probability of traversing "
-                    f"≥ {plan['min_probability']:g}")
-    ax.set_title(f"{title}: {sentence}" if title else sentence, fontsize=10)
-    return fig

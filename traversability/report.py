@@ -116,8 +116,8 @@ def selection_tables(metric_files, baseline_files) -> dict[str, pd.DataFrame]:
 
 
 def regression_figure(metric_files, prediction_files, threshold: float):
-    """Thesis Figure 5.1 for the regressor with the lowest validation MSE: its predicted
-    against the real advancement on each held-out set; None without a regressor."""
+    """Thesis Figure 5.1 for the regressor with the lowest validation MSE
+    (:func:`plots.regression_figure`); None without a regressor or its predictions."""
     from .selection import model_table
 
     table = model_table(metric_files)
@@ -129,22 +129,7 @@ def regression_figure(metric_files, prediction_files, threshold: float):
         predictions = read_parquet(_named(prediction_files, model, ".predictions.parquet"))
     except KeyError:
         return None
-    sets = {SPLIT_NAMES.get(name, name): (group["advancement"], group["probability"])
-            for name, group in predictions.groupby("split", sort=False) if name != "val" and len(group)}
-    if not sets:
-        return None
-    return plots.regression_scatter(sets, threshold, f"Regression by {model.split('/')[-1]}")
-
-
-def write_figures(figures: dict, path) -> None:
-    """Figures {title: Figure} as a JSON list of {title, png (base64)}: one file that the
-    report embeds, written atomically."""
-    import json
-
-    items = [{"title": title, "png": base64.b64encode(plots.figure_bytes(fig)).decode()}
-             for title, fig in figures.items()]
-    with atomic_path(path) as tmp, open(tmp, "w") as stream:
-        json.dump(items, stream)
+    return plots.regression_figure(predictions, threshold, model, SPLIT_NAMES)
 
 
 def figures_section(path, heading: str, intro: str) -> list[str]:
@@ -492,7 +477,7 @@ def build_report(inputs: dict, params: dict, output) -> None:
                 else planning.default_endpoints(result, shape=heights.shape))
         if ends:
             plan = planning.plan_path(result, *ends, shape=heights.shape)
-            parts.append(_img(plots.figure_bytes(planning.path_figure(heights, resolution, result, plan, name)),
+            parts.append(_img(plots.figure_bytes(plots.path_figure(heights, resolution, result, plan, name)),
                               f"path {name}"))
             parts.append(f"<p class='note'>{html.escape(plan['message'])}</p>")
 

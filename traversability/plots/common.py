@@ -1,0 +1,60 @@
+"""What every figure shares: the Agg backend (selected before pyplot is imported, so that
+figures draw without a display), the traversability colour map, hill shading, a heightmap
+axis, and writing figures as PNG bytes, PNG files or one JSON file of titled PNGs (the
+report embeds the latter)."""
+
+from __future__ import annotations
+
+import base64
+import io
+import json
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+from matplotlib.colors import LightSource  # noqa: E402
+
+from .. import frames  # noqa: E402
+from ..io import atomic_path  # noqa: E402
+
+TRAVERSABILITY_CMAP = "RdYlGn"  # red: not traversable, green: traversable
+
+
+def figure_bytes(fig, dpi: int = 110) -> bytes:
+    buffer = io.BytesIO()
+    fig.savefig(buffer, format="png", dpi=dpi, bbox_inches="tight")
+    plt.close(fig)
+    return buffer.getvalue()
+
+
+def save_figure(fig, path, dpi: int = 110) -> None:
+    data = figure_bytes(fig, dpi)
+    with atomic_path(path) as tmp, open(tmp, "wb") as stream:
+        stream.write(data)
+
+
+def write_figures(figures: dict, path) -> None:
+    """Figures {title: Figure} as a JSON list of {title, png (base64)}: one file that the
+    report embeds, written atomically; each figure is closed."""
+    items = [{"title": title, "png": base64.b64encode(figure_bytes(fig)).decode()} for title, fig in figures.items()]
+    with atomic_path(path) as tmp, open(tmp, "w") as stream:
+        json.dump(items, stream)
+
+
+def shaded(heights: np.ndarray, resolution: float) -> np.ndarray:
+    """Hill-shaded grey relief in [0, 1], for drawing data over terrain."""
+    return LightSource(azdeg=315, altdeg=45).hillshade(heights, dx=resolution, dy=resolution, vert_exag=3)
+
+
+def draw_heightmap(ax, heights: np.ndarray, resolution: float, title: str = "", colorbar: bool = True):
+    extent = frames.map_extent(heights.shape, resolution)
+    image = ax.imshow(heights * 100, cmap="terrain", extent=extent, origin="upper")
+    ax.set_xlabel("x, east (m)")
+    ax.set_ylabel("y, north (m)")
+    if title:
+        ax.set_title(title)
+    if colorbar:
+        plt.colorbar(image, ax=ax, label="height (cm)", shrink=0.8)
+    return image
