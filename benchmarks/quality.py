@@ -27,7 +27,8 @@ import torch
 
 from traversability.dataset import PatchStore
 from traversability.metrics import classification_metrics
-from traversability.training import load_checkpoint, predict, train_model
+from traversability.inference import load_checkpoint, predict_table
+from traversability.training import train_model
 
 
 def main():
@@ -65,7 +66,7 @@ def main():
     print(history.to_string(index=False))
     model, _ = load_checkpoint(model_path)
     for name in ("val", "test", "evaluation"):
-        table = splits[name].assign(probability=predict(model, splits[name], store))
+        table = splits[name].assign(probability=predict_table(model, splits[name], store))
         table.to_parquet(args.out / f"{name}.predictions.parquet")
         scores = classification_metrics(table["label"].to_numpy(), table["probability"].to_numpy(), 0.5)
         print(f"{name}: ROC AUC {scores['roc_auc']:.3f}, accuracy {scores['accuracy']:.3f}, {len(table):,} patches")

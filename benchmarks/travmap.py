@@ -39,8 +39,8 @@ from traversability import frames, terrain
 from traversability.models import ARCHITECTURES, build_model
 from traversability.patches import Cropper
 from traversability.precision import PRECISIONS
-from traversability.travmap import (compiled_model, evaluation_grid, geometry_from_meta, heading_yaws, patch_fits,
-                                    predict_poses, traversability_map)
+from traversability.inference import compiled_model, predict_poses
+from traversability.travmap import evaluation_grid, geometry_from_meta, heading_yaws, patch_fits, traversability_map
 
 RESOLUTION = 0.02
 META = {"architecture": "microresnet-7x7-se", "task": "classification",

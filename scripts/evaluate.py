@@ -1,5 +1,5 @@
 """Snakemake entry point of rule evaluate: accuracy and ROC AUC on every held-out split."""
-from traversability.metrics import evaluate_splits
+from traversability.inference import evaluate_splits
 from traversability.io import write_json, write_parquet
 from traversability.workflow import run_script
 

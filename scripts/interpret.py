@@ -3,7 +3,7 @@ from traversability.dataset import PatchStore
 from traversability.interpret import interpretation_figures
 from traversability.io import read_parquet
 from traversability.plots import write_figures
-from traversability.training import device, load_checkpoint
+from traversability.inference import load_checkpoint
 from traversability.workflow import run_script
 
 
@@ -11,7 +11,7 @@ def main(snakemake):
     import torch
 
     torch.set_num_threads(snakemake.threads)
-    model, meta = load_checkpoint(snakemake.input.model, map_location=device())
+    model, meta = load_checkpoint(snakemake.input.model, device="auto")
     p = snakemake.params
     store = PatchStore(snakemake.input.patches)
     figures = interpretation_figures(model, meta, read_parquet(snakemake.input.train), read_parquet(snakemake.input.test),

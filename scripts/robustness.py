@@ -5,7 +5,7 @@ from traversability.plots.robustness import robustness_figures
 from traversability.robot import gait_spec, robot_spec
 from traversability.robustness import robustness_study
 from traversability.simulation import physics_spec
-from traversability.training import load_checkpoint
+from traversability.inference import load_checkpoint
 from traversability.workflow import run_script
 
 

@@ -1,7 +1,7 @@
 """Snakemake entry point of rule travmap: traversability probability over a whole map."""
 from traversability.io import load_heightmap
 from traversability.plots import save_travmap_figure
-from traversability.training import load_checkpoint
+from traversability.inference import load_checkpoint
 from traversability.travmap import orientation_free_map, save_travmap, traversability_map
 from traversability.workflow import run_script
 

@@ -7,7 +7,7 @@ import torch
 from traversability.errors import InputError
 from traversability.io import load_heightmap, read_parquet, save_heightmap, write_parquet
 from traversability.models import build_model
-from traversability.training import load_checkpoint, save_checkpoint
+from traversability.inference import load_checkpoint, save_checkpoint
 from traversability.trajectory import parse_trajectories
 
 META = {"architecture": "microresnet-7x7-se", "task": "classification",

@@ -14,7 +14,7 @@ from traversability.cli import main
 from traversability.models import build_model
 from traversability.patches import Cropper, PatchGeometry
 from traversability.precision import resolve as resolve_precision
-from traversability.training import save_checkpoint
+from traversability.inference import save_checkpoint
 from traversability.travmap import patch_fits
 
 RES = 0.02

@@ -13,7 +13,7 @@ import torch  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 from torch import nn  # noqa: E402
 
-from traversability import interpret  # noqa: E402
+from traversability import inference, interpret  # noqa: E402
 from traversability.models import build_model  # noqa: E402
 
 SIZE = 40
@@ -61,7 +61,7 @@ def test_logits_from_features_reproduce_the_forward_pass(name):
 
 def test_embed_features_shape_and_mode(model, patches):
     model.train()
-    features = interpret.embed_features(model, patches[:30], batch_size=8)
+    features = inference.embed_features(model, patches[:30], batch_size=8)
     assert features.shape == (30, 128) and features.dtype == np.float32
     assert model.training  # the caller's mode is restored
     with torch.no_grad():
@@ -146,7 +146,7 @@ def test_grad_cam_of_micro_resnet_stays_out_of_a_masked_half():
 
 def test_feature_space_shapes_variance_and_exemplars(model, patches):
     labels = (np.arange(200) % 2 == 0).astype(int)
-    features = interpret.embed_features(model, patches)
+    features = inference.embed_features(model, patches)
     space = interpret.feature_space(features[:150], labels[:150], features[150:], labels[150:], k=10, seed=0)
     assert space.train_xy.shape == (150, 2) and space.test_xy.shape == (50, 2)
     ratio = space.explained_variance_ratio
@@ -209,7 +209,7 @@ def test_balanced_sample():
 
 def test_figure_functions_return_labelled_figures(model, patches):
     labels = (np.arange(200) % 2 == 0).astype(int)
-    features = interpret.embed_features(model, patches)
+    features = inference.embed_features(model, patches)
     space = interpret.feature_space(features[:150], labels[:150], features[150:], labels[150:], k=8)
     ratio = space.explained_variance_ratio
     assert_labelled_figure(interpret.feature_scatter(space.train_xy, space.train_labels, ratio, "train"))

@@ -8,7 +8,8 @@ import torch
 
 from traversability import precision, training
 from traversability.dataset import PatchStore
-from traversability.training import load_checkpoint, train_model
+from traversability.inference import load_checkpoint
+from traversability.training import train_model
 
 SIZE = 24
 PATCH = {"size": SIZE, "resolution": 0.02, "ahead": 0.5, "threshold": 0.2, "behind": 0.2}

@@ -13,9 +13,9 @@ from torch import nn
 from traversability import frames, terrain
 from traversability.models import build_model
 from traversability.patches import Cropper, PatchGeometry
-from traversability.travmap import (ScaleShift, compiled_model, fill_pixels, free_view, geometry_from_meta, inference_copy,
-                                    orientation_free, orientation_free_map, patch_fits, predict_poses,
-                                    traversability_map)
+from traversability.inference import ScaleShift, compiled_model, inference_copy, predict_poses
+from traversability.travmap import (fill_pixels, free_view, geometry_from_meta, orientation_free, orientation_free_map,
+                                    patch_fits, traversability_map)
 
 RES = 0.02
 

@@ -23,10 +23,8 @@ import argparse
 import contextlib
 import logging
 import os
-import pickle
 import sys
 import time
-import warnings
 from pathlib import Path
 
 import numpy as np
@@ -108,32 +106,11 @@ def one_line(error: BaseException) -> str:
     return " ".join(str(error).split())
 
 
-def choose_device(name: str | None):
-    import torch
-
-    if name is None:
-        return torch.device("cuda" if torch.cuda.is_available() else "cpu")
-    try:
-        device = torch.device(name)
-    except RuntimeError:
-        raise UsageError(f"--device {name}: not a torch device (use cpu, cuda or cuda:N)") from None
-    if device.type == "cuda" and not torch.cuda.is_available():
-        raise UsageError(f"--device {name}: CUDA is not available on this machine")
-    return device
-
-
-def load_model(path: Path):
+def load_classifier(path: Path):
     """(model, meta) of a classification checkpoint, with InputErrors naming ``path``."""
-    from .training import load_checkpoint
+    from .inference import load_checkpoint
 
-    try:
-        with warnings.catch_warnings():
-            # torch warns about the pickle protocol of files it then rejects: noise next to our error
-            warnings.simplefilter("ignore", UserWarning)
-            model, meta = load_checkpoint(path)
-    except (pickle.UnpicklingError, OSError, AttributeError, ImportError):
-        # torch.load's errors for files that are not torch checkpoints at all
-        raise InputError(f"{path}: not a readable model file (not a checkpoint written by this tool)") from None
+    model, meta = load_checkpoint(path)
     if meta.get("task") != "classification":
         raise InputError(f"{path}: a {meta.get('task')} model; predict needs a classification model "
                          f"(probability of traversing)")
@@ -192,12 +169,16 @@ def pixel_minimum(result: dict, geometry, shape) -> np.ndarray:
 def run_predict(args) -> int:
     from .precision import resolve
     from .terrain import load_heightmap_file
+    from .inference import resolve_device
     from .travmap import fill_pixels, fits_somewhere, geometry_from_meta, traversability_map
 
-    device = choose_device(args.device)
+    try:
+        device = resolve_device(args.device)
+    except ValueError as error:
+        raise UsageError(f"--device {error}") from None
     if args.out.exists() and not args.out.is_dir():
         raise UsageError(f"--out {args.out}: exists and is not a folder")
-    model, meta = load_model(args.model)
+    model, meta = load_classifier(args.model)
     check_resolution(args.resolution, meta, args.model, args.heightmap)
     heights = load_heightmap_file(args.heightmap, args.height_scale)
     geometry = geometry_from_meta(meta)

@@ -28,6 +28,7 @@ from sklearn.cluster import KMeans
 from matplotlib.ticker import MaxNLocator
 from sklearn.decomposition import PCA
 
+from .inference import as_batch, embed_table, eval_mode, model_device, predict_table
 from .plots import TRAVERSABILITY_CMAP, plt
 
 CLASS_NAMES = ("not traversable", "traversable")
@@ -44,42 +45,8 @@ def class_colours():
     return cmap(0.08), cmap(0.92)
 
 
-def _device(model) -> torch.device:
-    return next(model.parameters()).device
-
-
-class _EvalMode:
-    """Puts a model in eval mode (BatchNorm on running statistics, no dropout) and restores
-    its former mode on exit, so that interpreting never changes a model being trained."""
-
-    def __init__(self, model):
-        self.model, self.was_training = model, model.training
-
-    def __enter__(self):
-        self.model.eval()
-        return self.model
-
-    def __exit__(self, *exc):
-        self.model.train(self.was_training)
-
-
 # ---------------------------------------------------------------------------------------
-# feature space
-
-
-def embed_features(model, patches: np.ndarray, batch_size: int = 256) -> np.ndarray:
-    """The pooled features fed to the head (``model.embed``): (N, D) float32 for patches
-    (N, H, W) in metres; D = 128 for MicroResNet and the original CNN. Eval mode, no grad."""
-    patches = np.asarray(patches, dtype=np.float32)
-    dev = _device(model)
-    out = []
-    with _EvalMode(model), torch.no_grad():
-        for start in range(0, len(patches), batch_size):
-            x = torch.from_numpy(patches[start:start + batch_size]).unsqueeze(1).to(dev)
-            out.append(model.embed(x).float().cpu().numpy())
-    if not out:
-        return np.empty((0, model.fc.in_features), dtype=np.float32)
-    return np.concatenate(out)
+# feature space (the features themselves: traversability.inference.embed_features)
 
 
 @dataclass
@@ -331,11 +298,11 @@ def grad_cam(model, patches: np.ndarray, target_class: int = 1, batch_size: int 
     maps, so the parameters' ``.grad`` stay untouched.
     """
     patches = np.asarray(patches, dtype=np.float32)
-    dev = _device(model)
+    dev = model_device(model)
     out = np.empty(patches.shape, dtype=np.float32)
-    with _EvalMode(model):
+    with eval_mode(model):
         for start in range(0, len(patches), batch_size):
-            x = torch.from_numpy(patches[start:start + batch_size]).unsqueeze(1).to(dev)
+            x = as_batch(patches[start:start + batch_size], dev)
             with torch.no_grad():  # the convolutions need no graph: we differentiate from the maps on
                 maps = model.features(x)
             maps = maps.detach().float().requires_grad_(True)
@@ -477,13 +444,6 @@ def _gather(table: pd.DataFrame, store, rows=None) -> np.ndarray:
     return store.gather(table["patch_file"].to_numpy()[rows], table["patch_index"].to_numpy()[rows])
 
 
-def _embed_table(model, table: pd.DataFrame, store, batch_size: int) -> np.ndarray:
-    """Features of every row, gathered batch by batch so that only features stay in memory."""
-    parts = [embed_features(model, _gather(table, store, np.arange(start, min(start + batch_size, len(table)))),
-                            batch_size) for start in range(0, len(table), batch_size)]
-    return np.concatenate(parts) if parts else np.empty((0, model.fc.in_features), np.float32)
-
-
 def with_probability(test_table: pd.DataFrame, predictions) -> pd.DataFrame:
     """``test_table`` with a probability column, from ``predictions``: an array parallel to it,
     or a table with probability and the row key (map, texture, spawn, patch_index), such as
@@ -518,7 +478,7 @@ def interpretation_figures(model, meta: dict, train_table: pd.DataFrame, test_ta
                            batch_size: int = 256) -> OrderedDict:
     """The chapter-6 figures, in reading order: {title: matplotlib Figure}.
 
-    ``model``/``meta`` from :func:`traversability.training.load_checkpoint` (meta["patch"] gives
+    ``model``/``meta`` from :func:`traversability.inference.load_checkpoint` (meta["patch"] gives
     resolution and behind); ``train_table``/``test_table``: split tables; ``predictions``: the
     test set's probabilities (see :func:`with_probability`; None: computed here); ``store``: a
     PatchStore. A class-balanced sample of up to ``sample`` patches per split (seeded by
@@ -529,8 +489,7 @@ def interpretation_figures(model, meta: dict, train_table: pd.DataFrame, test_ta
     patch = meta["patch"]
     threshold = 0.5 if meta.get("task", "classification") == "classification" else float(patch.get("threshold", 0.2))
     if predictions is None:
-        from .training import predict
-        predictions = predict(model, test_table, store, batch_size=batch_size)
+        predictions = predict_table(model, test_table, store, batch_size=batch_size)
     tested = with_probability(test_table, predictions)
 
     figures = OrderedDict()
@@ -539,8 +498,8 @@ def interpretation_figures(model, meta: dict, train_table: pd.DataFrame, test_ta
     train_sample = train_table.iloc[train_rows].reset_index(drop=True)
     test_sample = test_table.iloc[test_rows].reset_index(drop=True)
     if len(train_sample) >= 2:
-        space = feature_space(_embed_table(model, train_sample, store, batch_size), train_sample["label"],
-                              _embed_table(model, test_sample, store, batch_size), test_sample["label"], k, seed)
+        space = feature_space(embed_table(model, train_sample, store, batch_size), train_sample["label"],
+                              embed_table(model, test_sample, store, batch_size), test_sample["label"], k, seed)
         explained = space.explained_variance_ratio
         splits = [("train", space.train_xy, space.train_labels, space.train_exemplars, train_sample)]
         if len(test_sample):

@@ -71,34 +71,3 @@ def regression_metrics(labels, advancement, predicted, threshold: float) -> dict
     scores = classification_metrics(labels, predicted, threshold)
     scores["mse"] = float(np.mean((predicted - advancement) ** 2)) if len(predicted) else float("nan")
     return scores
-
-
-def evaluate_splits(model_path, split_paths: dict, threads: int = 1):
-    """Metrics of a checkpoint on each split file; returns (metrics dict, predictions table)."""
-    import pandas as pd
-    import torch
-
-    from .dataset import PatchStore
-    from .io import read_parquet
-    from .training import device, load_checkpoint, predict
-
-    torch.set_num_threads(max(1, threads))
-    model, meta = load_checkpoint(model_path, map_location=device())
-    store = PatchStore()
-    metrics, predictions = {"model": {k: meta[k] for k in ("architecture", "task", "parameters", "epoch",
-                                                            "val_roc_auc") if k in meta}}, []
-    for name, path in split_paths.items():
-        table = read_parquet(path)
-        if len(table) == 0:
-            metrics[name] = {"samples": 0}
-            continue
-        probability = predict(model, table, store)
-        if meta["task"] == "regression":
-            metrics[name] = regression_metrics(table["label"].to_numpy(), table["advancement"].to_numpy(),
-                                               probability, float(meta["patch"].get("threshold", 0.2)))
-        else:
-            metrics[name] = classification_metrics(table["label"].to_numpy(), probability)
-            metrics[name]["reliability"] = reliability(table["label"].to_numpy(), probability)
-        predictions.append(table.drop(columns=["patch_file"]).assign(split=name, probability=probability))
-    table = pd.concat(predictions, ignore_index=True) if predictions else pd.DataFrame()
-    return metrics, table

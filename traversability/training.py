@@ -1,8 +1,10 @@
 """Training of the estimator: the best checkpoint by validation ROC AUC is kept.
 
 Adam (the thesis's code) or SGD with momentum, a one-cycle learning-rate schedule, and
-validation after every epoch on probabilities (softmax of the two logits). Runs on CUDA
-when present, else on the CPU, deterministically for a given seed on the CPU.
+validation after every epoch on probabilities (softmax of the two logits, computed by
+:func:`traversability.inference.predict_table`). Runs on CUDA when present, else on the CPU,
+deterministically for a given seed on the CPU. Checkpoints are written in the format of
+:mod:`traversability.inference`, which loads them.
 
 A killed training resumes from its last finished epoch: after every epoch the whole state
 (model, optimiser, schedule, history, best checkpoint, random generators) is written,
@@ -16,11 +18,9 @@ from __future__ import annotations
 
 import copy
 import hashlib
-import io
 import json
 import logging
 import math
-import pickle
 import time
 from pathlib import Path
 
@@ -32,8 +32,8 @@ from torch import nn
 from .augment import Augmenter, AugmentSpec
 from .dataset import PatchStore, batches
 from .errors import InputError
-from .io import atomic_path
 from . import precision as precisions
+from .inference import as_batch, predict_table, resolve_device, save_checkpoint, torch_write, write_checkpoint
 from .metrics import classification_metrics
 from .models import build_model, count_parameters
 
@@ -43,69 +43,6 @@ DEFAULTS = dict(architecture="microresnet-7x7-se", task="classification", epochs
                 optimizer="adam", learning_rate=1e-3, weight_decay=1e-4, momentum=0.9, label_smoothing=0.0,
                 pct_start=0.3, samples_per_epoch=None, seed=0, patience=None, augment=None, precision="auto",
                 compile=False)
-
-
-def device() -> torch.device:
-    return torch.device("cuda" if torch.cuda.is_available() else "cpu")
-
-
-def to_tensor(patches: np.ndarray, dev) -> torch.Tensor:
-    return torch.from_numpy(patches).unsqueeze(1).to(dev, non_blocking=True)
-
-
-def predict(model: nn.Module, table: pd.DataFrame, store: PatchStore, batch_size: int = 512, dev=None) -> np.ndarray:
-    """Probability of traversable for every row of ``table`` (classification models), or the
-    predicted advancement (regression models). Runs a float32 copy of ``model`` with its
-    batch norms folded, in channels-last memory (:func:`traversability.travmap.prepared_model`:
-    the same answers within 1e-6, a quarter faster); ``model`` is left as it was."""
-    from .travmap import prepared_model
-
-    dev = dev or next(model.parameters()).device
-    net = prepared_model(model, dev, "float32")
-    out = np.empty(len(table), dtype=np.float32)
-    with torch.inference_mode():
-        for patches, _, _, rows in batches(table, store, batch_size, shuffle=False):
-            logits = net(to_tensor(patches, dev).contiguous(memory_format=torch.channels_last))
-            out[rows] = (torch.softmax(logits, 1)[:, 1] if logits.shape[1] == 2 else logits[:, 0]).float().cpu().numpy()
-    return out
-
-
-def save_checkpoint(path, model: nn.Module, meta: dict) -> None:
-    _write_checkpoint(path, model.state_dict(), meta)
-
-
-def _torch_write(path, data) -> None:
-    """torch.save ``data`` to ``path`` atomically, the same data giving the same bytes."""
-    # through a buffer: saved to a path, torch names the archive's records after the file,
-    # and the temporary file's name is random
-    buffer = io.BytesIO()
-    torch.save(data, buffer)
-    with atomic_path(path) as tmp:
-        Path(tmp).write_bytes(buffer.getbuffer())
-
-
-def _write_checkpoint(path, state_dict: dict, meta: dict) -> None:
-    _torch_write(path, {"state_dict": state_dict, "meta": meta})
-
-
-def load_checkpoint(path, map_location="cpu"):
-    """(model, meta) from a checkpoint written by :func:`save_checkpoint`. Loaded with
-    ``weights_only=True``: no code in the file is ever executed."""
-    path = Path(path)
-    if not path.is_file():
-        raise InputError(f"{path}: model file not found")
-    try:
-        checkpoint = torch.load(path, map_location=map_location, weights_only=True)
-        meta = checkpoint["meta"]
-        model = build_model(meta["architecture"], meta["task"], int(meta["patch"]["size"]))
-        model.load_state_dict(checkpoint["state_dict"])
-    except (pickle.UnpicklingError, OSError, AttributeError, ImportError):
-        # torch.load's errors for files that are not torch checkpoints at all
-        raise InputError(f"{path}: not a readable model file (not a checkpoint written by this tool)") from None
-    except (RuntimeError, KeyError, TypeError, ValueError, EOFError) as error:
-        raise InputError(f"{path}: not a checkpoint of this tool or of another architecture ({error})") from None
-    model.eval()
-    return model, meta
 
 
 RESUME_FORMAT = 1
@@ -186,7 +123,7 @@ def train_model(train: pd.DataFrame, val: pd.DataFrame, store: PatchStore, setti
         raise InputError(f"empty training ({len(train)}) or validation ({len(val)}) set: simulate more runs")
     torch.manual_seed(settings["seed"])
     torch.set_num_threads(max(1, threads))
-    dev = device()
+    dev = resolve_device()
     if dev.type == "cpu":
         torch.use_deterministic_algorithms(True)
     # mixed precision (bfloat16 autocast) where the hardware has it: 1.5 to 2.7 times as fast on
@@ -244,7 +181,7 @@ def train_model(train: pd.DataFrame, val: pd.DataFrame, store: PatchStore, setti
             augmenter.generator.set_state(state["augment_rng"].cpu())
         # Snakemake removes the outputs of a job it reruns: put the best checkpoint back
         if best["state_dict"]:
-            _write_checkpoint(checkpoint_path, best["state_dict"],
+            write_checkpoint(checkpoint_path, best["state_dict"],
                               {**meta, "epoch": best["epoch"], "val_roc_auc": best["val_roc_auc"]})
         log.info("resumed from epoch %d of %d (%s)", first_epoch, settings["epochs"], resume_file)
     for epoch in range(first_epoch, settings["epochs"]):
@@ -256,7 +193,7 @@ def train_model(train: pd.DataFrame, val: pd.DataFrame, store: PatchStore, setti
         for patches, labels, advance, _ in batches(train, store, settings["batch_size"], True,
                                               seed=settings["seed"] * 1000 + epoch, limit=per_epoch):
             waited += time.perf_counter() - t_wait
-            x = to_tensor(patches, dev).contiguous(memory_format=torch.channels_last)
+            x = as_batch(patches, dev)
             y = torch.from_numpy(labels).to(dev)
             if augmenter is not None:
                 x = augmenter(x, y).contiguous(memory_format=torch.channels_last)
@@ -277,7 +214,7 @@ def train_model(train: pd.DataFrame, val: pd.DataFrame, store: PatchStore, setti
         train_time = time.perf_counter() - start
         # for regression the predicted advancement is the score: its ROC AUC against the
         # labels selects checkpoints the same way as for classification
-        score = predict(model, val, store, dev=dev)
+        score = predict_table(model, val, store, device=dev)
         threshold = float(patch.get("threshold", 0.2)) if regression else 0.5
         scores = classification_metrics(val["label"].to_numpy(), score, threshold)
         row = dict(epoch=epoch + 1, train_loss=total_loss / max(seen, 1), val_accuracy=scores["accuracy"],
@@ -305,7 +242,7 @@ def train_model(train: pd.DataFrame, val: pd.DataFrame, store: PatchStore, setti
                 stopped = True
         if resume:
             # only tensors, numbers, strings, lists and dicts: readable with weights_only=True
-            _torch_write(resume_file, {
+            torch_write(resume_file, {
                 "fingerprint": fingerprint, "epoch": epoch + 1, "model": model.state_dict(),
                 "optimizer": optimizer.state_dict(), "scheduler": scheduler.state_dict(), "history": history,
                 "best_auc": best_auc, "stale": stale, "stopped": stopped, "best": best,

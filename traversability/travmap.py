@@ -12,34 +12,23 @@ Conventions (see :mod:`traversability.frames` and :mod:`traversability.patches`)
 pixel ``(rows[i], cols[j])``); :func:`fill_pixels` spreads it to every pixel of the map, and
 :func:`orientation_free` takes the minimum over headings.
 
-Inference is the cost (convolutions at over 100 GFLOP/s a core): the model runs as a copy
-with its batch norms folded away, in channels-last memory, under inference mode; cropping runs
-in worker threads next to it (cv2 and torch both release the GIL), each worker with a single
-torch thread on the CPU, so that no core waits for another and batches of a few hundred
-patches stay in cache.
+Inference is the cost (convolutions at over 100 GFLOP/s a core); it runs in
+:func:`traversability.inference.predict_poses`. This module holds the map's geometry: which
+poses fit, the grids, the filling, the orientation-free minimum and the saved file.
 """
 
 from __future__ import annotations
 
-import contextlib
-import copy
-import itertools
 import logging
 import math
 import time
-import weakref
-from collections import Counter
-from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
-import torch
-import torch.fx
-from torch import nn
-from torch.nn.utils.fusion import fuse_conv_bn_eval
 
+from .inference import predict_poses, target_device
 from .io import atomic_path
-from .precision import PRECISIONS, resolve as resolve_precision
 from .patches import Cropper, PatchGeometry
+from .precision import resolve as resolve_precision
 
 # tolerance in pixels on the fit test: a patch edge that touches the map edge up to float
 # error (cos(pi / 2) is 6e-17, not 0) still fits
@@ -117,211 +106,6 @@ def fits_somewhere(geometry: PatchGeometry, shape, yaw: float) -> bool:
     return r0 <= r1 and c0 <= c1
 
 
-@contextlib.contextmanager
-def _torch_threads(count: int | None):
-    """Use ``count`` intra-op threads for what runs inside, then restore the caller's count
-    (threads started inside inherit the count when they first run a parallel op)."""
-    if count is None:
-        yield
-        return
-    before = torch.get_num_threads()
-    torch.set_num_threads(count)
-    try:
-        yield
-    finally:
-        torch.set_num_threads(before)
-
-
-class ScaleShift(nn.Module):
-    """An eval-mode BatchNorm2d as one fused multiply-add per element: ``x * scale + shift``."""
-
-    def __init__(self, bn: nn.BatchNorm2d):
-        super().__init__()
-        weight = bn.weight if bn.affine else torch.ones_like(bn.running_var)
-        bias = bn.bias if bn.affine else torch.zeros_like(bn.running_mean)
-        scale = (weight / torch.sqrt(bn.running_var + bn.eps)).detach()
-        self.register_buffer("scale", scale[None, :, None, None].clone())
-        self.register_buffer("shift", (bias.detach() - bn.running_mean * scale)[None, :, None, None].clone())
-
-    def forward(self, x):
-        return torch.addcmul(self.shift, x, self.scale)
-
-
-def _replace_batch_norms(module: nn.Module) -> nn.Module:
-    for name, child in module.named_children():
-        if isinstance(child, nn.BatchNorm2d) and child.track_running_stats and child.running_var is not None:
-            setattr(module, name, ScaleShift(child))
-        else:
-            _replace_batch_norms(child)
-    return module
-
-
-def _fold_conv_batch_norms(net: nn.Module) -> nn.Module:
-    """``net`` (eval mode) traced by torch.fx, with each batch norm whose input is a
-    convolution used nowhere else folded into that convolution's weights."""
-    traced = torch.fx.symbolic_trace(net)
-    modules = dict(traced.named_modules())
-    calls = Counter(node.target for node in traced.graph.nodes if node.op == "call_module")
-    for node in list(traced.graph.nodes):
-        source = node.args[0] if node.op == "call_module" and node.args else None
-        if not (isinstance(modules.get(node.target), nn.BatchNorm2d) and isinstance(source, torch.fx.Node)
-                and source.op == "call_module" and isinstance(modules.get(source.target), nn.Conv2d)):
-            continue
-        # a convolution shared by several calls, or whose raw output is also used, must stay
-        if calls[source.target] > 1 or calls[node.target] > 1 or len(source.users) > 1:
-            continue
-        parent, _, name = source.target.rpartition(".")
-        setattr(traced.get_submodule(parent), name, fuse_conv_bn_eval(modules[source.target], modules[node.target]))
-        node.replace_all_uses_with(source)
-        traced.graph.erase_node(node)
-    traced.graph.lint()
-    traced.delete_all_unused_submodules()
-    traced.recompile()
-    return traced
-
-
-def inference_copy(model: nn.Module) -> nn.Module:
-    """An eval-mode copy of ``model`` that computes the same function faster: each batch norm
-    that directly follows a convolution is folded into its weights (torch.fx), the others
-    become one multiply-add (together ~25 % of a MicroResNet's CPU time, outputs within
-    1e-7). A model that torch.fx cannot trace keeps its convolutions and batch norms apart."""
-    net = copy.deepcopy(model).eval()
-    try:
-        net = _fold_conv_batch_norms(net)
-    except Exception:  # tracing fails in many ways (data-dependent control flow, ...); folding is optional
-        net = copy.deepcopy(model).eval()
-    return _replace_batch_norms(net)
-
-
-def prepared_model(model: nn.Module, device, precision: str = "float32") -> nn.Module:
-    """An :func:`inference_copy` of ``model`` on ``device`` with ``precision`` weights
-    (``auto``: see :mod:`traversability.precision`) and channels-last memory (faster
-    convolutions on CPU and GPU). The caller's model is untouched."""
-    precision = resolve_precision(precision, device)
-    net = inference_copy(model)
-    return net.to(device=device, dtype=PRECISIONS[precision]).to(memory_format=torch.channels_last)
-
-
-# compiled inference networks by model, for the settings and weights they were compiled for
-_COMPILED: "weakref.WeakKeyDictionary[nn.Module, dict]" = weakref.WeakKeyDictionary()
-
-
-def _weights_version(model: nn.Module) -> tuple:
-    """Changes whenever a parameter or buffer of ``model`` is written in place (an optimiser
-    step, load_state_dict): a compiled copy of older weights is stale."""
-    return tuple(t._version for t in itertools.chain(model.parameters(), model.buffers()))
-
-
-def compiled_model(model: nn.Module, device, precision: str, batch_size: int, size: int,
-                   threads: int | None = None):
-    """A :func:`prepared_model` of ``model`` compiled by torch.compile for batches of exactly
-    ``batch_size`` patches of ``size`` px, or the prepared model itself, with a warning, where
-    compilation fails (no C++ compiler, an unsupported platform).
-
-    Inductor fuses the batch norms, activations, additions and squeeze-excitations that take
-    two thirds of a bfloat16 MicroResNet's CPU time in eager mode into a few loops: 2 to 3
-    times the eager throughput on one core (freezing the weights gained nothing more).
-    Compiling takes 3 to 20 s (less when inductor's cache in the temporary folder holds the
-    graph), so the result is kept for as long as ``model`` lives and its weights do not
-    change; shapes are static (the caller pads the last batch), so it never recompiles.
-    ``threads``: the torch threads it will run with (default: the current count; the
-    generated loops fix their thread count when they are compiled)."""
-    precision = resolve_precision(precision, device)
-    threads = threads or torch.get_num_threads()
-    version = _weights_version(model)
-    key = (str(device), precision, batch_size, size, threads)
-    cache = _COMPILED.setdefault(model, {})
-    for stale in [k for k, (v, _) in cache.items() if v != version]:
-        del cache[stale]  # compiled from older weights
-    if key not in cache:
-        net = prepared_model(model, device, precision)
-        compiled = torch.compile(net, dynamic=False)
-        example = torch.zeros(batch_size, 1, size, size, dtype=PRECISIONS[precision], device=device)
-        start = time.perf_counter()
-        try:
-            with _torch_threads(threads), torch.inference_mode():
-                compiled(example.contiguous(memory_format=torch.channels_last))
-        except Exception as error:  # inductor raises many types (compiler missing, lowering)
-            log.warning("torch.compile failed (%s: %s); inferring eagerly", type(error).__name__,
-                        " ".join(str(error).split())[:300])
-            compiled = net
-        else:
-            log.info("compiled the model for batches of %d in %.1f s", batch_size, time.perf_counter() - start)
-        cache[key] = (version, compiled)
-    return cache[key][1]
-
-
-def predict_poses(model: nn.Module, cropper: Cropper, rows, cols, yaws, batch_size: int = 256,
-                  device=None, workers: int | None = None, precision: str = "float32",
-                  compile: bool = False) -> np.ndarray:
-    """Probability of traversable (softmax[:, 1] of a classification model), float32 (N,),
-    for the N poses (rows, cols in map pixels, yaws in radians), cropped by ``cropper``.
-
-    ``device``: where the model runs (default: where its parameters are). ``workers``: threads
-    that each crop a batch and run it (default: on the CPU, torch's thread count, each worker
-    then using one torch thread, or one worker using them all when compiled; 2 on a GPU, so
-    cropping overlaps the GPU's work).
-    ``precision="bfloat16"`` is about 1.4 times as fast on CPUs with AMX or AVX512-BF16 and
-    moves probabilities by up to about 1e-2; ``"auto"`` picks it where the hardware has it.
-    ``compile``: run the :func:`compiled_model` (worth its 5 to 40 s of compilation from a
-    few hundred thousand patches on, or when the same model maps several times in a process).
-    The result does not depend on ``workers``, ``batch_size`` or ``compile`` beyond float
-    rounding.
-    """
-    rows, cols, yaws = (np.asarray(v, dtype=float) for v in (rows, cols, yaws))
-    out = np.full(len(rows), np.nan, dtype=np.float32)
-    if len(rows) == 0:
-        return out
-    if batch_size < 1:
-        raise ValueError(f"batch_size must be at least 1, got {batch_size}")
-    dev = torch.device(device) if device is not None else next(model.parameters()).device
-    on_cpu = dev.type == "cpu"
-    chosen = workers
-    # eager on the CPU: small kernels scale poorly over threads, so each worker crops and runs
-    # its own batches on one thread; compiled, the fused loops use every thread well and one
-    # worker is 5 to 40 % faster (benchmarks/travmap.py, 2 cores); on a GPU two workers
-    # overlap cropping with the GPU's work
-    workers = max(1, chosen or ((1 if compile else torch.get_num_threads()) if on_cpu else 2))
-    precision = resolve_precision(precision, dev)
-    threads = 1 if on_cpu and workers > 1 else None
-    size = cropper.geometry.size
-    if compile:
-        net = compiled_model(model, dev, precision, batch_size, size, threads)
-        if not chosen and on_cpu and not isinstance(net, torch._dynamo.eval_frame.OptimizedModule):
-            workers = max(1, torch.get_num_threads())  # compilation fell back to eager
-            threads = 1 if workers > 1 else None
-    else:
-        net = prepared_model(model, dev, precision)
-    dtype = PRECISIONS[precision]
-
-    def crop(start: int) -> np.ndarray:
-        stop = min(start + batch_size, len(rows))
-        patches = cropper.crop_many(rows[start:stop], cols[start:stop], yaws[start:stop], dtype=np.float32)
-        if compile and len(patches) < batch_size:  # the compiled model takes full batches only
-            patches = np.concatenate([patches, np.zeros((batch_size - len(patches), size, size), np.float32)])
-        return patches
-
-    def run(start: int) -> None:
-        patches = crop(start)
-        count = min(batch_size, len(rows) - start)
-        # inference mode is per thread: set it here, not around the pool
-        with torch.inference_mode():
-            x = torch.from_numpy(patches).unsqueeze(1).to(dev, dtype, non_blocking=True)
-            logits = net(x.contiguous(memory_format=torch.channels_last)).float()
-            out[start:start + count] = torch.softmax(logits[:count], 1)[:, 1].cpu().numpy()
-
-    starts = range(0, len(rows), batch_size)
-    with _torch_threads(threads):
-        if workers == 1:
-            for start in starts:
-                run(start)
-        else:
-            with ThreadPoolExecutor(workers, thread_name_prefix="travmap") as pool:
-                for _ in pool.map(run, starts):
-                    pass  # consuming re-raises a worker's exception
-    return out
-
-
 def traversability_map(model, meta: dict, heights: np.ndarray, resolution: float, headings: int = 4,
                        stride: int = 5, batch_size: int = 256, device=None, workers: int | None = None,
                        precision: str = "float32", compile: bool = False, source: str = "heightmap") -> dict:
@@ -337,7 +121,8 @@ def traversability_map(model, meta: dict, heights: np.ndarray, resolution: float
     * ``yaws``: radians of each heading; ``resolution``: m/px; ``stride``: px.
 
     Raises InputError naming ``source`` for a resolution that differs from the model's or a
-    map smaller than one patch. See :func:`predict_poses` for the other arguments.
+    map smaller than one patch. See :func:`traversability.inference.predict_poses` for the
+    other arguments (``device``: default where the model's parameters are).
     """
     if meta.get("task", "classification") != "classification":
         raise ValueError(f"traversability_map needs a classification model, not a {meta['task']} one")
@@ -350,7 +135,7 @@ def traversability_map(model, meta: dict, heights: np.ndarray, resolution: float
     where = [np.argwhere(patch_fits(geometry, np.shape(heights), rr, cc, yaw)) for yaw in yaws]
     heading = np.concatenate([np.full(len(w), k) for k, w in enumerate(where)]).astype(int)
     cells = np.concatenate(where).reshape(-1, 2)
-    where = torch.device(device) if device is not None else next(model.parameters()).device
+    where = target_device(model, device)
     log.info("%s: %d patches (%d headings, stride %d px) on %s in %s%s", source, len(cells), headings, stride,
              where, resolve_precision(precision, where), ", compiled" if compile else "")
     start = time.perf_counter()

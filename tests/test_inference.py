@@ -1,0 +1,83 @@
+"""The inference engine's seams: devices, the score convention, the same scores whatever
+the patches come from, checkpoints, and evaluation through a given PatchStore."""
+
+import numpy as np
+import pandas as pd
+import pytest
+import torch
+
+from traversability import inference
+from traversability.dataset import PatchStore
+from traversability.models import build_model
+from traversability.patches import PatchGeometry
+
+SIZE = 40
+
+
+@pytest.fixture
+def patches():
+    rng = np.random.default_rng(0)
+    out = rng.normal(0, 0.02, (70, SIZE, SIZE)).astype(np.float32)
+    out[::2, :, 25:30] += 0.2
+    return out
+
+
+def test_devices_resolve_by_name_and_models_tell_theirs():
+    auto = inference.resolve_device()
+    assert auto == inference.resolve_device("auto") == torch.device("cuda" if torch.cuda.is_available() else "cpu")
+    assert inference.resolve_device("cpu") == torch.device("cpu")
+    with pytest.raises(ValueError, match="^gpu7: not a torch device"):
+        inference.resolve_device("gpu7")
+    assert inference.model_device(build_model("microresnet-3x3", input_size=SIZE)) == torch.device("cpu")
+    assert inference.model_device(torch.nn.ReLU()) == torch.device("cpu")      # no parameters
+
+
+def test_scores_are_the_traversable_probability_or_the_predicted_advancement(patches):
+    torch.manual_seed(0)
+    for task in ("classification", "regression"):
+        model = build_model("microresnet-7x7-se", task, SIZE).eval()
+        with torch.no_grad():
+            output = model(torch.from_numpy(patches).unsqueeze(1))
+        expected = torch.softmax(output, 1)[:, 1] if task == "classification" else output[:, 0]
+        got = inference.predict_patches(model, patches, batch_size=16)
+        assert got.dtype == np.float32 and got.shape == (len(patches),)
+        np.testing.assert_allclose(got, expected.numpy(), atol=1e-5)
+    assert len(inference.predict_patches(model, np.empty((0, SIZE, SIZE), np.float32))) == 0
+
+
+def test_a_table_and_an_array_of_the_same_patches_score_alike_and_leave_the_model_as_it_was(patches, tmp_path):
+    np.save(tmp_path / "p.npy", patches)
+    table = pd.DataFrame({"patch_file": "p.npy", "patch_index": np.arange(len(patches))[::-1],
+                          "label": 0, "advancement": 0.0})
+    model = build_model("microresnet-3x3-se", input_size=SIZE).train()
+    from_table = inference.predict_table(model, table, PatchStore(root=tmp_path), batch_size=16)
+    np.testing.assert_array_equal(from_table, inference.predict_patches(model, patches[::-1], batch_size=16))
+    assert model.training
+    features = inference.embed_table(model, table, PatchStore(root=tmp_path), batch_size=16)
+    np.testing.assert_array_equal(features, inference.embed_features(model, patches[::-1], batch_size=16))
+    assert model.training
+
+
+def test_a_checkpoint_loads_onto_the_device_asked_and_evaluates_through_the_given_store(patches, tmp_path):
+    labels = (np.arange(len(patches)) % 2 == 0).astype(np.int64)
+    data = tmp_path / "data"
+    data.mkdir()
+    np.save(data / "p.npy", patches)
+    table = pd.DataFrame({"map": "a", "patch_file": "p.npy", "patch_index": np.arange(len(patches)), "label": labels,
+                          "advancement": labels * 0.5})
+    table.to_parquet(tmp_path / "test.parquet")
+    table.iloc[:0].to_parquet(tmp_path / "empty.parquet")
+    model = build_model("microresnet-3x3", input_size=SIZE).eval()
+    meta = {"architecture": "microresnet-3x3", "task": "classification", "epoch": 1,
+            "patch": PatchGeometry(0.3, 0.5, 0.02).to_dict()}
+    assert meta["patch"]["size"] == SIZE
+    inference.save_checkpoint(tmp_path / "m.pt", model, meta)
+    loaded, loaded_meta = inference.load_checkpoint(tmp_path / "m.pt", device="cpu")
+    assert loaded_meta == meta and not loaded.training and inference.model_device(loaded) == torch.device("cpu")
+    metrics, predictions = inference.evaluate_splits(tmp_path / "m.pt", {"test": tmp_path / "test.parquet",
+                                                                          "evaluation": tmp_path / "empty.parquet"},
+                                                     store=PatchStore(root=data))
+    assert metrics["model"] == {"architecture": "microresnet-3x3", "task": "classification", "epoch": 1}
+    assert metrics["test"]["samples"] == len(patches) and metrics["evaluation"] == {"samples": 0}
+    assert list(predictions["split"].unique()) == ["test"] and "patch_file" not in predictions
+    np.testing.assert_allclose(predictions["probability"], inference.predict_patches(model, patches), atol=1e-6)
