@@ -1,4 +1,5 @@
 """The whole DAG on the tiny config through Snakemake, and the plans of incremental reruns."""
+import json
 import re
 import shutil
 import subprocess
@@ -14,11 +15,17 @@ pytestmark = pytest.mark.slow
 TARGET = "results/report.html"
 
 
+AUDIT = "audit"      # the folder, in the workflow copy, where each job of the tiny run lists the files it opened
+
+
 @pytest.fixture(scope="module")
 def finished(tmp_path_factory):
-    """A workflow copy where the tiny config ran to the report."""
+    """A workflow copy where the tiny config ran to the report, every job under the file audit
+    of traversability.workflow.run_script."""
+    from traversability.workflow import AUDIT_ENV
+
     workdir = copy_workflow(tmp_path_factory.mktemp("workflow"))
-    snakemake(workdir, "-j2", TARGET, "--configfile", "configs/tiny.yaml")
+    snakemake(workdir, "-j2", TARGET, "--configfile", "configs/tiny.yaml", env={AUDIT_ENV: str(workdir / AUDIT)})
     return workdir
 
 
@@ -54,6 +61,44 @@ def test_tiny_run_produces_the_report(finished):
     assert set(runs["status"]) <= {"ok", "failed"}
     for rule in ("terrain", "simulate", "crop", "train", "report"):
         assert list((finished / "results" / "benchmarks" / rule).rglob("*.tsv")), rule
+
+
+def undeclared_reads(record: dict) -> list[str]:
+    """The files of the workflow copy that a job opened for reading and its rule does not declare:
+    all but its inputs, its outputs and the temporaries beside them (atomic writes, the training's
+    resume file), its log, and Snakemake's and the audit's own folders."""
+    cwd = Path(record["cwd"])
+    inputs = {(cwd / f).resolve() for f in record["input"]}
+    logs = {(cwd / f).resolve() for f in record["log"]}
+    outputs = [(cwd / f).resolve() for f in record["output"]]
+    undeclared = []
+    for name in record["opened"]:
+        path = Path(name).resolve()
+        if not path.is_relative_to(cwd) or path in inputs or path in logs:
+            continue
+        if path.relative_to(cwd).parts[0] in (".snakemake", AUDIT):
+            continue
+        if any(path.parent == out.parent and path.name.lstrip(".").startswith(out.name.split(".")[0])
+               for out in outputs):
+            continue
+        undeclared.append(str(path.relative_to(cwd)))
+    return undeclared
+
+
+def test_every_file_a_job_opens_is_an_input_of_its_rule(finished):
+    records = [json.loads(f.read_text()) for f in sorted((finished / AUDIT).glob("*.json"))]
+    rules = {r["rule"] for r in records}
+    assert {"terrain", "simulate", "crop", "merge", "train", "evaluate", "baseline", "interpret", "repeatability",
+            "report"} <= rules, rules
+    failures = {f"{r['rule']} {r['wildcards']}": bad for r in records if (bad := undeclared_reads(r))}
+    assert not failures, failures
+    # the audit sees the reads that matter: training opens the patch files through the split tables
+    for record in records:
+        if record["rule"] == "train":
+            opened = {Path(f).name for f in record["opened"]}
+            assert {Path(f).name for f in record["input"] if f.endswith(".npy")} & opened, record["wildcards"]
+    simulate = next(r for r in records if r["rule"] == "simulate")
+    assert any(f.endswith(".urdf") for f in simulate["opened"])      # pybullet's read, announced
 
 
 def test_no_op_rerun_plans_nothing(finished):

@@ -46,7 +46,10 @@ def write_parquet(frame: pd.DataFrame, path) -> None:
 
 def read_parquet(path) -> pd.DataFrame:
     try:
-        return pd.read_parquet(path)
+        # opened here rather than by pyarrow's C++ reader, so that Python's audit hooks see the
+        # read (workflow.run_script's input audit); pyarrow reads the handle to the same frame
+        with open(path, "rb") as handle:
+            return pd.read_parquet(handle)
     except FileNotFoundError:
         raise InputError(f"{path}: file not found") from None
     except Exception as error:  # pyarrow raises several types for corrupt files

@@ -25,6 +25,7 @@ import pybullet
 from . import frames
 from .robot import GaitSpec, RobotSpec, build_urdf, joint_names, joint_targets
 from .trajectory import advancement
+from .workflow import reading
 
 log = logging.getLogger(__name__)
 
@@ -139,7 +140,7 @@ class World:
             self._call(pybullet.removeBody, self.body)
         z = self.spawn_height(x, y, yaw)
         orientation = pybullet.getQuaternionFromEuler([0, 0, yaw])
-        self.body = self._call(pybullet.loadURDF, self.urdf_path, [x, y, z], orientation)
+        self.body = self._call(pybullet.loadURDF, reading(self.urdf_path), [x, y, z], orientation)
         by_name = {}
         for j in range(self._call(pybullet.getNumJoints, self.body)):
             info = self._call(pybullet.getJointInfo, self.body, j)

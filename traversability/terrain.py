@@ -17,6 +17,7 @@ import noise
 import numpy as np
 
 from .errors import InputError
+from .workflow import reading
 
 # Kinds generated from noise, plus the ones read from files.
 GENERATED_KINDS = (
@@ -216,7 +217,7 @@ def load_heightmap_file(path, height_scale: float = 1.0) -> np.ndarray:
         return check_heightmap(heights, str(path))
     if suffix not in (".png", ".tif", ".tiff"):
         raise InputError(f"{path}: unsupported heightmap format {suffix!r} (use .png, .tif, .tiff or .npy)")
-    image = cv2.imread(str(path), cv2.IMREAD_UNCHANGED)
+    image = cv2.imread(str(reading(path)), cv2.IMREAD_UNCHANGED)
     if image is None:
         raise InputError(f"{path}: not a readable image")
     if image.ndim == 3:

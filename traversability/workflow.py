@@ -1,8 +1,11 @@
-"""Glue for the thin Snakemake scripts: logging to the rule's log file and clear failures."""
+"""Glue for the thin Snakemake scripts: logging to the rule's log file, clear failures, and an
+optional audit of the files each job opens (to check that its rule declares them all)."""
 
 from __future__ import annotations
 
+import json
 import logging
+import os
 import sys
 import time
 import traceback
@@ -20,6 +23,60 @@ def process_start() -> float | None:
         return None
 
 
+# Set to a folder, every job writes there the files it opened for reading (see audit_reads).
+AUDIT_ENV = "TRAVERSABILITY_AUDIT"
+# the audit event of a file read by a C library (OpenCV, pybullet), which Python's "open" misses
+READ_EVENT = "traversability.read"
+
+
+def reading(path):
+    """``path``, announced to audit hooks as read (READ_EVENT); hand it on to the C reader."""
+    sys.audit(READ_EVENT, os.fspath(path))
+    return path
+
+
+def audit_reads() -> list[str]:
+    """Start recording the absolute paths of the files this process opens for reading (Python's
+    "open" audit event: builtins.open, os.open, np.load, torch.load; and READ_EVENT); returns the
+    list, which grows in order of first opening. An audit hook cannot be removed: for job
+    processes only."""
+    opened: list[str] = []
+    seen: set[str] = set()
+
+    def hook(event, args):
+        if event == "open":
+            path, mode, flags = args
+            if isinstance(mode, str):
+                if "r" not in mode and "+" not in mode:
+                    return
+            elif flags is not None and flags & os.O_ACCMODE == os.O_WRONLY:
+                return
+        elif event == READ_EVENT:
+            path = args[0]
+        else:
+            return
+        if isinstance(path, (str, bytes, os.PathLike)):
+            path = os.path.abspath(os.fsdecode(path))
+            if path not in seen:
+                seen.add(path)
+                opened.append(path)
+
+    sys.addaudithook(hook)
+    return opened
+
+
+def write_audit(folder, snakemake, opened: list[str]) -> None:
+    """One JSON per job in ``folder``: rule, wildcards, working directory, the declared inputs,
+    outputs and log, and the files opened for reading."""
+    record = {"rule": snakemake.rule, "wildcards": dict(snakemake.wildcards.items()), "cwd": os.getcwd(),
+              "input": [str(f) for f in snakemake.input], "output": [str(f) for f in snakemake.output],
+              "log": [str(f) for f in snakemake.log], "opened": list(opened)}
+    os.makedirs(folder, exist_ok=True)
+    name = os.path.join(folder, f"{snakemake.rule}-{os.getpid()}-{time.time_ns()}.json")
+    with open(name, "w") as stream:
+        json.dump(record, stream, indent=1)
+
+
 def run_script(main, snakemake) -> None:
     """Run ``main(snakemake)`` with logging to ``snakemake.log[0]``, which records the job's
     start-up time (process start to here) and its work time, the two parts of its cost
@@ -27,7 +84,12 @@ def run_script(main, snakemake) -> None:
 
     An InputError or ConfigError ends the job with its one-line message (naming the file or
     key at fault) on stderr and in the log; any other exception keeps its traceback.
+
+    With the environment variable AUDIT_ENV set to a folder, the job records there the files it
+    opened for reading (:func:`audit_reads`), to check them against its rule's inputs.
     """
+    audit = os.environ.get(AUDIT_ENV)
+    opened = audit_reads() if audit else None
     log_file = snakemake.log[0] if len(snakemake.log) else None
     handlers = [logging.StreamHandler(sys.stderr)]
     if log_file:
@@ -49,3 +111,6 @@ def run_script(main, snakemake) -> None:
     except Exception:
         log.error("unexpected failure:\n%s", traceback.format_exc())
         raise
+    finally:
+        if audit:
+            write_audit(audit, snakemake, opened)
