@@ -7,7 +7,6 @@ from traversability.config import (
     derive_seed,
     simulation_tuples,
     terrain_view,
-    tuple_id,
     validate_config,
 )
 from traversability.errors import ConfigError
@@ -34,7 +33,6 @@ wildcard_constraints:
 
 ROBOT = config["robot"]["name"]
 TUPLES = simulation_tuples(config)
-TUPLE_IDS = [tuple_id(*t) for t in TUPLES]
 TRAINING = canonical(
     {k: v for k, v in config["training"].items() if k not in ("architecture", "task", "seed")}
 )
@@ -56,7 +54,6 @@ SELECTED = [
 ]
 MODEL_ROWS = [FINAL] + SELECTED
 CLASSIFIER_ROWS = [m for m in MODEL_ROWS if m["task"] == "classification"]
-MODELS = [MODEL.format(**m) for m in MODEL_ROWS]
 
 
 def zipped(rows):
