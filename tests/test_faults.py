@@ -116,7 +116,7 @@ def test_a_training_killed_after_its_last_epoch_does_not_train_again(patches, tm
     the early stop): the rerun trains no further epoch."""
     train, val, store = patches
     straight = train_model(train, val, store, settings, PATCH, tmp_path / "straight.pt")
-    original = training._torch_write
+    original = training.torch_write
 
     def write_then_die(path, data):
         original(path, data)
@@ -125,7 +125,7 @@ def test_a_training_killed_after_its_last_epoch_does_not_train_again(patches, tm
 
     model = tmp_path / "resumed.pt"
     with monkeypatch.context() as patch:
-        patch.setattr(training, "_torch_write", write_then_die)
+        patch.setattr(training, "torch_write", write_then_die)
         with pytest.raises(Killed):
             train_model(train, val, store, settings, PATCH, model)
     model.unlink()

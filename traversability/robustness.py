@@ -31,9 +31,9 @@ import time
 
 import numpy as np
 import pandas as pd
-import torch
 
 from . import frames
+from .inference import predict_patches
 from .patches import Cropper, PatchGeometry
 from .robot import GaitSpec, RobotSpec
 from .simulation import Physics, StartOffset, flat_start_offset, simulate_ground_truth
@@ -171,20 +171,16 @@ def patch_geometry_of(meta: dict) -> PatchGeometry:
     return PatchGeometry(float(patch["behind"]), float(patch["ahead"]), float(patch["resolution"]))
 
 
-@torch.no_grad()
 def model_outputs(model, meta: dict, patches: np.ndarray):
-    """(probability, predicted advancement) for patches (N, size, size) in metres: a
+    """(probability, predicted advancement) float64 for patches (N, size, size) in metres: a
     classification model gives the probability of traversable (NaN advancement), a
-    regression model the advancement in metres (NaN probability)."""
-    if len(patches) == 0:
-        return np.empty(0), np.empty(0)
-    dev = next(model.parameters()).device
-    model.eval()
-    output = model(torch.from_numpy(np.asarray(patches, dtype=np.float32)).unsqueeze(1).to(dev))
-    nan = np.full(len(patches), np.nan)
+    regression model the advancement in metres (NaN probability); see
+    :func:`traversability.inference.predict_patches`."""
+    score = predict_patches(model, patches).astype(np.float64)
+    nan = np.full(len(score), np.nan)
     if meta.get("task", "classification") == "classification":
-        return torch.softmax(output, 1)[:, 1].double().cpu().numpy(), nan
-    return nan, output[:, 0].double().cpu().numpy()
+        return score, nan
+    return nan, score
 
 
 # -- sweeps -----------------------------------------------------------------------------
