@@ -37,10 +37,10 @@ import torch
 
 from traversability import frames, terrain
 from traversability.models import ARCHITECTURES, build_model
-from traversability.patches import Cropper
+from traversability.patches import Cropper, PatchGeometry
 from traversability.precision import PRECISIONS
 from traversability.inference import compiled_model, predict_poses
-from traversability.travmap import evaluation_grid, geometry_from_meta, heading_yaws, patch_fits, traversability_map
+from traversability.travmap import evaluation_grid, heading_yaws, patch_fits, traversability_map
 
 RESOLUTION = 0.02
 META = {"architecture": "microresnet-7x7-se", "task": "classification",
@@ -51,7 +51,7 @@ PATCHES_PER_M2 = 3200  # 32 headings x 100 positions per m^2 (10 cm apart)
 
 def fitting_poses(meta: dict, shape, headings: int, stride: int):
     """(rows, cols, yaws) of every pose whose patch fits, in traversability_map's order."""
-    geometry = geometry_from_meta(meta)
+    geometry = PatchGeometry.from_dict(meta["patch"])
     grid_rows, grid_cols = evaluation_grid(shape, stride)
     rr, cc = np.meshgrid(grid_rows, grid_cols, indexing="ij")
     poses = []
@@ -152,7 +152,7 @@ def main():
     torch.manual_seed(0)
     model = build_model(META["architecture"], META["task"], META["patch"]["size"]).eval()
     heights = terrain.bumps((args.size, args.size), RESOLUTION, 1, height=0.2)
-    geometry = geometry_from_meta(META)
+    geometry = PatchGeometry.from_dict(META["patch"])
     cropper = Cropper(heights, RESOLUTION, geometry)
     rows, cols, yaws = fitting_poses(META, heights.shape, 32, 5)
     pick = np.random.default_rng(0).permutation(len(rows))[:args.patches]

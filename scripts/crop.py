@@ -7,7 +7,7 @@ from traversability.workflow import run_script
 def main(snakemake):
     heights, resolution = load_heightmap(snakemake.input.heightmap)
     patch = read_json(snakemake.input.calibration)["patch"]
-    geometry = PatchGeometry(patch["behind"], patch["ahead"], patch["resolution"])
+    geometry = PatchGeometry.from_dict(patch)
     parsed = read_parquet(snakemake.input.parsed)
     cropper = Cropper(heights, resolution, geometry, source=snakemake.input.heightmap)
     write_npy(cropper.crop_many(parsed["row"], parsed["col"], parsed["yaw"]), snakemake.output.patches)

@@ -14,8 +14,8 @@ from traversability import frames, terrain
 from traversability.models import build_model
 from traversability.patches import Cropper, PatchGeometry
 from traversability.inference import ScaleShift, compiled_model, inference_copy, predict_poses
-from traversability.travmap import (fill_pixels, free_view, geometry_from_meta, orientation_free, orientation_free_map,
-                                    patch_fits, traversability_map)
+from traversability.travmap import (fill_pixels, free_view, orientation_free, orientation_free_map, patch_fits,
+                                    traversability_map)
 
 RES = 0.02
 
@@ -92,7 +92,7 @@ def test_nan_exactly_where_the_patch_leaves_the_map(every_pixel, k, rows, cols):
     expected = np.zeros(BORDER_SHAPE, dtype=bool)
     expected[rows[0]:rows[1] + 1, cols[0]:cols[1] + 1] = True
     np.testing.assert_array_equal(np.isfinite(probability), expected)
-    geometry = geometry_from_meta(BORDER_META)
+    geometry = PatchGeometry.from_dict(BORDER_META["patch"])
     rr, cc = np.mgrid[0:BORDER_SHAPE[0], 0:BORDER_SHAPE[1]]
     np.testing.assert_array_equal(patch_fits(geometry, BORDER_SHAPE, rr, cc, every_pixel["yaws"][k]), expected)
 
@@ -107,7 +107,7 @@ def test_a_diagonal_heading_needs_the_rotated_square_inside():
 
 @pytest.mark.parametrize("stride", [3, 4])
 def test_stride_fills_each_pixel_from_the_nearest_evaluated_pose(every_pixel, bumpy, stride):
-    geometry = geometry_from_meta(BORDER_META)
+    geometry = PatchGeometry.from_dict(BORDER_META["patch"])
     strided = traversability_map(MeanHeight(), BORDER_META, bumpy, RES, headings=4, stride=stride)
     filled = fill_pixels(strided, geometry, BORDER_SHAPE)
     full = fill_pixels(every_pixel, geometry, BORDER_SHAPE)
@@ -155,7 +155,7 @@ def expected_blocked(along: np.ndarray, relative_heading: float, geometry: Patch
 @pytest.mark.parametrize("wall_angle", [0.0, np.pi / 2], ids=["wall east", "wall north"])
 def test_heading_k_at_row_r_col_c_sees_what_lies_ahead_of_that_pose(wall_angle):
     meta = meta_for(0.2, 0.5)      # 35 px: 10 px behind, 25 ahead; asymmetric, so back and front differ
-    geometry = geometry_from_meta(meta)
+    geometry = PatchGeometry.from_dict(meta["patch"])
     shape = (100, 100)
     heights = terrain.wall(shape, RES, 0, height=0.3, angle=wall_angle, **WALL)
     result = traversability_map(ObstacleAhead(geometry), meta, heights, RES, headings=4, stride=1)
@@ -180,7 +180,7 @@ def test_orientation_free_is_the_minimum_and_nan_where_any_heading_is():
 
 
 def test_workers_batches_folding_and_precision_leave_the_answer_and_the_model_alone(bumpy):
-    geometry = geometry_from_meta(BORDER_META)
+    geometry = PatchGeometry.from_dict(BORDER_META["patch"])
     torch.manual_seed(0)
     model = build_model("microresnet-7x7-se", "classification", geometry.size).eval()
     for module in model.modules():   # trained-looking batch norms, so that folding them is tested
@@ -208,7 +208,7 @@ def test_workers_batches_folding_and_precision_leave_the_answer_and_the_model_al
 
 
 def test_the_compiled_model_gives_the_eager_answer_on_a_partial_last_batch(bumpy):
-    geometry = geometry_from_meta(BORDER_META)
+    geometry = PatchGeometry.from_dict(BORDER_META["patch"])
     torch.manual_seed(0)
     model = build_model("microresnet-7x7-se", "classification", geometry.size).eval()
     cropper = Cropper(bumpy, RES, geometry)
@@ -275,7 +275,7 @@ def test_the_inference_copy_folds_batch_norms_and_computes_the_same(architecture
 def test_the_orientation_free_map_takes_the_worst_of_32_headings():
     # a diagonal wall: the headings that face it square on lie between the four cardinal ones
     meta = meta_for(0.2, 0.5)
-    geometry = geometry_from_meta(meta)
+    geometry = PatchGeometry.from_dict(meta["patch"])
     heights = terrain.wall((120, 120), RES, 0, height=0.3, angle=np.pi / 4, **WALL)
     model = ObstacleAhead(geometry)
     free = orientation_free_map(model, meta, heights, RES, headings=32, stride=3)
@@ -300,7 +300,7 @@ def test_the_3d_render_has_a_panel_per_heading_and_one_for_the_worst():
     from traversability import plots
 
     meta = meta_for(0.2, 0.5)
-    geometry = geometry_from_meta(meta)
+    geometry = PatchGeometry.from_dict(meta["patch"])
     heights = terrain.wall((120, 120), RES, 0, height=0.3, angle=0.0, **WALL)
     model = ObstacleAhead(geometry)
     result = traversability_map(model, meta, heights, RES, headings=4, stride=4)

@@ -170,7 +170,8 @@ def run_predict(args) -> int:
     from .precision import resolve
     from .terrain import load_heightmap_file
     from .inference import resolve_device
-    from .travmap import fill_pixels, fits_somewhere, geometry_from_meta, traversability_map
+    from .patches import PatchGeometry
+    from .travmap import fill_pixels, fits_somewhere, traversability_map
 
     try:
         device = resolve_device(args.device)
@@ -181,7 +182,7 @@ def run_predict(args) -> int:
     model, meta = load_classifier(args.model)
     check_resolution(args.resolution, meta, args.model, args.heightmap)
     heights = load_heightmap_file(args.heightmap, args.height_scale)
-    geometry = geometry_from_meta(meta)
+    geometry = PatchGeometry.from_dict(meta["patch"])
     start = time.perf_counter()
     options = dict(stride=args.stride, batch_size=args.batch_size, device=device,
                    workers=args.threads or (available_cpus() if device.type == "cpu" else None),

@@ -166,11 +166,6 @@ def crafted_patch(heights: np.ndarray, resolution: float, pose, geometry: PatchG
 
 # -- the model on crafted patches -------------------------------------------------------
 
-def patch_geometry_of(meta: dict) -> PatchGeometry:
-    patch = meta["patch"]
-    return PatchGeometry(float(patch["behind"]), float(patch["ahead"]), float(patch["resolution"]))
-
-
 def model_outputs(model, meta: dict, patches: np.ndarray):
     """(probability, predicted advancement) float64 for patches (N, size, size) in metres: a
     classification model gives the probability of traversable (NaN advancement), a
@@ -214,7 +209,7 @@ def sweep(kind: str, values, model, meta: dict, robot: RobotSpec, gait: GaitSpec
     """
     check_params(kind, params)
     values = [tuple(v) for v in values] if kind == "grid" else [float(v) for v in values]
-    geometry = patch_geometry_of(meta)
+    geometry = PatchGeometry.from_dict(meta["patch"])
     if threshold is None:
         threshold = float(meta["patch"]["threshold"])
     if offset is None:
@@ -265,7 +260,7 @@ def robustness_study(model, meta: dict, robot: RobotSpec, gait: GaitSpec, physic
     config) and ``seconds`` (wall time per sweep).
     """
     config = study_config(config)
-    geometry = patch_geometry_of(meta)
+    geometry = PatchGeometry.from_dict(meta["patch"])
     threshold = float(meta["patch"]["threshold"])
     drop_first = float(config["drop_first"])
     jitter = config.get("jitter") or {}

@@ -37,12 +37,6 @@ FIT_TOLERANCE = 1e-6
 log = logging.getLogger(__name__)
 
 
-def geometry_from_meta(meta: dict) -> PatchGeometry:
-    """The patch geometry a checkpoint's model was trained on (``meta["patch"]``)."""
-    patch = meta["patch"]
-    return PatchGeometry(float(patch["behind"]), float(patch["ahead"]), float(patch["resolution"]))
-
-
 def heading_yaws(headings: int) -> np.ndarray:
     """Yaw (radians) of each heading: ``k * 2 pi / headings``, counter-clockwise from east."""
     if headings < 1:
@@ -126,7 +120,7 @@ def traversability_map(model, meta: dict, heights: np.ndarray, resolution: float
     """
     if meta.get("task", "classification") != "classification":
         raise ValueError(f"traversability_map needs a classification model, not a {meta['task']} one")
-    geometry = geometry_from_meta(meta)
+    geometry = PatchGeometry.from_dict(meta["patch"])
     cropper = Cropper(heights, resolution, geometry, source=source)
     grid_rows, grid_cols = evaluation_grid(np.shape(heights), stride)
     yaws = heading_yaws(headings)
