@@ -94,7 +94,7 @@ properties:
     type: object
     additionalProperties: false
     properties:
-      architecture: {enum: [microresnet-7x7-se, microresnet-7x7, microresnet-3x3-se, microresnet-3x3, original], default: microresnet-7x7-se, description: the final model's architecture}
+      architecture: {type: string, default: microresnet-7x7-se, description: "the final model's architecture, a name of models.ARCHITECTURES (enum filled in by config.validate_config)"}
       epochs: {type: integer, minimum: 1, default: 5}
       batch_size: {type: integer, minimum: 1, default: 128}
       optimizer: {enum: [adam, sgd], default: adam}
@@ -131,7 +131,7 @@ properties:
       models:
         type: object
         minProperties: 1
-        propertyNames: {enum: [microresnet-7x7-se, microresnet-7x7, microresnet-3x3-se, microresnet-3x3, original]}
+        propertyNames: {type: string, description: "architectures, names of models.ARCHITECTURES (enum filled in by config.validate_config)"}
         additionalProperties:
           type: array
           minItems: 1
@@ -202,7 +202,7 @@ properties:
       additionalProperties: false
       required: [kind, height, role, runs, max_time]
       properties:
-        kind: {enum: [flat, bumps, bars, rails, steps, slope, ramp, holes, arc_rocks, boulders, wall, step, corridor, dem, file]}
+        kind: {type: string, description: "a recipe of terrain.RECIPES or a file kind, terrain.FILE_KINDS (enum filled in by config.validate_config)"}
         height: {type: number, description: height scale (m)}
         size: {type: number, exclusiveMinimum: 0, description: side of the map (m), default terrain.size}
         role: {enum: [train, test, evaluation]}

@@ -27,6 +27,10 @@ CASES = [
     ("wrong type", lambda c: c["dataset"].update(threshold="high"), "dataset.threshold: 'high' is not of type 'number'"),
     ("negative size", lambda c: c["terrain"].update(size=-1), "terrain.size: -1"),
     ("unknown kind", lambda c: c["maps"]["bars1"].update(kind="lava"), "maps.bars1.kind: 'lava' is not one of"),
+    ("unknown architecture", lambda c: c["training"].update(architecture="resnet50"),
+     "training.architecture: 'resnet50' is not one of ['microresnet-7x7-se'"),
+    ("unknown selected architecture", lambda c: c["selection"]["models"].update(resnet50=["classification"]),
+     "selection.models: 'resnet50' is not one of"),
     ("path in name", lambda c: c["maps"].update({"../evil": c["maps"]["bars1"]}), "maps: '../evil' does not match"),
     ("unknown texture", lambda c: c["maps"]["bars1"].update(textures=["gravel"]), "maps.bars1.textures: unknown texture"),
     ("no train map", lambda c: [m.update(role="test") for m in c["maps"].values()], "no map has role 'train'"),
@@ -48,6 +52,23 @@ def test_bad_config_names_the_key(config, name, edit, message):
         validate_config(broken(config, edit), SCHEMA)
     assert message in str(error.value)
     assert "\n" not in str(error.value)
+
+
+def test_the_catalogues_come_from_the_registries(config, monkeypatch):
+    from traversability import models, terrain
+
+    schema = load_yaml(SCHEMA)
+    assert "enum" not in schema["properties"]["maps"]["additionalProperties"]["properties"]["kind"]
+    assert "enum" not in schema["properties"]["training"]["properties"]["architecture"]
+    # a new recipe and a new architecture are valid config without an edit of the schema
+    monkeypatch.setitem(terrain.RECIPES, "lava", terrain.flat)
+    monkeypatch.setitem(models.ARCHITECTURES, "tiny-net", dict(gate=3, se=False))
+    edited = broken(config, lambda c: (c["maps"]["bars1"].update(kind="lava"),
+                                       c["training"].update(architecture="tiny-net")))
+    validated = validate_config(edited, SCHEMA)
+    assert validated["maps"]["bars1"]["kind"] == "lava"
+    assert validated["training"]["architecture"] == "tiny-net"
+    validate_config(broken(config, lambda c: c["maps"]["bars1"].update(kind="dem")), SCHEMA)    # a file kind
 
 
 def test_good_config_gets_defaults(config):

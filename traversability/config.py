@@ -34,12 +34,37 @@ def _key(path) -> str:
     return ".".join(str(p) for p in path) or "(top level)"
 
 
+def catalogues() -> dict[tuple[str, ...], list[str]]:
+    """The schema's enums that the package's registries own, by their place in the schema: the
+    map kinds (terrain.RECIPES and the file kinds) and the architectures (models.ARCHITECTURES),
+    so that a new recipe or architecture is valid config without an edit of the schema. Imports
+    terrain and models (torch: about a second)."""
+    from .models import ARCHITECTURES
+    from .terrain import FILE_KINDS, RECIPES
+
+    kinds, architectures = [*RECIPES, *FILE_KINDS], list(ARCHITECTURES)
+    return {("maps", "additionalProperties", "properties", "kind"): kinds,
+            ("training", "properties", "architecture"): architectures,
+            ("selection", "properties", "models", "propertyNames"): architectures}
+
+
+def with_catalogues(schema: dict) -> dict:
+    """``schema`` with the enums of :func:`catalogues` filled in (the schema file leaves them out)."""
+    for place, names in catalogues().items():
+        node = schema["properties"]
+        for key in place:
+            node = node[key]
+        node["enum"] = names
+    return schema
+
+
 def validate_config(config: dict, schema_path) -> dict:
-    """Check ``config`` against the schema and the cross-references; raise one ConfigError
-    naming the key at fault. Returns the config with schema defaults filled in."""
+    """Check ``config`` against the schema (with the registries' enums, :func:`with_catalogues`)
+    and the cross-references; raise one ConfigError naming the key at fault. Returns the config
+    with schema defaults filled in."""
     import jsonschema
 
-    schema = load_yaml(schema_path)
+    schema = with_catalogues(load_yaml(schema_path))
     validator_class = jsonschema.validators.validator_for(schema)
 
     def set_defaults(validator, properties, instance, schema):

@@ -18,7 +18,7 @@ is walked from the same jittered spawns (common random numbers): near the robot'
 run's outcome hangs on where its feet land, and with draws of their own, two neighbouring
 terrains of a sweep would differ by the draw as much as by the terrain.
 
-Sweeps (``KINDS``): a wall at increasing distance, a wall of increasing height, the grid of wall
+Sweeps (``SWEEPS``): a wall at increasing distance, a wall of increasing height, the grid of wall
 heights x distances, corridors of decreasing width and ramps of increasing maximum height.
 """
 
@@ -37,18 +37,21 @@ from .inference import predict_patches
 from .patches import Cropper, PatchGeometry
 from .robot import GaitSpec, RobotSpec
 from .simulation import Physics, StartOffset, flat_start_offset, simulate_ground_truth
-from .study import DEFAULT_STUDY, KINDS, study_config  # noqa: F401  (DEFAULT_STUDY: part of this module's API)
+from .study import DEFAULT_STUDY, SWEEPS, study_config  # noqa: F401  (DEFAULT_STUDY: part of this module's API)
 
 log = logging.getLogger(__name__)
 
 
 _EPS = 1e-6  # metres: a pixel centre this close to a face counts as on its far side
 
-TABLE_COLUMNS = ["probability", "predicted_advancement", "advancement_mean", "advancement_std", "runs", "failed",
+SWEEP_COLUMNS = ["probability", "predicted_advancement", "advancement_mean", "advancement_std", "runs", "failed",
                  "start_shift", "label", "predicted_label", "correct"]
 
 
 # -- crafted terrains --------------------------------------------------------------------
+# Laid out around a patch's pose sensor (distances ahead of it, widths across it), unlike the
+# map recipes of terrain.py (wall, corridor, ramp: distances from the map centre): hence
+# crafted_wall, crafted_corridor and crafted_ramp.
 
 def _canvas(geometry: PatchGeometry, behind: float, ahead: float, width: float):
     """Flat heightmap holding the patch and the room the robot walks in, and the pose.
@@ -74,7 +77,7 @@ def _canvas(geometry: PatchGeometry, behind: float, ahead: float, width: float):
     return np.zeros((rows, cols), dtype=np.float32), wx - pose[0], wy - pose[1], pose
 
 
-def wall_terrain(distance: float, height: float, geometry: PatchGeometry, thickness: float = 0.1,
+def crafted_wall(distance: float, height: float, geometry: PatchGeometry, thickness: float = 0.1,
                  behind: float = 1.4, ahead: float = 1.2, width: float = 1.6):
     """A wall across the whole map ahead of the robot.
 
@@ -91,7 +94,7 @@ def wall_terrain(distance: float, height: float, geometry: PatchGeometry, thickn
     return heights, geometry.resolution, pose
 
 
-def corridor_terrain(width: float, geometry: PatchGeometry, height: float = 0.3, thickness: float = 0.1,
+def crafted_corridor(width: float, geometry: PatchGeometry, height: float = 0.3, thickness: float = 0.1,
                      entrance: float = 0.2, behind: float = 1.4, ahead: float = 1.2, map_width: float = 1.6):
     """Two walls along the heading, their inner faces ``width / 2`` metres left and right of
     the pose sensor, ``height`` metres tall and ``thickness`` thick, from ``entrance`` metres
@@ -102,7 +105,7 @@ def corridor_terrain(width: float, geometry: PatchGeometry, height: float = 0.3,
     starts, 20 cm short of the patch's pose. The default entrance, just past the head and the
     front feet's reach, lets it reach the pose freely and meet the corridor within Δt, while
     the patch shows the corridor over most of the ground ahead.
-    Returns (heights, resolution, pose) as :func:`wall_terrain`.
+    Returns (heights, resolution, pose) as :func:`crafted_wall`.
     """
     heights, along, across, pose = _canvas(geometry, behind, ahead, map_width)
     side = np.abs(across)
@@ -110,12 +113,12 @@ def corridor_terrain(width: float, geometry: PatchGeometry, height: float = 0.3,
     return heights, geometry.resolution, pose
 
 
-def ramp_terrain(max_height: float, geometry: PatchGeometry, start: float = 0.2, length: float = 0.5,
+def crafted_ramp(max_height: float, geometry: PatchGeometry, start: float = 0.2, length: float = 0.5,
                  behind: float = 1.4, ahead: float = 1.2, width: float = 1.6):
     """A ramp across the whole map: flat up to ``start`` metres ahead of the sensor, rising
     linearly to ``max_height`` metres over ``length`` metres, then a plateau at that height
     (the defaults reach the top inside the patch of the thesis's geometry).
-    Returns (heights, resolution, pose) as :func:`wall_terrain`.
+    Returns (heights, resolution, pose) as :func:`crafted_wall`.
     """
     heights, along, _, pose = _canvas(geometry, behind, ahead, width)
     heights[:] = np.clip((along - start) / length, 0.0, 1.0) * max_height
@@ -123,38 +126,38 @@ def ramp_terrain(max_height: float, geometry: PatchGeometry, start: float = 0.2,
 
 
 def _terrain_function(kind: str):
-    functions = {"wall_distance": wall_terrain, "wall_height": wall_terrain, "grid": wall_terrain,
-                 "corridor": corridor_terrain, "ramp": ramp_terrain}
+    functions = {"wall_distance": crafted_wall, "wall_height": crafted_wall, "grid": crafted_wall,
+                 "corridor": crafted_corridor, "ramp": crafted_ramp}
     if kind not in functions:
-        raise ValueError(f"unknown robustness sweep {kind!r} (known: {', '.join(KINDS)})")
+        raise ValueError(f"unknown robustness sweep {kind!r} (known: {', '.join(SWEEPS)})")
     return functions[kind]
 
 
 def check_params(kind: str, params: dict | None) -> None:
     """Refuse fixed parameters that sweep ``kind`` does not take (a typo would otherwise be a
     TypeError deep inside a sweep)."""
-    known = set(inspect.signature(_terrain_function(kind)).parameters) - {"geometry", *KINDS[kind]}
+    known = set(inspect.signature(_terrain_function(kind)).parameters) - {"geometry", *SWEEPS[kind]}
     unknown = sorted(set(params or {}) - known)
     if unknown:
         raise ValueError(f"robustness sweep {kind!r}: unknown parameters {unknown} (known: {sorted(known)})")
 
 
 def crafted_terrain(kind: str, value, geometry: PatchGeometry, params: dict | None = None):
-    """(heights, resolution, pose) of one point of sweep ``kind`` (see ``KINDS``): ``value`` is a
+    """(heights, resolution, pose) of one point of sweep ``kind`` (see ``SWEEPS``): ``value`` is a
     number, or a (height, distance) pair for ``grid``; ``params`` the fixed ones of the kind
     (e.g. ``height`` of the wall-distance sweep)."""
     check_params(kind, params)
     params = dict(params or {})
     if kind == "wall_distance":
-        return wall_terrain(float(value), float(params.pop("height", 0.25)), geometry, **params)
+        return crafted_wall(float(value), float(params.pop("height", 0.25)), geometry, **params)
     if kind == "wall_height":
-        return wall_terrain(float(params.pop("distance", 0.25)), float(value), geometry, **params)
+        return crafted_wall(float(params.pop("distance", 0.25)), float(value), geometry, **params)
     if kind == "grid":
         height, distance = value
-        return wall_terrain(float(distance), float(height), geometry, **params)
+        return crafted_wall(float(distance), float(height), geometry, **params)
     if kind == "corridor":
-        return corridor_terrain(float(value), geometry, **params)
-    return ramp_terrain(float(value), geometry, **params)
+        return crafted_corridor(float(value), geometry, **params)
+    return crafted_ramp(float(value), geometry, **params)
 
 
 def crafted_patch(heights: np.ndarray, resolution: float, pose, geometry: PatchGeometry) -> np.ndarray:
@@ -192,15 +195,15 @@ def sweep(kind: str, values, model, meta: dict, robot: RobotSpec, gait: GaitSpec
           dt: float = 2.0, runs: int = 3, seed: int = 0, params: dict | None = None, drop_first: float = 1.0,
           offset: StartOffset | None = None, position_jitter: float = 0.02, yaw_jitter: float = 0.05,
           threshold: float | None = None, urdf_path: str | None = None, return_patches: bool = False):
-    """Model and simulator on every crafted terrain of sweep ``kind`` (see ``KINDS``).
+    """Model and simulator on every crafted terrain of sweep ``kind`` (see ``SWEEPS``).
 
     ``values`` are numbers (metres), or (height, distance) pairs for ``grid``; ``params`` the
     kind's fixed parameters (see ``DEFAULT_STUDY``). ``threshold`` (metres) defaults to the
     model's ``meta["patch"]["threshold"]``. Every terrain is simulated with ``seed``: the same
     jittered spawns on each (see the module docstring).
 
-    Returns a DataFrame, one row per value: the kind's parameter columns (``KINDS[kind]``),
-    then ``TABLE_COLUMNS``: probability (classification models) or predicted_advancement
+    Returns a DataFrame, one row per value: the kind's parameter columns (``SWEEPS[kind]``),
+    then ``SWEEP_COLUMNS``: probability (classification models) or predicted_advancement
     (regression, metres), advancement_mean and advancement_std (metres, over completed runs),
     runs, failed, start_shift (mean metres the actual start lay ahead of the patch's pose),
     label (simulator: mean advancement > threshold; <NA> if no run completed),
@@ -221,20 +224,20 @@ def sweep(kind: str, values, model, meta: dict, robot: RobotSpec, gait: GaitSpec
         truth = simulate_ground_truth(heights, resolution, pose, robot, gait, physics, dt, runs, seed, drop_first,
                                       offset, position_jitter, yaw_jitter, urdf_path)
         shifts = truth["start_shift"][np.isfinite(truth["start_shift"])]
-        rows.append({**dict(zip(KINDS[kind], value if kind == "grid" else (value,))),
+        rows.append({**dict(zip(SWEEPS[kind], value if kind == "grid" else (value,))),
                      "advancement_mean": truth["mean"], "advancement_std": truth["std"], "runs": runs,
                      "failed": truth["failed"], "start_shift": float(shifts.mean()) if len(shifts) else float("nan")})
         log.info("%s %s: advancement %.3f +- %.3f m (%d failed)", kind, value, truth["mean"], truth["std"],
                  truth["failed"])
-    table = pd.DataFrame(rows, columns=[*KINDS[kind], *TABLE_COLUMNS[2:7]])
-    table.insert(len(KINDS[kind]), "probability", probability)
-    table.insert(len(KINDS[kind]) + 1, "predicted_advancement", predicted)
+    table = pd.DataFrame(rows, columns=[*SWEEPS[kind], *SWEEP_COLUMNS[2:7]])
+    table.insert(len(SWEEPS[kind]), "probability", probability)
+    table.insert(len(SWEEPS[kind]) + 1, "predicted_advancement", predicted)
     mean = table["advancement_mean"]
     table["label"] = (mean > threshold).astype("Int8").mask(mean.isna())
     is_classifier = meta.get("task", "classification") == "classification"
     table["predicted_label"] = ((probability > 0.5) if is_classifier else (predicted > threshold)).astype(np.int8)
     table["correct"] = (table["label"] == table["predicted_label"]).astype("Int8")
-    table = table[[*KINDS[kind], *TABLE_COLUMNS]]
+    table = table[[*SWEEPS[kind], *SWEEP_COLUMNS]]
     return (table, patches) if return_patches else table
 
 
@@ -266,7 +269,7 @@ def robustness_study(model, meta: dict, robot: RobotSpec, gait: GaitSpec, physic
     jitter = config.get("jitter") or {}
     offset = flat_start_offset(robot, gait, physics, drop_first, geometry.resolution, urdf_path)
     tables, patches, seconds = {}, {}, {}
-    for kind in KINDS:
+    for kind in SWEEPS:
         spec = config.get(kind)
         if not spec:
             continue

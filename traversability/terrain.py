@@ -19,13 +19,8 @@ import numpy as np
 from .errors import InputError
 from .workflow import reading
 
-# Kinds generated from noise, plus the ones read from files.
-GENERATED_KINDS = (
-    "flat", "bumps", "bars", "rails", "steps", "slope", "ramp", "holes", "arc_rocks", "boulders", "wall", "step",
-    "corridor",
-)
+# Kinds read from files; the generated ones are the recipes' (RECIPES), and KINDS all of them.
 FILE_KINDS = ("dem", "file")
-KINDS = GENERATED_KINDS + FILE_KINDS
 
 
 def simplex(shape, resolution: float, feature_size: float, seed: int, octaves: int = 1,
@@ -173,10 +168,15 @@ def corridor(shape, resolution, seed, height, widths=(0.4, 0.6, 0.8, 1.0), wall_
     return heights
 
 
+# The registry of generated map kinds, kind -> recipe: the one source of the map kinds, which
+# the config schema's enum (config.py) and generate_map's check read.
 RECIPES = {
     "flat": flat, "bumps": bumps, "bars": bars, "rails": rails, "steps": steps, "slope": slope,
-    "holes": holes, "ramp": ramp, "arc_rocks": arc_rocks, "boulders": boulders, "wall": wall, "step": step, "corridor": corridor,
+    "holes": holes, "ramp": ramp, "arc_rocks": arc_rocks, "boulders": boulders, "wall": wall, "step": step,
+    "corridor": corridor,
 }
+GENERATED_KINDS = tuple(RECIPES)
+KINDS = GENERATED_KINDS + FILE_KINDS  # every map kind of the config
 
 
 def rocks(shape, resolution, seed, height, feature_sizes=(0.1, 0.2, 0.5)) -> np.ndarray:
