@@ -1,7 +1,10 @@
+import hashlib
+
 import pytest
 import torch
 
-from traversability.models import build_model, count_parameters
+from traversability import models
+from traversability.models import ARCHITECTURES, build_model, count_parameters
 
 
 @pytest.mark.parametrize("name,params", [("microresnet-7x7-se", 314_282), ("microresnet-7x7", 303_250),
@@ -27,3 +30,29 @@ def test_output_shapes(size):
 def test_unknown_names_fail():
     with pytest.raises(ValueError, match="unknown architecture"):
         build_model("resnet50")
+
+
+# sha256 of the (key, shape) list of each architecture's state_dict at 78 px: checkpoints of
+# earlier versions must keep loading
+STATE_DICT_LAYOUT = {"microresnet-7x7-se": "11f14014be0e967a", "microresnet-7x7": "24f11fc67d421803",
+                     "microresnet-3x3-se": "91ef47f1a282ab0b", "microresnet-3x3": "fc187a833943a916",
+                     "original": "03969673d800c198"}
+
+
+@pytest.mark.parametrize("name", sorted(ARCHITECTURES))
+def test_the_registry_builds_each_name_with_the_layout_checkpoints_have(name):
+    layout = [(key, tuple(value.shape)) for key, value in build_model(name).state_dict().items()]
+    assert hashlib.sha256(repr(layout).encode()).hexdigest()[:16] == STATE_DICT_LAYOUT[name]
+    builder = getattr(models, name.replace("-", "_"))
+    assert ARCHITECTURES[name] is builder
+    torch.manual_seed(0)
+    direct = builder("regression", 74)
+    torch.manual_seed(0)
+    by_name = build_model(name, "regression", 74)
+    assert all(torch.equal(a, b) for a, b in zip(direct.state_dict().values(), by_name.state_dict().values()))
+
+
+def test_unknown_tasks_fail_in_every_builder():
+    for builder in ARCHITECTURES.values():
+        with pytest.raises(ValueError, match="unknown task"):
+            builder("segmentation", 78)

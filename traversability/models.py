@@ -1,5 +1,6 @@
 """Traversability estimators: MicroResNet variants (the thesis) and the CNN of
-Chavez-Garcia et al. (2018), built by name with :func:`build_model`.
+Chavez-Garcia et al. (2018), built by name with :func:`build_model` from the registry
+:data:`ARCHITECTURES` (name -> builder).
 
 MicroResNet: a gate convolution (7x7 stride 2, or 3x3 stride 1) to 16 channels, then one
 pre-activated basic block per stage (16->32, 32->64, 64->128, each halving the resolution),
@@ -103,24 +104,62 @@ class OriginalCNN(nn.Module):
         return self.fc(self.embed(x))
 
 
+# -- the architectures by name: a generic builder per family, one public builder per name
+# (the way torchvision's models/resnet.py writes its variants), each (task, input_size) -> model
+
+
+def _outputs(task: str) -> int:
+    if task not in TASK_OUTPUTS:
+        raise ValueError(f"unknown task {task!r} (known: {', '.join(TASK_OUTPUTS)})")
+    return TASK_OUTPUTS[task]
+
+
+def _microresnet(gate: int, se: bool, task: str) -> MicroResNet:
+    # the input size does not matter: adaptive pooling before the head
+    return MicroResNet(gate=gate, se=se, outputs=_outputs(task))
+
+
+def microresnet_7x7_se(task: str = "classification", input_size: int = 78) -> MicroResNet:
+    """MicroResNet with a 7x7 stride-2 gate and squeeze-excitation (the thesis's best)."""
+    return _microresnet(7, True, task)
+
+
+def microresnet_7x7(task: str = "classification", input_size: int = 78) -> MicroResNet:
+    """MicroResNet with a 7x7 stride-2 gate, no squeeze-excitation."""
+    return _microresnet(7, False, task)
+
+
+def microresnet_3x3_se(task: str = "classification", input_size: int = 78) -> MicroResNet:
+    """MicroResNet with a 3x3 stride-1 gate and squeeze-excitation."""
+    return _microresnet(3, True, task)
+
+
+def microresnet_3x3(task: str = "classification", input_size: int = 78) -> MicroResNet:
+    """MicroResNet with a 3x3 stride-1 gate, no squeeze-excitation."""
+    return _microresnet(3, False, task)
+
+
+def original(task: str = "classification", input_size: int = 78) -> OriginalCNN:
+    """The CNN of Chavez-Garcia et al. (2018), its first fully connected layer sized for
+    patches of ``input_size`` px."""
+    return OriginalCNN(input_size, _outputs(task))
+
+
 ARCHITECTURES = {
-    "microresnet-7x7-se": dict(gate=7, se=True),
-    "microresnet-7x7": dict(gate=7, se=False),
-    "microresnet-3x3-se": dict(gate=3, se=True),
-    "microresnet-3x3": dict(gate=3, se=False),
-    "original": None,
+    "microresnet-7x7-se": microresnet_7x7_se,
+    "microresnet-7x7": microresnet_7x7,
+    "microresnet-3x3-se": microresnet_3x3_se,
+    "microresnet-3x3": microresnet_3x3,
+    "original": original,
 }
 
 
 def build_model(name: str, task: str = "classification", input_size: int = 78) -> nn.Module:
-    """The architecture ``name`` (see ARCHITECTURES) with the head of ``task``."""
+    """The architecture ``name`` (a key of ARCHITECTURES) with the head of ``task``, for
+    patches of ``input_size`` px."""
     if name not in ARCHITECTURES:
         raise ValueError(f"unknown architecture {name!r} (known: {', '.join(ARCHITECTURES)})")
-    if task not in TASK_OUTPUTS:
-        raise ValueError(f"unknown task {task!r} (known: {', '.join(TASK_OUTPUTS)})")
-    if name == "original":
-        return OriginalCNN(input_size, TASK_OUTPUTS[task])
-    return MicroResNet(outputs=TASK_OUTPUTS[task], **ARCHITECTURES[name])
+    return ARCHITECTURES[name](task, input_size)
 
 
 def count_parameters(model: nn.Module) -> int:
