@@ -34,6 +34,6 @@ include: "rules/report.smk"
 
 
 rule all:
+    default_target: True
     input:
         rules.report.output.report,
-    default_target: True

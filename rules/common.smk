@@ -33,9 +33,7 @@ wildcard_constraints:
 
 ROBOT = config["robot"]["name"]
 TUPLES = simulation_tuples(config)
-TRAINING = canonical(
-    {k: v for k, v in config["training"].items() if k not in ("architecture", "task", "seed")}
-)
+TRAINING = canonical({k: v for k, v in config["training"].items() if k not in ("architecture", "task", "seed")})
 SELECTION = config["selection"]
 # A model is named "{stage}/{arch}-{task}-{seed}" (MODEL). The final model gets the full
 # training budget; the selection matrix the budget of selection.epochs / samples_per_epoch.
@@ -103,23 +101,21 @@ def texture_spec(wildcards):
     return canonical(
         {
             **config["textures"][wildcards.texture],
-            "seed": derive_seed(
-                config["seed"], "texture", wildcards.map, wildcards.texture
-            ),
+            "seed": derive_seed(config["seed"], "texture", wildcards.map, wildcards.texture),
         }
     )
 
 
 def spawn_spec(wildcards):
     spec = config["maps"][wildcards.map]
-    return canonical({
-        "strategy": wildcards.spawn,
-        "runs": spec["runs"],
-        "margin": config["simulation"]["spawn_margin"],
-        "seed": derive_seed(
-            config["seed"], "spawn", wildcards.map, wildcards.texture, wildcards.spawn
-        ),
-    })
+    return canonical(
+        {
+            "strategy": wildcards.spawn,
+            "runs": spec["runs"],
+            "margin": config["simulation"]["spawn_margin"],
+            "seed": derive_seed(config["seed"], "spawn", wildcards.map, wildcards.texture, wildcards.spawn),
+        }
+    )
 
 
 def robot_body(config):
@@ -131,9 +127,7 @@ def gait():
 
 
 def physics():
-    return canonical(
-        {k: v for k, v in config["simulation"].items() if k != "spawn_margin"}
-    )
+    return canonical({k: v for k, v in config["simulation"].items() if k != "spawn_margin"})
 
 
 def map_roles():

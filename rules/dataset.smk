@@ -8,21 +8,21 @@ rule parse:
         heightmap=rules.texture.output.heightmap,
     output:
         parsed=f"<results>/parsed/{TUPLE}.parquet",
+    log:
+        rule_log("parse", TUPLE),
+    benchmark:
+        rule_benchmark("parse", TUPLE)
+    conda:
+        "../envs/traversability.yaml"
+    threads: 1
+    resources:
+        mem_mb=1000,
+        runtime=10,
     params:
         dt=config["dataset"]["dt"],
         drop_first=config["dataset"]["drop_first"],
         border=config["dataset"]["border"],
         body=robot_body(config),
-    log:
-        rule_log("parse", TUPLE),
-    benchmark:
-        rule_benchmark("parse", TUPLE)
-    resources:
-        mem_mb=1000,
-        runtime=10,
-    threads: 1
-    conda:
-        "../envs/traversability.yaml"
     script:
         "../scripts/parse.py"
 
@@ -38,12 +38,12 @@ rule crop:
         rule_log("crop", TUPLE),
     benchmark:
         rule_benchmark("crop", TUPLE)
+    conda:
+        "../envs/traversability.yaml"
+    threads: 1
     resources:
         mem_mb=2000,
         runtime=10,
-    threads: 1
-    conda:
-        "../envs/traversability.yaml"
     script:
         "../scripts/crop.py"
 
@@ -58,18 +58,18 @@ rule label:
         patches=rules.crop.output.patches,
     output:
         labels=f"<results>/labels/{TUPLE}.parquet",
-    params:
-        threshold=config["dataset"]["threshold"],
     log:
         rule_log("label", TUPLE),
     benchmark:
         rule_benchmark("label", TUPLE)
+    conda:
+        "../envs/traversability.yaml"
+    threads: 1
     resources:
         mem_mb=500,
         runtime=5,
-    threads: 1
-    conda:
-        "../envs/traversability.yaml"
+    params:
+        threshold=config["dataset"]["threshold"],
     script:
         "../scripts/label.py"
 
@@ -84,19 +84,19 @@ rule merge:
         test="<results>/dataset/test.parquet",
         evaluation="<results>/dataset/evaluation.parquet",
         summary="<results>/dataset/summary.json",
-    params:
-        roles=map_roles(),
-        val_fraction=config["dataset"]["val_fraction"],
-        seed=derive_seed(config["seed"], "split"),
     log:
         rule_log("merge"),
     benchmark:
         rule_benchmark("merge")
+    conda:
+        "../envs/traversability.yaml"
+    threads: 1
     resources:
         mem_mb=1000,
         runtime=10,
-    threads: 1
-    conda:
-        "../envs/traversability.yaml"
+    params:
+        roles=map_roles(),
+        val_fraction=config["dataset"]["val_fraction"],
+        seed=derive_seed(config["seed"], "split"),
     script:
         "../scripts/merge.py"

@@ -9,19 +9,19 @@ rule interpret:
         patches=PATCHES,
     output:
         figures="<results>/interpret/figures.json",
-    params:
-        sample=config["report"]["interpret_sample"],
-        clusters=config["report"]["clusters"],
-        seed=derive_seed(config["seed"], "interpret"),
     log:
         rule_log("interpret"),
     benchmark:
         rule_benchmark("interpret")
+    conda:
+        "../envs/traversability.yaml"
+    threads: 2
     resources:
         mem_mb=3000,
         runtime=30,
-    threads: 2
-    conda:
-        "../envs/traversability.yaml"
+    params:
+        sample=config["report"]["interpret_sample"],
+        clusters=config["report"]["clusters"],
+        seed=derive_seed(config["seed"], "interpret"),
     script:
         "../scripts/interpret.py"

@@ -10,6 +10,16 @@ rule repeatability:
         urdf=URDF,
     output:
         repeats="<results>/repeatability/repeats.parquet",
+    log:
+        rule_log("repeatability"),
+    benchmark:
+        rule_benchmark("repeatability")
+    conda:
+        "../envs/traversability.yaml"
+    threads: 2
+    resources:
+        mem_mb=3000,
+        runtime=30,
     params:
         starts=config["repeatability"]["starts"],
         poses=config["repeatability"]["poses"],
@@ -22,15 +32,5 @@ rule repeatability:
         dt=config["dataset"]["dt"],
         drop_first=config["dataset"]["drop_first"],
         seed=derive_seed(config["seed"], "repeatability"),
-    log:
-        rule_log("repeatability"),
-    benchmark:
-        rule_benchmark("repeatability")
-    resources:
-        mem_mb=3000,
-        runtime=30,
-    threads: 2
-    conda:
-        "../envs/traversability.yaml"
     script:
         "../scripts/repeatability.py"

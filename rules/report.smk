@@ -31,9 +31,7 @@ if set(UPSTREAM_JOBS) != _benchmarked:
         f"the rules with a benchmark are {sorted(_benchmarked)}"
     )
 BENCHMARKS = [
-    (getattr(rules, name).benchmark.format(**row), name)
-    for name, rows in UPSTREAM_JOBS.items()
-    for row in rows
+    (getattr(rules, name).benchmark.format(**row), name) for name, rows in UPSTREAM_JOBS.items() for row in rows
 ]
 
 
@@ -64,6 +62,16 @@ rule report:
         benchmarks=[path for path, _ in BENCHMARKS],
     output:
         report="<results>/report.html",
+    log:
+        rule_log("report"),
+    benchmark:
+        rule_benchmark("report")
+    conda:
+        "../envs/traversability.yaml"
+    threads: 1
+    resources:
+        mem_mb=2000,
+        runtime=10,
     params:
         threshold=config["dataset"]["threshold"],
         dt=config["dataset"]["dt"],
@@ -71,15 +79,5 @@ rule report:
         paths=canonical(config["travmap"]["paths"]),
         # the rule of each benchmark file, in the order of input.benchmarks
         benchmark_rules=[name for _, name in BENCHMARKS],
-    log:
-        rule_log("report"),
-    benchmark:
-        rule_benchmark("report")
-    resources:
-        mem_mb=2000,
-        runtime=10,
-    threads: 1
-    conda:
-        "../envs/traversability.yaml"
     script:
         "../scripts/report.py"

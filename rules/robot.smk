@@ -5,18 +5,18 @@
 rule robot:
     output:
         urdf="<results>/robot/{robot}.urdf",
-    params:
-        body=robot_body(config),
     log:
         rule_log("robot", "{robot}"),
     benchmark:
         rule_benchmark("robot", "{robot}")
+    conda:
+        "../envs/traversability.yaml"
+    threads: 1
     resources:
         mem_mb=500,
         runtime=5,
-    threads: 1
-    conda:
-        "../envs/traversability.yaml"
+    params:
+        body=robot_body(config),
     script:
         "../scripts/robot.py"
 
@@ -29,6 +29,16 @@ rule calibrate:
         urdf=rules.robot.output.urdf,
     output:
         calibration="<results>/calibration/{robot}.json",
+    log:
+        rule_log("calibrate", "{robot}"),
+    benchmark:
+        rule_benchmark("calibrate", "{robot}")
+    conda:
+        "../envs/traversability.yaml"
+    threads: 1
+    resources:
+        mem_mb=1000,
+        runtime=30,
     params:
         body=robot_body(config),
         gait=gait(),
@@ -37,16 +47,6 @@ rule calibrate:
         dt=config["dataset"]["dt"],
         drop_first=config["dataset"]["drop_first"],
         resolution=config["terrain"]["resolution"],
-    log:
-        rule_log("calibrate", "{robot}"),
-    benchmark:
-        rule_benchmark("calibrate", "{robot}")
-    resources:
-        mem_mb=1000,
-        runtime=30,
-    threads: 1
-    conda:
-        "../envs/traversability.yaml"
     script:
         "../scripts/calibrate.py"
 
@@ -62,6 +62,16 @@ rule threshold:
     output:
         result="<results>/threshold/threshold.json",
         figures="<results>/threshold/figures.json",
+    log:
+        rule_log("threshold"),
+    benchmark:
+        rule_benchmark("threshold")
+    conda:
+        "../envs/traversability.yaml"
+    threads: 1
+    resources:
+        mem_mb=1000,
+        runtime=10,
     params:
         body=robot_body(config),
         gait=gait(),
@@ -69,15 +79,5 @@ rule threshold:
         dt=config["dataset"]["dt"],
         threshold=config["dataset"]["threshold"],
         settings=canonical(config["threshold_calibration"]),
-    log:
-        rule_log("threshold"),
-    benchmark:
-        rule_benchmark("threshold")
-    resources:
-        mem_mb=1000,
-        runtime=10,
-    threads: 1
-    conda:
-        "../envs/traversability.yaml"
     script:
         "../scripts/threshold.py"

@@ -8,6 +8,16 @@ rule robustness:
     output:
         figures="<results>/robustness/figures.json",
         summary="<results>/robustness/summary.json",
+    log:
+        rule_log("robustness"),
+    benchmark:
+        rule_benchmark("robustness")
+    conda:
+        "../envs/traversability.yaml"
+    threads: 1
+    resources:
+        mem_mb=2000,
+        runtime=30,
     params:
         body=robot_body(config),
         gait=gait(),
@@ -15,15 +25,5 @@ rule robustness:
         dt=config["dataset"]["dt"],
         # the whole study, defaults included: a new default reruns it as a config change does
         study=canonical(study_config(config.get("robustness"))),
-    log:
-        rule_log("robustness"),
-    benchmark:
-        rule_benchmark("robustness")
-    resources:
-        mem_mb=2000,
-        runtime=30,
-    threads: 1
-    conda:
-        "../envs/traversability.yaml"
     script:
         "../scripts/robustness.py"

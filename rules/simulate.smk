@@ -6,18 +6,18 @@ rule spawns:
         heightmap=rules.texture.output.heightmap,
     output:
         spawns=f"<results>/spawns/{TUPLE}.parquet",
-    params:
-        spawn=spawn_spec,
     log:
         rule_log("spawns", TUPLE),
     benchmark:
         rule_benchmark("spawns", TUPLE)
+    conda:
+        "../envs/traversability.yaml"
+    threads: 1
     resources:
         mem_mb=1000,
         runtime=10,
-    threads: 1
-    conda:
-        "../envs/traversability.yaml"
+    params:
+        spawn=spawn_spec,
     script:
         "../scripts/spawns.py"
 
@@ -30,23 +30,21 @@ rule simulate:
     output:
         trajectories=f"<results>/runs/{TUPLE}.parquet",
         runs=f"<results>/runs/{TUPLE}.runs.parquet",
+    log:
+        rule_log("simulate", TUPLE),
+    benchmark:
+        rule_benchmark("simulate", TUPLE)
+    conda:
+        "../envs/traversability.yaml"
+    threads: 1
+    resources:
+        mem_mb=2000,
+        runtime=120,
     params:
         body=robot_body(config),
         gait=gait(),
         physics=physics(),
         max_time=lookup(dpath="maps/{map}/max_time", within=config),
-        seed=lambda wc: derive_seed(
-            config["seed"], "simulate", wc.map, wc.texture, wc.spawn
-        ),
-    log:
-        rule_log("simulate", TUPLE),
-    benchmark:
-        rule_benchmark("simulate", TUPLE)
-    resources:
-        mem_mb=2000,
-        runtime=120,
-    threads: 1
-    conda:
-        "../envs/traversability.yaml"
+        seed=lambda wc: derive_seed(config["seed"], "simulate", wc.map, wc.texture, wc.spawn),
     script:
         "../scripts/simulate.py"

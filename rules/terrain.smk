@@ -8,18 +8,18 @@ rule terrain:
     output:
         heightmap="<results>/maps/{map}.npz",
         preview="<results>/maps/{map}.png",
-    params:
-        spec=map_spec,
     log:
         rule_log("terrain", "{map}"),
     benchmark:
         rule_benchmark("terrain", "{map}")
+    conda:
+        "../envs/traversability.yaml"
+    threads: 1
     resources:
         mem_mb=1000,
         runtime=10,
-    threads: 1
-    conda:
-        "../envs/traversability.yaml"
+    params:
+        spec=map_spec,
     script:
         "../scripts/terrain.py"
 
@@ -33,17 +33,17 @@ rule texture:
         heightmap=rules.terrain.output.heightmap,
     output:
         heightmap="<results>/maps/{map}-{texture}.npz",
-    params:
-        texture=texture_spec,
     log:
         rule_log("texture", "{map}-{texture}"),
     benchmark:
         rule_benchmark("texture", "{map}-{texture}")
+    conda:
+        "../envs/traversability.yaml"
+    threads: 1
     resources:
         mem_mb=1000,
         runtime=10,
-    threads: 1
-    conda:
-        "../envs/traversability.yaml"
+    params:
+        texture=texture_spec,
     script:
         "../scripts/texture.py"

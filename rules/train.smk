@@ -10,19 +10,19 @@ rule train:
     output:
         model=f"<results>/models/{MODEL}.pt",
         history=f"<results>/models/{MODEL}.history.csv",
-    params:
-        training=training_settings,
-        threshold=config["dataset"]["threshold"],
     log:
         rule_log("train", MODEL),
     benchmark:
         rule_benchmark("train", MODEL)
+    conda:
+        "../envs/traversability.yaml"
+    threads: 2
     resources:
         mem_mb=3000,
         runtime=240,
-    threads: 2
-    conda:
-        "../envs/traversability.yaml"
+    params:
+        training=training_settings,
+        threshold=config["dataset"]["threshold"],
     script:
         "../scripts/train.py"
 
@@ -41,12 +41,12 @@ rule evaluate:
         rule_log("evaluate", MODEL),
     benchmark:
         rule_benchmark("evaluate", MODEL)
+    conda:
+        "../envs/traversability.yaml"
+    threads: 2
     resources:
         mem_mb=2000,
         runtime=30,
-    threads: 2
-    conda:
-        "../envs/traversability.yaml"
     script:
         "../scripts/evaluate.py"
 
@@ -60,19 +60,19 @@ rule baseline:
         patches=PATCHES,
     output:
         metrics="<results>/baselines/{baseline}.json",
-    params:
-        samples=SELECTION["baseline_samples"],
-        seed=derive_seed(config["seed"], "baseline"),
     log:
         rule_log("baseline", "{baseline}"),
     benchmark:
         rule_benchmark("baseline", "{baseline}")
+    conda:
+        "../envs/traversability.yaml"
+    threads: 2
     resources:
         mem_mb=3000,
         runtime=60,
-    threads: 2
-    conda:
-        "../envs/traversability.yaml"
+    params:
+        samples=SELECTION["baseline_samples"],
+        seed=derive_seed(config["seed"], "baseline"),
     script:
         "../scripts/baseline.py"
 
@@ -88,11 +88,11 @@ rule select:
         rule_log("select"),
     benchmark:
         rule_benchmark("select")
+    conda:
+        "../envs/traversability.yaml"
+    threads: 1
     resources:
         mem_mb=1000,
         runtime=5,
-    threads: 1
-    conda:
-        "../envs/traversability.yaml"
     script:
         "../scripts/select.py"

@@ -8,6 +8,16 @@ rule travmap:
     output:
         travmap="<results>/travmaps/{map}.npz",
         figure="<results>/travmaps/{map}.png",
+    log:
+        rule_log("travmap", "{map}"),
+    benchmark:
+        rule_benchmark("travmap", "{map}")
+    conda:
+        "../envs/traversability.yaml"
+    threads: 2
+    resources:
+        mem_mb=2000,
+        runtime=30,
     params:
         headings=config["travmap"]["headings"],
         stride=config["travmap"]["stride"],
@@ -15,15 +25,5 @@ rule travmap:
         free_stride=config["travmap"]["free_stride"],
         precision=config["travmap"]["precision"],
         compile=config["travmap"]["compile"],
-    log:
-        rule_log("travmap", "{map}"),
-    benchmark:
-        rule_benchmark("travmap", "{map}")
-    resources:
-        mem_mb=2000,
-        runtime=30,
-    threads: 2
-    conda:
-        "../envs/traversability.yaml"
     script:
         "../scripts/travmap.py"
