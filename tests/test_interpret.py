@@ -15,6 +15,7 @@ from torch import nn  # noqa: E402
 
 from traversability import inference, interpret  # noqa: E402
 from traversability.models import build_model  # noqa: E402
+from traversability.plots import interpret as interpret_plots  # noqa: E402
 
 SIZE = 40
 
@@ -212,15 +213,15 @@ def test_figure_functions_return_labelled_figures(model, patches):
     features = inference.embed_features(model, patches)
     space = interpret.feature_space(features[:150], labels[:150], features[150:], labels[150:], k=8)
     ratio = space.explained_variance_ratio
-    assert_labelled_figure(interpret.feature_scatter(space.train_xy, space.train_labels, ratio, "train"))
-    assert_labelled_figure(interpret.feature_density(space.test_xy, space.test_labels, ratio, "test"))
-    assert_labelled_figure(interpret.exemplar_figure(space.train_xy, space.train_labels, space.train_exemplars,
+    assert_labelled_figure(interpret_plots.feature_scatter(space.train_xy, space.train_labels, ratio, "train"))
+    assert_labelled_figure(interpret_plots.feature_density(space.test_xy, space.test_labels, ratio, "test"))
+    assert_labelled_figure(interpret_plots.exemplar_figure(space.train_xy, space.train_labels, space.train_exemplars,
                                                      patches[:150][space.train_exemplars], ratio))
     cams = interpret.grad_cam(model, patches[:4])
-    fig = interpret.grad_cam_figure(patches[:4], cams, 0.02, 0.3, labels[:4], np.linspace(0.1, 0.9, 4), ncols=2)
+    fig = interpret_plots.grad_cam_figure(patches[:4], cams, 0.02, 0.3, labels[:4], np.linspace(0.1, 0.9, 4), ncols=2)
     assert_labelled_figure(fig)
     assert sum(ax.name == "3d" for ax in fig.axes) == 4
-    assert_labelled_figure(interpret.grad_cam_figure(patches[:0], cams[:0], 0.02, 0.3))
+    assert_labelled_figure(interpret_plots.grad_cam_figure(patches[:0], cams[:0], 0.02, 0.3))
 
 
 class ArrayStore:
@@ -281,11 +282,11 @@ def test_spread_boxes_leaves_no_overlap_and_isolated_boxes_alone():
     crowd = rng.normal(300, 40, size=(40, 2))                   # 40 boxes of 50 px around one point
     lonely = np.array([[950.0, 950.0]])
     centres = np.concatenate([crowd, lonely, crowd[:1]])         # one exact duplicate too
-    placed = interpret.spread_boxes(centres, 50.0, (0, 1000, 0, 1000))
+    placed = interpret_plots.spread_boxes(centres, 50.0, (0, 1000, 0, 1000))
     gaps = np.abs(placed[:, None, :] - placed[None, :, :]).max(axis=2)
     np.fill_diagonal(gaps, np.inf)
     assert gaps.min() >= 50.0 - 1e-9                             # no two squares overlap
     assert ((placed >= 25) & (placed <= 975)).all()              # all inside the bounds
     np.testing.assert_array_equal(placed[40], lonely[0])         # nothing near it: not moved
-    narrow = interpret.spread_boxes([[5.0, 50.0]], 50.0, (0, 20, 0, 100))   # bounds narrower than a box
+    narrow = interpret_plots.spread_boxes([[5.0, 50.0]], 50.0, (0, 20, 0, 100))   # bounds narrower than a box
     np.testing.assert_array_equal(narrow, [[10.0, 50.0]])
