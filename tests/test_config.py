@@ -62,7 +62,7 @@ def test_the_catalogues_come_from_the_registries(config, monkeypatch):
     assert "enum" not in schema["properties"]["training"]["properties"]["architecture"]
     # a new recipe and a new architecture are valid config without an edit of the schema
     monkeypatch.setitem(terrain.RECIPES, "lava", terrain.flat)
-    monkeypatch.setitem(models.ARCHITECTURES, "tiny-net", dict(gate=3, se=False))
+    monkeypatch.setitem(models.ARCHITECTURES, "tiny-net", models.ARCHITECTURES["microresnet-3x3"])
     edited = broken(config, lambda c: (c["maps"]["bars1"].update(kind="lava"),
                                        c["training"].update(architecture="tiny-net")))
     validated = validate_config(edited, SCHEMA)
