@@ -6,7 +6,7 @@ import pandas as pd
 import pytest
 import torch
 
-from traversability import precision, training
+from traversability import precision
 from traversability.dataset import PatchStore
 from traversability.inference import load_checkpoint
 from traversability.training import train_model

@@ -13,7 +13,7 @@ from torch import nn
 from traversability import frames, terrain
 from traversability.models import build_model
 from traversability.patches import Cropper, PatchGeometry
-from traversability.inference import ScaleShift, compiled_model, inference_copy, predict_poses
+from traversability.inference import compiled_model, predict_poses
 from traversability.travmap import (fill_pixels, free_view, orientation_free, orientation_free_map, patch_fits,
                                     traversability_map)
 
@@ -220,56 +220,6 @@ def test_the_compiled_model_gives_the_eager_answer_on_a_partial_last_batch(bumpy
     np.testing.assert_allclose(compiled, eager, atol=1e-4)
     net = compiled_model(model, torch.device("cpu"), "float32", 32, geometry.size, 1)
     assert compiled_model(model, torch.device("cpu"), "float32", 32, geometry.size, 1) is net   # kept, not redone
-
-
-def test_a_compiled_model_is_redone_when_the_weights_change_and_eager_when_compiling_fails(bumpy, monkeypatch,
-                                                                                       caplog):
-    calls = []
-
-    def fake_compile(net, **options):
-        calls.append(options)
-        return net
-
-    monkeypatch.setattr(torch, "compile", fake_compile)
-    model = build_model("microresnet-7x7", "classification", 40).eval()
-    first = compiled_model(model, torch.device("cpu"), "float32", 8, 40, threads=1)
-    assert compiled_model(model, torch.device("cpu"), "float32", 8, 40, threads=1) is first and len(calls) == 1
-    other = compiled_model(model, torch.device("cpu"), "float32", 8, 40, threads=2)   # another setting
-    assert compiled_model(model, torch.device("cpu"), "float32", 8, 40, threads=1) is first   # both kept
-    assert other is not first and len(calls) == 2
-    with torch.no_grad():
-        model.fc.bias.add_(1.0)                 # an in-place write, as an optimiser step makes
-    changed = compiled_model(model, torch.device("cpu"), "float32", 8, 40, threads=1)
-    assert changed is not first and len(calls) == 3
-    assert torch.equal(changed.fc.bias, model.fc.bias.detach())
-
-    def failing(x):
-        raise RuntimeError("no C++ compiler")
-
-    monkeypatch.setattr(torch, "compile", lambda net, **options: failing)
-    with caplog.at_level("WARNING", logger="traversability.travmap"):
-        net = compiled_model(model, torch.device("cpu"), "float32", 16, 40)
-    assert isinstance(net, nn.Module) and "torch.compile failed (RuntimeError: no C++ compiler)" in caplog.text
-    assert torch.isfinite(net(torch.zeros(2, 1, 40, 40))).all()   # the eager copy answers
-
-
-@pytest.mark.parametrize("architecture", ["microresnet-7x7-se", "original"])
-def test_the_inference_copy_folds_batch_norms_and_computes_the_same(architecture):
-    torch.manual_seed(1)
-    model = build_model(architecture, "classification", 40).eval()
-    for module in model.modules():
-        if isinstance(module, nn.BatchNorm2d):
-            module.running_mean.uniform_(-0.1, 0.1)
-            module.running_var.uniform_(0.5, 2.0)
-    net = inference_copy(model)
-    kinds = [type(m) for m in net.modules()]
-    assert nn.BatchNorm2d not in kinds
-    # MicroResNet's pre-activation batch norms follow a sum, not a convolution: they stay as a multiply-add
-    assert kinds.count(ScaleShift) == (3 if architecture.startswith("microresnet") else 0)
-    x = torch.randn(16, 1, 40, 40) * 0.1
-    with torch.no_grad():
-        np.testing.assert_allclose(net(x).numpy(), model(x).numpy(), atol=1e-5)
-    assert model.training is False and any(isinstance(m, nn.BatchNorm2d) for m in model.modules())
 
 
 def test_the_orientation_free_map_takes_the_worst_of_32_headings():

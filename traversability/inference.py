@@ -10,7 +10,7 @@ Conventions:
 
 * patches are (N, size, size) float32 heights in metres relative to the pose sensor (see
   :mod:`traversability.patches`); the model sees them as (N, 1, size, size);
-* a model's *score* (:func:`scores`) is the probability of "traversable" (softmax[:, 1] of
+* a model's *score* (:func:`output_scores`) is the probability of "traversable" (softmax[:, 1] of
   the two logits) for a classification model, the predicted advancement in metres (its one
   output) for a regression model: float32 (N,), whichever function computes it;
 * ``device=None`` in a prediction function means the device the model's parameters sit on;
@@ -293,7 +293,7 @@ def as_batch(patches: np.ndarray, device, dtype=torch.float32) -> torch.Tensor:
     return x.contiguous(memory_format=torch.channels_last)
 
 
-def scores(output: torch.Tensor) -> torch.Tensor:
+def output_scores(output: torch.Tensor) -> torch.Tensor:
     """The score of each row of a model's output (N, outputs): the probability of traversable
     (softmax[:, 1]) of a two-logit classifier, the predicted advancement (metres) of a
     one-output regressor."""
@@ -302,7 +302,7 @@ def scores(output: torch.Tensor) -> torch.Tensor:
 
 def _run(net: nn.Module, patches: np.ndarray, device, dtype) -> np.ndarray:
     """Scores, float32 (N,), of one batch of patches through the prepared ``net``."""
-    return scores(net(as_batch(patches, device, dtype)).float()).cpu().numpy()
+    return output_scores(net(as_batch(patches, device, dtype)).float()).cpu().numpy()
 
 
 def _predict(model: nn.Module, chunks, count: int, device, precision: str) -> np.ndarray:
@@ -329,7 +329,7 @@ def _table_chunks(table: pd.DataFrame, store: PatchStore, batch_size: int):
 
 def predict_patches(model: nn.Module, patches: np.ndarray, batch_size: int = 512, device=None,
                     precision: str = "float32") -> np.ndarray:
-    """The :func:`scores`, float32 (N,), of patches (N, size, size) in metres. ``precision``:
+    """The :func:`output_scores`, float32 (N,), of patches (N, size, size) in metres. ``precision``:
     the weights' (``auto``: see :mod:`traversability.precision`); ``model`` is left as it was."""
     patches = np.ascontiguousarray(patches, dtype=np.float32)
     return _predict(model, _slices(patches, batch_size), len(patches), device, precision)
@@ -337,7 +337,7 @@ def predict_patches(model: nn.Module, patches: np.ndarray, batch_size: int = 512
 
 def predict_table(model: nn.Module, table: pd.DataFrame, store: PatchStore, batch_size: int = 512,
                   device=None, precision: str = "float32") -> np.ndarray:
-    """The :func:`scores`, float32 (len(table),), of the patches that the rows of a split
+    """The :func:`output_scores`, float32 (len(table),), of the patches that the rows of a split
     table name (``patch_file``, ``patch_index``), read through ``store`` batch by batch."""
     return _predict(model, _table_chunks(table, store, batch_size), len(table), device, precision)
 
@@ -345,7 +345,7 @@ def predict_table(model: nn.Module, table: pd.DataFrame, store: PatchStore, batc
 def predict_poses(model: nn.Module, cropper: Cropper, rows, cols, yaws, batch_size: int = 256,
                   device=None, workers: int | None = None, precision: str = "float32",
                   compile: bool = False) -> np.ndarray:
-    """The :func:`scores` (for a classification model: the probability of traversable),
+    """The :func:`output_scores` (for a classification model: the probability of traversable),
     float32 (N,), of the N poses (rows, cols in map pixels, yaws in radians), cropped by
     ``cropper``.
 
@@ -440,7 +440,7 @@ def evaluate_splits(model_path, split_paths: dict, threads: int = 1, *, store: P
     """Metrics of the checkpoint at ``model_path`` on each split table (``split_paths``: name
     -> parquet path), its patches read through ``store`` (default: a PatchStore of the working
     folder); returns (metrics dict, predictions table: the split rows without ``patch_file``,
-    with ``split`` and ``probability``, the :func:`scores`)."""
+    with ``split`` and ``probability``, the :func:`output_scores`)."""
     torch.set_num_threads(max(1, threads))
     model, meta = load_checkpoint(model_path, device="auto")
     store = PatchStore() if store is None else store
