@@ -140,7 +140,7 @@ def figures_section(path, heading: str, intro: str) -> list[str]:
     return out
 
 
-def _tuple_parts(path: str) -> tuple[str, str, str]:
+def _tuple_of(path) -> tuple[str, str, str]:
     """(map, texture, spawn) of a per-tuple file such as results/runs/{tuple}.runs.parquet."""
     return parse_tuple_id(Path(path).name.split(".")[0])
 
@@ -149,9 +149,9 @@ def per_map_table(run_files, label_files, roles: dict | None = None) -> pd.DataF
     """Runs, failed runs (with reasons), patches, traversable share, mean advancement per
     (map, texture, spawn) row."""
     rows = []
-    labels = {(_tuple_parts(f)): read_parquet(f) for f in label_files}
+    labels = {_tuple_of(f): read_parquet(f) for f in label_files}
     for f in run_files:
-        key = _tuple_parts(f)
+        key = _tuple_of(f)
         runs = read_parquet(f)
         table = labels.get(key, pd.DataFrame({"label": [], "advancement": []}))
         failed = runs[runs["status"] != "ok"]
@@ -165,12 +165,22 @@ def per_map_table(run_files, label_files, roles: dict | None = None) -> pd.DataF
     return pd.DataFrame(rows)
 
 
-def benchmark_table(folder) -> pd.DataFrame:
-    """Per rule: jobs, total and longest wall time, largest peak memory (from benchmark: files)."""
+def _benchmarks_by_rule(files, rules) -> dict[str, list[str]]:
+    """{rule: its benchmark files}, rules in name order: ``files`` (the report's benchmark
+    inputs) and ``rules`` (the rule of each, a parallel list) from the rule."""
+    grouped: dict[str, list[str]] = {}
+    for f, rule in zip(files, rules):
+        grouped.setdefault(rule, []).append(f)
+    return dict(sorted(grouped.items()))
+
+
+def benchmark_table(files, rules) -> pd.DataFrame:
+    """Per rule: jobs, total and longest wall time, largest peak memory (from the benchmark
+    files ``files`` of the rules ``rules``, parallel lists)."""
     rows = []
-    for rule_dir in sorted(Path(folder).glob("*")):
+    for rule, paths in _benchmarks_by_rule(files, rules).items():
         frames_ = []
-        for f in rule_dir.rglob("*.tsv"):
+        for f in paths:
             try:
                 frames_.append(pd.read_csv(f, sep="\t"))
             except (pd.errors.ParserError, pd.errors.EmptyDataError):
@@ -179,27 +189,28 @@ def benchmark_table(folder) -> pd.DataFrame:
             continue
         data = pd.concat(frames_)
         rss = pd.to_numeric(data.get("max_rss"), errors="coerce")
-        rows.append({"rule": rule_dir.name, "jobs": len(frames_), "total wall time (s)": float(data["s"].sum()),
+        rows.append({"rule": rule, "jobs": len(frames_), "total wall time (s)": float(data["s"].sum()),
                      "longest job (s)": float(data["s"].max()), "largest peak memory (MB)": float(rss.max())})
     return pd.DataFrame(rows)
 
 
-def _benchmark_seconds(folder, rule: str) -> dict[str, float]:
+def _benchmark_seconds(files, rules, rule: str) -> dict[str, float]:
     out = {}
-    for f in Path(folder).glob(f"{rule}/**/*.tsv"):
+    for f in _benchmarks_by_rule(files, rules).get(rule, []):
         try:
-            out[f.stem] = float(pd.read_csv(f, sep="\t")["s"].iloc[0])
+            out[Path(f).stem] = float(pd.read_csv(f, sep="\t")["s"].iloc[0])
         except (pd.errors.ParserError, pd.errors.EmptyDataError, KeyError, IndexError):
             continue
     return out
 
 
-def throughput_table(folder, run_files, label_files, history: pd.DataFrame) -> pd.DataFrame:
-    """Simulation real-time factor per core, crop and training throughput of this run."""
+def throughput_table(benchmarks, rules, run_files, label_files, history: pd.DataFrame) -> pd.DataFrame:
+    """Simulation real-time factor per core, crop and training throughput of this run
+    (``benchmarks``, ``rules``: as :func:`benchmark_table`)."""
     simulated = sum(float(read_parquet(f)["duration"].sum()) for f in run_files)
-    sim_wall = sum(_benchmark_seconds(folder, "simulate").values())
+    sim_wall = sum(_benchmark_seconds(benchmarks, rules, "simulate").values())
     patches = sum(len(read_parquet(f)) for f in label_files)
-    crop_wall = sum(_benchmark_seconds(folder, "crop").values())
+    crop_wall = sum(_benchmark_seconds(benchmarks, rules, "crop").values())
     rows = []
     if sim_wall:
         rows.append({"stage": "simulate", "work": f"{simulated:,.0f} simulated s", "wall time (s)": sim_wall,
@@ -221,7 +232,7 @@ def dataset_section(inputs: dict, all_labels: pd.DataFrame, patch: dict, thresho
 
     if not inputs.get("example_parsed"):
         return []
-    geometry = PatchGeometry(patch["behind"], patch["ahead"], patch["resolution"])
+    geometry = PatchGeometry.from_dict(patch)
     heights, resolution = load_heightmap(inputs["example_map"])
     parsed = read_parquet(inputs["example_parsed"])
     labels = read_parquet(inputs["example_labels"])
@@ -238,7 +249,7 @@ def dataset_section(inputs: dict, all_labels: pd.DataFrame, patch: dict, thresho
     out.append(_img(plots.figure_bytes(plots.spawns_figure(
         heights, resolution, spawns, f"Spawn poses on {name.split('-')[0]} ({name.split('-')[2]} strategy)")), "spawns"))
     if len(all_labels):
-        store = PatchStore()
+        store = PatchStore(_as_list(inputs["patches"]))
         quantiles = np.linspace(0, 1, 40)
         ordered = all_labels.sort_values("advancement").reset_index(drop=True)
         chosen = ordered.iloc[np.unique((quantiles * (len(ordered) - 1)).round().astype(int))]
@@ -321,129 +332,147 @@ def repeatability_section(summary: dict) -> list[str]:
     ]
 
 
-def build_report(inputs: dict, params: dict, output) -> None:
-    threshold = params["threshold"]
-    calibration = read_json(inputs["calibration"])
-    summary = read_json(inputs["summary"])
-    selection = read_json(inputs["selection"])
-    best = selection["best"]
-    metric_files = _as_list(inputs["metrics"])
-    metrics = read_json(_named(metric_files, best, ".json"))
-    history = pd.read_csv(_named(_as_list(inputs["histories"]), best, ".history.csv"))
-    maps = {Path(f).stem: load_heightmap(f) for f in inputs["maps"]}
-    roles = params.get("roles")
-    per_map = per_map_table(inputs["runs"], inputs["labels"], roles)
-    all_labels = pd.concat([read_parquet(f) for f in inputs["labels"]], ignore_index=True)
-    bench = benchmark_table(params["benchmarks"])
-    patch = calibration["patch"]
+def _fmt(d: dict, key: str, pattern: str = "{:.3f}") -> str:
+    return pattern.format(d[key]) if key in d and d[key] == d[key] else "–"
 
-    parts = [f"<!DOCTYPE html><html lang='en'><head><meta charset='utf-8'><title>Traversability report</title>"
-             f"<style>{STYLE}</style></head><body>",
-             "<h1>Traversability estimator: report</h1>"]
+
+def repeat_summary(path, predictions: pd.DataFrame | None, threshold: float) -> dict | None:
+    """:func:`repeatability.summarize` of the repeatability rule's walks, with the best
+    model's probabilities on the same poses where its ``predictions`` are given; None without
+    the walks."""
+    if not path:
+        return None
+    walked = read_parquet(path)
+    if predictions is not None:
+        walked = repeatability.with_predictions(walked, predictions)
+    return repeatability.summarize(walked, threshold)
+
+
+def _ceiling_sentence(summary: dict | None) -> str:
+    """The summary's sentence on how repeatable the validation labels are ("" without walks)."""
+    if summary is None:
+        return ""
+    rows = {(r.get("start", "fresh"), r["split"]): r for r in summary["splits"]}
+    under, fresh = rows.get(("under_way", "val")), rows.get(("fresh", "val"))
+    link = "(see <a href='#repeatability'>How repeatable are the labels?</a>)."
+    if under and under["label_auc"] == under["label_auc"]:
+        model = (f"; the model reaches {under['model_auc']:.2f} on those poses"
+                 if under.get("model_auc", float("nan")) == under.get("model_auc", float("nan")) else "")
+        return (f" Replayed to sampled validation poses and walked on after a centimetre's nudge, the robot "
+                f"repeats its label {100 * under['agreement']:.0f} % of the time; a predictor that knew its "
+                f"exact state would score about ROC AUC {under['label_auc']:.2f} against the dataset's labels "
+                f"(estimated from {summary.get('repeats', 'a few')} walks per pose)"
+                f"{model} {link}")
+    if fresh and fresh["ceiling_auc"] == fresh["ceiling_auc"]:
+        return (f" Walked again from the same validation poses, the robot repeats its label "
+                f"{100 * fresh['agreement']:.0f} % of the time: a predictor that knows the terrain "
+                f"exactly scores ROC AUC {fresh['ceiling_auc']:.2f} against such walks {link}")
+    return ""
+
+
+def summary_section(per_map: pd.DataFrame, maps: int, patches: int, patch: dict, threshold: float, dt: float,
+                    metrics: dict, ceiling: str) -> list[str]:
+    """The opening summary: runs, maps, patches and the selected model's scores."""
     val, test = metrics.get("val", {}), metrics.get("test", {})
-
-    def fmt(d, key, pattern="{:.3f}"):
-        return pattern.format(d[key]) if key in d and d[key] == d[key] else "–"
-
     total_runs, failed = int(per_map["runs"].sum()), int(per_map["failed runs"].sum())
-    # the best model's per-patch predictions: its ROC curves and its scores on the repeated poses
-    predictions = (read_parquet(_named(_as_list(inputs["predictions"]), best, ".predictions.parquet"))
-                   if inputs.get("predictions") else None)
-    repeat_summary, ceiling = None, ""
-    if inputs.get("repeatability"):
-        walked = read_parquet(inputs["repeatability"])
-        if predictions is not None:
-            walked = repeatability.with_predictions(walked, predictions)
-        repeat_summary = repeatability.summarize(walked, threshold)
-        rows = {(r.get("start", "fresh"), r["split"]): r for r in repeat_summary["splits"]}
-        under, fresh = rows.get(("under_way", "val")), rows.get(("fresh", "val"))
-        link = "(see <a href='#repeatability'>How repeatable are the labels?</a>)."
-        if under and under["label_auc"] == under["label_auc"]:
-            model = (f"; the model reaches {under['model_auc']:.2f} on those poses"
-                     if under.get("model_auc", float("nan")) == under.get("model_auc", float("nan")) else "")
-            ceiling = (f" Replayed to sampled validation poses and walked on after a centimetre's nudge, the robot "
-                       f"repeats its label {100 * under['agreement']:.0f} % of the time; a predictor that knew its "
-                       f"exact state would score about ROC AUC {under['label_auc']:.2f} against the dataset's labels "
-                       f"(estimated from {repeat_summary.get('repeats', 'a few')} walks per pose)"
-                       f"{model} {link}")
-        elif fresh and fresh["ceiling_auc"] == fresh["ceiling_auc"]:
-            ceiling = (f" Walked again from the same validation poses, the robot repeats its label "
-                       f"{100 * fresh['agreement']:.0f} % of the time: a predictor that knows the terrain "
-                       f"exactly scores ROC AUC {fresh['ceiling_auc']:.2f} against such walks {link}")
-    parts.append(
+    return [
         "<div class='summary'><p><b>Summary.</b> "
-        f"A Krock-like robot walked {total_runs} runs on {len(maps)} terrains in pybullet "
-        f"({failed} failed and were left out); {len(all_labels):,} patches of "
+        f"A Krock-like robot walked {total_runs} runs on {maps} terrains in pybullet "
+        f"({failed} failed and were left out); {patches:,} patches of "
         f"{patch['size']}×{patch['size']} px were labelled traversable when the robot advanced more than "
-        f"{threshold * 100:.0f} cm in {params['dt']:g} s. "
+        f"{threshold * 100:.0f} cm in {dt:g} s. "
         f"The selected {html.escape(metrics['model'].get('architecture', '?'))} estimator reaches "
-        f"ROC AUC <b>{fmt(val, 'roc_auc')}</b> on validation runs and <b>{fmt(test, 'roc_auc')}</b> on the held-out "
-        f"test terrain (accuracy {fmt(val, 'accuracy')} / {fmt(test, 'accuracy')}).{ceiling}</p></div>")
+        f"ROC AUC <b>{_fmt(val, 'roc_auc')}</b> on validation runs and <b>{_fmt(test, 'roc_auc')}</b> on the held-out "
+        f"test terrain (accuracy {_fmt(val, 'accuracy')} / {_fmt(test, 'accuracy')}).{ceiling}</p></div>"]
 
-    parts.append("<h2>Terrains</h2>")
-    parts.append(_img(plots.figure_bytes(plots.map_gallery(maps)), "map gallery"))
-    parts.append(_img(plots.figure_bytes(plots.map_gallery_3d(maps)), "map gallery in 3-D"))
-    parts.append("<h2>Simulation and dataset per map</h2>")
-    parts.append("<p>One row per (map, texture, spawn strategy) simulation job. Failed runs are kept out of the "
-                 "dataset and counted here with their reasons.</p>")
-    parts.append(_table(per_map, "{:.1f}"))
+
+def terrains_section(maps: dict) -> list[str]:
+    return ["<h2>Terrains</h2>",
+            _img(plots.figure_bytes(plots.map_gallery(maps)), "map gallery"),
+            _img(plots.figure_bytes(plots.map_gallery_3d(maps)), "map gallery in 3-D")]
+
+
+def per_map_section(per_map: pd.DataFrame, summary: dict, all_labels: pd.DataFrame, threshold: float) -> list[str]:
+    """The simulation jobs' table, the splits' table (``summary``: the merge rule's) and the
+    advancement per map."""
     split_rows = pd.DataFrame([{"split": k, "patches": v["patches"], "runs": v["runs"],
-                                "traversable (%)": 100 * v["traversable_share"] if v["traversable_share"] is not None else float("nan"),
+                                "traversable (%)": 100 * v["traversable_share"] if v["traversable_share"] is not None
+                                else float("nan"),
                                 "maps": ", ".join(v["maps"])} for k, v in summary.items()])
-    parts.append(_table(split_rows, "{:.1f}"))
-    parts.append(_img(plots.figure_bytes(plots.advancement_per_map(all_labels, threshold)), "advancement per map"))
+    return ["<h2>Simulation and dataset per map</h2>",
+            "<p>One row per (map, texture, spawn strategy) simulation job. Failed runs are kept out of the "
+            "dataset and counted here with their reasons.</p>",
+            _table(per_map, "{:.1f}"), _table(split_rows, "{:.1f}"),
+            _img(plots.figure_bytes(plots.advancement_per_map(all_labels, threshold)), "advancement per map")]
 
-    parts.extend(dataset_section(inputs, all_labels, patch, threshold))
 
-    if inputs.get("threshold"):
-        t = read_json(inputs["threshold_result"])
-        verdict = (f"a threshold between them, e.g. {t['suggested_threshold'] * 100:.0f} cm, separates the two"
-                   if t["separated"] else "the two overlap: no threshold separates them on these maps")
-        parts.extend(figures_section(
-            inputs["threshold"], "Choosing the label threshold",
-            f"After §4.5 of the thesis: against the highest bump the robot's advancement stays below "
-            f"{t['obstacle']['bound'] * 100:.0f} cm ({int(t['obstacle']['quantile'] * 100)}th percentile); up the "
-            f"steepest slope ({t['slope']['steepest_degrees']:.0f}°) it stays above {t['slope']['bound'] * 100:.0f} cm "
-            f"({int(t['slope']['quantile'] * 100)}th percentile); {verdict}. The labels use "
-            f"<code>dataset.threshold</code> = {threshold * 100:.0f} cm."))
+def threshold_section(figures, result, threshold: float) -> list[str]:
+    """The threshold rule's figures (``figures``) and bounds (``result``); nothing without them."""
+    if not figures:
+        return []
+    t = read_json(result)
+    verdict = (f"a threshold between them, e.g. {t['suggested_threshold'] * 100:.0f} cm, separates the two"
+               if t["separated"] else "the two overlap: no threshold separates them on these maps")
+    return figures_section(
+        figures, "Choosing the label threshold",
+        f"After §4.5 of the thesis: against the highest bump the robot's advancement stays below "
+        f"{t['obstacle']['bound'] * 100:.0f} cm ({int(t['obstacle']['quantile'] * 100)}th percentile); up the "
+        f"steepest slope ({t['slope']['steepest_degrees']:.0f}°) it stays above {t['slope']['bound'] * 100:.0f} cm "
+        f"({int(t['slope']['quantile'] * 100)}th percentile); {verdict}. The labels use "
+        f"<code>dataset.threshold</code> = {threshold * 100:.0f} cm.")
 
-    parts.append("<h2>Robot calibration and patch geometry</h2>")
-    parts.append(_table(pd.DataFrame([
+
+def calibration_section(calibration: dict, threshold: float) -> list[str]:
+    patch = calibration["patch"]
+    mean, std = calibration["advancement_mean"], calibration["advancement_std"]
+    return ["<h2>Robot calibration and patch geometry</h2>", _table(pd.DataFrame([
         {"quantity": "flat-ground speed", "value": f"{calibration['speed']:.3f} m/s"},
-        {"quantity": f"mean advancement in Δt = {calibration['dt']:g} s", "value": f"{calibration['advancement_mean'] * 100:.1f} cm (σ {calibration['advancement_std'] * 100:.1f} cm)"},
-        {"quantity": "advancement / threshold", "value": f"{calibration['advancement_mean'] / threshold:.2f}"},
+        {"quantity": f"mean advancement in Δt = {calibration['dt']:g} s",
+         "value": f"{mean * 100:.1f} cm (σ {std * 100:.1f} cm)"},
+        {"quantity": "advancement / threshold", "value": f"{mean / threshold:.2f}"},
         {"quantity": "patch: behind the pose sensor", "value": f"{patch['behind'] * 100:.1f} cm"},
         {"quantity": "patch: ahead of the pose sensor", "value": f"{patch['ahead'] * 100:.1f} cm"},
-        {"quantity": "patch size", "value": f"{patch['size']} × {patch['size']} px at {patch['resolution'] * 100:g} cm/px"},
-    ])))
+        {"quantity": "patch size",
+         "value": f"{patch['size']} × {patch['size']} px at {patch['resolution'] * 100:g} cm/px"},
+    ]))]
 
-    parts.append(f"<h2>Training of the best model ({html.escape(best)})</h2>")
-    parts.append(_img(plots.figure_bytes(plots.training_curves(history)), "training curves"))
-    parts.append(_table(history.round(4), "{:.4f}"))
 
-    tables = selection_tables(metric_files, _as_list(inputs.get("baselines", [])))
-    parts.append("<h2>Model selection</h2>")
-    parts.append("<p>Every architecture of the selection matrix, trained with the same settings; the baselines "
-                 "on the same splits. The classifier with the best <b>validation</b> ROC AUC is kept as "
-                 f"<code>results/models/best.pt</code>: <b>{html.escape(best)}</b>. (Thesis Table 5.1.)</p>")
-    parts.append(_table(tables["5.1"]))
+def training_section(best: str, history: pd.DataFrame) -> list[str]:
+    return [f"<h2>Training of the best model ({html.escape(best)})</h2>",
+            _img(plots.figure_bytes(plots.training_curves(history)), "training curves"),
+            _table(history.round(4), "{:.4f}")]
+
+
+def selection_section(metric_files, baseline_files, prediction_files, best: str, threshold: float) -> list[str]:
+    """Every model of the selection matrix and the baselines (thesis Tables 5.1, 5.3, 5.4 and
+    Figure 5.1)."""
+    tables = selection_tables(metric_files, baseline_files)
+    out = ["<h2>Model selection</h2>",
+           "<p>Every architecture of the selection matrix, trained with the same settings; the baselines "
+           "on the same splits. The classifier with the best <b>validation</b> ROC AUC is kept as "
+           f"<code>results/models/best.pt</code>: <b>{html.escape(best)}</b>. (Thesis Table 5.1.)</p>",
+           _table(tables["5.1"])]
     if len(tables["5.3"]):
-        parts.append("<p>Regression of the advancement: mean squared error (thesis Table 5.3).</p>")
-        parts.append(_table(tables["5.3"], "{:.1f}"))
-        parts.append("<p>Regression thresholded at the label threshold against the classifier of the same "
-                     "architecture (thesis Table 5.4).</p>")
-        parts.append(_table(tables["5.4"]))
-        figure = regression_figure(metric_files, _as_list(inputs.get("predictions", [])), threshold)
+        out += ["<p>Regression of the advancement: mean squared error (thesis Table 5.3).</p>",
+                _table(tables["5.3"], "{:.1f}"),
+                "<p>Regression thresholded at the label threshold against the classifier of the same "
+                "architecture (thesis Table 5.4).</p>",
+                _table(tables["5.4"])]
+        figure = regression_figure(metric_files, prediction_files, threshold)
         if figure is not None:
-            parts.append(_img(plots.figure_bytes(figure), "regression scatter"))
+            out.append(_img(plots.figure_bytes(figure), "regression scatter"))
+    return out
 
-    parts.append("<h2>Metrics of the best model</h2>")
+
+def metrics_section(metrics: dict, predictions: pd.DataFrame | None) -> list[str]:
+    """The best model's scores per split (thesis Table 5.2), its ROC curves (from its
+    per-patch ``predictions``) and reliability diagram."""
     rows = [{"set": SPLIT_NAMES.get(name, name), "samples": m.get("samples", 0),
              "traversable (%)": 100 * m.get("traversable_share", float("nan")),
              "accuracy": m.get("accuracy", float("nan")), "ROC AUC": m.get("roc_auc", float("nan")),
              "ECE": m.get("reliability", {}).get("ece", float("nan"))}
             for name, m in metrics.items() if name != "model"]
-    parts.append("<p>(Thesis Table 5.2.)</p>" + _table(pd.DataFrame(rows)))
+    out = ["<h2>Metrics of the best model</h2>", "<p>(Thesis Table 5.2.)</p>" + _table(pd.DataFrame(rows))]
     reliabilities = {SPLIT_NAMES.get(k, k): m["reliability"] for k, m in metrics.items()
                      if k != "model" and m.get("reliability") and m.get("samples")}
     if predictions is not None:
@@ -455,57 +484,111 @@ def build_report(inputs: dict, params: dict, output) -> None:
                 fpr, tpr, _ = roc_curve(group["label"], group["probability"])
                 curves[name] = (fpr, tpr, metrics[name]["roc_auc"])
         if curves:
-            parts.append(_img(plots.figure_bytes(plots.roc_curves(curves)), "ROC curves"))
+            out.append(_img(plots.figure_bytes(plots.roc_curves(curves)), "ROC curves"))
     if reliabilities:
-        parts.append(_img(plots.figure_bytes(plots.reliability_diagram(reliabilities)), "reliability diagram"))
+        out.append(_img(plots.figure_bytes(plots.reliability_diagram(reliabilities)), "reliability diagram"))
+    return out
 
-    parts.append("<h2>Traversability maps</h2>")
-    parts.append("<p>Probability that the robot advances more than the threshold from each position, facing "
-                 "each heading; the minimum over headings is the orientation-free map.</p>")
-    for f in inputs["travmaps"]:
+
+def travmaps_section(travmap_files, maps: dict, paths: dict | None) -> list[str]:
+    """Each travmap in 2-D and 3-D and a least-risk path over it (between the configured
+    ``paths`` of its map, else :func:`planning.default_endpoints`)."""
+    out = ["<h2>Traversability maps</h2>",
+           "<p>Probability that the robot advances more than the threshold from each position, facing "
+           "each heading; the minimum over headings is the orientation-free map.</p>"]
+    for f in travmap_files:
         name = Path(f).stem
         with np.load(f) as data:
             result = {k: data[k] for k in data.files}
         heights, resolution = maps[name]
-        parts.append(f"<h3>{html.escape(name)}</h3>")
-        parts.append(_img(plots.figure_bytes(plots.travmap_figure(heights, resolution, result, name)), f"travmap {name}"))
-        parts.append(_img(plots.figure_bytes(plots.travmap_render_3d(heights, resolution, result, name)),
-                          f"travmap 3-D {name}"))
+        out.append(f"<h3>{html.escape(name)}</h3>")
+        out.append(_img(plots.figure_bytes(plots.travmap_figure(heights, resolution, result, name)), f"travmap {name}"))
+        out.append(_img(plots.figure_bytes(plots.travmap_render_3d(heights, resolution, result, name)),
+                        f"travmap 3-D {name}"))
         # past the thesis: the map's point is planning; a least-risk path between two far points
-        chosen = (params.get("paths") or {}).get(name)
+        chosen = (paths or {}).get(name)
         ends = ((tuple(chosen["start"]), tuple(chosen["goal"])) if chosen
                 else planning.default_endpoints(result, shape=heights.shape))
         if ends:
             plan = planning.plan_path(result, *ends, shape=heights.shape)
-            parts.append(_img(plots.figure_bytes(plots.path_figure(heights, resolution, result, plan, name)),
-                              f"path {name}"))
-            parts.append(f"<p class='note'>{html.escape(plan['message'])}</p>")
+            out.append(_img(plots.figure_bytes(plots.path_figure(heights, resolution, result, plan, name)),
+                            f"path {name}"))
+            out.append(f"<p class='note'>{html.escape(plan['message'])}</p>")
+    return out
 
-    if inputs.get("interpret"):
-        parts.extend(figures_section(
-            inputs["interpret"], "Inside the estimator: feature space and Grad-CAM",
-            "The 128-d features of the last convolutional layer, reduced to 2-D by a PCA fitted on a "
-            "class-balanced training sample; the patches nearest the K-Means cluster centres drawn where "
-            "they lie; and Grad-CAM maps (bright = the ground that raised the traversable logit) on the "
-            "best, worst, false-positive and false-negative test predictions."))
-    if inputs.get("robustness"):
-        summary_ = read_json(inputs["robustness_summary"])
-        accuracy = ", ".join(f"{k.replace('_', ' ')} {100 * v:.0f} %" for k, v in summary_["accuracy"].items())
-        parts.extend(figures_section(
-            inputs["robustness"], "Robustness against the simulator",
-            "Crafted terrains (a wall at increasing distance, of increasing height, their grid, corridors "
-            "of decreasing width, ramps) seen by the model as one patch and walked by the robot in pybullet "
-            f"from the same pose (several runs, mean and spread). Accuracy of the model against the "
-            f"simulator: {html.escape(accuracy)} (the thesis: 91 % on the grid, 40 % on corridors)."))
-    if repeat_summary is not None:
-        parts.extend(repeatability_section(repeat_summary))
-    parts.append("<h2>Throughput</h2>")
-    parts.append(_table(throughput_table(params["benchmarks"], inputs["runs"], inputs["labels"], history), "{:.1f}"))
-    parts.append("<h2>Time and memory per rule</h2>")
-    parts.append("<p class='note'>From the <code>benchmark:</code> files of this run's jobs.</p>")
-    parts.append(_table(bench, "{:.1f}") if len(bench) else "<p>No benchmark files found.</p>")
-    parts.append(f"<p class='note'>Generated {_dt.datetime.now(_dt.timezone.utc):%Y-%m-%d %H:%M} UTC.</p>")
-    parts.append(SELF_CHECK)
-    parts.append("</body></html>")
+
+def interpret_section(figures) -> list[str]:
+    if not figures:
+        return []
+    return figures_section(
+        figures, "Inside the estimator: feature space and Grad-CAM",
+        "The 128-d features of the last convolutional layer, reduced to 2-D by a PCA fitted on a "
+        "class-balanced training sample; the patches nearest the K-Means cluster centres drawn where "
+        "they lie; and Grad-CAM maps (bright = the ground that raised the traversable logit) on the "
+        "best, worst, false-positive and false-negative test predictions.")
+
+
+def robustness_section(figures, summary) -> list[str]:
+    """The robustness rule's figures (``figures``) and accuracies (``summary``)."""
+    if not figures:
+        return []
+    accuracy = ", ".join(f"{k.replace('_', ' ')} {100 * v:.0f} %" for k, v in read_json(summary)["accuracy"].items())
+    return figures_section(
+        figures, "Robustness against the simulator",
+        "Crafted terrains (a wall at increasing distance, of increasing height, their grid, corridors "
+        "of decreasing width, ramps) seen by the model as one patch and walked by the robot in pybullet "
+        f"from the same pose (several runs, mean and spread). Accuracy of the model against the "
+        f"simulator: {html.escape(accuracy)} (the thesis: 91 % on the grid, 40 % on corridors).")
+
+
+def throughput_section(benchmarks, rules, run_files, label_files, history: pd.DataFrame) -> list[str]:
+    """Throughput of the stages, and time and memory per rule, from the jobs' benchmark files."""
+    bench = benchmark_table(benchmarks, rules)
+    return ["<h2>Throughput</h2>",
+            _table(throughput_table(benchmarks, rules, run_files, label_files, history), "{:.1f}"),
+            "<h2>Time and memory per rule</h2>",
+            "<p class='note'>From the <code>benchmark:</code> files of this run's jobs.</p>",
+            _table(bench, "{:.1f}") if len(bench) else "<p>No benchmark files found.</p>"]
+
+
+def build_report(inputs: dict, params: dict, output) -> None:
+    """The report of the rule's ``inputs`` and ``params`` (see rules/report.smk), written to
+    ``output``: its sections in the order of the study."""
+    threshold = params["threshold"]
+    calibration = read_json(inputs["calibration"])
+    best = read_json(inputs["selection"])["best"]
+    metric_files, prediction_files = _as_list(inputs["metrics"]), _as_list(inputs.get("predictions", []))
+    metrics = read_json(_named(metric_files, best, ".json"))
+    history = pd.read_csv(_named(_as_list(inputs["histories"]), best, ".history.csv"))
+    # the best model's per-patch predictions: its ROC curves and its scores on the repeated poses
+    predictions = (read_parquet(_named(prediction_files, best, ".predictions.parquet"))
+                   if prediction_files else None)
+    maps = {Path(f).stem: load_heightmap(f) for f in inputs["maps"]}
+    per_map = per_map_table(inputs["runs"], inputs["labels"], params.get("roles"))
+    all_labels = pd.concat([read_parquet(f) for f in inputs["labels"]], ignore_index=True)
+    repeats = repeat_summary(inputs.get("repeatability"), predictions, threshold)
+    benchmarks = (_as_list(inputs.get("benchmarks", [])), _as_list(params.get("benchmark_rules", [])))
+
+    parts = [f"<!DOCTYPE html><html lang='en'><head><meta charset='utf-8'><title>Traversability report</title>"
+             f"<style>{STYLE}</style></head><body>",
+             "<h1>Traversability estimator: report</h1>",
+             *summary_section(per_map, len(maps), len(all_labels), calibration["patch"], threshold, params["dt"],
+                              metrics, _ceiling_sentence(repeats)),
+             *terrains_section(maps),
+             *per_map_section(per_map, read_json(inputs["summary"]), all_labels, threshold),
+             *dataset_section(inputs, all_labels, calibration["patch"], threshold),
+             *threshold_section(inputs.get("threshold"), inputs.get("threshold_result"), threshold),
+             *calibration_section(calibration, threshold),
+             *training_section(best, history),
+             *selection_section(metric_files, _as_list(inputs.get("baselines", [])), prediction_files, best,
+                                threshold),
+             *metrics_section(metrics, predictions),
+             *travmaps_section(inputs["travmaps"], maps, params.get("paths")),
+             *interpret_section(inputs.get("interpret")),
+             *robustness_section(inputs.get("robustness"), inputs.get("robustness_summary")),
+             *(repeatability_section(repeats) if repeats is not None else []),
+             *throughput_section(*benchmarks, inputs["runs"], inputs["labels"], history),
+             f"<p class='note'>Generated {_dt.datetime.now(_dt.timezone.utc):%Y-%m-%d %H:%M} UTC.</p>",
+             SELF_CHECK, "</body></html>"]
     with atomic_path(output) as tmp, open(tmp, "w") as stream:
         stream.write("\n".join(parts))

@@ -1,0 +1,37 @@
+"""The report's sections read only the files they are given: benchmarks by their declared rules."""
+
+import pandas as pd
+
+from traversability.report import benchmark_table, throughput_table
+
+
+def _bench(path, seconds, rss):
+    path.parent.mkdir(parents=True, exist_ok=True)
+    pd.DataFrame({"s": [seconds], "max_rss": [rss]}).to_csv(path, sep="\t", index=False)
+    return str(path)
+
+
+def test_benchmarks_are_grouped_by_the_rule_declared_for_each_file(tmp_path):
+    files = [_bench(tmp_path / "simulate" / "a-none-random.tsv", 2.0, 100.0),
+             _bench(tmp_path / "train" / "selection" / "net-classification-0.tsv", 5.0, 900.0),
+             _bench(tmp_path / "simulate" / "b-none-random.tsv", 3.0, 150.0)]
+    empty = tmp_path / "crop" / "a-none-random.tsv"
+    empty.parent.mkdir()
+    empty.write_text("")                                         # a job killed before it wrote: skipped
+    _bench(tmp_path / "simulate" / "stale.tsv", 99.0, 1.0)       # on disk, not declared: not read
+    table = benchmark_table([*files, str(empty)], ["simulate", "train", "simulate", "crop"])
+    assert table["rule"].tolist() == ["simulate", "train"]
+    simulate = table.iloc[0]
+    assert simulate["jobs"] == 2 and simulate["total wall time (s)"] == 5.0 and simulate["longest job (s)"] == 3.0
+    assert simulate["largest peak memory (MB)"] == 150.0
+
+
+def test_throughput_uses_the_simulate_rules_files(tmp_path):
+    runs = tmp_path / "a-none-random.runs.parquet"
+    pd.DataFrame({"duration": [10.0, 20.0]}).to_parquet(runs)
+    labels = tmp_path / "a-none-random.parquet"
+    pd.DataFrame({"label": [1, 0, 1]}).to_parquet(labels)
+    files = [_bench(tmp_path / "simulate" / "a-none-random.tsv", 3.0, 100.0)]
+    table = throughput_table(files, ["simulate"], [runs], [labels], pd.DataFrame({"epoch": [1]}))
+    assert table["stage"].tolist() == ["simulate"]
+    assert table.iloc[0]["rate"] == "real-time factor 10.0 per core"
