@@ -10,7 +10,7 @@ from traversability.errors import InputError
 from traversability.io import save_heightmap, write_parquet
 from traversability.patches import PatchGeometry
 from traversability.robot import GaitSpec, RobotSpec
-from traversability.robustness import wall_terrain
+from traversability.robustness import crafted_wall
 from traversability.simulation import World, flat_start_offset, spawn_pose
 
 nan = np.nan
@@ -100,7 +100,7 @@ def walked(tmp_path_factory):
     just ahead: the simulator must let the robot go on one and stop it on the other."""
     folder = tmp_path_factory.mktemp("maps")
     geometry = PatchGeometry(0.71, 0.765, 0.02)
-    wall, resolution, (x, y, yaw) = wall_terrain(0.2, 0.3, geometry, ahead=1.6)
+    wall, resolution, (x, y, yaw) = crafted_wall(0.2, 0.3, geometry, ahead=1.6)
     save_heightmap(folder / "wall-none.npz", wall, resolution)
     save_heightmap(folder / "flat-none.npz", np.zeros_like(wall), resolution)
     poses = pd.DataFrame({"split": "val", "map": ["flat", "flat", "wall", "wall"], "texture": "none",
@@ -177,7 +177,7 @@ def under_way(tmp_path_factory):
     30 cm wall, and two under-way walks from each pose, with one process and with two."""
     folder = tmp_path_factory.mktemp("maps")
     geometry = PatchGeometry(0.71, 0.765, 0.02)
-    wall, resolution, pose = wall_terrain(0.2, 0.3, geometry, ahead=1.6)
+    wall, resolution, pose = crafted_wall(0.2, 0.3, geometry, ahead=1.6)
     robot, gait = RobotSpec(), GaitSpec()
     spawn = spawn_pose(pose, flat_start_offset(robot, gait, drop_first=1.0, resolution=resolution))
     rows, recorded = [], {}

@@ -47,7 +47,7 @@ def stub():
 @pytest.mark.parametrize("geometry", GEOMETRIES, ids=lambda g: f"{g.size}px")
 @pytest.mark.parametrize("distance", [0.2, 0.33, 0.5])
 def test_wall_lies_at_its_distance_and_height_in_the_patch(geometry, distance):
-    heights, resolution, pose = robustness.wall_terrain(distance, 0.18, geometry, thickness=0.1)
+    heights, resolution, pose = robustness.crafted_wall(distance, 0.18, geometry, thickness=0.1)
     patch = robustness.crafted_patch(heights, resolution, pose, geometry)
     assert patch.shape == (geometry.size, geometry.size)
     columns = np.flatnonzero(patch.max(axis=0) > 0.09)
@@ -63,7 +63,7 @@ def test_wall_lies_at_its_distance_and_height_in_the_patch(geometry, distance):
 @pytest.mark.parametrize("geometry", GEOMETRIES, ids=lambda g: f"{g.size}px")
 @pytest.mark.parametrize("width", [0.3, 0.55, 0.8])
 def test_corridor_walls_lie_at_the_rows_of_its_width(geometry, width):
-    heights, resolution, pose = robustness.corridor_terrain(width, geometry, height=0.3, entrance=0.2)
+    heights, resolution, pose = robustness.crafted_corridor(width, geometry, height=0.3, entrance=0.2)
     patch = robustness.crafted_patch(heights, resolution, pose, geometry)
     ahead, left = column_centres(geometry), row_centres(geometry)
     inside = patch[:, np.flatnonzero(ahead > 0.25)]
@@ -83,7 +83,7 @@ def test_corridor_walls_lie_at_the_rows_of_its_width(geometry, width):
 @pytest.mark.parametrize("geometry", GEOMETRIES, ids=lambda g: f"{g.size}px")
 @pytest.mark.parametrize("max_height", [0.1, 0.3])
 def test_ramp_rises_from_its_start_to_its_max_height(geometry, max_height):
-    heights, resolution, pose = robustness.ramp_terrain(max_height, geometry, start=0.2, length=0.5)
+    heights, resolution, pose = robustness.crafted_ramp(max_height, geometry, start=0.2, length=0.5)
     patch = robustness.crafted_patch(heights, resolution, pose, geometry)
     ahead = column_centres(geometry)
     profile = patch[geometry.size // 2]
@@ -98,7 +98,7 @@ def test_ramp_rises_from_its_start_to_its_max_height(geometry, max_height):
 
 def test_terrain_holds_the_patch_and_room_to_walk():
     geometry = GEOMETRIES[0]
-    heights, resolution, (x, y, yaw) = robustness.wall_terrain(0.5, 0.2, geometry)
+    heights, resolution, (x, y, yaw) = robustness.crafted_wall(0.5, 0.2, geometry)
     rows, cols = heights.shape
     assert yaw == 0.0 and y == pytest.approx(0.0)
     west, east = -cols * resolution / 2, cols * resolution / 2
@@ -162,13 +162,13 @@ def test_study_runs_every_sweep_and_scores_it(stub):
               "grid": {"heights": [0.05], "distances": [0.3, 0.6]}, "corridor": {"values": [0.8]},
               "ramp": {"values": [0.1]}}
     results = robustness.robustness_study(model, meta, RobotSpec(), GaitSpec(), Physics(), 2.0, config)
-    assert set(results["tables"]) == set(robustness.KINDS)
+    assert set(results["tables"]) == set(robustness.SWEEPS)
     assert len(results["tables"]["grid"]) == 2
     assert results["patches"]["grid"].shape == (2, meta["patch"]["size"], meta["patch"]["size"])
-    assert set(results["accuracy"]) == {*robustness.KINDS, "all"}
+    assert set(results["accuracy"]) == {*robustness.SWEEPS, "all"}
     assert all(0 <= v <= 1 for v in results["accuracy"].values())
     figures = robustness_plots.robustness_figures(results)
-    assert len(figures) == len(robustness.KINDS) + 1
+    assert len(figures) == len(robustness.SWEEPS) + 1
     for figure in figures.values():
         plt.close(figure)
 
@@ -199,7 +199,7 @@ def test_accuracy_counts_only_the_labelled_rows():
 def test_figures_of_hand_made_results():
     table = hand_made_table()
     grid = pd.DataFrame({"height": [0.1, 0.1, 0.2, 0.2], "distance": [0.3, 0.6, 0.3, 0.6],
-                         **{k: table[k].iloc[:4].to_numpy() for k in robustness.TABLE_COLUMNS}})
+                         **{k: table[k].iloc[:4].to_numpy() for k in robustness.SWEEP_COLUMNS}})
     results = {"tables": {"wall_distance": table, "grid": grid}, "threshold": THRESHOLD,
                "accuracy": {"wall_distance": 0.5, "grid": 2 / 3, "all": 4 / 7},
                "patches": {"wall_distance": np.zeros((5, 74, 74), dtype=np.float32)}}

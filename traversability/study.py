@@ -6,8 +6,9 @@ defaults here reruns the study as a change of the config does.
 
 from __future__ import annotations
 
-# kind -> the terrain parameters that vary along the sweep (the columns of its table)
-KINDS = {
+# sweep -> the terrain parameters that vary along it (the columns of its table); not the map
+# kinds (terrain.KINDS)
+SWEEPS = {
     "wall_distance": ("distance",),
     "wall_height": ("height",),
     "grid": ("height", "distance"),
@@ -16,7 +17,7 @@ KINDS = {
 }
 
 # A default study affordable on two cores (a run of 3 s simulated costs 0.15 to 0.4 s):
-# 9 + 10 + 36 + 9 + 7 terrains x 5 runs. Values in metres; see the terrain functions.
+# 9 + 10 + 36 + 9 + 7 terrains x 5 runs. Values in metres; see robustness's crafted_* terrains.
 DEFAULT_STUDY = {
     "runs": 5,
     "seed": 0,

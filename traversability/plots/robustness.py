@@ -10,7 +10,7 @@ from matplotlib.colors import TwoSlopeNorm
 from matplotlib.patches import Rectangle
 
 from ..robustness import accuracy
-from ..study import KINDS
+from ..study import SWEEPS
 from .common import TRAVERSABILITY_CMAP, plt
 
 _AXIS = {"distance": "wall distance ahead of the pose sensor (cm)", "height": "wall height (cm)",
@@ -67,7 +67,7 @@ def sweep_figure(kind: str, table: pd.DataFrame, threshold: float, patches=None,
     marked agree / disagree; above it, some of the crafted patches (heading to the right, the
     pose sensor ``sensor`` metres from their left edge). ``params``: the sweep's fixed
     parameters, named in the title."""
-    (name,) = KINDS[kind]
+    (name,) = SWEEPS[kind]
     x = table[name].to_numpy() * 100
     fig = plt.figure(figsize=(9, 7.4 if patches is not None else 5.0))
     grid = fig.add_gridspec(2 if patches is not None else 1, 1, height_ratios=[1, 2.4] if patches is not None else [1])
