@@ -8,9 +8,6 @@ from traversability.workflow import run_script
 
 
 def main(snakemake):
-    import torch
-
-    torch.set_num_threads(snakemake.threads)
     model, meta = load_checkpoint(snakemake.input.model, device="auto")
     p = snakemake.params
     store = PatchStore(snakemake.input.patches)

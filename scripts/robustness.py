@@ -10,9 +10,6 @@ from traversability.workflow import run_script
 
 
 def main(snakemake):
-    import torch
-
-    torch.set_num_threads(snakemake.threads)
     p = snakemake.params
     model, meta = load_checkpoint(snakemake.input.model)
     results = robustness_study(model, meta, robot_spec(p.body), gait_spec(p.gait), physics_spec(p.physics), dt=p.dt,

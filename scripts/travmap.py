@@ -7,9 +7,6 @@ from traversability.workflow import run_script
 
 
 def main(snakemake):
-    import torch
-
-    torch.set_num_threads(snakemake.threads)
     model, meta = load_checkpoint(snakemake.input.model)
     heights, resolution = load_heightmap(snakemake.input.heightmap)
     options = dict(precision=snakemake.params.precision, compile=snakemake.params.compile,

@@ -225,3 +225,14 @@ def walk_again(poses: pd.DataFrame, maps, robot: dict, physics: dict, urdf: str,
         log.warning("%d of %d walks have no advancement: %s", len(failed), len(poses) * repeats,
                     "; ".join(f"{n} {reason}" for reason, n in failed.value_counts().items()))
     return out
+
+
+
+def walk_from_each_start(poses: pd.DataFrame, maps, robot: dict, physics: dict, urdf: str, dt: float,
+                         starts=STARTS, jitter: float = 0.01, yaw_jitter: float = 0.02, **options) -> pd.DataFrame:
+    """:func:`walk_again` from each of ``starts`` in turn, in one table (the repeatability
+    rule's output): the rows of every start, with the ``jitter`` (m) and ``yaw_jitter`` (rad)
+    they were walked with. ``options``: walk_again's drop_first, repeats and jobs."""
+    walked = [walk_again(poses, maps, robot, physics, urdf, dt, jitter=jitter, yaw_jitter=yaw_jitter, start=start,
+                         **options) for start in starts]
+    return pd.concat(walked, ignore_index=True).assign(jitter=jitter, yaw_jitter=yaw_jitter)

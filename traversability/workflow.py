@@ -85,6 +85,8 @@ def run_script(main, snakemake) -> None:
     An InputError or ConfigError ends the job with its one-line message (naming the file or
     key at fault) on stderr and in the log; any other exception keeps its traceback.
 
+    A job whose script imported torch runs it on ``snakemake.threads`` threads.
+
     With the environment variable AUDIT_ENV set to a folder, the job records there the files it
     opened for reading (:func:`audit_reads`), to check them against its rule's inputs.
     """
@@ -97,6 +99,9 @@ def run_script(main, snakemake) -> None:
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s %(levelname)s: %(message)s",
                         handlers=handlers, force=True)
     log = logging.getLogger(f"rule {snakemake.rule}")
+    torch = sys.modules.get("torch")
+    if torch is not None:  # the script imported a network's code: it gets the rule's threads
+        torch.set_num_threads(snakemake.threads)
     started = process_start()
     begin = time.time()
     if started is not None:

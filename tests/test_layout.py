@@ -1,0 +1,108 @@
+"""The shape of the package: no import cycles, thin scripts, light modules stay light."""
+import ast
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+PACKAGE = ROOT / "traversability"
+
+
+def module_name(path: Path) -> str:
+    parts = list(path.relative_to(ROOT).with_suffix("").parts)
+    return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+
+
+def import_graph() -> dict[str, set[str]]:
+    """Module -> the package modules it imports, at the top or inside a function (a cycle
+    hidden in a function-level import is still a cycle)."""
+    files = {module_name(f): f for f in PACKAGE.rglob("*.py")}
+    graph = {name: set() for name in files}
+    for name, path in files.items():
+        package = name if path.name == "__init__.py" else name.rsplit(".", 1)[0]
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.ImportFrom):
+                if node.level:
+                    base = package.split(".")[: len(package.split(".")) - node.level + 1]
+                    module = ".".join(base + ([node.module] if node.module else []))
+                else:
+                    module = node.module or ""
+                targets = [module, *(f"{module}.{alias.name}" for alias in node.names)]
+            elif isinstance(node, ast.Import):
+                targets = [alias.name for alias in node.names]
+            else:
+                continue
+            graph[name] |= {t for t in targets if t in files and t != name}
+    return graph
+
+
+def cycles(graph: dict[str, set[str]]) -> list[list[str]]:
+    """Strongly connected components of more than one module (Tarjan's algorithm)."""
+    index, low, stack, on_stack, found = {}, {}, [], set(), []
+
+    def visit(v):
+        index[v] = low[v] = len(index)
+        stack.append(v)
+        on_stack.add(v)
+        for w in graph[v]:
+            if w not in index:
+                visit(w)
+                low[v] = min(low[v], low[w])
+            elif w in on_stack:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            component = []
+            while True:
+                w = stack.pop()
+                on_stack.discard(w)
+                component.append(w)
+                if w == v:
+                    break
+            if len(component) > 1:
+                found.append(sorted(component))
+
+    for v in sorted(graph):
+        if v not in index:
+            visit(v)
+    return found
+
+
+def test_the_cycle_finder_finds_a_cycle():
+    assert cycles({"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}}) == [["a", "b", "c"]]
+    assert cycles({"a": {"b"}, "b": set()}) == []
+
+
+def test_the_package_has_no_import_cycles():
+    graph = import_graph()
+    assert "traversability.training" in graph and graph["traversability.cli"], "the graph saw no imports"
+    assert cycles(graph) == []
+
+
+@pytest.mark.parametrize("script", sorted((ROOT / "scripts").glob("*.py")), ids=lambda p: p.stem)
+def test_scripts_only_unpack_snakemake_and_call_the_package(script):
+    """A script is its rule's entry point: it imports the package (and pathlib at most),
+    defines main(snakemake) and hands it to run_script; the logic lives in the package."""
+    tree = ast.parse(script.read_text())
+    for node in ast.walk(tree):
+        if isinstance(node, ast.ImportFrom):
+            assert node.module.split(".")[0] in ("traversability", "pathlib"), f"{script.name}: {node.module}"
+        elif isinstance(node, ast.Import):
+            assert all(a.name.split(".")[0] in ("traversability", "pathlib") for a in node.names), script.name
+    functions = [n.name for n in tree.body if isinstance(n, ast.FunctionDef)]
+    assert functions == ["main"], f"{script.name} defines {functions}"
+    last = tree.body[-1]
+    assert isinstance(last, ast.Expr) and ast.unparse(last) == "run_script(main, snakemake)", script.name
+
+
+@pytest.mark.parametrize(("module", "heavy"), [
+    ("traversability.report", "pybullet"),       # the report reads results; it walks no robot
+    ("traversability.metrics", "torch"),         # scores are numpy and scikit-learn
+    ("traversability.planning", "matplotlib"),   # paths are computation; plots draws them
+    ("traversability.study", "torch"),           # the Snakefile imports it at every DAG build
+])
+def test_light_modules_do_not_import_heavy_ones(module, heavy):
+    code = f"import sys, {module}; print({heavy!r} in sys.modules)"
+    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert result.stdout.strip() == "False", f"importing {module} imports {heavy}"
