@@ -26,11 +26,16 @@ def reference_crop(heights, row, col, yaw, geometry):
     """Patch by skimage.transform.warp of the whole map (the thesis's code path)."""
     size, b = geometry.size, geometry.behind / geometry.resolution
     c, s = math.cos(yaw), math.sin(yaw)
-    matrix = np.array([[c, s, col + c * (0.5 - b) - s * (size / 2 - 0.5)],
-                       [-s, c, row - s * (0.5 - b) - c * (size / 2 - 0.5)],
-                       [0, 0, 1]])
-    return warp(heights, AffineTransform(matrix=matrix), output_shape=(size, size), order=1, mode="edge",
-                preserve_range=True)
+    matrix = np.array(
+        [
+            [c, s, col + c * (0.5 - b) - s * (size / 2 - 0.5)],
+            [-s, c, row - s * (0.5 - b) - c * (size / 2 - 0.5)],
+            [0, 0, 1],
+        ]
+    )
+    return warp(
+        heights, AffineTransform(matrix=matrix), output_shape=(size, size), order=1, mode="edge", preserve_range=True
+    )
 
 
 def main():
@@ -49,7 +54,7 @@ def main():
 
     n = args.reference_patches
     ours_rate = reference_rate = first_rate = 0.0
-    for round_ in range(args.rounds):
+    for _ in range(args.rounds):
         start = time.perf_counter()
         ours = cropper.crop_many(rows, cols, yaws, dtype=np.float16)
         rate = args.patches / (time.perf_counter() - start)

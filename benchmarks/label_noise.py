@@ -48,16 +48,29 @@ def main():
     parser.add_argument("--config", type=Path, default=Path("config.yaml"), help="the preset that made the data")
     parser.add_argument("--poses", type=int, default=60, help="poses per map and texture (default 60)")
     parser.add_argument("--repeats", type=int, default=4, help="walks from each pose (default 4)")
-    parser.add_argument("--jitter", type=float, default=0.01, help="noise (of the nudge, or the spawn) in x and y: up to this many metres "
-                        "(default 0.01, half a pixel)")
+    parser.add_argument(
+        "--jitter",
+        type=float,
+        default=0.01,
+        help="noise (of the nudge, or the spawn) in x and y: up to this many metres (default 0.01, half a pixel)",
+    )
     parser.add_argument("--yaw-jitter", type=float, default=0.02, help="noise in yaw (rad, default 0.02)")
     parser.add_argument("--maps", default=None, help="comma-separated maps (default: every map of the split)")
-    parser.add_argument("--split", default="val", choices=["val", "test", "evaluation"],
-                        help="the poses' split (default val)")
-    parser.add_argument("--predictions", type=Path, default=None,
-                        help="the split's {split}.predictions.parquet of quality.py: its poses, with the model's scores")
-    parser.add_argument("--start", default="under_way", choices=["under_way", "fresh"],
-                        help="replay each pose's run and branch there, or spawn anew behind it (default under_way)")
+    parser.add_argument(
+        "--split", default="val", choices=["val", "test", "evaluation"], help="the poses' split (default val)"
+    )
+    parser.add_argument(
+        "--predictions",
+        type=Path,
+        default=None,
+        help="the split's {split}.predictions.parquet of quality.py: its poses, with the model's scores",
+    )
+    parser.add_argument(
+        "--start",
+        default="under_way",
+        choices=["under_way", "fresh"],
+        help="replay each pose's run and branch there, or spawn anew behind it (default under_way)",
+    )
     parser.add_argument("--jobs", type=int, default=os.cpu_count(), help="processes (default: the CPUs)")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--out", type=Path, default=Path("/tmp/label_noise.parquet"))
@@ -72,23 +85,44 @@ def main():
         table = table[table["split"] == args.split].drop(columns="split")
     if args.maps:
         table = table[table["map"].isin(args.maps.split(","))]
-    poses = sample_poses({args.split: table}, sorted((results / "parsed").glob("*.parquet")), args.poses,
-                         seed=args.seed, runs=sorted((results / "runs").glob("*.runs.parquet")))
+    poses = sample_poses(
+        {args.split: table},
+        sorted((results / "parsed").glob("*.parquet")),
+        args.poses,
+        seed=args.seed,
+        runs=sorted((results / "runs").glob("*.runs.parquet")),
+    )
     if poses.empty:
         raise SystemExit(f"no {args.split} poses" + (f" on the maps {args.maps}" if args.maps else ""))
     start = time.perf_counter()
-    walked = walk_again(poses, sorted((results / "maps").glob("*.npz")), config["robot"], config["simulation"],
-                        results / "robot" / f"{config['robot'].get('name', 'krock')}.urdf", dt=float(dataset["dt"]),
-                        drop_first=float(dataset.get("drop_first", 1.0)), repeats=args.repeats, jitter=args.jitter,
-                        yaw_jitter=args.yaw_jitter, jobs=args.jobs, start=args.start)
+    walked = walk_again(
+        poses,
+        sorted((results / "maps").glob("*.npz")),
+        config["robot"],
+        config["simulation"],
+        results / "robot" / f"{config['robot'].get('name', 'krock')}.urdf",
+        dt=float(dataset["dt"]),
+        drop_first=float(dataset.get("drop_first", 1.0)),
+        repeats=args.repeats,
+        jitter=args.jitter,
+        yaw_jitter=args.yaw_jitter,
+        jobs=args.jobs,
+        start=args.start,
+    )
     print(f"{len(walked) * args.repeats} walks in {time.perf_counter() - start:.0f} s\n")
     walked.to_parquet(args.out)
     summary = summarize(walked, threshold)
     pd.set_option("display.width", 200)
-    print(pd.DataFrame(summary["maps"]).drop(columns=["start", "split"]).to_string(index=False, float_format=lambda v: f"{v:.3f}"))
+    print(
+        pd.DataFrame(summary["maps"])
+        .drop(columns=["start", "split"])
+        .to_string(index=False, float_format=lambda v: f"{v:.3f}")
+    )
     line = summary["splits"][0]
-    print(f"\nall maps: agreement {line['agreement']:.3f}, ceiling ROC AUC {line['ceiling_auc']:.3f}, "
-          f"dataset labels by the walks' mean label: ROC AUC {line['label_auc']:.3f}")
+    print(
+        f"\nall maps: agreement {line['agreement']:.3f}, ceiling ROC AUC {line['ceiling_auc']:.3f}, "
+        f"dataset labels by the walks' mean label: ROC AUC {line['label_auc']:.3f}"
+    )
     if "model_auc" in line:
         print(f"model ROC AUC on these poses (dataset labels): {line['model_auc']:.3f}")
     print(f"per-pose repeats in {args.out}")

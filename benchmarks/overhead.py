@@ -31,8 +31,13 @@ def job_records(results: Path) -> pd.DataFrame:
         text = log.read_text(errors="replace")
         start, work = START_UP.search(text), WORK.search(text)
         if start:
-            rows.append({"rule": log.relative_to(results / "logs").parts[0], "start_up": float(start.group(1)),
-                         "work": float(work.group(1)) if work else float("nan")})
+            rows.append(
+                {
+                    "rule": log.relative_to(results / "logs").parts[0],
+                    "start_up": float(start.group(1)),
+                    "work": float(work.group(1)) if work else float("nan"),
+                }
+            )
     return pd.DataFrame(rows, columns=["rule", "start_up", "work"])
 
 
@@ -52,18 +57,26 @@ def main():
     jobs = job_records(args.results)
     if jobs.empty:
         raise SystemExit(f"{args.results}/logs: no job log records its start-up (run the workflow first)")
-    per_rule = jobs.groupby("rule").agg(jobs=("start_up", "size"), start_up_s=("start_up", "sum"),
-                                        mean_start_up_s=("start_up", "mean"), work_s=("work", "sum"))
+    per_rule = jobs.groupby("rule").agg(
+        jobs=("start_up", "size"),
+        start_up_s=("start_up", "sum"),
+        mean_start_up_s=("start_up", "mean"),
+        work_s=("work", "sum"),
+    )
     per_rule["start_up_share"] = per_rule["start_up_s"] / (per_rule["start_up_s"] + per_rule["work_s"])
     print(per_rule.round(3).to_string())
     start_up, work = jobs["start_up"].sum(), jobs["work"].sum()
-    print(f"\n{len(jobs)} jobs: start-up {start_up:.0f} s ({start_up / len(jobs):.2f} s per job), work {work:.0f} s; "
-          f"start-up is {100 * start_up / (start_up + work):.1f} % of the jobs' time")
+    print(
+        f"\n{len(jobs)} jobs: start-up {start_up:.0f} s ({start_up / len(jobs):.2f} s per job), work {work:.0f} s; "
+        f"start-up is {100 * start_up / (start_up + work):.1f} % of the jobs' time"
+    )
     if args.wall:
         capacity = args.wall * args.cores
         gap = max(capacity - benchmark_seconds(args.results), 0.0)
-        print(f"run: {args.wall:.0f} s x {args.cores} cores = {capacity:.0f} core-s; outside jobs {gap:.0f} core-s; "
-              f"overhead (start-up + outside) {100 * (start_up + gap) / capacity:.1f} %")
+        print(
+            f"run: {args.wall:.0f} s x {args.cores} cores = {capacity:.0f} core-s; outside jobs {gap:.0f} core-s; "
+            f"overhead (start-up + outside) {100 * (start_up + gap) / capacity:.1f} %"
+        )
 
 
 if __name__ == "__main__":

@@ -26,8 +26,8 @@ import pandas as pd
 import torch
 
 from traversability.dataset import PatchStore
-from traversability.metrics import classification_metrics
 from traversability.inference import load_checkpoint, predict_table
+from traversability.metrics import classification_metrics
 from traversability.training import train_model
 
 
@@ -41,7 +41,9 @@ def main():
     parser.add_argument("--weight-decay", type=float, default=1e-4)
     parser.add_argument("--label-smoothing", type=float, default=0.0)
     parser.add_argument("--no-augment", action="store_true", help="train without augmentation")
-    parser.add_argument("--threshold", type=float, default=0.2, help="the dataset's threshold (m), stored with the model")
+    parser.add_argument(
+        "--threshold", type=float, default=0.2, help="the dataset's threshold (m), stored with the model"
+    )
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--threads", type=int, default=2)
     parser.add_argument("--out", type=Path, default=Path("/tmp/quality"))
@@ -55,14 +57,21 @@ def main():
     args.out.mkdir(parents=True, exist_ok=True)
     model_path = args.out / f"{args.architecture}.pt"
     torch.set_num_threads(args.threads)
-    settings = {"architecture": args.architecture, "epochs": args.epochs, "batch_size": 128,
-                "samples_per_epoch": args.samples_per_epoch, "learning_rate": args.learning_rate,
-                "weight_decay": args.weight_decay,
-                "label_smoothing": args.label_smoothing, "seed": args.seed,
-                "augment": None if args.no_augment else {"p_dropout": 0.8, "p_noise": 0.7}}
+    settings = {
+        "architecture": args.architecture,
+        "epochs": args.epochs,
+        "batch_size": 128,
+        "samples_per_epoch": args.samples_per_epoch,
+        "learning_rate": args.learning_rate,
+        "weight_decay": args.weight_decay,
+        "label_smoothing": args.label_smoothing,
+        "seed": args.seed,
+        "augment": None if args.no_augment else {"p_dropout": 0.8, "p_noise": 0.7},
+    }
     start = time.perf_counter()
-    history = train_model(splits["train"], splits["val"], store, settings, patch, model_path,
-                          threads=args.threads, resume=False)
+    history = train_model(
+        splits["train"], splits["val"], store, settings, patch, model_path, threads=args.threads, resume=False
+    )
     print(history.to_string(index=False))
     model, _ = load_checkpoint(model_path)
     for name in ("val", "test", "evaluation"):
@@ -71,10 +80,15 @@ def main():
         scores = classification_metrics(table["label"].to_numpy(), table["probability"].to_numpy(), 0.5)
         print(f"{name}: ROC AUC {scores['roc_auc']:.3f}, accuracy {scores['accuracy']:.3f}, {len(table):,} patches")
         for (map_name, texture), group in table.groupby(["map", "texture"]):
-            auc = (classification_metrics(group["label"].to_numpy(), group["probability"].to_numpy(), 0.5)["roc_auc"]
-                   if group["label"].nunique() > 1 else float("nan"))
-            print(f"    {map_name:14s} {texture:7s} {len(group):7,d} patches, {group['label'].mean():5.0%} traversable, "
-                  f"ROC AUC {auc:.3f}")
+            auc = (
+                classification_metrics(group["label"].to_numpy(), group["probability"].to_numpy(), 0.5)["roc_auc"]
+                if group["label"].nunique() > 1
+                else float("nan")
+            )
+            print(
+                f"    {map_name:14s} {texture:7s} {len(group):7,d} patches, {group['label'].mean():5.0%} traversable, "
+                f"ROC AUC {auc:.3f}"
+            )
     print(f"{time.perf_counter() - start:.0f} s")
 
 

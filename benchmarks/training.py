@@ -34,10 +34,10 @@ def plain_loop(patches: np.ndarray, labels: np.ndarray, batch_size: int, archite
     model.train()
     for first in (0, batch_size):  # warm-up: oneDNN picks its kernels on the first calls
         optimizer.zero_grad()
-        criterion(model(x_all[first:first + batch_size]), y_all[first:first + batch_size]).backward()
+        criterion(model(x_all[first : first + batch_size]), y_all[first : first + batch_size]).backward()
     start = time.perf_counter()
     for first in range(0, len(labels), batch_size):
-        x, y = x_all[first:first + batch_size], y_all[first:first + batch_size]
+        x, y = x_all[first : first + batch_size], y_all[first : first + batch_size]
         optimizer.zero_grad()
         criterion(model(x), y).backward()
         optimizer.step()
@@ -47,11 +47,22 @@ def plain_loop(patches: np.ndarray, labels: np.ndarray, batch_size: int, archite
 def project_loop(folder: Path, table: pd.DataFrame, args, **settings) -> pd.DataFrame:
     """History of two epochs of the project's training loop (the second is the steady state:
     the first holds oneDNN's kernel choice and, compiled, the compilation)."""
-    return train_model(table, table.iloc[:256], PatchStore(root=folder),
-                       {"architecture": args.architecture, "epochs": 2, "batch_size": args.batch_size,
-                        "augment": {"p_dropout": 0.8, "p_noise": 0.7}, **settings},
-                       {"behind": 0.71, "ahead": 0.84, "resolution": 0.02, "size": 78, "threshold": 0.2},
-                       folder / "m.pt", threads=args.threads, resume=False)
+    return train_model(
+        table,
+        table.iloc[:256],
+        PatchStore(root=folder),
+        {
+            "architecture": args.architecture,
+            "epochs": 2,
+            "batch_size": args.batch_size,
+            "augment": {"p_dropout": 0.8, "p_noise": 0.7},
+            **settings,
+        },
+        {"behind": 0.71, "ahead": 0.84, "resolution": 0.02, "size": 78, "threshold": 0.2},
+        folder / "m.pt",
+        threads=args.threads,
+        resume=False,
+    )
 
 
 def main():
@@ -72,27 +83,39 @@ def main():
         runs["project loop, bfloat16 autocast (auto here)"] = dict(precision="auto")
     if not args.skip_compile:
         runs["project loop, auto precision + torch.compile"] = dict(precision="auto", compile=True)
-    print(f"{args.architecture}, batch {args.batch_size}, {args.threads} threads, {args.samples} samples per epoch; "
-          f"steady state = second epoch")
+    print(
+        f"{args.architecture}, batch {args.batch_size}, {args.threads} threads, {args.samples} samples per epoch; "
+        f"steady state = second epoch"
+    )
     # the plain loop first and last, so that a change of machine load shows as a spread
     plain = [plain_loop(patches, labels, args.batch_size, args.architecture)]
     results = {}
     with tempfile.TemporaryDirectory() as folder:
         folder = Path(folder)
         np.save(folder / "p.npy", patches)
-        table = pd.DataFrame({"patch_file": "p.npy", "patch_index": np.arange(args.samples), "label": labels,
-                              "advancement": labels * 0.5})
+        table = pd.DataFrame(
+            {
+                "patch_file": "p.npy",
+                "patch_index": np.arange(args.samples),
+                "label": labels,
+                "advancement": labels * 0.5,
+            }
+        )
         for name, settings in runs.items():
             results[name] = project_loop(folder, table, args, **settings)
     plain.append(plain_loop(patches, labels, args.batch_size, args.architecture))
     reference = float(np.mean(plain))
-    print(f"plain eager loop (float32, in memory): {reference:8.0f} samples/s "
-          f"(runs before and after: {plain[0]:.0f}, {plain[1]:.0f})")
+    print(
+        f"plain eager loop (float32, in memory): {reference:8.0f} samples/s "
+        f"(runs before and after: {plain[0]:.0f}, {plain[1]:.0f})"
+    )
     for name, history in results.items():
         first, steady = history.iloc[0], history.iloc[-1]
         warm_up = args.samples / first["samples_per_second"] - args.samples / steady["samples_per_second"]
-        print(f"{name:46s} {steady['samples_per_second']:8.0f} samples/s = {steady['samples_per_second'] / reference:.2f}x, "
-              f"waiting on data {100 * steady['data_wait_share']:.1f} %, first-epoch warm-up {max(warm_up, 0):.0f} s")
+        print(
+            f"{name:46s} {steady['samples_per_second']:8.0f} samples/s = {steady['samples_per_second'] / reference:.2f}x, "
+            f"waiting on data {100 * steady['data_wait_share']:.1f} %, first-epoch warm-up {max(warm_up, 0):.0f} s"
+        )
 
 
 if __name__ == "__main__":

@@ -36,15 +36,18 @@ import numpy as np
 import torch
 
 from traversability import frames, terrain
+from traversability.inference import compiled_model, predict_poses
 from traversability.models import ARCHITECTURES, build_model
 from traversability.patches import Cropper, PatchGeometry
 from traversability.precision import PRECISIONS
-from traversability.inference import compiled_model, predict_poses
 from traversability.travmap import evaluation_grid, heading_yaws, patch_fits, traversability_map
 
 RESOLUTION = 0.02
-META = {"architecture": "microresnet-7x7-se", "task": "classification",
-        "patch": {"behind": 0.71, "ahead": 0.84, "resolution": RESOLUTION, "size": 78, "threshold": 0.2}}
+META = {
+    "architecture": "microresnet-7x7-se",
+    "task": "classification",
+    "patch": {"behind": 0.71, "ahead": 0.84, "resolution": RESOLUTION, "size": 78, "threshold": 0.2},
+}
 PAPER_MS_PER_M2 = 350.0
 PATCHES_PER_M2 = 3200  # 32 headings x 100 positions per m^2 (10 cm apart)
 
@@ -67,12 +70,14 @@ def reference_crop(cropper: Cropper, row: float, col: float, yaw: float) -> np.n
     g, half, size = cropper.geometry, cropper.half, cropper.geometry.size
     c, s = math.cos(yaw), math.sin(yaw)
     r0, c0 = int(math.floor(row)), int(math.floor(col))
-    window = cropper.padded[r0:r0 + 2 * half + 1, c0:c0 + 2 * half + 1]
+    window = cropper.padded[r0 : r0 + 2 * half + 1, c0 : c0 + 2 * half + 1]
     rp, cp, b = row - r0 + half, col - c0 + half, g.behind / g.resolution
-    m = np.array([[c, s, cp + c * (0.5 - b) - s * (size / 2 - 0.5)],
-                  [-s, c, rp - s * (0.5 - b) - c * (size / 2 - 0.5)]])
-    patch = cv2.warpAffine(window, m, (size, size), flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP,
-                           borderMode=cv2.BORDER_REPLICATE)
+    m = np.array(
+        [[c, s, cp + c * (0.5 - b) - s * (size / 2 - 0.5)], [-s, c, rp - s * (0.5 - b) - c * (size / 2 - 0.5)]]
+    )
+    patch = cv2.warpAffine(
+        window, m, (size, size), flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP, borderMode=cv2.BORDER_REPLICATE
+    )
     return patch - np.float32(frames.bilinear(cropper.heights, row, col))
 
 
@@ -94,13 +99,14 @@ def network_alone(model, patches: np.ndarray, batch_size: int = 256):
     layout predict_poses uses, with nothing else: what ours would reach if cropping were free."""
     batch_size = min(batch_size, len(patches))
     net = compiled_model(model, torch.device("cpu"), "bfloat16", batch_size, patches.shape[-1])
-    x = torch.from_numpy(patches[:len(patches) // batch_size * batch_size]).unsqueeze(1)
+    x = torch.from_numpy(patches[: len(patches) // batch_size * batch_size]).unsqueeze(1)
     x = x.to(PRECISIONS["bfloat16"]).contiguous(memory_format=torch.channels_last)
 
     def run():
         with torch.inference_mode():
             for start in range(0, len(x), batch_size):
-                net(x[start:start + batch_size])
+                net(x[start : start + batch_size])
+
     return run, len(x)
 
 
@@ -133,6 +139,7 @@ def with_threads(count: int, run):
             return run()
         finally:
             torch.set_num_threads(before)
+
     return wrapped
 
 
@@ -140,12 +147,20 @@ def main():
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--size", type=int, default=250, help="side of the density map, px at 2 cm (default 250)")
     parser.add_argument("--patches", type=int, default=4096, help="poses our code evaluates per round (default 4096)")
-    parser.add_argument("--reference-patches", type=int, default=1024,
-                        help="poses the reference evaluates per round, a subset of ours (default 1024)")
+    parser.add_argument(
+        "--reference-patches",
+        type=int,
+        default=1024,
+        help="poses the reference evaluates per round, a subset of ours (default 1024)",
+    )
     parser.add_argument("--rounds", type=int, default=3, help="rounds, best of which counts (default 3)")
     parser.add_argument("--skip-large", action="store_true", help="skip the 10 x 10 m map")
-    parser.add_argument("--architecture", default=META["architecture"], choices=sorted(ARCHITECTURES),
-                        help=f"network to time (default {META['architecture']})")
+    parser.add_argument(
+        "--architecture",
+        default=META["architecture"],
+        choices=sorted(ARCHITECTURES),
+        help=f"network to time (default {META['architecture']})",
+    )
     args = parser.parse_args()
     META["architecture"] = args.architecture
 
@@ -155,42 +170,60 @@ def main():
     geometry = PatchGeometry.from_dict(META["patch"])
     cropper = Cropper(heights, RESOLUTION, geometry)
     rows, cols, yaws = fitting_poses(META, heights.shape, 32, 5)
-    pick = np.random.default_rng(0).permutation(len(rows))[:args.patches]
+    pick = np.random.default_rng(0).permutation(len(rows))[: args.patches]
     ours_poses = rows[pick], cols[pick], yaws[pick]
-    reference_poses = tuple(v[:args.reference_patches] for v in ours_poses)
+    reference_poses = tuple(v[: args.reference_patches] for v in ours_poses)
     threads = torch.get_num_threads()
     print(f"CPU: {os.cpu_count()} cores, torch {threads} threads; load average before: {os.getloadavg()[0]:.1f}")
-    print(f"{args.architecture}, patch {geometry.size} x {geometry.size} px from a {args.size} x {args.size} px map at 2 cm; poses drawn "
-          f"from 32 headings every 10 cm; best of {args.rounds} rounds\n")
+    print(
+        f"{args.architecture}, patch {geometry.size} x {geometry.size} px from a {args.size} x {args.size} px map at 2 cm; poses drawn "
+        f"from 32 headings every 10 cm; best of {args.rounds} rounds\n"
+    )
 
     methods = {
         "ours, float32": (lambda: predict_poses(model, cropper, *ours_poses), len(pick)),
-        "ours, float32, 1 thread": (with_threads(1, lambda: predict_poses(model, cropper, *ours_poses, workers=1)),
-                                    len(pick)),
+        "ours, float32, 1 thread": (
+            with_threads(1, lambda: predict_poses(model, cropper, *ours_poses, workers=1)),
+            len(pick),
+        ),
         "ours, bfloat16 weights": (lambda: predict_poses(model, cropper, *ours_poses, precision="bfloat16"), len(pick)),
-        "ours, bfloat16, 1 thread": (with_threads(1, lambda: predict_poses(model, cropper, *ours_poses, workers=1,
-                                                                          precision="bfloat16")), len(pick)),
-        "ours, bfloat16, compiled": (lambda: predict_poses(model, cropper, *ours_poses, precision="bfloat16",
-                                                           compile=True), len(pick)),
-        "ours, bfloat16, compiled, 2 workers": (lambda: predict_poses(
-            model, cropper, *ours_poses, precision="bfloat16", compile=True, workers=2), len(pick)),
-        "ours, bfloat16, compiled, 1 thread": (with_threads(1, lambda: predict_poses(
-            model, cropper, *ours_poses, workers=1, precision="bfloat16", compile=True)), len(pick)),
-        f"reference (by patch, batch 32, {threads} threads)":
-            (lambda: reference_predict(model, cropper, *reference_poses), len(reference_poses[0])),
-        "reference, 1 thread": (with_threads(1, lambda: reference_predict(model, cropper, *reference_poses)),
-                                len(reference_poses[0])),
+        "ours, bfloat16, 1 thread": (
+            with_threads(1, lambda: predict_poses(model, cropper, *ours_poses, workers=1, precision="bfloat16")),
+            len(pick),
+        ),
+        "ours, bfloat16, compiled": (
+            lambda: predict_poses(model, cropper, *ours_poses, precision="bfloat16", compile=True),
+            len(pick),
+        ),
+        "ours, bfloat16, compiled, 2 workers": (
+            lambda: predict_poses(model, cropper, *ours_poses, precision="bfloat16", compile=True, workers=2),
+            len(pick),
+        ),
+        "ours, bfloat16, compiled, 1 thread": (
+            with_threads(
+                1, lambda: predict_poses(model, cropper, *ours_poses, workers=1, precision="bfloat16", compile=True)
+            ),
+            len(pick),
+        ),
+        f"reference (by patch, batch 32, {threads} threads)": (
+            lambda: reference_predict(model, cropper, *reference_poses),
+            len(reference_poses[0]),
+        ),
+        "reference, 1 thread": (
+            with_threads(1, lambda: reference_predict(model, cropper, *reference_poses)),
+            len(reference_poses[0]),
+        ),
         "bound: crop_many alone (1 thread)": (lambda: cropper.crop_many(*ours_poses, dtype=np.float32), len(pick)),
     }
     # warm-up: oneDNN picks its kernels on the first call of each shape
     predict_poses(model, cropper, *(v[:64] for v in ours_poses))
     predict_poses(model, cropper, *(v[:64] for v in ours_poses), precision="bfloat16")
     reference_predict(model, cropper, *(v[:32] for v in reference_poses))
-    _, seconds = timed(predict_poses, model, cropper, *(v[:64] for v in ours_poses), precision="bfloat16",
-                       compile=True)
+    _, seconds = timed(predict_poses, model, cropper, *(v[:64] for v in ours_poses), precision="bfloat16", compile=True)
     print(f"compiling the bfloat16 model (once per process): {seconds:.1f} s\n")
-    methods["bound: bfloat16 compiled network alone"] = network_alone(model, cropper.crop_many(*ours_poses,
-                                                                                              dtype=np.float32))
+    methods["bound: bfloat16 compiled network alone"] = network_alone(
+        model, cropper.crop_many(*ours_poses, dtype=np.float32)
+    )
     rates = best_rates(methods, args.rounds)
     for name, rate in rates.items():
         describe(name, rate)
@@ -200,20 +233,28 @@ def main():
     got = predict_poses(model, cropper, *reference_poses)
     got_bf16 = predict_poses(model, cropper, *reference_poses, precision="bfloat16")
     got_compiled = predict_poses(model, cropper, *reference_poses, precision="bfloat16", compile=True)
-    print(f"ratio ours / faster reference: float32 {rates['ours, float32'] / reference:.2f}x, bfloat16 "
-          f"{rates['ours, bfloat16 weights'] / reference:.2f}x, bfloat16 compiled "
-          f"{rates['ours, bfloat16, compiled'] / reference:.2f}x (goal 5x); one core each: "
-          f"float32 {rates['ours, float32, 1 thread'] / rates['reference, 1 thread']:.2f}x, bfloat16 "
-          f"{rates['ours, bfloat16, 1 thread'] / rates['reference, 1 thread']:.2f}x, bfloat16 compiled "
-          f"{rates['ours, bfloat16, compiled, 1 thread'] / rates['reference, 1 thread']:.2f}x")
-    print(f"ceiling: the network alone is {rates['bound: bfloat16 compiled network alone'] / reference:.2f}x the "
-          f"reference; ours reaches {rates['ours, bfloat16, compiled'] / rates['bound: bfloat16 compiled network alone']:.0%} "
-          f"of the network alone")
-    print(f"max |difference| from the reference: float32 {np.abs(got - expected).max():.1e}, "
-          f"bfloat16 {np.abs(got_bf16 - expected).max():.1e}, compiled {np.abs(got_compiled - expected).max():.1e} "
-          f"(untrained model)")
-    print(f"paper: {PAPER_MS_PER_M2:.0f} ms per m^2 ({1000 * PATCHES_PER_M2 / PAPER_MS_PER_M2:,.0f} patches/s) "
-          f"on an i7, with its much smaller CNN")
+    print(
+        f"ratio ours / faster reference: float32 {rates['ours, float32'] / reference:.2f}x, bfloat16 "
+        f"{rates['ours, bfloat16 weights'] / reference:.2f}x, bfloat16 compiled "
+        f"{rates['ours, bfloat16, compiled'] / reference:.2f}x (goal 5x); one core each: "
+        f"float32 {rates['ours, float32, 1 thread'] / rates['reference, 1 thread']:.2f}x, bfloat16 "
+        f"{rates['ours, bfloat16, 1 thread'] / rates['reference, 1 thread']:.2f}x, bfloat16 compiled "
+        f"{rates['ours, bfloat16, compiled, 1 thread'] / rates['reference, 1 thread']:.2f}x"
+    )
+    print(
+        f"ceiling: the network alone is {rates['bound: bfloat16 compiled network alone'] / reference:.2f}x the "
+        f"reference; ours reaches {rates['ours, bfloat16, compiled'] / rates['bound: bfloat16 compiled network alone']:.0%} "
+        f"of the network alone"
+    )
+    print(
+        f"max |difference| from the reference: float32 {np.abs(got - expected).max():.1e}, "
+        f"bfloat16 {np.abs(got_bf16 - expected).max():.1e}, compiled {np.abs(got_compiled - expected).max():.1e} "
+        f"(untrained model)"
+    )
+    print(
+        f"paper: {PAPER_MS_PER_M2:.0f} ms per m^2 ({1000 * PATCHES_PER_M2 / PAPER_MS_PER_M2:,.0f} patches/s) "
+        f"on an i7, with its much smaller CNN"
+    )
 
     result, seconds = timed(traversability_map, model, META, heights, RESOLUTION, headings=32, stride=5)
     count = int(np.isfinite(result["probability"]).sum())
@@ -223,8 +264,17 @@ def main():
         large = terrain.bumps((500, 500), RESOLUTION, 2, height=0.2)
         print("\n10 x 10 m map (500 x 500 px), 4 headings every 4 cm (stride 2 px), goal < 60 s:")
         for precision, compile in (("float32", False), ("bfloat16", False), ("bfloat16", True)):
-            result, seconds = timed(traversability_map, model, META, large, RESOLUTION, headings=4, stride=2,
-                                    precision=precision, compile=compile)
+            result, seconds = timed(
+                traversability_map,
+                model,
+                META,
+                large,
+                RESOLUTION,
+                headings=4,
+                stride=2,
+                precision=precision,
+                compile=compile,
+            )
             count = int(np.isfinite(result["probability"]).sum())
             label = f"{precision}{', compiled' if compile else ''}"
             describe(f"  {label}: {seconds:.1f} s", count / seconds, f"({count:,} patches)")

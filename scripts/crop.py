@@ -1,4 +1,5 @@
 """Snakemake entry point of rule crop: one oriented patch per parsed pose."""
+
 from traversability.io import load_heightmap, read_json, read_parquet, write_npy
 from traversability.patches import Cropper, PatchGeometry
 from traversability.workflow import run_script

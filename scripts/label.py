@@ -1,4 +1,5 @@
 """Snakemake entry point of rule label: traversable when advancement > threshold."""
+
 from traversability.dataset import label_table
 from traversability.io import read_parquet, write_parquet
 from traversability.workflow import run_script
@@ -6,8 +7,14 @@ from traversability.workflow import run_script
 
 def main(snakemake):
     w = snakemake.wildcards
-    table = label_table(read_parquet(snakemake.input.parsed), snakemake.params.threshold, w.map, w.texture, w.spawn,
-                        snakemake.input.patches)
+    table = label_table(
+        read_parquet(snakemake.input.parsed),
+        snakemake.params.threshold,
+        w.map,
+        w.texture,
+        w.spawn,
+        snakemake.input.patches,
+    )
     write_parquet(table, snakemake.output.labels)
 
 

@@ -1,4 +1,5 @@
 """Snakemake entry point of rule merge: train / val (whole runs) / test / evaluation splits."""
+
 from traversability.dataset import split_runs, summarize_splits
 from traversability.io import read_parquet, write_json, write_parquet
 from traversability.workflow import run_script

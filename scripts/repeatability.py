@@ -1,4 +1,5 @@
 """Snakemake entry point of rule repeatability: walks again from sampled held-out poses."""
+
 from pathlib import Path
 
 from traversability.io import read_parquet, write_parquet
@@ -11,9 +12,20 @@ def main(snakemake):
     splits = {Path(f).stem: read_parquet(f) for f in snakemake.input.splits}
     counts = {"val": p.poses, "test": p.held_out_poses, "evaluation": p.held_out_poses}
     poses = sample_poses(splits, snakemake.input.parsed, counts, seed=p.seed, runs=snakemake.input.runs)
-    walked = walk_from_each_start(poses, snakemake.input.maps, p.robot, p.physics, snakemake.input.urdf, p.dt,
-                                  starts=p.starts, drop_first=p.drop_first, repeats=p.repeats, jitter=p.jitter,
-                                  yaw_jitter=p.yaw_jitter, jobs=snakemake.threads)
+    walked = walk_from_each_start(
+        poses,
+        snakemake.input.maps,
+        p.robot,
+        p.physics,
+        snakemake.input.urdf,
+        p.dt,
+        starts=p.starts,
+        drop_first=p.drop_first,
+        repeats=p.repeats,
+        jitter=p.jitter,
+        yaw_jitter=p.yaw_jitter,
+        jobs=snakemake.threads,
+    )
     write_parquet(walked, snakemake.output.repeats)
 
 

@@ -1,4 +1,5 @@
 """Snakemake entry point of rule report: the self-contained results/report.html."""
+
 from traversability.report import build_report
 from traversability.workflow import run_script
 

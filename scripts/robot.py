@@ -1,4 +1,5 @@
 """Snakemake entry point of rule robot: write the URDF generated from the robot spec."""
+
 from traversability.io import atomic_path
 from traversability.robot import build_urdf, robot_spec
 from traversability.workflow import run_script

@@ -1,23 +1,33 @@
 """Snakemake entry point of rule robustness: crafted patches against the simulator."""
+
+from traversability.inference import load_checkpoint
 from traversability.io import write_json
 from traversability.plots import write_figures
 from traversability.plots.robustness import robustness_figures
 from traversability.robot import gait_spec, robot_spec
 from traversability.robustness import robustness_study
 from traversability.simulation import physics_spec
-from traversability.inference import load_checkpoint
 from traversability.workflow import run_script
 
 
 def main(snakemake):
     p = snakemake.params
     model, meta = load_checkpoint(snakemake.input.model)
-    results = robustness_study(model, meta, robot_spec(p.body), gait_spec(p.gait), physics_spec(p.physics), dt=p.dt,
-                               config=p.study, urdf_path=snakemake.input.urdf)
+    results = robustness_study(
+        model,
+        meta,
+        robot_spec(p.body),
+        gait_spec(p.gait),
+        physics_spec(p.physics),
+        dt=p.dt,
+        config=p.study,
+        urdf_path=snakemake.input.urdf,
+    )
     write_figures(robustness_figures(results), snakemake.output.figures)
     tables = {name: table.reset_index().to_dict("records") for name, table in results["tables"].items()}
-    write_json({"accuracy": results["accuracy"], "seconds": results.get("seconds"), "tables": tables},
-               snakemake.output.summary)
+    write_json(
+        {"accuracy": results["accuracy"], "seconds": results.get("seconds"), "tables": tables}, snakemake.output.summary
+    )
 
 
 run_script(main, snakemake)

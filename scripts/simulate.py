@@ -1,4 +1,5 @@
 """Snakemake entry point of rule simulate: every run of one (map, texture, spawn) row."""
+
 from traversability.io import load_heightmap, read_parquet, write_parquet
 from traversability.robot import gait_spec, robot_spec
 from traversability.simulation import physics_spec, simulate_runs
@@ -10,8 +11,17 @@ def main(snakemake):
     heights, resolution = load_heightmap(snakemake.input.heightmap)
     spawns = read_parquet(snakemake.input.spawns)
     # the rule owns the seed of the retries (derived from the config seed and the wildcards)
-    poses, runs = simulate_runs(heights, resolution, robot_spec(p.body), gait_spec(p.gait), spawns, p.max_time,
-                                physics_spec(p.physics), urdf_path=snakemake.input.urdf, seed=int(p.seed))
+    poses, runs = simulate_runs(
+        heights,
+        resolution,
+        robot_spec(p.body),
+        gait_spec(p.gait),
+        spawns,
+        p.max_time,
+        physics_spec(p.physics),
+        urdf_path=snakemake.input.urdf,
+        seed=int(p.seed),
+    )
     write_parquet(poses, snakemake.output.trajectories)
     write_parquet(runs, snakemake.output.runs)
 

@@ -1,4 +1,5 @@
 """Snakemake entry point of rule terrain: generate one map of the catalogue."""
+
 from traversability.io import save_heightmap
 from traversability.plots import save_heightmap_preview
 from traversability.terrain import generate_map
@@ -9,7 +10,9 @@ def main(snakemake):
     spec = snakemake.params.spec
     heights, resolution = generate_map(spec, spec["seed"], source=f"map {snakemake.wildcards.map}")
     save_heightmap(snakemake.output.heightmap, heights, resolution)
-    save_heightmap_preview(snakemake.output.preview, heights, resolution, title=f"{snakemake.wildcards.map} ({spec['kind']})")
+    save_heightmap_preview(
+        snakemake.output.preview, heights, resolution, title=f"{snakemake.wildcards.map} ({spec['kind']})"
+    )
 
 
 run_script(main, snakemake)

@@ -1,4 +1,5 @@
 """Snakemake entry point of rule texture: add a rock texture to a map ("none": the map itself)."""
+
 from traversability.io import load_heightmap, save_heightmap
 from traversability.terrain import rocks
 from traversability.workflow import run_script

@@ -1,4 +1,5 @@
 """Snakemake entry point of rule threshold: the robot against a bump and up a slope (§4.5)."""
+
 from traversability.io import load_heightmap, write_json
 from traversability.plots import write_figures
 from traversability.plots.threshold import threshold_figures
@@ -10,14 +11,23 @@ from traversability.workflow import run_script
 
 def main(snakemake):
     p = snakemake.params
-    result = calibrate_threshold(load_heightmap(snakemake.input.obstacle), load_heightmap(snakemake.input.slope),
-                                 robot_spec(p.body), gait_spec(p.gait), physics_spec(p.physics), p.dt,
-                                 p.settings["obstacle_time"], p.settings["slope_time"], p.settings["max_slope_degrees"],
-                                 urdf_path=snakemake.input.urdf)
+    result = calibrate_threshold(
+        load_heightmap(snakemake.input.obstacle),
+        load_heightmap(snakemake.input.slope),
+        robot_spec(p.body),
+        gait_spec(p.gait),
+        physics_spec(p.physics),
+        p.dt,
+        p.settings["obstacle_time"],
+        p.settings["slope_time"],
+        p.settings["max_slope_degrees"],
+        urdf_path=snakemake.input.urdf,
+    )
     result["label_threshold"] = p.threshold
     write_json(result, snakemake.output.result)
-    write_figures(threshold_figures(result, p.threshold, p.settings["obstacle"], p.settings["slope"]),
-                  snakemake.output.figures)
+    write_figures(
+        threshold_figures(result, p.threshold, p.settings["obstacle"], p.settings["slope"]), snakemake.output.figures
+    )
 
 
 run_script(main, snakemake)

@@ -2,6 +2,7 @@
 
 A killed job goes on from its last finished epoch when rerun (the resume file beside the
 model, see traversability.training.resume_path)."""
+
 from traversability.dataset import PatchStore
 from traversability.io import atomic_path, read_json, read_parquet
 from traversability.training import train_model
@@ -12,8 +13,15 @@ def main(snakemake):
     patch = read_json(snakemake.input.calibration)["patch"]
     patch = {**patch, "threshold": snakemake.params.threshold}
     store = PatchStore(snakemake.input.patches)
-    history = train_model(read_parquet(snakemake.input.train), read_parquet(snakemake.input.val), store,
-                          snakemake.params.training, patch, snakemake.output.model, snakemake.threads)
+    history = train_model(
+        read_parquet(snakemake.input.train),
+        read_parquet(snakemake.input.val),
+        store,
+        snakemake.params.training,
+        patch,
+        snakemake.output.model,
+        snakemake.threads,
+    )
     with atomic_path(snakemake.output.history) as tmp:
         history.to_csv(tmp, index=False)
 

@@ -26,8 +26,9 @@ def snakemake(workdir: Path, *args, check=True, env=None):
     """Run the snakemake of this interpreter's environment in ``workdir`` (``env``: variables
     added to this process's environment)."""
     command = [sys.executable, "-m", "snakemake", *args]
-    result = subprocess.run(command, cwd=workdir, capture_output=True, text=True,
-                            env={**os.environ, **env} if env else None)
+    result = subprocess.run(
+        command, cwd=workdir, capture_output=True, text=True, env={**os.environ, **env} if env else None
+    )
     if check and result.returncode != 0:
         raise AssertionError(f"{' '.join(command)} failed:\n{result.stdout[-4000:]}\n{result.stderr[-4000:]}")
     return result

@@ -1,5 +1,6 @@
 """The file audit of traversability.workflow.run_script: what a job opened for reading, written
 per job, so that tests/test_workflow.py can check it against the rule's inputs."""
+
 import json
 import subprocess
 import sys
@@ -43,8 +44,9 @@ def run_job(tmp_path, audit: bool):
     env = {"TRAVERSABILITY_AUDIT": str(tmp_path / "audit")} if audit else {}
     import os
 
-    result = subprocess.run([sys.executable, "-c", JOB], cwd=tmp_path, capture_output=True, text=True,
-                            env={**os.environ, **env})
+    result = subprocess.run(
+        [sys.executable, "-c", JOB], cwd=tmp_path, capture_output=True, text=True, env={**os.environ, **env}
+    )
     assert result.returncode == 0, result.stderr
     return sorted((tmp_path / "audit").glob("*.json")) if audit else []
 
@@ -57,7 +59,7 @@ def test_a_job_under_audit_lists_the_files_it_opened_for_reading(tmp_path):
     opened = [name.removeprefix(str(tmp_path) + "/") for name in record["opened"]]
     for name in ("before.parquet", "array.npy", "text.txt", "urdf.urdf"):
         assert name in opened, (name, opened)
-    assert opened.count("text.txt") == 1                       # each file once
+    assert opened.count("text.txt") == 1  # each file once
     assert "written.txt" not in opened
 
 

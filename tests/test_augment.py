@@ -10,12 +10,12 @@ def test_augmentation_keeps_shape_flattens_pixels_and_is_gentler_on_traversable_
     labels = torch.tensor([0, 1] * 32)
     y = augment(x, labels)
     assert y.shape == x.shape and not torch.equal(x, y)
-    flattened = (y.abs() < 0.06).float().mean()        # dropped pixels sit near 0 plus noise
+    flattened = (y.abs() < 0.06).float().mean()  # dropped pixels sit near 0 plus noise
     assert 0.02 < flattened < 0.5
     kept = y[(y - 0.1).abs() < 0.07]
     assert len(kept) > 0
     spread = [(y[labels == k] - 0.1)[(y[labels == k] - 0.1).abs() < 0.09].std() for k in (0, 1)]
-    assert spread[1] < spread[0]                        # less noise on traversable patches
+    assert spread[1] < spread[0]  # less noise on traversable patches
 
 
 def test_no_augmentation_when_probabilities_are_zero():

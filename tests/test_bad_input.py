@@ -1,17 +1,21 @@
 """Bad files fail with one clear message naming the file, and leave no partial output."""
+
 import numpy as np
 import pandas as pd
 import pytest
 import torch
 
 from traversability.errors import InputError
+from traversability.inference import load_checkpoint, save_checkpoint
 from traversability.io import load_heightmap, read_parquet, save_heightmap, write_parquet
 from traversability.models import build_model
-from traversability.inference import load_checkpoint, save_checkpoint
 from traversability.trajectory import parse_trajectories
 
-META = {"architecture": "microresnet-7x7-se", "task": "classification",
-        "patch": {"behind": 0.71, "ahead": 0.84, "resolution": 0.02, "size": 78, "threshold": 0.2}}
+META = {
+    "architecture": "microresnet-7x7-se",
+    "task": "classification",
+    "patch": {"behind": 0.71, "ahead": 0.84, "resolution": 0.02, "size": 78, "threshold": 0.2},
+}
 
 
 def test_corrupt_parquet_names_the_file(tmp_path):
@@ -24,13 +28,14 @@ def test_corrupt_parquet_names_the_file(tmp_path):
 def test_empty_trajectory_names_the_file():
     empty = pd.DataFrame({c: [] for c in ["run", "t", "x", "y", "z", "qx", "qy", "qz", "qw"]})
     with pytest.raises(InputError, match="runs/a-none-random.parquet: empty trajectory"):
-        parse_trajectories(empty, pd.DataFrame({"run": [], "status": []}), (100, 100), 0.02, 2.0,
-                           source="runs/a-none-random.parquet")
+        parse_trajectories(
+            empty, pd.DataFrame({"run": [], "status": []}), (100, 100), 0.02, 2.0, source="runs/a-none-random.parquet"
+        )
 
 
 def test_checkpoint_of_another_architecture_names_the_file(tmp_path):
     path = tmp_path / "model.pt"
-    save_checkpoint(path, build_model("microresnet-3x3"), META)   # weights of another architecture
+    save_checkpoint(path, build_model("microresnet-3x3"), META)  # weights of another architecture
     with pytest.raises(InputError, match=f"{path}: not a checkpoint of this tool or of another architecture"):
         load_checkpoint(path)
 

@@ -11,20 +11,23 @@ import torch
 
 from traversability import frames, terrain
 from traversability.cli import main
+from traversability.inference import save_checkpoint
 from traversability.models import build_model
 from traversability.patches import Cropper, PatchGeometry
 from traversability.precision import resolve as resolve_precision
-from traversability.inference import save_checkpoint
 from traversability.travmap import patch_fits
 
 RES = 0.02
 # smaller than the thesis's 78 px patch so that the test model trains in seconds: 15 px
 # behind the pose sensor, 25 px ahead (40 px)
 GEOMETRY = PatchGeometry(0.3, 0.5, RES)
-META = {"architecture": "microresnet-7x7-se", "task": "classification",
-        "patch": {**GEOMETRY.to_dict(), "threshold": 0.2}}
+META = {
+    "architecture": "microresnet-7x7-se",
+    "task": "classification",
+    "patch": {**GEOMETRY.to_dict(), "threshold": 0.2},
+}
 WALL_HEIGHT = 0.3
-MAP_SHAPE = (150, 150)   # 3 x 3 m
+MAP_SHAPE = (150, 150)  # 3 x 3 m
 
 
 def synthetic_patches(count: int, seed: int):
@@ -49,8 +52,9 @@ def synthetic_patches(count: int, seed: int):
                 angle, distance = yaw + rng.choice([-1, 1]) * np.pi / 2 + rng.normal(0, 0.1), rng.uniform(0.12, 0.4)
             # wall() measures from the map centre: shift by the pose's own offset along the normal
             offset = x * np.cos(angle) + y * np.sin(angle)
-            heights = heights + terrain.wall(shape, RES, 0, height=WALL_HEIGHT, distance=distance + offset,
-                                             thickness=0.1, angle=angle)
+            heights = heights + terrain.wall(
+                shape, RES, 0, height=WALL_HEIGHT, distance=distance + offset, thickness=0.1, angle=angle
+            )
         row, col = frames.world_to_pixel(x, y, shape, RES)
         patches[i] = Cropper(heights, RES, GEOMETRY).crop(row, col, yaw)
     return patches, labels
@@ -112,9 +116,26 @@ def test_python_m_predict_writes_every_file_in_the_pixel_grid(untrained_model, t
     heights = terrain.bumps((100, 120), RES, 1, height=0.1)
     np.save(tmp_path / "map.npy", heights)
     out = tmp_path / "out"
-    run = subprocess.run([sys.executable, "-m", "traversability", "predict", str(untrained_model),
-                          str(tmp_path / "map.npy"), "--resolution", "0.02", "--headings", "3", "--stride", "4",
-                          "--out", str(out)], capture_output=True, text=True)
+    run = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "traversability",
+            "predict",
+            str(untrained_model),
+            str(tmp_path / "map.npy"),
+            "--resolution",
+            "0.02",
+            "--headings",
+            "3",
+            "--stride",
+            "4",
+            "--out",
+            str(out),
+        ],
+        capture_output=True,
+        text=True,
+    )
     assert run.returncode == 0, run.stderr
     assert "probability.npy" in run.stdout
     probability = np.load(out / "probability.npy")
@@ -139,8 +160,9 @@ def test_python_m_predict_writes_every_file_in_the_pixel_grid(untrained_model, t
 def test_float32_gives_the_exact_values_that_the_default_auto_approximates(untrained_model, tmp_path):
     np.save(tmp_path / "map.npy", terrain.bumps((90, 90), RES, 2, height=0.1))
     assert predict(untrained_model, tmp_path / "map.npy", tmp_path / "auto", "--stride", "5") == 0
-    assert predict(untrained_model, tmp_path / "map.npy", tmp_path / "f32", "--stride", "5",
-                   "--precision", "float32") == 0
+    assert (
+        predict(untrained_model, tmp_path / "map.npy", tmp_path / "f32", "--stride", "5", "--precision", "float32") == 0
+    )
     auto, exact = (np.load(tmp_path / name / "probability.npy") for name in ("auto", "f32"))
     np.testing.assert_array_equal(np.isfinite(auto), np.isfinite(exact))
     np.testing.assert_allclose(auto, exact, atol=2e-2)
@@ -160,8 +182,9 @@ def test_a_wall_across_the_map_blocks_the_headings_facing_it_only(trained_model,
     # a north-south wall 30 cm tall from x = 0 to 0.1 m, in a 16-bit PNG of 0.5 m full scale
     heights = terrain.wall(MAP_SHAPE, RES, 0, height=WALL_HEIGHT, distance=0.0, thickness=0.1, angle=0.0)
     write_png16(tmp_path / "wall.png", heights, 0.5)
-    assert predict(trained_model, tmp_path / "wall.png", tmp_path / "png", "--height-scale", "0.5",
-                   "--stride", "3") == 0
+    assert (
+        predict(trained_model, tmp_path / "wall.png", tmp_path / "png", "--height-scale", "0.5", "--stride", "3") == 0
+    )
     probability = np.load(tmp_path / "png" / "probability.npy")
 
     def values(k, x_min, x_max):
@@ -171,12 +194,12 @@ def test_a_wall_across_the_map_blocks_the_headings_facing_it_only(trained_model,
         return band
 
     east, north, west, south = range(4)
-    assert values(east, -0.35, -0.15).max() < 0.5       # west of the wall, facing it: 0.15 to 0.35 m ahead
-    assert values(west, 0.25, 0.45).max() < 0.5         # east of the wall, facing it
-    for k in (north, south):                            # along the wall, 0.2 to 0.35 m beside it
+    assert values(east, -0.35, -0.15).max() < 0.5  # west of the wall, facing it: 0.15 to 0.35 m ahead
+    assert values(west, 0.25, 0.45).max() < 0.5  # east of the wall, facing it
+    for k in (north, south):  # along the wall, 0.2 to 0.35 m beside it
         assert values(k, -0.35, -0.2).min() > 0.5 and values(k, 0.3, 0.45).min() > 0.5
-    assert values(east, 0.45, 1.0).min() > 0.5          # the wall behind, out of the patch
-    for k in range(4):                                  # far from the wall
+    assert values(east, 0.45, 1.0).min() > 0.5  # the wall behind, out of the patch
+    for k in range(4):  # far from the wall
         assert values(k, -1.2, -0.9).min() > 0.5
     minimum = np.load(tmp_path / "png" / "minimum.npy")
     assert np.nanmax(minimum[:, pixel_columns(-0.35, -0.15)]) < 0.5
@@ -207,8 +230,16 @@ def error_cases(tmp_path, model):
     }
 
 
-CASES = ["missing model", "unreadable model", "missing heightmap", "unreadable png", "unreadable npy",
-         "other resolution", "smaller than a patch", "no pose fits"]
+CASES = [
+    "missing model",
+    "unreadable model",
+    "missing heightmap",
+    "unreadable png",
+    "unreadable npy",
+    "other resolution",
+    "smaller than a patch",
+    "no pose fits",
+]
 
 
 @pytest.mark.parametrize("case", CASES)
@@ -228,12 +259,26 @@ def test_each_bad_input_is_one_line_naming_the_file_with_status_2(case, untraine
 def test_the_module_exits_with_status_2_and_nothing_but_the_message(tmp_path):
     (tmp_path / "garbage.pt").write_bytes(b"\x80\x04 this is not a checkpoint" * 10)
     np.save(tmp_path / "map.npy", np.zeros((60, 60), dtype=np.float32))
-    run = subprocess.run([sys.executable, "-m", "traversability", "predict", str(tmp_path / "garbage.pt"),
-                          str(tmp_path / "map.npy"), "--resolution", "0.02", "--out", str(tmp_path / "out")],
-                         capture_output=True, text=True)
+    run = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "traversability",
+            "predict",
+            str(tmp_path / "garbage.pt"),
+            str(tmp_path / "map.npy"),
+            "--resolution",
+            "0.02",
+            "--out",
+            str(tmp_path / "out"),
+        ],
+        capture_output=True,
+        text=True,
+    )
     assert run.returncode == 2
-    assert run.stderr.strip() == (f"trav: error: {tmp_path / 'garbage.pt'}: not a readable model file "
-                                  f"(not a checkpoint written by this tool)")
+    assert run.stderr.strip() == (
+        f"trav: error: {tmp_path / 'garbage.pt'}: not a readable model file (not a checkpoint written by this tool)"
+    )
 
 
 def test_bad_options_are_usage_errors(untrained_model, tmp_path, capsys):
@@ -258,8 +303,20 @@ def test_a_stride_that_skips_every_fitting_pixel_asks_for_a_smaller_stride(untra
 def test_free_headings_gives_the_minimum_over_that_many_headings(untrained_model, tmp_path):
     heights = terrain.bumps((100, 120), RES, 2, height=0.1)
     np.save(tmp_path / "map.npy", heights)
-    assert predict(untrained_model, tmp_path / "map.npy", tmp_path / "eight", "--headings", "4",
-                   "--free-headings", "8", "--stride", "4") == 0
+    assert (
+        predict(
+            untrained_model,
+            tmp_path / "map.npy",
+            tmp_path / "eight",
+            "--headings",
+            "4",
+            "--free-headings",
+            "8",
+            "--stride",
+            "4",
+        )
+        == 0
+    )
     assert predict(untrained_model, tmp_path / "map.npy", tmp_path / "all", "--headings", "8", "--stride", "4") == 0
     minimum = np.load(tmp_path / "eight" / "minimum.npy")
     assert np.load(tmp_path / "eight" / "probability.npy").shape == (4, 100, 120)

@@ -1,10 +1,11 @@
 """Bad configs fail with one clear line naming the key, in the package and through Snakemake."""
+
 import copy
 
 import pytest
 import yaml
-
 from conftest import ROOT, copy_workflow, snakemake
+
 from traversability.config import derive_seed, load_yaml, terrain_view, validate_config
 from traversability.errors import ConfigError
 
@@ -24,25 +25,46 @@ def broken(config, edit):
 
 CASES = [
     ("missing key", lambda c: c["dataset"].pop("threshold"), "dataset.threshold: required but missing"),
-    ("wrong type", lambda c: c["dataset"].update(threshold="high"), "dataset.threshold: 'high' is not of type 'number'"),
+    (
+        "wrong type",
+        lambda c: c["dataset"].update(threshold="high"),
+        "dataset.threshold: 'high' is not of type 'number'",
+    ),
     ("negative size", lambda c: c["terrain"].update(size=-1), "terrain.size: -1"),
     ("unknown kind", lambda c: c["maps"]["bars1"].update(kind="lava"), "maps.bars1.kind: 'lava' is not one of"),
-    ("unknown architecture", lambda c: c["training"].update(architecture="resnet50"),
-     "training.architecture: 'resnet50' is not one of ['microresnet-7x7-se'"),
-    ("unknown selected architecture", lambda c: c["selection"]["models"].update(resnet50=["classification"]),
-     "selection.models: 'resnet50' is not one of"),
+    (
+        "unknown architecture",
+        lambda c: c["training"].update(architecture="resnet50"),
+        "training.architecture: 'resnet50' is not one of ['microresnet-7x7-se'",
+    ),
+    (
+        "unknown selected architecture",
+        lambda c: c["selection"]["models"].update(resnet50=["classification"]),
+        "selection.models: 'resnet50' is not one of",
+    ),
     ("path in name", lambda c: c["maps"].update({"../evil": c["maps"]["bars1"]}), "maps: '../evil' does not match"),
-    ("unknown texture", lambda c: c["maps"]["bars1"].update(textures=["gravel"]), "maps.bars1.textures: unknown texture"),
+    (
+        "unknown texture",
+        lambda c: c["maps"]["bars1"].update(textures=["gravel"]),
+        "maps.bars1.textures: unknown texture",
+    ),
     ("no train map", lambda c: [m.update(role="test") for m in c["maps"].values()], "no map has role 'train'"),
     ("travmap of unknown map", lambda c: c["travmap"].update(maps=["nowhere"]), "travmap.maps: unknown map"),
-    ("path on a map without a travmap", lambda c: c["travmap"].update(paths={"nowhere": {"start": [0, 0],
-                                                                                        "goal": [1, 1]}}),
-     "travmap.paths.nowhere: not a map of travmap.maps"),
-    ("path without a goal", lambda c: c["travmap"].update(paths={c["travmap"]["maps"][0]: {"start": [0, 0]}}),
-     "travmap.paths.bars1.goal: required but missing"),
-    ("path to nowhere", lambda c: c["travmap"].update(paths={c["travmap"]["maps"][0]: {"start": [0, 0],
-                                                                                       "goal": [float("nan"), 1]}}),
-     "travmap.paths.bars1.goal: [nan, 1] is not a finite point"),
+    (
+        "path on a map without a travmap",
+        lambda c: c["travmap"].update(paths={"nowhere": {"start": [0, 0], "goal": [1, 1]}}),
+        "travmap.paths.nowhere: not a map of travmap.maps",
+    ),
+    (
+        "path without a goal",
+        lambda c: c["travmap"].update(paths={c["travmap"]["maps"][0]: {"start": [0, 0]}}),
+        "travmap.paths.bars1.goal: required but missing",
+    ),
+    (
+        "path to nowhere",
+        lambda c: c["travmap"].update(paths={c["travmap"]["maps"][0]: {"start": [0, 0], "goal": [float("nan"), 1]}}),
+        "travmap.paths.bars1.goal: [nan, 1] is not a finite point",
+    ),
 ]
 
 
@@ -63,12 +85,13 @@ def test_the_catalogues_come_from_the_registries(config, monkeypatch):
     # a new recipe and a new architecture are valid config without an edit of the schema
     monkeypatch.setitem(terrain.RECIPES, "lava", terrain.flat)
     monkeypatch.setitem(models.ARCHITECTURES, "tiny-net", models.ARCHITECTURES["microresnet-3x3"])
-    edited = broken(config, lambda c: (c["maps"]["bars1"].update(kind="lava"),
-                                       c["training"].update(architecture="tiny-net")))
+    edited = broken(
+        config, lambda c: (c["maps"]["bars1"].update(kind="lava"), c["training"].update(architecture="tiny-net"))
+    )
     validated = validate_config(edited, SCHEMA)
     assert validated["maps"]["bars1"]["kind"] == "lava"
     assert validated["training"]["architecture"] == "tiny-net"
-    validate_config(broken(config, lambda c: c["maps"]["bars1"].update(kind="dem")), SCHEMA)    # a file kind
+    validate_config(broken(config, lambda c: c["maps"]["bars1"].update(kind="dem")), SCHEMA)  # a file kind
 
 
 def test_good_config_gets_defaults(config):

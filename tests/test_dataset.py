@@ -12,8 +12,13 @@ def test_label_is_strictly_above_the_threshold():
 
 
 def table(map_name, runs, per_run=20):
-    parsed = pd.DataFrame({"run": np.repeat(np.arange(runs), per_run), "t": np.tile(np.arange(per_run) * 0.02, runs),
-                           "advancement": np.linspace(-0.1, 0.6, runs * per_run)})
+    parsed = pd.DataFrame(
+        {
+            "run": np.repeat(np.arange(runs), per_run),
+            "t": np.tile(np.arange(per_run) * 0.02, runs),
+            "advancement": np.linspace(-0.1, 0.6, runs * per_run),
+        }
+    )
     return label_table(parsed, 0.2, map_name, "none", "random", f"results/patches/{map_name}-none-random.npy")
 
 
@@ -24,7 +29,7 @@ def test_splits_keep_runs_whole_and_test_maps_apart():
     train_runs = set(map(tuple, splits["train"][key].to_numpy()))
     val_runs = set(map(tuple, splits["val"][key].to_numpy()))
     assert train_runs and val_runs and not (train_runs & val_runs)
-    assert len(val_runs) == 5                             # 10 % of 50 runs
+    assert len(val_runs) == 5  # 10 % of 50 runs
     assert set(splits["test"]["map"]) == {"q"}
     assert "q" not in set(splits["train"]["map"]) | set(splits["val"]["map"])
     assert len(splits["train"]) + len(splits["val"]) == 50 * 20
@@ -35,8 +40,9 @@ def test_splits_keep_runs_whole_and_test_maps_apart():
 def test_batches_gather_the_right_patches(tmp_path):
     patches = np.arange(10 * 4 * 4, dtype=np.float16).reshape(10, 4, 4)
     np.save(tmp_path / "p.npy", patches)
-    frame = pd.DataFrame({"patch_file": "p.npy", "patch_index": [7, 2, 5], "label": [1, 0, 1],
-                          "advancement": [0.3, 0.1, 0.4]})
+    frame = pd.DataFrame(
+        {"patch_file": "p.npy", "patch_index": [7, 2, 5], "label": [1, 0, 1], "advancement": [0.3, 0.1, 0.4]}
+    )
     got = list(batches(frame, PatchStore(root=tmp_path), batch_size=2, shuffle=False))
     np.testing.assert_array_equal(got[0][0][0], patches[7])
     np.testing.assert_array_equal(got[0][0][1], patches[2])
@@ -71,6 +77,7 @@ def test_a_truncated_patch_file_is_named(tmp_path):
     data = (tmp_path / "p.npy").read_bytes()
     (tmp_path / "p.npy").write_bytes(data[:-100])
     from traversability.errors import InputError
+
     with pytest.raises(InputError, match="p.npy: truncated"):
         PatchStore(root=tmp_path).gather(np.array(["p.npy"]), np.array([0]))
 
@@ -80,7 +87,7 @@ def test_a_store_of_declared_files_refuses_any_other(tmp_path):
 
     for name in ("a.npy", "b.npy"):
         np.save(tmp_path / name, np.full((4, 8, 8), 1.0, np.float16))
-    store = PatchStore(["a.npy", "./sub/../a.npy"], root=tmp_path)   # the rule's inputs, spelled as Snakemake may
+    store = PatchStore(["a.npy", "./sub/../a.npy"], root=tmp_path)  # the rule's inputs, spelled as Snakemake may
     assert store.gather(np.array(["a.npy", "a.npy"]), np.array([3, 0])).shape == (2, 8, 8)
     with pytest.raises(InputError, match=r"^b\.npy: .* not among the rule's inputs"):
         store.gather(np.array(["a.npy", "b.npy"]), np.array([0, 1]))

@@ -5,6 +5,7 @@ as one that never stopped.
 The training tests run in-process on a small synthetic dataset; the workflow tests (slow)
 run Snakemake on the tiny config in a copy of the workflow.
 """
+
 import json
 import logging
 import os
@@ -20,8 +21,8 @@ import pandas as pd
 import pytest
 import torch
 import yaml
-
 from conftest import copy_workflow, snakemake
+
 from traversability import training
 from traversability.dataset import PatchStore
 from traversability.training import TIMING_COLUMNS, resume_path, train_model
@@ -41,9 +42,15 @@ def patches(tmp_path_factory):
     rng = np.random.default_rng(0)
     data = rng.normal(0.0, 0.05, (208, SIZE, SIZE)).astype(np.float32)
     np.save(root / "p.npy", data)
-    centre = data[:, SIZE // 3:2 * SIZE // 3, SIZE // 3:2 * SIZE // 3].mean(axis=(1, 2))
-    table = pd.DataFrame({"patch_file": "p.npy", "patch_index": np.arange(len(data)),
-                          "label": (centre > 0).astype(np.int64), "advancement": centre.astype(np.float32)})
+    centre = data[:, SIZE // 3 : 2 * SIZE // 3, SIZE // 3 : 2 * SIZE // 3].mean(axis=(1, 2))
+    table = pd.DataFrame(
+        {
+            "patch_file": "p.npy",
+            "patch_index": np.arange(len(data)),
+            "label": (centre > 0).astype(np.int64),
+            "advancement": centre.astype(np.float32),
+        }
+    )
     return table.iloc[:160].reset_index(drop=True), table.iloc[160:].reset_index(drop=True), PatchStore(root=root)
 
 
@@ -70,7 +77,7 @@ def without_timings(history: pd.DataFrame) -> pd.DataFrame:
 def assert_same_checkpoint(first: Path, second: Path):
     assert first.read_bytes() == second.read_bytes()
     a, b = (torch.load(p, weights_only=True) for p in (first, second))
-    assert json.dumps(a["meta"], sort_keys=True) == json.dumps(b["meta"], sort_keys=True)   # NaN AUCs too
+    assert json.dumps(a["meta"], sort_keys=True) == json.dumps(b["meta"], sort_keys=True)  # NaN AUCs too
     assert a["state_dict"].keys() == b["state_dict"].keys()
     for key in a["state_dict"]:
         assert torch.equal(a["state_dict"][key], b["state_dict"][key]), key
@@ -78,21 +85,36 @@ def assert_same_checkpoint(first: Path, second: Path):
 
 SETTINGS = [
     # AdamW, augmentation (its own generator), the default architecture
-    dict(architecture="microresnet-7x7-se", epochs=4, batch_size=32, samples_per_epoch=96, seed=3,
-         augment={"noise_images": 8}),
+    dict(
+        architecture="microresnet-7x7-se",
+        epochs=4,
+        batch_size=32,
+        samples_per_epoch=96,
+        seed=3,
+        augment={"noise_images": 8},
+    ),
     # SGD, dropout (the global torch generator), early stop, regression
-    dict(architecture="original", task="regression", optimizer="sgd", learning_rate=0.01, epochs=5, batch_size=32,
-         seed=4, patience=2),
+    dict(
+        architecture="original",
+        task="regression",
+        optimizer="sgd",
+        learning_rate=0.01,
+        epochs=5,
+        batch_size=32,
+        seed=4,
+        patience=2,
+    ),
 ]
 
 
 @pytest.mark.parametrize("settings", SETTINGS, ids=["microresnet-augment", "original-sgd-regression"])
 @pytest.mark.parametrize("killed_in", [2, 3])
-def test_a_resumed_training_ends_with_the_same_model_and_history(patches, tmp_path, monkeypatch, caplog,
-                                                                 settings, killed_in):
+def test_a_resumed_training_ends_with_the_same_model_and_history(
+    patches, tmp_path, monkeypatch, caplog, settings, killed_in
+):
     train, val, store = patches
     straight = train_model(train, val, store, settings, PATCH, tmp_path / "straight.pt")
-    assert not resume_path(tmp_path / "straight.pt").exists()       # removed once done
+    assert not resume_path(tmp_path / "straight.pt").exists()  # removed once done
 
     model = tmp_path / "resumed.pt"
     with monkeypatch.context() as patch:
@@ -100,7 +122,7 @@ def test_a_resumed_training_ends_with_the_same_model_and_history(patches, tmp_pa
         with pytest.raises(Killed):
             train_model(train, val, store, settings, PATCH, model)
     assert resume_path(model).is_file()
-    model.unlink()                                # as Snakemake removes a failed job's outputs
+    model.unlink()  # as Snakemake removes a failed job's outputs
     with caplog.at_level(logging.INFO, logger="traversability.training"):
         resumed = train_model(train, val, store, settings, PATCH, model)
     assert f"resumed from epoch {killed_in - 1} of {settings['epochs']}" in caplog.text
@@ -110,8 +132,7 @@ def test_a_resumed_training_ends_with_the_same_model_and_history(patches, tmp_pa
 
 
 @pytest.mark.parametrize("settings", SETTINGS, ids=["microresnet-augment", "original-sgd-regression"])
-def test_a_training_killed_after_its_last_epoch_does_not_train_again(patches, tmp_path, monkeypatch, caplog,
-                                                                     settings):
+def test_a_training_killed_after_its_last_epoch_does_not_train_again(patches, tmp_path, monkeypatch, caplog, settings):
     """Killed between the last resume file and its removal (after the last epoch, or after
     the early stop): the rerun trains no further epoch."""
     train, val, store = patches
@@ -132,7 +153,7 @@ def test_a_training_killed_after_its_last_epoch_does_not_train_again(patches, tm
     with caplog.at_level(logging.INFO, logger="traversability.training"):
         resumed = train_model(train, val, store, settings, PATCH, model)
     assert f"resumed from epoch {len(straight)} of {settings['epochs']}" in caplog.text
-    assert not [m for m in caplog.messages if re.match(r"epoch \d+/", m)]     # no epoch trained
+    assert not [m for m in caplog.messages if re.match(r"epoch \d+/", m)]  # no epoch trained
     pd.testing.assert_frame_equal(without_timings(resumed), without_timings(straight))
     assert_same_checkpoint(tmp_path / "straight.pt", model)
 
@@ -142,7 +163,7 @@ def test_the_resume_file_holds_plain_data_only(patches, tmp_path, monkeypatch):
     crash_in_epoch(monkeypatch, 2)
     with pytest.raises(Killed):
         train_model(train, val, store, SETTINGS[0], PATCH, tmp_path / "m.pt")
-    state = torch.load(resume_path(tmp_path / "m.pt"), weights_only=True)      # no pickled objects
+    state = torch.load(resume_path(tmp_path / "m.pt"), weights_only=True)  # no pickled objects
     assert state["epoch"] == 1 and len(state["history"]) == 1 and state["best"]["epoch"] == 1
     assert resume_path(tmp_path / "m.pt").name == "m.resume.pt"
 
@@ -152,7 +173,7 @@ def test_a_resume_file_of_other_settings_or_data_is_ignored(patches, tmp_path, m
     train, val, store = patches
     if change == "settings":
         settings, data = {**SETTINGS[0], "epochs": 2, "learning_rate": 0.002}, train
-    else:                                         # same sizes, one label flipped
+    else:  # same sizes, one label flipped
         settings, data = SETTINGS[0], train.assign(label=train["label"].where(train.index != 0, 1 - train["label"]))
     straight = train_model(data, val, store, settings, PATCH, tmp_path / "straight.pt")
     with monkeypatch.context() as patch:
@@ -180,7 +201,7 @@ def test_an_unreadable_resume_file_is_ignored(patches, tmp_path, caplog):
 
 CONFIG = "configs/tiny.yaml"
 DATASET = "results/dataset/summary.json"
-FINAL = "final/microresnet-7x7-se-classification-0"      # configs/tiny.yaml's final model
+FINAL = "final/microresnet-7x7-se-classification-0"  # configs/tiny.yaml's final model
 METRICS = f"results/metrics/{FINAL}.json"
 
 
@@ -191,7 +212,7 @@ def group_alive(group: int) -> list[int]:
         if entry.name.isdigit():
             try:
                 fields = (entry / "stat").read_text().rsplit(")", 1)[1].split()
-            except OSError:                      # ended meanwhile
+            except OSError:  # ended meanwhile
                 continue
             if int(fields[2]) == group and fields[0] != "Z":
                 alive.append(int(entry.name))
@@ -203,14 +224,21 @@ def run_and_kill(workdir: Path, args: list[str], ready, timeout: float = 300.0) 
     whole group (Snakemake and its jobs) as soon as ``ready()`` holds; return once none of
     its processes is left."""
     with open(workdir / "killed.log", "w") as out:
-        process = subprocess.Popen([sys.executable, "-m", "snakemake", *args], cwd=workdir, stdout=out,
-                                   stderr=subprocess.STDOUT, start_new_session=True)
+        process = subprocess.Popen(
+            [sys.executable, "-m", "snakemake", *args],
+            cwd=workdir,
+            stdout=out,
+            stderr=subprocess.STDOUT,
+            start_new_session=True,
+        )
     try:
         deadline = time.monotonic() + timeout
         while not ready():
             if process.poll() is not None:
-                raise AssertionError(f"snakemake ended before the kill (status {process.returncode}):\n"
-                                     + (workdir / "killed.log").read_text()[-3000:])
+                raise AssertionError(
+                    f"snakemake ended before the kill (status {process.returncode}):\n"
+                    + (workdir / "killed.log").read_text()[-3000:]
+                )
             if time.monotonic() > deadline:
                 raise AssertionError(f"not ready to be killed after {timeout:.0f} s")
             time.sleep(0.02)
@@ -268,13 +296,16 @@ def killed_in_simulation(tmp_path_factory):
     logs = workdir / "results" / "logs" / "simulate"
 
     def half_way():
-        return [log.stem for log in logs.glob("*.log") if "run 1/" in log.read_text()
-                and not (workdir / "results" / "runs" / f"{log.stem}.runs.parquet").exists()]
+        return [
+            log.stem
+            for log in logs.glob("*.log")
+            if "run 1/" in log.read_text() and not (workdir / "results" / "runs" / f"{log.stem}.runs.parquet").exists()
+        ]
 
     run_and_kill(workdir, ["-j2", DATASET, "--configfile", CONFIG], half_way)
     interrupted = half_way()
     assert interrupted, "no simulation was killed half-way"
-    for name in interrupted:      # atomic writes: nothing under an output's name yet
+    for name in interrupted:  # atomic writes: nothing under an output's name yet
         assert not (workdir / "results" / "runs" / f"{name}.parquet").exists()
     restart(workdir, DATASET)
     return workdir, interrupted
@@ -283,7 +314,7 @@ def killed_in_simulation(tmp_path_factory):
 @pytest.mark.slow
 def test_a_workflow_killed_in_simulation_ends_with_the_same_dataset(straight, killed_in_simulation):
     workdir, interrupted = killed_in_simulation
-    for name in interrupted:      # the killed jobs ran again, from the start
+    for name in interrupted:  # the killed jobs ran again, from the start
         assert "run 1/" in (workdir / "results" / "logs" / "simulate" / f"{name}.log").read_text()
     compared = assert_same_files(straight, workdir, ("runs", "parsed", "patches", "labels", "dataset"))
     assert compared >= 4 * 5 + 5
@@ -295,7 +326,7 @@ def test_a_workflow_killed_in_training_resumes_to_the_same_model(straight, kille
     model = workdir / "results" / "models" / f"{FINAL}.pt"
     run_and_kill(workdir, ["-j2", METRICS, "--configfile", CONFIG], resume_path(model).exists)
     assert model.exists() and not (workdir / "results" / "models" / f"{FINAL}.history.csv").exists()
-    assert restart(workdir, METRICS)             # the model file was on disk: Snakemake asks
+    assert restart(workdir, METRICS)  # the model file was on disk: Snakemake asks
     log = (workdir / "results" / "logs" / "train" / f"{FINAL}.log").read_text()
     epochs = yaml.safe_load((workdir / CONFIG).read_text())["training"]["epochs"]
     resumed = re.search(r"resumed from epoch (\d+) of (\d+)", log)

@@ -28,8 +28,8 @@ def test_probe_lands_on_one_pixel_pillar():
     """The pybullet heightfield is laid so that the array convention holds physically."""
     res = 0.02
     heights = np.zeros((101, 121), dtype=np.float32)
-    row, col = 20, 90                          # north-east quadrant, off-centre and asymmetric
-    heights[row - 2:row + 3, col - 2:col + 3] = 0.3   # a 5 x 5 px pillar (10 cm), 30 cm tall
+    row, col = 20, 90  # north-east quadrant, off-centre and asymmetric
+    heights[row - 2 : row + 3, col - 2 : col + 3] = 0.3  # a 5 x 5 px pillar (10 cm), 30 cm tall
     x, y = frames.pixel_to_world(row, col, heights.shape, res)
     assert x > 0 and y > 0
     world = World(heights, res, RobotSpec())

@@ -30,7 +30,7 @@ def test_devices_resolve_by_name_and_models_tell_theirs():
     with pytest.raises(ValueError, match="^gpu7: not a torch device"):
         inference.resolve_device("gpu7")
     assert inference.model_device(build_model("microresnet-3x3", input_size=SIZE)) == torch.device("cpu")
-    assert inference.model_device(torch.nn.ReLU()) == torch.device("cpu")      # no parameters
+    assert inference.model_device(torch.nn.ReLU()) == torch.device("cpu")  # no parameters
 
 
 def test_scores_are_the_traversable_probability_or_the_predicted_advancement(patches):
@@ -48,8 +48,9 @@ def test_scores_are_the_traversable_probability_or_the_predicted_advancement(pat
 
 def test_a_table_and_an_array_of_the_same_patches_score_alike_and_leave_the_model_as_it_was(patches, tmp_path):
     np.save(tmp_path / "p.npy", patches)
-    table = pd.DataFrame({"patch_file": "p.npy", "patch_index": np.arange(len(patches))[::-1],
-                          "label": 0, "advancement": 0.0})
+    table = pd.DataFrame(
+        {"patch_file": "p.npy", "patch_index": np.arange(len(patches))[::-1], "label": 0, "advancement": 0.0}
+    )
     model = build_model("microresnet-3x3-se", input_size=SIZE).train()
     from_table = inference.predict_table(model, table, PatchStore(root=tmp_path), batch_size=16)
     np.testing.assert_array_equal(from_table, inference.predict_patches(model, patches[::-1], batch_size=16))
@@ -64,20 +65,33 @@ def test_a_checkpoint_loads_onto_the_device_asked_and_evaluates_through_the_give
     data = tmp_path / "data"
     data.mkdir()
     np.save(data / "p.npy", patches)
-    table = pd.DataFrame({"map": "a", "patch_file": "p.npy", "patch_index": np.arange(len(patches)), "label": labels,
-                          "advancement": labels * 0.5})
+    table = pd.DataFrame(
+        {
+            "map": "a",
+            "patch_file": "p.npy",
+            "patch_index": np.arange(len(patches)),
+            "label": labels,
+            "advancement": labels * 0.5,
+        }
+    )
     table.to_parquet(tmp_path / "test.parquet")
     table.iloc[:0].to_parquet(tmp_path / "empty.parquet")
     model = build_model("microresnet-3x3", input_size=SIZE).eval()
-    meta = {"architecture": "microresnet-3x3", "task": "classification", "epoch": 1,
-            "patch": PatchGeometry(0.3, 0.5, 0.02).to_dict()}
+    meta = {
+        "architecture": "microresnet-3x3",
+        "task": "classification",
+        "epoch": 1,
+        "patch": PatchGeometry(0.3, 0.5, 0.02).to_dict(),
+    }
     assert meta["patch"]["size"] == SIZE
     inference.save_checkpoint(tmp_path / "m.pt", model, meta)
     loaded, loaded_meta = inference.load_checkpoint(tmp_path / "m.pt", device="cpu")
     assert loaded_meta == meta and not loaded.training and inference.model_device(loaded) == torch.device("cpu")
-    metrics, predictions = inference.evaluate_splits(tmp_path / "m.pt", {"test": tmp_path / "test.parquet",
-                                                                          "evaluation": tmp_path / "empty.parquet"},
-                                                     store=PatchStore(root=data))
+    metrics, predictions = inference.evaluate_splits(
+        tmp_path / "m.pt",
+        {"test": tmp_path / "test.parquet", "evaluation": tmp_path / "empty.parquet"},
+        store=PatchStore(root=data),
+    )
     assert metrics["model"] == {"architecture": "microresnet-3x3", "task": "classification", "epoch": 1}
     assert metrics["test"]["samples"] == len(patches) and metrics["evaluation"] == {"samples": 0}
     assert list(predictions["split"].unique()) == ["test"] and "patch_file" not in predictions
@@ -94,12 +108,14 @@ def test_a_compiled_model_is_redone_when_the_weights_change_and_eager_when_compi
     monkeypatch.setattr(torch, "compile", fake_compile)
     model = build_model("microresnet-7x7", "classification", 40).eval()
     first = inference.compiled_model(model, torch.device("cpu"), "float32", 8, 40, threads=1)
-    assert inference.compiled_model(model, torch.device("cpu"), "float32", 8, 40, threads=1) is first and len(calls) == 1
-    other = inference.compiled_model(model, torch.device("cpu"), "float32", 8, 40, threads=2)   # another setting
-    assert inference.compiled_model(model, torch.device("cpu"), "float32", 8, 40, threads=1) is first   # both kept
+    assert (
+        inference.compiled_model(model, torch.device("cpu"), "float32", 8, 40, threads=1) is first and len(calls) == 1
+    )
+    other = inference.compiled_model(model, torch.device("cpu"), "float32", 8, 40, threads=2)  # another setting
+    assert inference.compiled_model(model, torch.device("cpu"), "float32", 8, 40, threads=1) is first  # both kept
     assert other is not first and len(calls) == 2
     with torch.no_grad():
-        model.fc.bias.add_(1.0)                 # an in-place write, as an optimiser step makes
+        model.fc.bias.add_(1.0)  # an in-place write, as an optimiser step makes
     changed = inference.compiled_model(model, torch.device("cpu"), "float32", 8, 40, threads=1)
     assert changed is not first and len(calls) == 3
     assert torch.equal(changed.fc.bias, model.fc.bias.detach())
@@ -111,7 +127,7 @@ def test_a_compiled_model_is_redone_when_the_weights_change_and_eager_when_compi
     with caplog.at_level("WARNING", logger="traversability.inference"):
         net = inference.compiled_model(model, torch.device("cpu"), "float32", 16, 40)
     assert isinstance(net, nn.Module) and "torch.compile failed (RuntimeError: no C++ compiler)" in caplog.text
-    assert torch.isfinite(net(torch.zeros(2, 1, 40, 40))).all()   # the eager copy answers
+    assert torch.isfinite(net(torch.zeros(2, 1, 40, 40))).all()  # the eager copy answers
 
 
 @pytest.mark.parametrize("architecture", ["microresnet-7x7-se", "original"])

@@ -99,7 +99,7 @@ class RightHalfNet(nn.Module):
 
     def features(self, x):
         mask = torch.zeros_like(x)
-        mask[..., x.shape[-1] // 2:] = 1
+        mask[..., x.shape[-1] // 2 :] = 1
         return self.conv(x * mask)
 
     def embed(self, x):
@@ -115,7 +115,7 @@ def test_grad_cam_points_at_what_the_model_sees(patches):
     x = np.abs(patches[:8]) + 0.01  # positive heights: the right half raises the class-1 logit
     cams = interpret.grad_cam(net, x)
     half = SIZE // 2
-    left, right = cams[:, :, :half - 2].mean(), cams[:, :, half + 2:].mean()
+    left, right = cams[:, :, : half - 2].mean(), cams[:, :, half + 2 :].mean()
     assert right > 0.2 and left < 0.05 and right > 5 * left
 
 
@@ -133,7 +133,7 @@ def test_grad_cam_of_micro_resnet_stays_out_of_a_masked_half():
 
         def features(self, x):
             mask = torch.zeros_like(x)
-            mask[..., x.shape[-1] // 2:] = 1
+            mask[..., x.shape[-1] // 2 :] = 1
             return self.inner.features(x * mask)
 
     x = np.random.default_rng(0).normal(0, 0.01, (10, size, size)).astype(np.float32)
@@ -152,8 +152,10 @@ def test_feature_space_shapes_variance_and_exemplars(model, patches):
     assert space.train_xy.shape == (150, 2) and space.test_xy.shape == (50, 2)
     ratio = space.explained_variance_ratio
     assert ratio.shape == (2,) and ratio[0] >= ratio[1] > 0 and ratio.sum() <= 1 + 1e-9
-    for exemplars, n, clusters in ((space.train_exemplars, 150, space.train_clusters),
-                                   (space.test_exemplars, 50, space.test_clusters)):
+    for exemplars, n, clusters in (
+        (space.train_exemplars, 150, space.train_clusters),
+        (space.test_exemplars, 50, space.test_clusters),
+    ):
         assert exemplars.dtype.kind == "i" and np.all((exemplars >= 0) & (exemplars < n))
         assert len(np.unique(exemplars)) == len(exemplars)
         # one exemplar per (non-empty) cluster, each a member of its cluster
@@ -170,17 +172,19 @@ def test_feature_space_shapes_variance_and_exemplars(model, patches):
 
 def test_feature_space_with_fewer_patches_than_clusters():
     rng = np.random.default_rng(0)
-    space = interpret.feature_space(rng.normal(size=(8, 5)), np.arange(8) % 2, rng.normal(size=(3, 5)),
-                                    np.arange(3) % 2, k=50)
+    space = interpret.feature_space(
+        rng.normal(size=(8, 5)), np.arange(8) % 2, rng.normal(size=(3, 5)), np.arange(3) % 2, k=50
+    )
     assert len(space.train_exemplars) == 8
 
 
 def test_select_examples_on_a_hand_made_table():
-    table = pd.DataFrame({"label":       [1, 1, 0, 0, 1, 0, 1, 0],
-                          "probability": [0.99, 0.7, 0.05, 0.45, 0.1, 0.95, 0.35, 0.58]})
+    table = pd.DataFrame(
+        {"label": [1, 1, 0, 0, 1, 0, 1, 0], "probability": [0.99, 0.7, 0.05, 0.45, 0.1, 0.95, 0.35, 0.58]}
+    )
     groups = interpret.select_examples(table, n=3)
-    np.testing.assert_array_equal(groups["best"], [0, 2, 1])        # 0.49, 0.45, 0.20 from 0.5
-    np.testing.assert_array_equal(groups["worst"], [5, 4, 6])       # 0.45, 0.40, 0.15
+    np.testing.assert_array_equal(groups["best"], [0, 2, 1])  # 0.49, 0.45, 0.20 from 0.5
+    np.testing.assert_array_equal(groups["worst"], [5, 4, 6])  # 0.45, 0.40, 0.15
     np.testing.assert_array_equal(groups["false_positives"], [5, 7])
     np.testing.assert_array_equal(groups["false_negatives"], [4, 6])
     labels, predicted = table["label"].to_numpy(), table["probability"].to_numpy() > 0.5
@@ -191,13 +195,19 @@ def test_select_examples_on_a_hand_made_table():
 
 def test_select_examples_take_one_pose_per_run_before_a_second():
     # run 0 holds the four most confident correct rows; runs 1 and 2 one each, less confident
-    table = pd.DataFrame({"map": ["a"] * 6, "texture": "none", "spawn": "random",
-                          "run": [0, 0, 0, 0, 1, 2],
-                          "label": [1, 1, 1, 1, 1, 0],
-                          "probability": [0.99, 0.98, 0.97, 0.96, 0.8, 0.3]})
+    table = pd.DataFrame(
+        {
+            "map": ["a"] * 6,
+            "texture": "none",
+            "spawn": "random",
+            "run": [0, 0, 0, 0, 1, 2],
+            "label": [1, 1, 1, 1, 1, 0],
+            "probability": [0.99, 0.98, 0.97, 0.96, 0.8, 0.3],
+        }
+    )
     best = interpret.select_examples(table, n=4)["best"]
-    np.testing.assert_array_equal(best, [0, 4, 5, 1])    # each run's best, then run 0's second
-    table["map"] = ["a", "b", "c", "d", "e", "f"]         # every row its own run: by confidence only
+    np.testing.assert_array_equal(best, [0, 4, 5, 1])  # each run's best, then run 0's second
+    table["map"] = ["a", "b", "c", "d", "e", "f"]  # every row its own run: by confidence only
     np.testing.assert_array_equal(interpret.select_examples(table, n=4)["best"], [0, 1, 2, 3])
 
 
@@ -215,8 +225,11 @@ def test_figure_functions_return_labelled_figures(model, patches):
     ratio = space.explained_variance_ratio
     assert_labelled_figure(interpret_plots.feature_scatter(space.train_xy, space.train_labels, ratio, "train"))
     assert_labelled_figure(interpret_plots.feature_density(space.test_xy, space.test_labels, ratio, "test"))
-    assert_labelled_figure(interpret_plots.exemplar_figure(space.train_xy, space.train_labels, space.train_exemplars,
-                                                     patches[:150][space.train_exemplars], ratio))
+    assert_labelled_figure(
+        interpret_plots.exemplar_figure(
+            space.train_xy, space.train_labels, space.train_exemplars, patches[:150][space.train_exemplars], ratio
+        )
+    )
     cams = interpret.grad_cam(model, patches[:4])
     fig = interpret_plots.grad_cam_figure(patches[:4], cams, 0.02, 0.3, labels[:4], np.linspace(0.1, 0.9, 4), ncols=2)
     assert_labelled_figure(fig)
@@ -235,9 +248,19 @@ class ArrayStore:
 
 
 def split_table(n, patch_file, map_name, labels):
-    return pd.DataFrame({"map": map_name, "texture": "none", "spawn": "grid", "run": 0, "t": np.arange(n) * 0.1,
-                         "advancement": labels * 0.3, "label": labels.astype(np.int8), "patch_file": patch_file,
-                         "patch_index": np.arange(n)})
+    return pd.DataFrame(
+        {
+            "map": map_name,
+            "texture": "none",
+            "spawn": "grid",
+            "run": 0,
+            "t": np.arange(n) * 0.1,
+            "advancement": labels * 0.3,
+            "label": labels.astype(np.int8),
+            "patch_file": patch_file,
+            "patch_index": np.arange(n),
+        }
+    )
 
 
 def test_interpretation_figures_end_to_end(model, patches):
@@ -248,11 +271,16 @@ def test_interpretation_figures_end_to_end(model, patches):
     meta = {"task": "classification", "patch": {"resolution": 0.02, "behind": 0.3, "ahead": 0.5, "size": SIZE}}
     # the evaluate rule's predictions: no patch_file, other splits mixed in, shuffled
     probability = np.linspace(0.01, 0.99, 80)
-    predictions = pd.concat([test.drop(columns=["patch_file"]).assign(split="test", probability=probability),
-                             train.drop(columns=["patch_file"]).assign(split="val", probability=0.5)])
+    predictions = pd.concat(
+        [
+            test.drop(columns=["patch_file"]).assign(split="test", probability=probability),
+            train.drop(columns=["patch_file"]).assign(split="val", probability=0.5),
+        ]
+    )
     predictions = predictions.sample(frac=1, random_state=0)
-    figures = interpret.interpretation_figures(model, meta, train, test, predictions, store, sample=60, k=6,
-                                               n_examples=4)
+    figures = interpret.interpretation_figures(
+        model, meta, train, test, predictions, store, sample=60, k=6, n_examples=4
+    )
     titles = list(figures)
     assert len(titles) == 10 and titles[0].startswith("Feature space") and titles[-1] == "Grad-CAM: false negatives"
     for fig in figures.values():
@@ -261,8 +289,9 @@ def test_interpretation_figures_end_to_end(model, patches):
     # every test patch labelled not traversable: the most confident wrong predictions are the
     # false positives, drawn once under both names
     blocked = test.assign(label=0)
-    figures = interpret.interpretation_figures(model, meta, train, blocked, probability, store, sample=60, k=6,
-                                               n_examples=4)
+    figures = interpret.interpretation_figures(
+        model, meta, train, blocked, probability, store, sample=60, k=6, n_examples=4
+    )
     grad_cams = [t for t in figures if t.startswith("Grad-CAM")]
     assert grad_cams == ["Grad-CAM: best", "Grad-CAM: worst = false positives"], grad_cams
     plt.close("all")
@@ -271,22 +300,23 @@ def test_interpretation_figures_end_to_end(model, patches):
     np.testing.assert_array_equal(interpret.with_probability(test, predictions)["probability"], probability)
     with pytest.raises(ValueError, match="79 predictions for 80"):
         interpret.with_probability(test, probability[1:])
-    assert len(interpret.interpretation_figures(model, meta, train, test, None, store, sample=10, k=3,
-                                                n_examples=1)) >= 8
+    assert (
+        len(interpret.interpretation_figures(model, meta, train, test, None, store, sample=10, k=3, n_examples=1)) >= 8
+    )
     with pytest.raises(ValueError, match="no prediction"):
         interpret.with_probability(test, predictions[predictions["patch_index"] != 3])
 
 
 def test_spread_boxes_leaves_no_overlap_and_isolated_boxes_alone():
     rng = np.random.default_rng(0)
-    crowd = rng.normal(300, 40, size=(40, 2))                   # 40 boxes of 50 px around one point
+    crowd = rng.normal(300, 40, size=(40, 2))  # 40 boxes of 50 px around one point
     lonely = np.array([[950.0, 950.0]])
-    centres = np.concatenate([crowd, lonely, crowd[:1]])         # one exact duplicate too
+    centres = np.concatenate([crowd, lonely, crowd[:1]])  # one exact duplicate too
     placed = interpret_plots.spread_boxes(centres, 50.0, (0, 1000, 0, 1000))
     gaps = np.abs(placed[:, None, :] - placed[None, :, :]).max(axis=2)
     np.fill_diagonal(gaps, np.inf)
-    assert gaps.min() >= 50.0 - 1e-9                             # no two squares overlap
-    assert ((placed >= 25) & (placed <= 975)).all()              # all inside the bounds
-    np.testing.assert_array_equal(placed[40], lonely[0])         # nothing near it: not moved
-    narrow = interpret_plots.spread_boxes([[5.0, 50.0]], 50.0, (0, 20, 0, 100))   # bounds narrower than a box
+    assert gaps.min() >= 50.0 - 1e-9  # no two squares overlap
+    assert ((placed >= 25) & (placed <= 975)).all()  # all inside the bounds
+    np.testing.assert_array_equal(placed[40], lonely[0])  # nothing near it: not moved
+    narrow = interpret_plots.spread_boxes([[5.0, 50.0]], 50.0, (0, 20, 0, 100))  # bounds narrower than a box
     np.testing.assert_array_equal(narrow, [[10.0, 50.0]])

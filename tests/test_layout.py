@@ -1,4 +1,5 @@
 """The shape of the package: no import cycles, thin scripts, light modules stay light."""
+
 import ast
 import subprocess
 import sys
@@ -96,12 +97,15 @@ def test_scripts_only_unpack_snakemake_and_call_the_package(script):
     assert isinstance(last, ast.Expr) and ast.unparse(last) == "run_script(main, snakemake)", script.name
 
 
-@pytest.mark.parametrize(("module", "heavy"), [
-    ("traversability.report", "pybullet"),       # the report reads results; it walks no robot
-    ("traversability.metrics", "torch"),         # scores are numpy and scikit-learn
-    ("traversability.planning", "matplotlib"),   # paths are computation; plots draws them
-    ("traversability.study", "torch"),           # the Snakefile imports it at every DAG build
-])
+@pytest.mark.parametrize(
+    ("module", "heavy"),
+    [
+        ("traversability.report", "pybullet"),  # the report reads results; it walks no robot
+        ("traversability.metrics", "torch"),  # scores are numpy and scikit-learn
+        ("traversability.planning", "matplotlib"),  # paths are computation; plots draws them
+        ("traversability.study", "torch"),  # the Snakefile imports it at every DAG build
+    ],
+)
 def test_light_modules_do_not_import_heavy_ones(module, heavy):
     code = f"import sys, {module}; print({heavy!r} in sys.modules)"
     result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)

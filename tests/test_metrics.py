@@ -10,7 +10,7 @@ nan = np.nan
 
 def test_the_roc_auc_is_on_probabilities_with_labels_first():
     scores = classification_metrics([0, 0, 1, 1], [0.1, 0.4, 0.35, 0.8])
-    assert scores["roc_auc"] == pytest.approx(0.75)    # swapped arguments would give 0.25
+    assert scores["roc_auc"] == pytest.approx(0.75)  # swapped arguments would give 0.25
     assert scores["accuracy"] == pytest.approx(0.75)
 
 
@@ -30,7 +30,7 @@ def test_agreement_counts_pairs_and_skips_unfinished_repeats():
     # pose 1: pairs (1,1) same, (1,0) x2 differ -> 1 of 3; pose 2: one finished repeat, no pair
     assert repeat_agreement([[1, 1, 0], [1, nan, nan]]) == pytest.approx(1 / 3)
     assert np.isnan(repeat_agreement([[1, nan], [nan, 0]]))
-    assert np.isnan(repeat_ceiling_auc([[1, 1], [1, 1]]))     # one class only
+    assert np.isnan(repeat_ceiling_auc([[1, 1], [1, 1]]))  # one class only
 
 
 def test_calibrated_probabilities_have_zero_expected_calibration_error():

@@ -7,15 +7,22 @@ from traversability import models
 from traversability.models import ARCHITECTURES, build_model, count_parameters
 
 
-@pytest.mark.parametrize("name,params", [("microresnet-7x7-se", 314_282), ("microresnet-7x7", 303_250),
-                                         ("microresnet-3x3-se", 313_642), ("microresnet-3x3", 302_610)])
+@pytest.mark.parametrize(
+    "name,params",
+    [
+        ("microresnet-7x7-se", 314_282),
+        ("microresnet-7x7", 303_250),
+        ("microresnet-3x3-se", 313_642),
+        ("microresnet-3x3", 302_610),
+    ],
+)
 def test_parameter_counts_match_the_thesis(name, params):
     assert count_parameters(build_model(name)) == params
 
 
 def test_the_baseline_cnn_has_the_thesis_count_at_78_px():
     assert count_parameters(build_model("original", input_size=78)) == 974_351
-    assert count_parameters(build_model("original", input_size=74)) == 877_071    # our Krock's patch
+    assert count_parameters(build_model("original", input_size=74)) == 877_071  # our Krock's patch
 
 
 @pytest.mark.parametrize("size", [78, 73])
@@ -34,9 +41,13 @@ def test_unknown_names_fail():
 
 # sha256 of the (key, shape) list of each architecture's state_dict at 78 px: checkpoints of
 # earlier versions must keep loading
-STATE_DICT_LAYOUT = {"microresnet-7x7-se": "11f14014be0e967a", "microresnet-7x7": "24f11fc67d421803",
-                     "microresnet-3x3-se": "91ef47f1a282ab0b", "microresnet-3x3": "fc187a833943a916",
-                     "original": "03969673d800c198"}
+STATE_DICT_LAYOUT = {
+    "microresnet-7x7-se": "11f14014be0e967a",
+    "microresnet-7x7": "24f11fc67d421803",
+    "microresnet-3x3-se": "91ef47f1a282ab0b",
+    "microresnet-3x3": "fc187a833943a916",
+    "original": "03969673d800c198",
+}
 
 
 @pytest.mark.parametrize("name", sorted(ARCHITECTURES))

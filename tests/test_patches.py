@@ -33,7 +33,7 @@ def test_wall_east_of_robot_heading_east_is_ahead_at_the_right_distance(geometry
     # wall face 0.5 m ahead of the sensor, which sits 0.71 m from the left edge
     assert cols.min() == pytest.approx((0.71 + 0.5) / RES, abs=1)
     assert len(cols) == pytest.approx(0.1 / RES, abs=1)
-    assert len(wall_rows(patch)) == geometry.size        # spans the whole width
+    assert len(wall_rows(patch)) == geometry.size  # spans the whole width
 
 
 def test_heading_north_sees_the_north_wall_ahead_and_the_east_wall_on_its_right(geometry):
@@ -44,7 +44,7 @@ def test_heading_north_sees_the_north_wall_ahead_and_the_east_wall_on_its_right(
     assert wall_columns(patch).min() == pytest.approx((0.71 + 0.5) / RES, abs=1)
     side = Cropper(east, RES, geometry).crop(row, col, np.pi / 2)
     rows = wall_rows(side)
-    assert rows.min() == pytest.approx(geometry.size / 2 + 0.3 / RES, abs=1)   # right = larger rows
+    assert rows.min() == pytest.approx(geometry.size / 2 + 0.3 / RES, abs=1)  # right = larger rows
     # the same wall behind: heading west puts the east wall behind the sensor
     behind = Cropper(east, RES, geometry).crop(row, col, np.pi)
     assert wall_columns(behind).max() < 0.71 / RES

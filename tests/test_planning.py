@@ -13,8 +13,14 @@ import pytest
 from matplotlib.figure import Figure
 
 from traversability import frames
-from traversability.planning import (cell_centres, default_endpoints, direction_probability, grid_extent,
-                                     movement_graph, plan_path)
+from traversability.planning import (
+    cell_centres,
+    default_endpoints,
+    direction_probability,
+    grid_extent,
+    movement_graph,
+    plan_path,
+)
 from traversability.plots import path_figure
 from traversability.travmap import evaluation_grid, heading_yaws, orientation_free
 
@@ -29,8 +35,14 @@ def synthetic(n_rows: int, n_cols: int, headings: int = 4, fill: float = 0.9) ->
     shape = (n_rows * STRIDE, n_cols * STRIDE)
     rows, cols = evaluation_grid(shape, STRIDE)
     probability = np.full((headings, len(rows), len(cols)), fill, dtype=np.float32)
-    return {"probability": probability, "rows": rows, "cols": cols, "yaws": heading_yaws(headings),
-            "resolution": np.float64(RES), "stride": np.int64(STRIDE)}, shape
+    return {
+        "probability": probability,
+        "rows": rows,
+        "cols": cols,
+        "yaws": heading_yaws(headings),
+        "resolution": np.float64(RES),
+        "stride": np.int64(STRIDE),
+    }, shape
 
 
 def cell_xy(result: dict, shape, i: int, j: int) -> tuple[float, float]:
@@ -52,9 +64,9 @@ def test_direction_probability_interpolates_circularly():
     yaws = heading_yaws(4)
     at = lambda theta: float(direction_probability(values, yaws, theta))  # noqa: E731
     assert at(0.0) == 0.0 and at(np.pi / 2) == 1.0 and at(np.pi) == 0.5
-    assert at(np.pi / 4) == pytest.approx(0.5)            # NE: halfway between east and north
-    assert at(3 * np.pi / 4) == pytest.approx(0.75)       # NW
-    assert at(-np.pi / 4) == pytest.approx(0.1)           # SE wraps between south and east
+    assert at(np.pi / 4) == pytest.approx(0.5)  # NE: halfway between east and north
+    assert at(3 * np.pi / 4) == pytest.approx(0.75)  # NW
+    assert at(-np.pi / 4) == pytest.approx(0.1)  # SE wraps between south and east
     assert at(7 * np.pi / 4) == pytest.approx(0.1)
     # a direction along a heading reads that heading alone: a NaN neighbour does not leak in
     with_nan = np.array([0.7, np.nan, np.nan, np.nan])
@@ -72,7 +84,7 @@ def test_path_goes_through_the_gap_in_a_wall():
     result, shape = synthetic(20, 30)
     wall, gap = 15, (3, 4)
     result["probability"][:, :, wall] = 0.0
-    result["probability"][:, gap[0]:gap[1] + 1, wall] = 0.9
+    result["probability"][:, gap[0] : gap[1] + 1, wall] = 0.9
     plan = plan_path(result, cell_xy(result, shape, 15, 5), cell_xy(result, shape, 15, 25), shape=shape)
     assert plan["reachable"], plan["message"]
     assert_connected(plan)
@@ -84,8 +96,9 @@ def test_path_goes_through_the_gap_in_a_wall():
     assert plan["lowest_probability"] == pytest.approx(0.9)
 
 
-@pytest.mark.parametrize("heading, direction", [(0, (0, 1)), (1, (-1, 0)), (2, (0, -1)), (3, (1, 0))],
-                         ids=["east", "north", "west", "south"])
+@pytest.mark.parametrize(
+    "heading, direction", [(0, (0, 1)), (1, (-1, 0)), (2, (0, -1)), (3, (1, 0))], ids=["east", "north", "west", "south"]
+)
 def test_a_blocked_heading_forces_diagonal_steps(heading, direction):
     """Facing one heading is never traversable, the others always are: the planner goes that
     way by diagonal zig-zags (4 headings: a diagonal reads the mean of its two neighbouring
@@ -123,8 +136,14 @@ def test_cost_is_exact_and_the_path_optimal_on_uniform_ground():
     times (1 + w * -log p) per metre."""
     p, w = 0.8, 3.0
     result, shape = synthetic(12, 15, headings=8, fill=p)
-    plan = plan_path(result, cell_xy(result, shape, 1, 2), cell_xy(result, shape, 9, 13), shape=shape,
-                     risk_weight=w, min_probability=0.5)
+    plan = plan_path(
+        result,
+        cell_xy(result, shape, 1, 2),
+        cell_xy(result, shape, 9, 13),
+        shape=shape,
+        risk_weight=w,
+        min_probability=0.5,
+    )
     octile = (8 * math.sqrt(2) + 3) * SPACING  # 8 diagonal then 3 straight steps
     assert plan["length"] == pytest.approx(octile)
     assert plan["cost"] == pytest.approx(octile * (1 - w * math.log(p)))
@@ -265,6 +284,8 @@ def test_planning_is_pure_computation_and_the_report_pulls_no_simulator():
     import subprocess
     import sys
 
-    code = ("import sys, traversability.planning as p; assert 'matplotlib' not in sys.modules, 'planning'; "
-            "import traversability.report; assert 'pybullet' not in sys.modules, 'report'")
+    code = (
+        "import sys, traversability.planning as p; assert 'matplotlib' not in sys.modules, 'planning'; "
+        "import traversability.report; assert 'pybullet' not in sys.modules, 'report'"
+    )
     subprocess.run([sys.executable, "-c", code], check=True)

@@ -23,25 +23,37 @@ def maps(folder):
 
 
 def _split(map_name, runs, label):
-    return pd.DataFrame({"map": map_name, "texture": "none", "spawn": "random", "run": runs, "t": 1.0,
-                         "advancement": np.where(label, 0.5, 0.0), "label": label})
+    return pd.DataFrame(
+        {
+            "map": map_name,
+            "texture": "none",
+            "spawn": "random",
+            "run": runs,
+            "t": 1.0,
+            "advancement": np.where(label, 0.5, 0.0),
+            "label": label,
+        }
+    )
 
 
 def test_sample_poses_takes_at_most_n_per_split_and_map_with_their_positions(tmp_path):
     for name in ("a", "b"):
-        parsed = pd.DataFrame({"run": np.arange(10), "t": 1.0, "x": np.arange(10) * 0.1, "y": 0.5, "yaw": 0.25,
-                               "z": 0.0})
+        parsed = pd.DataFrame(
+            {"run": np.arange(10), "t": 1.0, "x": np.arange(10) * 0.1, "y": 0.5, "yaw": 0.25, "z": 0.0}
+        )
         write_parquet(parsed, tmp_path / f"{name}-none-random.parquet")
-    splits = {"val": pd.concat([_split("a", np.arange(10), np.arange(10) % 2), _split("b", np.arange(3), [1, 1, 0])]),
-              "test": _split("b", np.arange(10), np.ones(10, int))}
+    splits = {
+        "val": pd.concat([_split("a", np.arange(10), np.arange(10) % 2), _split("b", np.arange(3), [1, 1, 0])]),
+        "test": _split("b", np.arange(10), np.ones(10, int)),
+    }
     parsed = sorted(tmp_path.glob("*.parquet"))
     poses = repeat_walks.sample_poses(splits, parsed, 4, seed=3)
     counts = poses.groupby(["split", "map"]).size().to_dict()
     assert counts == {("test", "b"): 4, ("val", "a"): 4, ("val", "b"): 3}
-    assert np.allclose(poses["x"], poses["run"] * 0.1)          # joined on (run, t) to its own trajectory
+    assert np.allclose(poses["x"], poses["run"] * 0.1)  # joined on (run, t) to its own trajectory
     assert poses["seed"].nunique() == len(poses)
     again = repeat_walks.sample_poses(splits, parsed, 4, seed=3)
-    pd.testing.assert_frame_equal(poses, again)                  # the seed decides the sample
+    pd.testing.assert_frame_equal(poses, again)  # the seed decides the sample
     per_split = repeat_walks.sample_poses(splits, parsed, {"val": 2, "test": 5}, seed=3)
     assert per_split.groupby(["split", "map"]).size().to_dict() == {("test", "b"): 5, ("val", "a"): 2, ("val", "b"): 2}
 
@@ -53,36 +65,41 @@ def test_sample_poses_joins_the_spawn_of_each_poses_run_and_names_a_missing_run_
     parsed = [tmp_path / "a-none-random.parquet"]
     with pytest.raises(InputError, match="a-none-random.runs.parquet"):
         repeat_walks.sample_poses(split, parsed, 3, runs=[])
-    runs = pd.DataFrame({"run": np.arange(3), "spawn_x": [0.0, 1.0, 2.0], "spawn_y": -1.0, "spawn_yaw": 0.5,
-                         "status": "ok"})
+    runs = pd.DataFrame(
+        {"run": np.arange(3), "spawn_x": [0.0, 1.0, 2.0], "spawn_y": -1.0, "spawn_yaw": 0.5, "status": "ok"}
+    )
     write_parquet(runs, tmp_path / "a-none-random.runs.parquet")
     poses = repeat_walks.sample_poses(split, parsed, 3, runs=[tmp_path / "a-none-random.runs.parquet"])
     assert np.allclose(poses["spawn_x"], poses["run"].astype(float)) and (poses["spawn_yaw"] == 0.5).all()
     with pytest.raises(ValueError, match="spawn_x"):  # under way needs the spawns
-        repeat_walks.walk_again(poses.drop(columns="spawn_x"), [], {}, {}, None, 2.0, repeats=2,
-                                 start="under_way")
+        repeat_walks.walk_again(poses.drop(columns="spawn_x"), [], {}, {}, None, 2.0, repeats=2, start="under_way")
 
 
 def test_sample_poses_names_a_trajectory_file_missing_from_its_inputs(tmp_path):
     other = pd.DataFrame({"run": [0], "t": 1.0, "x": 0.0, "y": 0.0, "yaw": 0.0})
-    write_parquet(other, tmp_path / "b-none-random.parquet")   # another tuple's: not the one wanted
+    write_parquet(other, tmp_path / "b-none-random.parquet")  # another tuple's: not the one wanted
     with pytest.raises(InputError, match="a-none-random.parquet"):
         repeat_walks.sample_poses({"val": _split("a", [0], [1])}, [tmp_path / "b-none-random.parquet"], 4)
 
 
 def test_walks_need_their_maps_among_the_inputs(tmp_path):
-    poses = pd.DataFrame({"split": "val", "map": ["a"], "texture": "none", "x": 0.0, "y": 0.0, "yaw": 0.0,
-                          "seed": 1})
+    poses = pd.DataFrame({"split": "val", "map": ["a"], "texture": "none", "x": 0.0, "y": 0.0, "yaw": 0.0, "seed": 1})
     with pytest.raises(InputError, match="a-none.npz: heightmap not among the inputs"):
         repeat_walks.walk_again(poses, [tmp_path / "b-none.npz"], {}, {}, None, 2.0, repeats=2)
 
 
 def test_summary_scores_agreement_and_ceiling_per_split_and_map():
-    table = pd.DataFrame({
-        "split": ["val"] * 4 + ["test"] * 2, "map": ["a", "a", "b", "b", "c", "c"], "texture": "none",
-        "label": [1, 0, 1, 0, 1, 0], "probability": [0.9, 0.1, 0.2, 0.8, 0.6, 0.4],
-        # val/a repeats perfectly; val/b flips a coin between walks; test/c loses a walk
-        "repeats": [[0.5, 0.6], [0.0, 0.1], [0.5, 0.0], [0.1, 0.4], [0.5, nan], [0.0, 0.05]]})
+    table = pd.DataFrame(
+        {
+            "split": ["val"] * 4 + ["test"] * 2,
+            "map": ["a", "a", "b", "b", "c", "c"],
+            "texture": "none",
+            "label": [1, 0, 1, 0, 1, 0],
+            "probability": [0.9, 0.1, 0.2, 0.8, 0.6, 0.4],
+            # val/a repeats perfectly; val/b flips a coin between walks; test/c loses a walk
+            "repeats": [[0.5, 0.6], [0.0, 0.1], [0.5, 0.0], [0.1, 0.4], [0.5, nan], [0.0, 0.05]],
+        }
+    )
     summary = repeatability.summarize(table, THRESHOLD)
     maps = {(r["split"], r["map"]): r for r in summary["maps"]}
     assert maps["val", "a"]["agreement"] == 1.0 and maps["val", "a"]["ceiling_auc"] == 1.0
@@ -103,9 +120,19 @@ def walked(tmp_path_factory):
     wall, resolution, (x, y, yaw) = crafted_wall(0.2, 0.3, geometry, ahead=1.6)
     save_heightmap(folder / "wall-none.npz", wall, resolution)
     save_heightmap(folder / "flat-none.npz", np.zeros_like(wall), resolution)
-    poses = pd.DataFrame({"split": "val", "map": ["flat", "flat", "wall", "wall"], "texture": "none",
-                          "x": x, "y": [y, y + 0.1] * 2, "yaw": yaw, "label": [1, 1, 0, 0],
-                          "probability": [0.8, 0.7, 0.3, 0.4], "seed": [1, 2, 3, 4]})
+    poses = pd.DataFrame(
+        {
+            "split": "val",
+            "map": ["flat", "flat", "wall", "wall"],
+            "texture": "none",
+            "x": x,
+            "y": [y, y + 0.1] * 2,
+            "yaw": yaw,
+            "label": [1, 1, 0, 0],
+            "probability": [0.8, 0.7, 0.3, 0.4],
+            "seed": [1, 2, 3, 4],
+        }
+    )
     robot = {"gait": {}}
     one = repeat_walks.walk_again(poses, maps(folder), robot, {}, None, dt=2.0, repeats=2, jobs=1)
     two = repeat_walks.walk_again(poses, maps(folder), robot, {}, None, dt=2.0, repeats=2, jobs=2)
@@ -116,7 +143,7 @@ def test_fresh_walks_go_on_flat_ground_and_stop_at_a_wall(walked):
     one, _ = walked
     advancements = np.array(one["repeats"].tolist())
     assert advancements.shape == (4, 2) and np.isfinite(advancements).all()
-    assert (advancements[:2] > 0.4).all()        # about 0.6 m in 2 s on flat ground
+    assert (advancements[:2] > 0.4).all()  # about 0.6 m in 2 s on flat ground
     assert (advancements[2:] < THRESHOLD).all()  # a 30 cm wall 20 cm ahead stops the robot
     summary = repeatability.summarize(one, THRESHOLD)["splits"][0]
     assert summary["agreement"] == 1.0 and summary["ceiling_auc"] == 1.0 and summary["model_auc"] == 1.0
@@ -141,17 +168,36 @@ def test_the_report_section_shows_each_split_and_a_dash_where_a_score_is_undefin
     html = "\n".join(repeatability_section(summary))
     assert "2 times" in html and "up to 1 cm and 0.02 rad" in html
     # walks, split, poses, traversable, agree, ceiling, dataset labels by the walks, model
-    assert ("<td>fresh</td><td>validation</td><td>4</td><td>50</td><td>100</td><td>1.000</td><td>1.000</td>"
-            "<td>1.000</td>") in html
+    assert (
+        "<td>fresh</td><td>validation</td><td>4</td><td>50</td><td>100</td><td>1.000</td><td>1.000</td><td>1.000</td>"
+    ) in html
     assert "<td>flat</td><td>none</td><td>2</td><td>100</td><td>100</td><td>–</td>" in html  # one class: no AUC
-    assert "Fresh" in html and "Under way" not in html      # only the starts that ran are explained
+    assert "Fresh" in html and "Under way" not in html  # only the starts that ran are explained
 
 
 def test_a_models_predictions_join_the_walks_by_pose():
-    walked = pd.DataFrame({"split": "val", "map": "a", "texture": "none", "spawn": "random", "run": [0, 1, 2],
-                           "t": [1.0, 1.0, 2.0], "probability": 0.0})
-    predictions = pd.DataFrame({"split": ["val", "val", "test"], "map": "a", "texture": "none", "spawn": "random",
-                                "run": [1, 2, 0], "t": [1.0, 2.0, 1.0], "probability": [0.3, 0.7, 0.9]})
+    walked = pd.DataFrame(
+        {
+            "split": "val",
+            "map": "a",
+            "texture": "none",
+            "spawn": "random",
+            "run": [0, 1, 2],
+            "t": [1.0, 1.0, 2.0],
+            "probability": 0.0,
+        }
+    )
+    predictions = pd.DataFrame(
+        {
+            "split": ["val", "val", "test"],
+            "map": "a",
+            "texture": "none",
+            "spawn": "random",
+            "run": [1, 2, 0],
+            "t": [1.0, 2.0, 1.0],
+            "probability": [0.3, 0.7, 0.9],
+        }
+    )
     joined = repeatability.with_predictions(walked, predictions)
     assert joined["run"].tolist() == [0, 1, 2]
     assert np.isnan(joined["probability"][0]) and joined["probability"][1:].tolist() == [0.3, 0.7]
@@ -162,11 +208,11 @@ def test_walks_survive_a_parquet_round_trip(walked, tmp_path):
 
     one, _ = walked
     failed = one.copy()
-    failed.at[0, "repeats"] = [0.5, nan]                    # a failed walk is stored as null, read as NaN
+    failed.at[0, "repeats"] = [0.5, nan]  # a failed walk is stored as null, read as NaN
     write_parquet(failed, tmp_path / "repeats.parquet")
     back = read_parquet(tmp_path / "repeats.parquet")
     after, before = (repeatability.summarize(t, THRESHOLD) for t in (back, failed))
-    for key in ("splits", "maps"):                         # frames: NaN equals NaN there
+    for key in ("splits", "maps"):  # frames: NaN equals NaN there
         pd.testing.assert_frame_equal(pd.DataFrame(after[key]), pd.DataFrame(before[key]))
     assert after["splits"][0]["walks"] == 7
 
@@ -188,19 +234,35 @@ def under_way(tmp_path_factory):
         assert status == "ok"
         for t in (1.0, 1.5):
             i = int(round(t * 50))
-            rows.append({"split": "val", "map": name, "texture": "none", "spawn": "random", "run": 0, "t": t,
-                         "x": recorded[name][i, 1], "y": recorded[name][i, 2], "yaw": pose[2],
-                         "label": int(name == "flat"), "seed": len(rows) + 1,
-                         "spawn_x": spawn[0], "spawn_y": spawn[1], "spawn_yaw": spawn[2]})
+            rows.append(
+                {
+                    "split": "val",
+                    "map": name,
+                    "texture": "none",
+                    "spawn": "random",
+                    "run": 0,
+                    "t": t,
+                    "x": recorded[name][i, 1],
+                    "y": recorded[name][i, 2],
+                    "yaw": pose[2],
+                    "label": int(name == "flat"),
+                    "seed": len(rows) + 1,
+                    "spawn_x": spawn[0],
+                    "spawn_y": spawn[1],
+                    "spawn_yaw": spawn[2],
+                }
+            )
     poses = pd.DataFrame(rows)
     # one process whose World walks both poses of a map, against two processes and a new
     # World per pose: pybullet's history must not matter
-    one = repeat_walks.walk_again(poses, maps(folder), {"gait": {}}, {}, None, dt=2.0, repeats=2, jobs=1,
-                                   start="under_way")
+    one = repeat_walks.walk_again(
+        poses, maps(folder), {"gait": {}}, {}, None, dt=2.0, repeats=2, jobs=1, start="under_way"
+    )
     chunk, repeat_walks.CHUNK = repeat_walks.CHUNK, 1
     try:
-        two = repeat_walks.walk_again(poses, maps(folder), {"gait": {}}, {}, None, dt=2.0, repeats=2, jobs=2,
-                                       start="under_way")
+        two = repeat_walks.walk_again(
+            poses, maps(folder), {"gait": {}}, {}, None, dt=2.0, repeats=2, jobs=2, start="under_way"
+        )
     finally:
         repeat_walks.CHUNK = chunk
     return one, two, recorded, folder, spawn, pose[2]
@@ -214,8 +276,8 @@ def test_a_branch_replays_its_run_exactly_to_the_pose(under_way):
     run = recorded["flat"]  # 50 Hz: row 75 is t = 1.5 s, row 175 t = 3.5 s
     with World(heights, resolution, RobotSpec()) as world:
         branch = world.branch(*spawn, GaitSpec(), at=1.5, dt=2.0, nudges=[(0, 0, 0), (0.01, -0.01, 0.02)])
-    assert np.array_equal(branch["pose"], run[75])          # the replay is the run, step for step
-    assert np.all(branch["advancements"] > 0.4)             # flat ground: about 0.6 m in 2 s
+    assert np.array_equal(branch["pose"], run[75])  # the replay is the run, step for step
+    assert np.all(branch["advancements"] > 0.4)  # flat ground: about 0.6 m in 2 s
     recorded_advancement = (run[175, 1] - run[75, 1]) * np.cos(yaw) + (run[175, 2] - run[75, 2]) * np.sin(yaw)
     # restoring a saved state is not bit-exact in pybullet (contact caches), so the un-nudged
     # branch only comes close to the recorded walk
@@ -230,10 +292,14 @@ def test_a_replay_is_exact_for_a_run_recorded_after_others_and_after_other_branc
     spawns = pd.DataFrame({"x": [-1.0, -0.5], "y": [0.3, -0.4], "yaw": [0.2, -0.3]})
     poses, runs = simulate_runs(heights, 0.02, RobotSpec(), GaitSpec(), spawns, max_time=1.5)
     assert (runs["status"] == "ok").all()
-    second = poses[poses["run"] == 1].to_numpy()[:, 1:]      # recorded after run 0 in the same World
+    second = poses[poses["run"] == 1].to_numpy()[:, 1:]  # recorded after run 0 in the same World
     with World(heights, 0.02, RobotSpec()) as world:
-        world.branch(*runs.loc[0, ["spawn_x", "spawn_y", "spawn_yaw"]], GaitSpec(), at=0.5, dt=0.5, nudges=[(0.01, 0, 0)])
-        branch = world.branch(*runs.loc[1, ["spawn_x", "spawn_y", "spawn_yaw"]], GaitSpec(), at=1.2, dt=0.2, nudges=[(0, 0, 0)])
+        world.branch(
+            *runs.loc[0, ["spawn_x", "spawn_y", "spawn_yaw"]], GaitSpec(), at=0.5, dt=0.5, nudges=[(0.01, 0, 0)]
+        )
+        branch = world.branch(
+            *runs.loc[1, ["spawn_x", "spawn_y", "spawn_yaw"]], GaitSpec(), at=1.2, dt=0.2, nudges=[(0, 0, 0)]
+        )
     assert np.array_equal(branch["pose"], second[60])
 
 
@@ -250,16 +316,18 @@ def test_a_nudge_moves_and_turns_the_base_and_keeps_its_velocity():
         linear, angular = pybullet.getBaseVelocity(world.body, physicsClientId=world.client)
     assert (x2 - x, y2 - y, z2 - z) == pytest.approx((0.01, -0.02, 0.0), abs=1e-9)
     assert pybullet.getEulerFromQuaternion(orientation)[2] == pytest.approx(np.pi / 2)
-    assert linear == pytest.approx((0.0, 0.3, 0.05), abs=1e-9)      # turned by 90 degrees with the base
+    assert linear == pytest.approx((0.0, 0.3, 0.05), abs=1e-9)  # turned by 90 degrees with the base
     assert angular == pytest.approx((0.0, 0.0, 0.2), abs=1e-9)
 
 
 def test_a_replay_that_misses_its_pose_gives_no_walks_and_says_why(under_way):
     one, _, _, folder, *_ = under_way
-    shifted = one.drop(columns=["repeats", "reasons", "replay_error_m", "start"]).iloc[:1].assign(
-        x=lambda t: t["x"] + 0.01)                                   # a pose 1 cm off its run
-    walked = repeat_walks.walk_again(shifted, maps(folder), {"gait": {}}, {}, None, dt=2.0, repeats=2,
-                                      start="under_way")
+    shifted = (
+        one.drop(columns=["repeats", "reasons", "replay_error_m", "start"]).iloc[:1].assign(x=lambda t: t["x"] + 0.01)
+    )  # a pose 1 cm off its run
+    walked = repeat_walks.walk_again(
+        shifted, maps(folder), {"gait": {}}, {}, None, dt=2.0, repeats=2, start="under_way"
+    )
     assert np.isnan(walked["repeats"].iloc[0]).all()
     assert walked["reasons"].iloc[0] == ["replay missed the pose by 10 mm"] * 2
     assert walked["replay_error_m"].iloc[0] == pytest.approx(0.01)
@@ -284,7 +352,9 @@ def test_the_summary_keeps_starts_apart_and_the_report_explains_both(walked, und
 
     both = pd.concat([under_way[0], walked[0]], ignore_index=True)
     summary = repeatability.summarize(both, THRESHOLD)
-    assert [(r["start"], r["split"], r["poses"]) for r in summary["splits"]] == [("under_way", "val", 4),
-                                                                                ("fresh", "val", 4)]
+    assert [(r["start"], r["split"], r["poses"]) for r in summary["splits"]] == [
+        ("under_way", "val", 4),
+        ("fresh", "val", 4),
+    ]
     html = "\n".join(repeatability_section(summary))
     assert "Under way" in html and "Fresh" in html and "<td>under way</td><td>validation</td>" in html

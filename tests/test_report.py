@@ -12,13 +12,15 @@ def _bench(path, seconds, rss):
 
 
 def test_benchmarks_are_grouped_by_the_rule_declared_for_each_file(tmp_path):
-    files = [_bench(tmp_path / "simulate" / "a-none-random.tsv", 2.0, 100.0),
-             _bench(tmp_path / "train" / "selection" / "net-classification-0.tsv", 5.0, 900.0),
-             _bench(tmp_path / "simulate" / "b-none-random.tsv", 3.0, 150.0)]
+    files = [
+        _bench(tmp_path / "simulate" / "a-none-random.tsv", 2.0, 100.0),
+        _bench(tmp_path / "train" / "selection" / "net-classification-0.tsv", 5.0, 900.0),
+        _bench(tmp_path / "simulate" / "b-none-random.tsv", 3.0, 150.0),
+    ]
     empty = tmp_path / "crop" / "a-none-random.tsv"
     empty.parent.mkdir()
-    empty.write_text("")                                         # a job killed before it wrote: skipped
-    _bench(tmp_path / "simulate" / "stale.tsv", 99.0, 1.0)       # on disk, not declared: not read
+    empty.write_text("")  # a job killed before it wrote: skipped
+    _bench(tmp_path / "simulate" / "stale.tsv", 99.0, 1.0)  # on disk, not declared: not read
     table = benchmark_table([*files, str(empty)], ["simulate", "train", "simulate", "crop"])
     assert table["rule"].tolist() == ["simulate", "train"]
     simulate = table.iloc[0]

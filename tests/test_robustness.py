@@ -6,9 +6,9 @@ import pandas as pd
 import pytest
 
 from traversability import robustness, simulation
-from traversability.plots import robustness as robustness_plots
 from traversability.models import build_model
 from traversability.patches import PatchGeometry
+from traversability.plots import robustness as robustness_plots
 from traversability.robot import GaitSpec, RobotSpec
 from traversability.simulation import Physics
 
@@ -44,6 +44,7 @@ def stub():
 
 # -- crafted patches have the stated geometry ----------------------------------------------
 
+
 @pytest.mark.parametrize("geometry", GEOMETRIES, ids=lambda g: f"{g.size}px")
 @pytest.mark.parametrize("distance", [0.2, 0.33, 0.5])
 def test_wall_lies_at_its_distance_and_height_in_the_patch(geometry, distance):
@@ -67,7 +68,7 @@ def test_corridor_walls_lie_at_the_rows_of_its_width(geometry, width):
     patch = robustness.crafted_patch(heights, resolution, pose, geometry)
     ahead, left = column_centres(geometry), row_centres(geometry)
     inside = patch[:, np.flatnonzero(ahead > 0.25)]
-    walls = (inside > 0.15).all(axis=1)              # rows walled over the whole corridor
+    walls = (inside > 0.15).all(axis=1)  # rows walled over the whole corridor
     free = np.flatnonzero(~walls & (np.abs(left) < width / 2 + 0.1))
     # the free rows between the walls span the width (within one pixel: a face on a pixel
     # centre makes that pixel wall), centred on the robot
@@ -87,10 +88,10 @@ def test_ramp_rises_from_its_start_to_its_max_height(geometry, max_height):
     patch = robustness.crafted_patch(heights, resolution, pose, geometry)
     ahead = column_centres(geometry)
     profile = patch[geometry.size // 2]
-    assert np.allclose(patch, profile[None, :], atol=1e-5)        # the same across the patch
+    assert np.allclose(patch, profile[None, :], atol=1e-5)  # the same across the patch
     assert np.all(np.diff(profile) >= -1e-6)
     assert np.allclose(profile[ahead <= 0.2], 0.0, atol=1e-5)
-    assert profile.max() == pytest.approx(max_height, abs=1e-5)   # top reached at 0.7 m, in the patch
+    assert profile.max() == pytest.approx(max_height, abs=1e-5)  # top reached at 0.7 m, in the patch
     on_slope = (ahead > 0.25) & (ahead < 0.65)
     slope = np.diff(profile)[on_slope[:-1]] / RES
     assert np.allclose(slope, max_height / 0.5, rtol=1e-3)
@@ -102,7 +103,7 @@ def test_terrain_holds_the_patch_and_room_to_walk():
     rows, cols = heights.shape
     assert yaw == 0.0 and y == pytest.approx(0.0)
     west, east = -cols * resolution / 2, cols * resolution / 2
-    assert x - west >= 1.4 - 1e-9 and east - x >= 1.2 - 1e-9   # room behind for the spawn, ahead for Δt
+    assert x - west >= 1.4 - 1e-9 and east - x >= 1.2 - 1e-9  # room behind for the spawn, ahead for Δt
     assert rows * resolution >= geometry.size * resolution
 
 
@@ -117,17 +118,29 @@ def test_spawn_pose_composed_with_the_offset_gives_the_pose_back():
 
 # -- ground truth from the simulator -----------------------------------------------------
 
+
 def test_advancement_grows_with_wall_distance(offset, stub):
     model, meta = stub
     distances = [0.2, 0.4, 0.6, 0.9]
-    table = robustness.sweep("wall_distance", distances, model, meta, RobotSpec(), GaitSpec(), Physics(), dt=2.0,
-                             runs=2, params={"height": 0.25}, offset=offset)
+    table = robustness.sweep(
+        "wall_distance",
+        distances,
+        model,
+        meta,
+        RobotSpec(),
+        GaitSpec(),
+        Physics(),
+        dt=2.0,
+        runs=2,
+        params={"height": 0.25},
+        offset=offset,
+    )
     assert table["distance"].tolist() == distances
     assert table["failed"].eq(0).all()
     mean = table["advancement_mean"].to_numpy()
-    assert np.all(np.diff(mean) >= -NOISE), mean             # non-decreasing, within noise
-    assert mean[0] < THRESHOLD < mean[-1]                    # blocked near the wall, free past it
-    assert np.all(np.abs(table["start_shift"]) < 0.05)       # the window starts at the patch's pose
+    assert np.all(np.diff(mean) >= -NOISE), mean  # non-decreasing, within noise
+    assert mean[0] < THRESHOLD < mean[-1]  # blocked near the wall, free past it
+    assert np.all(np.abs(table["start_shift"]) < 0.05)  # the window starts at the patch's pose
     assert table["label"].tolist() == (mean > THRESHOLD).astype(int).tolist()
     assert table["probability"].between(0, 1).all()
 
@@ -135,11 +148,22 @@ def test_advancement_grows_with_wall_distance(offset, stub):
 def test_advancement_falls_with_wall_height(offset, stub):
     model, meta = stub
     heights = [0.02, 0.08, 0.2, 0.3]
-    table = robustness.sweep("wall_height", heights, model, meta, RobotSpec(), GaitSpec(), Physics(), dt=2.0,
-                             runs=2, params={"distance": 0.25}, offset=offset)
+    table = robustness.sweep(
+        "wall_height",
+        heights,
+        model,
+        meta,
+        RobotSpec(),
+        GaitSpec(),
+        Physics(),
+        dt=2.0,
+        runs=2,
+        params={"distance": 0.25},
+        offset=offset,
+    )
     mean = table["advancement_mean"].to_numpy()
-    assert np.all(np.diff(mean) <= NOISE), mean              # non-increasing, within noise
-    assert mean[0] > THRESHOLD > mean[-1]                    # a 2 cm wall is climbed, a 30 cm one stops it
+    assert np.all(np.diff(mean) <= NOISE), mean  # non-increasing, within noise
+    assert mean[0] > THRESHOLD > mean[-1]  # a 2 cm wall is climbed, a 30 cm one stops it
     assert (table["advancement_std"] >= 0).all()
 
 
@@ -147,20 +171,48 @@ def test_every_terrain_of_a_sweep_is_walked_from_the_same_starts(offset, stub):
     # the same terrain twice in one sweep gets the same runs (common random numbers), and a
     # different seed gives other starts
     model, meta = stub
-    twice = robustness.sweep("wall_height", [0.15, 0.15], model, meta, RobotSpec(), GaitSpec(), Physics(), dt=1.0,
-                             runs=2, params={"distance": 0.25}, offset=offset)
+    twice = robustness.sweep(
+        "wall_height",
+        [0.15, 0.15],
+        model,
+        meta,
+        RobotSpec(),
+        GaitSpec(),
+        Physics(),
+        dt=1.0,
+        runs=2,
+        params={"distance": 0.25},
+        offset=offset,
+    )
     assert twice["advancement_mean"].iloc[0] == twice["advancement_mean"].iloc[1]
     assert twice["start_shift"].iloc[0] == twice["start_shift"].iloc[1]
-    other = robustness.sweep("wall_height", [0.15], model, meta, RobotSpec(), GaitSpec(), Physics(), dt=1.0,
-                             runs=2, seed=1, params={"distance": 0.25}, offset=offset)
+    other = robustness.sweep(
+        "wall_height",
+        [0.15],
+        model,
+        meta,
+        RobotSpec(),
+        GaitSpec(),
+        Physics(),
+        dt=1.0,
+        runs=2,
+        seed=1,
+        params={"distance": 0.25},
+        offset=offset,
+    )
     assert other["start_shift"].iloc[0] != twice["start_shift"].iloc[0]
 
 
 def test_study_runs_every_sweep_and_scores_it(stub):
     model, meta = stub
-    config = {"runs": 1, "wall_distance": {"values": [0.5]}, "wall_height": {"values": [0.3]},
-              "grid": {"heights": [0.05], "distances": [0.3, 0.6]}, "corridor": {"values": [0.8]},
-              "ramp": {"values": [0.1]}}
+    config = {
+        "runs": 1,
+        "wall_distance": {"values": [0.5]},
+        "wall_height": {"values": [0.3]},
+        "grid": {"heights": [0.05], "distances": [0.3, 0.6]},
+        "corridor": {"values": [0.8]},
+        "ramp": {"values": [0.1]},
+    }
     results = robustness.robustness_study(model, meta, RobotSpec(), GaitSpec(), Physics(), 2.0, config)
     assert set(results["tables"]) == set(robustness.SWEEPS)
     assert len(results["tables"]["grid"]) == 2
@@ -175,18 +227,23 @@ def test_study_runs_every_sweep_and_scores_it(stub):
 
 # -- scoring and figures -------------------------------------------------------------------
 
+
 def hand_made_table():
-    return pd.DataFrame({
-        "distance": [0.2, 0.3, 0.4, 0.5, 0.6],
-        "probability": [0.1, 0.8, 0.7, 0.9, 0.3],
-        "predicted_advancement": np.nan,
-        "advancement_mean": [0.05, 0.1, 0.3, np.nan, 0.5],
-        "advancement_std": [0.01, 0.02, 0.03, np.nan, 0.01],
-        "runs": 3, "failed": [0, 0, 0, 3, 0], "start_shift": 0.0,
-        "label": pd.array([0, 0, 1, pd.NA, 1], dtype="Int8"),
-        "predicted_label": np.array([0, 1, 1, 1, 0], dtype=np.int8),
-        "correct": pd.array([1, 0, 1, pd.NA, 0], dtype="Int8"),
-    })
+    return pd.DataFrame(
+        {
+            "distance": [0.2, 0.3, 0.4, 0.5, 0.6],
+            "probability": [0.1, 0.8, 0.7, 0.9, 0.3],
+            "predicted_advancement": np.nan,
+            "advancement_mean": [0.05, 0.1, 0.3, np.nan, 0.5],
+            "advancement_std": [0.01, 0.02, 0.03, np.nan, 0.01],
+            "runs": 3,
+            "failed": [0, 0, 0, 3, 0],
+            "start_shift": 0.0,
+            "label": pd.array([0, 0, 1, pd.NA, 1], dtype="Int8"),
+            "predicted_label": np.array([0, 1, 1, 1, 0], dtype=np.int8),
+            "correct": pd.array([1, 0, 1, pd.NA, 0], dtype="Int8"),
+        }
+    )
 
 
 def test_accuracy_counts_only_the_labelled_rows():
@@ -198,11 +255,19 @@ def test_accuracy_counts_only_the_labelled_rows():
 
 def test_figures_of_hand_made_results():
     table = hand_made_table()
-    grid = pd.DataFrame({"height": [0.1, 0.1, 0.2, 0.2], "distance": [0.3, 0.6, 0.3, 0.6],
-                         **{k: table[k].iloc[:4].to_numpy() for k in robustness.SWEEP_COLUMNS}})
-    results = {"tables": {"wall_distance": table, "grid": grid}, "threshold": THRESHOLD,
-               "accuracy": {"wall_distance": 0.5, "grid": 2 / 3, "all": 4 / 7},
-               "patches": {"wall_distance": np.zeros((5, 74, 74), dtype=np.float32)}}
+    grid = pd.DataFrame(
+        {
+            "height": [0.1, 0.1, 0.2, 0.2],
+            "distance": [0.3, 0.6, 0.3, 0.6],
+            **{k: table[k].iloc[:4].to_numpy() for k in robustness.SWEEP_COLUMNS},
+        }
+    )
+    results = {
+        "tables": {"wall_distance": table, "grid": grid},
+        "threshold": THRESHOLD,
+        "accuracy": {"wall_distance": 0.5, "grid": 2 / 3, "all": 4 / 7},
+        "patches": {"wall_distance": np.zeros((5, 74, 74), dtype=np.float32)},
+    }
     figures = robustness_plots.robustness_figures(results)
     assert len(figures) == 3
     for title, figure in figures.items():
@@ -223,7 +288,7 @@ def test_study_config_overrides_one_sweep_key_and_keeps_the_rest():
     assert config["runs"] == 1 and config["grid"]["heights"] == [0.1]
     assert config["grid"]["distances"] == robustness.DEFAULT_STUDY["grid"]["distances"]
     assert config["ramp"] is None
-    assert robustness.DEFAULT_STUDY["grid"]["heights"] != [0.1]          # the default is untouched
+    assert robustness.DEFAULT_STUDY["grid"]["heights"] != [0.1]  # the default is untouched
 
 
 def test_unknown_sweep_or_parameter_is_refused_before_simulating(stub):
@@ -235,7 +300,9 @@ def test_unknown_sweep_or_parameter_is_refused_before_simulating(stub):
 
 
 def test_fixed_parameters_name_what_a_sweep_holds_fixed():
-    assert robustness_plots.fixed_parameters({"values": [0.1], "height": 0.25, "thickness": 0.1}) == \
-        "height 25 cm, thickness 10 cm"
+    assert (
+        robustness_plots.fixed_parameters({"values": [0.1], "height": 0.25, "thickness": 0.1})
+        == "height 25 cm, thickness 10 cm"
+    )
     assert robustness_plots.fixed_parameters({"heights": [0.1], "distances": [0.2]}) == ""
     assert robustness_plots.fixed_parameters(None) == ""

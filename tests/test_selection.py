@@ -1,4 +1,5 @@
 """Model selection and the thesis's tables 5.1, 5.3 and 5.4 from hand-made metric files."""
+
 import math
 
 import pytest
@@ -30,18 +31,28 @@ def metric_files(tmp_path):
         _metrics(sel / "microresnet-7x7-se-classification-1.json", 314282, (0.86, 0.92), (0.84, 0.90), (0.6, 0.6)),
         _metrics(sel / "original-classification-0.json", 974351, (0.70, math.nan), (0.7, 0.80), (0.5, 0.5)),
         _metrics(sel / "microresnet-7x7-se-regression-0.json", 314282, (0.80, 0.88), (0.78, 0.85), (0.6, 0.65), mse),
-        _metrics(sel / "microresnet-7x7-se-regression-1.json", 314282, (0.82, 0.90), (0.80, 0.87), (0.6, 0.67),
-                 {k: 2 * v for k, v in mse.items()}),
+        _metrics(
+            sel / "microresnet-7x7-se-regression-1.json",
+            314282,
+            (0.82, 0.90),
+            (0.80, 0.87),
+            (0.6, 0.67),
+            {k: 2 * v for k, v in mse.items()},
+        ),
     ]
 
 
 def test_model_table_reads_architecture_task_and_seed_from_the_file_name(metric_files):
     table = model_table(metric_files)
     row = table[table["model"] == "selection/microresnet-7x7-se-regression-1"].iloc[0]
-    assert (row["architecture"], row["task"], row["seed"], row["stage"]) == ("microresnet-7x7-se", "regression", 1,
-                                                                              "selection")
+    assert (row["architecture"], row["task"], row["seed"], row["stage"]) == (
+        "microresnet-7x7-se",
+        "regression",
+        1,
+        "selection",
+    )
     assert row["val_mse"] == pytest.approx(0.02)
-    assert math.isnan(table[table["architecture"] == "original"].iloc[0]["val_mse"])   # a classifier has no MSE
+    assert math.isnan(table[table["architecture"] == "original"].iloc[0]["val_mse"])  # a classifier has no MSE
 
 
 def test_the_best_validation_auc_wins_and_an_undefined_auc_ranks_last(metric_files, tmp_path):
@@ -53,18 +64,24 @@ def test_the_best_validation_auc_wins_and_an_undefined_auc_ranks_last(metric_fil
         model.write_bytes(model.name.encode())
         models.append(str(model))
     result = select_best(classifiers, models, tmp_path / "best.pt", tmp_path / "best.json")
-    assert result["best"] == "final/microresnet-7x7-se-classification-0"           # val AUC 0.95
+    assert result["best"] == "final/microresnet-7x7-se-classification-0"  # val AUC 0.95
     assert (tmp_path / "best.pt").read_bytes() == b"microresnet-7x7-se-classification-0.pt"
     assert "final" in result["source"]
     ranking = [r["model"] for r in read_json(tmp_path / "best.json")["ranking"]]
-    assert ranking == ["final/microresnet-7x7-se-classification-0", "selection/microresnet-7x7-se-classification-1",
-                       "selection/microresnet-7x7-se-classification-0", "selection/original-classification-0"]
+    assert ranking == [
+        "final/microresnet-7x7-se-classification-0",
+        "selection/microresnet-7x7-se-classification-1",
+        "selection/microresnet-7x7-se-classification-0",
+        "selection/original-classification-0",
+    ]
 
 
 def test_table_5_1_has_mean_and_top_per_architecture_and_the_baselines(metric_files, tmp_path):
     baseline = tmp_path / "baseline.json"
-    write_json({"model": {"architecture": "hog_rf"}, "val": {"roc_auc": 0.8}, "test": {"roc_auc": 0.78,
-                                                                                         "accuracy": 0.7}}, baseline)
+    write_json(
+        {"model": {"architecture": "hog_rf"}, "val": {"roc_auc": 0.8}, "test": {"roc_auc": 0.78, "accuracy": 0.7}},
+        baseline,
+    )
     table = selection_tables(metric_files, [str(baseline)])["5.1"].set_index("model")
     se = table.loc["microresnet-7x7-se"]
     assert se["seeds"] == 2 and se["parameters"] == 314282
@@ -79,12 +96,12 @@ def test_table_5_1_has_mean_and_top_per_architecture_and_the_baselines(metric_fi
 def test_tables_5_3_and_5_4_compare_regression_with_the_classifier(metric_files):
     tables = selection_tables(metric_files, [])
     mse = tables["5.3"].set_index("model").loc["microresnet-7x7-se"]
-    assert mse["val MSE (cm²)"] == pytest.approx(150.0)          # mean of 0.01 and 0.02 m², in cm²
+    assert mse["val MSE (cm²)"] == pytest.approx(150.0)  # mean of 0.01 and 0.02 m², in cm²
     assert mse["evaluation MSE (cm²)"] == pytest.approx(600.0)
     assert list(tables["5.3"]["model"]) == ["microresnet-7x7-se"]  # the original CNN has no regression run here
     test = tables["5.4"].set_index(["model", "set"]).loc[("microresnet-7x7-se", "test")]
     assert test["regression thresholded accuracy"] == pytest.approx(0.79)
-    assert test["classifier accuracy"] == pytest.approx(0.82)      # the selection classifiers only, not the final
+    assert test["classifier accuracy"] == pytest.approx(0.82)  # the selection classifiers only, not the final
     assert test["regression ROC AUC"] == pytest.approx(0.86)
 
 
@@ -96,15 +113,21 @@ def test_figure_5_1_plots_the_regressor_with_the_lowest_validation_mse(metric_fi
 
     rng = np.random.default_rng(0)
     real = rng.uniform(-0.1, 0.5, 300)
-    table = pd.DataFrame({"advancement": real, "probability": real + rng.normal(0, 0.05, 300), "label": real > 0.2,
-                          "split": np.repeat(["val", "test", "evaluation"], 100)})
+    table = pd.DataFrame(
+        {
+            "advancement": real,
+            "probability": real + rng.normal(0, 0.05, 300),
+            "label": real > 0.2,
+            "split": np.repeat(["val", "test", "evaluation"], 100),
+        }
+    )
     best = tmp_path / "metrics" / "selection" / "microresnet-7x7-se-regression-0.predictions.parquet"
     table.to_parquet(best)
     figure = regression_figure(metric_files, [str(best)], 0.2)
     titles = [ax.get_title() for ax in figure.axes]
     assert len(titles) == 2 and titles[0].startswith("real test") and titles[1].startswith("synthetic evaluation")
     assert "regression-0" in figure._suptitle.get_text()
-    other = str(best).replace("-0.predictions", "-1.predictions")       # the seed with the higher MSE only
+    other = str(best).replace("-0.predictions", "-1.predictions")  # the seed with the higher MSE only
     assert regression_figure(metric_files, [other], 0.2) is None
     classifiers = [f for f in metric_files if "classification" in f]
     assert regression_figure(classifiers, [str(best)], 0.2) is None

@@ -4,8 +4,19 @@ import pybullet
 
 from traversability import terrain
 from traversability.robot import GaitSpec, RobotSpec
-from traversability.simulation import (FELL_THROUGH, FLIPPED, PYBULLET_ERROR, RETRY_JITTER_XY, RETRY_JITTER_YAW,
-                                       THROWN_OFF, Physics, World, branch_walks, retry_spawn, simulate_runs)
+from traversability.simulation import (
+    FELL_THROUGH,
+    FLIPPED,
+    PYBULLET_ERROR,
+    RETRY_JITTER_XY,
+    RETRY_JITTER_YAW,
+    THROWN_OFF,
+    Physics,
+    World,
+    branch_walks,
+    retry_spawn,
+    simulate_runs,
+)
 from traversability.trajectory import parse_trajectories
 
 SPAWNS = pd.DataFrame({"x": [0.0, -0.5], "y": [0.0, 0.5], "yaw": [0.0, 1.0]})
@@ -27,7 +38,7 @@ def test_a_diverging_run_is_recorded_failed_with_its_reason_and_left_out(monkeyp
     def broken_pose(self):
         calls["n"] += 1
         position, orientation = original(self)
-        if 200 < calls["n"] < 400:       # the second run's poses, and its retry's, turn to NaN
+        if 200 < calls["n"] < 400:  # the second run's poses, and its retry's, turn to NaN
             return (float("nan"), *position[1:]), orientation
         return position, orientation
 
@@ -35,7 +46,7 @@ def test_a_diverging_run_is_recorded_failed_with_its_reason_and_left_out(monkeyp
     poses, runs = simulate_runs(heights, 0.02, RobotSpec(), GaitSpec(), SPAWNS, 3.0)
     assert runs["status"].tolist() == ["ok", "failed"]
     assert "non-finite" in runs.loc[1, "reason"]
-    assert runs["attempts"].tolist() == [1, 2]     # the retry diverged too
+    assert runs["attempts"].tolist() == [1, 2]  # the retry diverged too
     assert "non-finite" in runs.loc[1, "first_reason"] and runs.loc[0, "first_reason"] == ""
     parsed = parse_trajectories(poses, runs, heights.shape, 0.02, 1.0, border=0.0)
     assert set(parsed["run"]) == {0}
@@ -128,8 +139,9 @@ def test_a_pybullet_error_in_a_branch_names_it_and_the_next_branch_gets_a_new_wo
     monkeypatch.setattr(World, "branch", crashing_branch)
     monkeypatch.setattr(World, "__init__", counted_init)
     nudges = np.zeros((2, 3))
-    walked = branch_walks(heights, 0.02, RobotSpec(), GaitSpec(), Physics(), [((0.0, 0.0, 0.0), 0.2, nudges)] * 2,
-                          dt=0.2)
+    walked = branch_walks(
+        heights, 0.02, RobotSpec(), GaitSpec(), Physics(), [((0.0, 0.0, 0.0), 0.2, nudges)] * 2, dt=0.2
+    )
     assert worlds["n"] == 2
     assert walked[0]["pose"] is None and np.isnan(walked[0]["advancements"]).all()
     assert all(r.startswith(PYBULLET_ERROR) and "Not connected" in r for r in walked[0]["reasons"])

@@ -4,6 +4,7 @@ Needs a running cluster whose nodes can read this machine's temporary directory:
 one-node cluster on localhost with ``bash ci/slurm/setup.sh`` (Debian's slurmctld, slurmd,
 slurm-client and munge); without one the test is skipped, it installs nothing itself.
 """
+
 import re
 import shutil
 import subprocess
@@ -11,7 +12,6 @@ import sys
 import time
 
 import pytest
-
 from conftest import copy_workflow, planned_jobs
 
 pytestmark = pytest.mark.slow
@@ -20,7 +20,7 @@ TARGET = "results/report.html"
 # its jobs and stop, SIGKILL follows if that does not help
 LIMIT_S = 1200
 TUPLE_RULES = ("spawns", "simulate", "parse", "crop", "label")
-NEEDED_CPUS, NEEDED_MEM_MB = 2, 4000   # profile's cores: 2; a group job runs two 2000 MB jobs
+NEEDED_CPUS, NEEDED_MEM_MB = 2, 4000  # profile's cores: 2; a group job runs two 2000 MB jobs
 
 
 def _run(*command, timeout=30):
@@ -37,8 +37,10 @@ def _cluster_or_skip():
         pytest.skip("SLURM does not answer (scontrol ping / sinfo timed out)")
     if ping.returncode != 0 or "UP" not in ping.stdout:
         answer = (ping.stdout + ping.stderr).strip().splitlines()
-        pytest.skip(f"slurmctld is not up (scontrol ping: {answer[0] if answer else ping.returncode}); "
-                    "CI: bash ci/slurm/setup.sh")
+        pytest.skip(
+            f"slurmctld is not up (scontrol ping: {answer[0] if answer else ping.returncode}); "
+            "CI: bash ci/slurm/setup.sh"
+        )
     usable = []
     for line in nodes.stdout.splitlines():
         state, cpus, mem = line.split()
@@ -55,18 +57,29 @@ def test_slurm_profile_runs_the_tiny_config_to_the_report(tmp_path):
     (tmp_path / "workflow").mkdir()
     workdir = copy_workflow(tmp_path / "workflow")
     command = [
-        "timeout", "-s", "INT", "-k", "30", str(LIMIT_S),
-        sys.executable, "-m", "snakemake", "--profile", "profiles/slurm", TARGET,
-        "--configfile", "configs/tiny.yaml",
+        "timeout",
+        "-s",
+        "INT",
+        "-k",
+        "30",
+        str(LIMIT_S),
+        sys.executable,
+        "-m",
+        "snakemake",
+        "--profile",
+        "profiles/slurm",
+        TARGET,
+        "--configfile",
+        "configs/tiny.yaml",
         # poll often, so the test's ~15 short levels of the DAG do not wait 20 s each
-        "--slurm-init-seconds-before-status-checks", "5",
+        "--slurm-init-seconds-before-status-checks",
+        "5",
         # keep the logs of successful jobs as the evidence that they ran under SLURM
         "--slurm-keep-successful-logs",
     ]
     start = time.monotonic()
     try:
-        result = subprocess.run(command, cwd=workdir, capture_output=True, text=True,
-                                timeout=LIMIT_S + 60)
+        result = subprocess.run(command, cwd=workdir, capture_output=True, text=True, timeout=LIMIT_S + 60)
         output = result.stdout + result.stderr
     finally:
         # whatever happened, leave no job of this run in the queue
@@ -90,7 +103,7 @@ def test_slurm_profile_runs_the_tiny_config_to_the_report(tmp_path):
     run_id = re.search(r"SLURM run ID: (\S+)", output).group(1)
     seen = _run("squeue", "--states=all", "--noheader", "--name", run_id, "--format=%i|%T")
     states = dict(line.split("|") for line in seen.stdout.split())
-    assert "COMPLETED" in states.values(), seen.stdout + seen.stderr   # visible for MinJobAge
+    assert "COMPLETED" in states.values(), seen.stdout + seen.stderr  # visible for MinJobAge
     assert not {"PENDING", "RUNNING"} & set(states.values()), states
 
     # the per-tuple chains were grouped: one submission runs many jobs

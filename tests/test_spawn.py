@@ -22,7 +22,7 @@ def test_flat_spawns_never_land_on_an_obstacle():
     for x, y in zip(spawns["x"], spawns["y"]):
         row, col = frames.world_to_pixel(x, y, heights.shape, 0.02)
         r, c = int(round(row)), int(round(col))
-        window = heights[r - 20:r + 21, c - 20:c + 21]
+        window = heights[r - 20 : r + 21, c - 20 : c + 21]
         assert window.max() == 0, (x, y)
 
 

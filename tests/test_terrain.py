@@ -8,8 +8,25 @@ from traversability.errors import InputError
 SPEC = {"size": 4.0, "resolution": 0.02, "params": {}}
 
 
-@pytest.mark.parametrize("kind", ["flat", "bumps", "bars", "rails", "steps", "slope", "ramp", "holes", "arc_rocks",
-                                  "boulders", "wall", "step", "corridor", "dem"])
+@pytest.mark.parametrize(
+    "kind",
+    [
+        "flat",
+        "bumps",
+        "bars",
+        "rails",
+        "steps",
+        "slope",
+        "ramp",
+        "holes",
+        "arc_rocks",
+        "boulders",
+        "wall",
+        "step",
+        "corridor",
+        "dem",
+    ],
+)
 def test_every_kind_is_deterministic_with_stated_size_and_height(kind):
     spec = {**SPEC, "kind": kind, "height": 0.2}
     first, res = terrain.generate_map(spec, seed=3)
@@ -18,7 +35,7 @@ def test_every_kind_is_deterministic_with_stated_size_and_height(kind):
     np.testing.assert_array_equal(first, again)
     if kind != "flat":
         span = float(first.max() - first.min())
-        assert 0.15 <= span <= 0.2 + 0.06 + 1e-6, span   # arc_rocks adds rocks on top
+        assert 0.15 <= span <= 0.2 + 0.06 + 1e-6, span  # arc_rocks adds rocks on top
     if kind in ("bumps", "bars", "steps"):
         other, _ = terrain.generate_map(spec, seed=4)
         assert not np.array_equal(first, other)
@@ -59,11 +76,13 @@ def test_unknown_kind_and_params_fail_clearly():
         terrain.generate_map({**SPEC, "kind": "bumps", "height": 1, "params": {"bogus": 1}}, 0)
 
 
-@pytest.mark.parametrize("suffix,dtype", [(".png", np.uint8), (".png", np.uint16), (".tif", np.uint16), (".npy", np.float32)])
+@pytest.mark.parametrize(
+    "suffix,dtype", [(".png", np.uint8), (".png", np.uint16), (".tif", np.uint16), (".npy", np.float32)]
+)
 def test_user_file_orientation_and_scale(tmp_path, suffix, dtype):
     image = np.zeros((60, 80), dtype=dtype)
     marker = np.iinfo(dtype).max if np.issubdtype(dtype, np.integer) else 0.5
-    image[5, 70] = marker               # near the north-east corner
+    image[5, 70] = marker  # near the north-east corner
     path = tmp_path / f"map{suffix}"
     if suffix == ".npy":
         np.save(path, image)
@@ -75,11 +94,14 @@ def test_user_file_orientation_and_scale(tmp_path, suffix, dtype):
     assert heights.max() == pytest.approx(0.5 if suffix == ".npy" else 2.0)
 
 
-@pytest.mark.parametrize("array,message", [
-    (np.zeros((5, 5, 5)), "must be 2-D"),
-    (np.full((50, 50), np.nan), "NaN"),
-    (np.array([["a", "b"], ["c", "d"]]), "real numbers"),
-])
+@pytest.mark.parametrize(
+    "array,message",
+    [
+        (np.zeros((5, 5, 5)), "must be 2-D"),
+        (np.full((50, 50), np.nan), "NaN"),
+        (np.array([["a", "b"], ["c", "d"]]), "real numbers"),
+    ],
+)
 def test_bad_heightmap_files_name_the_file(tmp_path, array, message):
     path = tmp_path / "bad.npy"
     np.save(path, array)

@@ -1,4 +1,5 @@
 """Training options: precision (float32, bfloat16 autocast, auto) and torch.compile."""
+
 import logging
 
 import numpy as np
@@ -25,8 +26,14 @@ def data(tmp_path_factory):
     high = rng.random(256) < 0.5
     patches[high, 8:16, 12:20] += 0.2
     np.save(root / "p.npy", patches)
-    table = pd.DataFrame({"patch_file": "p.npy", "patch_index": np.arange(256), "label": high.astype(np.int64),
-                          "advancement": np.where(high, 0.0, 0.5).astype(np.float32)})
+    table = pd.DataFrame(
+        {
+            "patch_file": "p.npy",
+            "patch_index": np.arange(256),
+            "label": high.astype(np.int64),
+            "advancement": np.where(high, 0.0, 0.5).astype(np.float32),
+        }
+    )
     return table.iloc[:192].reset_index(drop=True), table.iloc[192:].reset_index(drop=True), PatchStore(root=root)
 
 
@@ -46,7 +53,7 @@ def test_each_precision_learns_and_is_deterministic(data, tmp_path, name):
     second = train_model(train, val, store, settings, PATCH, tmp_path / "b.pt")
     assert (tmp_path / "a.pt").read_bytes() == (tmp_path / "b.pt").read_bytes()
     assert first["train_loss"].tolist() == second["train_loss"].tolist()
-    assert first["val_roc_auc"].max() > 0.9          # the bump is easy to see in either precision
+    assert first["val_roc_auc"].max() > 0.9  # the bump is easy to see in either precision
     _, meta = load_checkpoint(tmp_path / "a.pt")
     assert meta["precision"] == name
 
@@ -55,7 +62,7 @@ def test_a_compiled_training_writes_a_plain_checkpoint(data, tmp_path):
     train, val, store = data
     history = train_model(train, val, store, {**SETTINGS, "compile": True}, PATCH, tmp_path / "c.pt")
     assert len(history) == 2
-    model, meta = load_checkpoint(tmp_path / "c.pt")      # no "_orig_mod." keys: the eager model's state
+    model, meta = load_checkpoint(tmp_path / "c.pt")  # no "_orig_mod." keys: the eager model's state
     assert meta["settings"]["compile"] is True
     assert not any(key.startswith("_orig_mod") for key in model.state_dict())
 
@@ -64,6 +71,7 @@ def test_a_failed_compilation_falls_back_to_eager_training(data, tmp_path, monke
     def broken(model):
         def call(x):
             raise RuntimeError("no C++ compiler found")
+
         return call
 
     monkeypatch.setattr(torch, "compile", broken)
@@ -86,7 +94,7 @@ def test_label_smoothing_bounds_the_loss_from_below(data, tmp_path):
     entropy = -(0.8 * np.log(0.8) + 0.2 * np.log(0.2))
     assert smooth["train_loss"].min() > entropy - 1e-3
     assert sharp["train_loss"].iloc[-1] < entropy - 0.2
-    assert smooth["val_roc_auc"].max() > 0.9                 # it still separates the classes
+    assert smooth["val_roc_auc"].max() > 0.9  # it still separates the classes
     _, meta = load_checkpoint(tmp_path / "smooth.pt")
     assert meta["settings"]["label_smoothing"] == 0.4
 
@@ -100,17 +108,17 @@ def test_the_schedule_is_one_cycle_and_the_checkpoint_is_the_best_epoch(data, tm
     assert rates[0] > 3e-3 / 25 and rates.max() > 0.5 * 3e-3
     assert rates[-1] < 0.25 * 3e-3 / 25 and all(np.diff(rates[1:]) < 0)
     _, meta = load_checkpoint(tmp_path / "m.pt")
-    best = int(history["val_roc_auc"].to_numpy().argmax())      # the first of equal bests
+    best = int(history["val_roc_auc"].to_numpy().argmax())  # the first of equal bests
     assert meta["epoch"] == best + 1
     assert meta["val_roc_auc"] == pytest.approx(history["val_roc_auc"].max())
 
 
 def test_early_stopping_ends_training_after_patience_epochs_without_gain(data, tmp_path, caplog):
     train, val, store = data
-    one_class = val[val["label"] == 1].reset_index(drop=True)     # an AUC that can never improve
+    one_class = val[val["label"] == 1].reset_index(drop=True)  # an AUC that can never improve
     settings = {**SETTINGS, "precision": "float32", "epochs": 6, "patience": 2}
     with caplog.at_level(logging.INFO, logger="traversability.training"):
         history = train_model(train, one_class, store, settings, PATCH, tmp_path / "m.pt")
-    assert len(history) == 3                   # epoch 1 kept, then two epochs without gain
+    assert len(history) == 3  # epoch 1 kept, then two epochs without gain
     assert "early stop: no improvement for 2 epochs" in caplog.text
     assert load_checkpoint(tmp_path / "m.pt")[1]["epoch"] == 1

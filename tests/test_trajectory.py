@@ -15,14 +15,15 @@ def test_advancement_forward_backward_and_sideways():
     # moving north while facing east: 0
     np.testing.assert_allclose(advancement(t, 0 * t, 0.3 * t, 0 * t, 2.0)[:100], 0.0, atol=1e-9)
     # facing 45 degrees, moving east: projected 0.6 cos 45
-    np.testing.assert_allclose(advancement(t, 0.3 * t, 0 * t, np.full_like(t, np.pi / 4), 2.0)[:100],
-                               0.6 * np.cos(np.pi / 4), atol=1e-9)
+    np.testing.assert_allclose(
+        advancement(t, 0.3 * t, 0 * t, np.full_like(t, np.pi / 4), 2.0)[:100], 0.6 * np.cos(np.pi / 4), atol=1e-9
+    )
 
 
 def test_advancement_uses_time_stamps_and_ends_with_nan():
     t = np.arange(0, 5, 0.02)
     keep = np.ones_like(t, dtype=bool)
-    keep[30:60] = False                           # dropped rows must not shift the window
+    keep[30:60] = False  # dropped rows must not shift the window
     adv = advancement(t[keep], 0.3 * t[keep], 0 * t[keep], 0 * t[keep], 2.0)
     np.testing.assert_allclose(adv[np.isfinite(adv)], 0.6, atol=1e-9)
     assert np.isnan(adv[-1]) and np.isfinite(adv[0])
@@ -32,20 +33,22 @@ def test_advancement_uses_time_stamps_and_ends_with_nan():
 def make_run(run, t, x, y, yaw, roll=None):
     roll = np.zeros_like(t) if roll is None else roll
     q = np.array([pybullet.getQuaternionFromEuler([r, 0, a]) for r, a in zip(roll, yaw)])
-    return pd.DataFrame({"run": run, "t": t, "x": x, "y": y, "z": 0.16, "qx": q[:, 0], "qy": q[:, 1],
-                         "qz": q[:, 2], "qw": q[:, 3]})
+    return pd.DataFrame(
+        {"run": run, "t": t, "x": x, "y": y, "z": 0.16, "qx": q[:, 0], "qy": q[:, 1], "qz": q[:, 2], "qw": q[:, 3]}
+    )
 
 
 def test_parse_drops_first_second_flips_failed_runs_and_cuts_at_border():
     t = np.arange(0, 10, 0.02)
-    walking = make_run(0, t, -4 + 0.5 * t, 0 * t, 0 * t)          # reaches the east edge of a 10 m map
+    walking = make_run(0, t, -4 + 0.5 * t, 0 * t, 0 * t)  # reaches the east edge of a 10 m map
     flipped = make_run(1, t, 0 * t - 2, 0 * t + 2, 0 * t, roll=np.where(t > 6, 3.0, 0.0))
     failed = make_run(2, t, 0 * t, 0 * t - 2, 0 * t)
     poses = pd.concat([walking, flipped, failed])
     runs = pd.DataFrame({"run": [0, 1, 2], "status": ["ok", "ok", "failed"]})
-    parsed = parse_trajectories(poses, runs, (500, 500), 0.02, 2.0, drop_first=1.0, border=0.44,
-                                footprint_behind=0.71, footprint_ahead=0.14)
-    assert set(parsed["run"]) == {0, 1}                            # failed run left out
+    parsed = parse_trajectories(
+        poses, runs, (500, 500), 0.02, 2.0, drop_first=1.0, border=0.44, footprint_behind=0.71, footprint_ahead=0.14
+    )
+    assert set(parsed["run"]) == {0, 1}  # failed run left out
     assert parsed["t"].min() >= 1.0
     assert (np.abs(parsed["roll"]) <= 2.0).all()
     first = parsed[parsed["run"] == 0]
@@ -62,5 +65,11 @@ def test_parse_names_the_file_on_missing_columns():
     from traversability.errors import InputError
 
     with pytest.raises(InputError, match="runs/x.parquet: missing columns"):
-        parse_trajectories(pd.DataFrame({"run": [0]}), pd.DataFrame({"run": [0], "status": ["ok"]}),
-                           (10, 10), 0.02, 2.0, source="runs/x.parquet")
+        parse_trajectories(
+            pd.DataFrame({"run": [0]}),
+            pd.DataFrame({"run": [0], "status": ["ok"]}),
+            (10, 10),
+            0.02,
+            2.0,
+            source="runs/x.parquet",
+        )

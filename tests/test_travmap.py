@@ -11,11 +11,17 @@ import torch
 from torch import nn
 
 from traversability import frames, terrain
+from traversability.inference import compiled_model, predict_poses
 from traversability.models import build_model
 from traversability.patches import Cropper, PatchGeometry
-from traversability.inference import compiled_model, predict_poses
-from traversability.travmap import (fill_pixels, free_view, orientation_free, orientation_free_map, patch_fits,
-                                    traversability_map)
+from traversability.travmap import (
+    fill_pixels,
+    free_view,
+    orientation_free,
+    orientation_free_map,
+    patch_fits,
+    traversability_map,
+)
 
 RES = 0.02
 
@@ -49,7 +55,7 @@ class ObstacleAhead(nn.Module):
         self.unused = nn.Parameter(torch.zeros(1))  # gives the model a device and a dtype
 
     def forward(self, x):
-        ahead = x[:, 0, self.rows, self.first_col:].float()
+        ahead = x[:, 0, self.rows, self.first_col :].float()
         blocked = ahead.amax(dim=(1, 2)) > 0.1
         score = torch.where(blocked, -10.0, 10.0)
         return torch.stack([torch.zeros_like(score), score], dim=1)
@@ -81,19 +87,22 @@ def test_the_result_keeps_its_keys_and_grid(every_pixel, bumpy):
     assert finite.min() >= 0 and finite.max() <= 1 and finite.std() > 0.01
 
 
-@pytest.mark.parametrize("k, rows, cols", [
-    (0, (20, 79), (10, 89)),    # east: 10 px behind to the west, 30 px ahead to the east
-    (1, (30, 89), (20, 99)),    # north (towards row 0): 30 px ahead above, 10 px behind below
-    (2, (20, 79), (30, 109)),   # west
-    (3, (10, 69), (20, 99)),    # south
-])
+@pytest.mark.parametrize(
+    "k, rows, cols",
+    [
+        (0, (20, 79), (10, 89)),  # east: 10 px behind to the west, 30 px ahead to the east
+        (1, (30, 89), (20, 99)),  # north (towards row 0): 30 px ahead above, 10 px behind below
+        (2, (20, 79), (30, 109)),  # west
+        (3, (10, 69), (20, 99)),  # south
+    ],
+)
 def test_nan_exactly_where_the_patch_leaves_the_map(every_pixel, k, rows, cols):
     probability = every_pixel["probability"][k]
     expected = np.zeros(BORDER_SHAPE, dtype=bool)
-    expected[rows[0]:rows[1] + 1, cols[0]:cols[1] + 1] = True
+    expected[rows[0] : rows[1] + 1, cols[0] : cols[1] + 1] = True
     np.testing.assert_array_equal(np.isfinite(probability), expected)
     geometry = PatchGeometry.from_dict(BORDER_META["patch"])
-    rr, cc = np.mgrid[0:BORDER_SHAPE[0], 0:BORDER_SHAPE[1]]
+    rr, cc = np.mgrid[0 : BORDER_SHAPE[0], 0 : BORDER_SHAPE[1]]
     np.testing.assert_array_equal(patch_fits(geometry, BORDER_SHAPE, rr, cc, every_pixel["yaws"][k]), expected)
 
 
@@ -102,7 +111,7 @@ def test_a_diagonal_heading_needs_the_rotated_square_inside():
     rr, cc = np.mgrid[0:150, 0:150]
     fits = patch_fits(geometry, (150, 150), rr, cc, np.pi / 4)
     inside = np.flatnonzero(fits.any(axis=1))
-    assert (inside.min(), inside.max()) == (28, 121)   # 20 * sqrt(2) - 0.5 <= r <= 149.5 - 20 * sqrt(2)
+    assert (inside.min(), inside.max()) == (28, 121)  # 20 * sqrt(2) - 0.5 <= r <= 149.5 - 20 * sqrt(2)
 
 
 @pytest.mark.parametrize("stride", [3, 4])
@@ -112,17 +121,18 @@ def test_stride_fills_each_pixel_from_the_nearest_evaluated_pose(every_pixel, bu
     filled = fill_pixels(strided, geometry, BORDER_SHAPE)
     full = fill_pixels(every_pixel, geometry, BORDER_SHAPE)
     assert filled.shape == (4, *BORDER_SHAPE)
-    np.testing.assert_array_equal(np.isnan(filled), np.isnan(full))   # NaN stays NaN, and only there
+    np.testing.assert_array_equal(np.isnan(filled), np.isnan(full))  # NaN stays NaN, and only there
     grid_r, grid_c = np.meshgrid(strided["rows"], strided["cols"], indexing="ij")
     for k in range(4):
         evaluated = np.isfinite(strided["probability"][k])
         # the evaluated poses give the values of the stride-1 map there
-        np.testing.assert_allclose(strided["probability"][k][evaluated], full[k][grid_r[evaluated], grid_c[evaluated]],
-                                   atol=1e-5)
+        np.testing.assert_allclose(
+            strided["probability"][k][evaluated], full[k][grid_r[evaluated], grid_c[evaluated]], atol=1e-5
+        )
         pose_r, pose_c, values = grid_r[evaluated], grid_c[evaluated], strided["probability"][k][evaluated]
         pixel_r, pixel_c = np.nonzero(np.isfinite(filled[k]))
         distance = np.hypot(pixel_r[:, None] - pose_r[None], pixel_c[:, None] - pose_c[None])
-        nearest = distance <= distance.min(axis=1, keepdims=True) + 1e-9   # ties allowed
+        nearest = distance <= distance.min(axis=1, keepdims=True) + 1e-9  # ties allowed
         matches = np.isclose(filled[k][pixel_r, pixel_c][:, None], values[None], atol=1e-7) & nearest
         assert matches.any(axis=1).all()
         # inside, within half a stride per axis; at the edges of the box up to stride - 1 px
@@ -139,12 +149,12 @@ def expected_blocked(along: np.ndarray, relative_heading: float, geometry: Patch
     facing ``relative_heading`` radians from it, as ObstacleAhead sees the wall. Poses on
     the wall are neither: heights are relative to the pose, the wall top is flat ground."""
     near, far = WALL["distance"], WALL["distance"] + WALL["thickness"]
-    reach = geometry.size * geometry.resolution - geometry.behind - 0.01   # last sample ahead
-    if np.isclose(np.cos(relative_heading), 1):        # facing the wall's normal: it is ahead
+    reach = geometry.size * geometry.resolution - geometry.behind - 0.01  # last sample ahead
+    if np.isclose(np.cos(relative_heading), 1):  # facing the wall's normal: it is ahead
         lo, hi = along + 0.01, along + reach
-    elif np.isclose(np.cos(relative_heading), -1):     # facing back
+    elif np.isclose(np.cos(relative_heading), -1):  # facing back
         lo, hi = along - reach, along - 0.01
-    else:                                              # along the wall: seen within the band
+    else:  # along the wall: seen within the band
         lo, hi = along - BAND, along + BAND
     off_wall = (along < near - MARGIN) | (along > far + MARGIN)
     blocked = (hi > near + MARGIN) & (lo < far - MARGIN) & off_wall
@@ -154,17 +164,17 @@ def expected_blocked(along: np.ndarray, relative_heading: float, geometry: Patch
 
 @pytest.mark.parametrize("wall_angle", [0.0, np.pi / 2], ids=["wall east", "wall north"])
 def test_heading_k_at_row_r_col_c_sees_what_lies_ahead_of_that_pose(wall_angle):
-    meta = meta_for(0.2, 0.5)      # 35 px: 10 px behind, 25 ahead; asymmetric, so back and front differ
+    meta = meta_for(0.2, 0.5)  # 35 px: 10 px behind, 25 ahead; asymmetric, so back and front differ
     geometry = PatchGeometry.from_dict(meta["patch"])
     shape = (100, 100)
     heights = terrain.wall(shape, RES, 0, height=0.3, angle=wall_angle, **WALL)
     result = traversability_map(ObstacleAhead(geometry), meta, heights, RES, headings=4, stride=1)
     probability = fill_pixels(result, geometry, shape)
-    rr, cc = np.mgrid[0:shape[0], 0:shape[1]]
+    rr, cc = np.mgrid[0 : shape[0], 0 : shape[1]]
     x, y = frames.pixel_to_world(rr, cc, shape, RES)
     along = x * np.cos(wall_angle) + y * np.sin(wall_angle)
     for k in range(4):
-        yaw = k * np.pi / 2   # the stated convention: k * 360 / headings degrees counter-clockwise from east
+        yaw = k * np.pi / 2  # the stated convention: k * 360 / headings degrees counter-clockwise from east
         fits = np.isfinite(probability[k])
         blocked, free = expected_blocked(along, yaw - wall_angle, geometry)
         assert (blocked & fits).sum() > 50 and (free & fits).sum() > 100, k
@@ -183,7 +193,7 @@ def test_workers_batches_folding_and_precision_leave_the_answer_and_the_model_al
     geometry = PatchGeometry.from_dict(BORDER_META["patch"])
     torch.manual_seed(0)
     model = build_model("microresnet-7x7-se", "classification", geometry.size).eval()
-    for module in model.modules():   # trained-looking batch norms, so that folding them is tested
+    for module in model.modules():  # trained-looking batch norms, so that folding them is tested
         if isinstance(module, nn.BatchNorm2d):
             module.running_mean.uniform_(-0.1, 0.1)
             module.running_var.uniform_(0.5, 2.0)
@@ -216,10 +226,10 @@ def test_the_compiled_model_gives_the_eager_answer_on_a_partial_last_batch(bumpy
     rows, cols, yaws = rng.uniform(40, 60, 70), rng.uniform(40, 80, 70), rng.uniform(0, 2 * np.pi, 70)
     eager = predict_poses(model, cropper, rows, cols, yaws, batch_size=32, workers=2)
     compiled = predict_poses(model, cropper, rows, cols, yaws, batch_size=32, workers=2, compile=True)
-    assert np.isfinite(compiled).all()          # 70 = 32 + 32 + 6: the last batch was padded
+    assert np.isfinite(compiled).all()  # 70 = 32 + 32 + 6: the last batch was padded
     np.testing.assert_allclose(compiled, eager, atol=1e-4)
     net = compiled_model(model, torch.device("cpu"), "float32", 32, geometry.size, 1)
-    assert compiled_model(model, torch.device("cpu"), "float32", 32, geometry.size, 1) is net   # kept, not redone
+    assert compiled_model(model, torch.device("cpu"), "float32", 32, geometry.size, 1) is net  # kept, not redone
 
 
 def test_the_orientation_free_map_takes_the_worst_of_32_headings():
@@ -256,17 +266,22 @@ def test_the_3d_render_has_a_panel_per_heading_and_one_for_the_worst():
     result = traversability_map(model, meta, heights, RES, headings=4, stride=4)
     fig = plots.travmap_render_3d(heights, RES, result, "wall")
     titles = [ax.get_title() for ax in fig.axes]
-    assert titles == ["facing 0° (east)", "facing 90° (north)", "facing 180° (west)", "facing 270° (south)",
-                      "worst of 4 headings"]
+    assert titles == [
+        "facing 0° (east)",
+        "facing 90° (north)",
+        "facing 180° (west)",
+        "facing 270° (south)",
+        "worst of 4 headings",
+    ]
     assert all(ax.name == "3d" for ax in fig.axes)
     assert "heights drawn ×" in fig._suptitle.get_text()
     plots.plt.close(fig)
     many = traversability_map(model, meta, heights, RES, headings=12, stride=8)
-    fig = plots.travmap_render_3d(heights, RES, many, "wall")   # too many headings: the worst only
+    fig = plots.travmap_render_3d(heights, RES, many, "wall")  # too many headings: the worst only
     assert [ax.get_title() for ax in fig.axes] == ["worst of 12 headings"]
     plots.plt.close(fig)
     one = traversability_map(model, meta, heights, RES, headings=1, stride=8)
-    fig = plots.travmap_render_3d(heights, RES, one, "wall")    # one heading: no separate worst panel
+    fig = plots.travmap_render_3d(heights, RES, one, "wall")  # one heading: no separate worst panel
     assert [ax.get_title() for ax in fig.axes] == ["facing 0° (east)"]
     plots.plt.close(fig)
     flat = np.zeros_like(heights)

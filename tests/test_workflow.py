@@ -1,4 +1,5 @@
 """The whole DAG on the tiny config through Snakemake, and the plans of incremental reruns."""
+
 import json
 import re
 import shutil
@@ -8,14 +9,13 @@ from pathlib import Path
 import pandas as pd
 import pytest
 import yaml
-
 from conftest import copy_workflow, planned_jobs, snakemake
 
 pytestmark = pytest.mark.slow
 TARGET = "results/report.html"
 
 
-AUDIT = "audit"      # the folder, in the workflow copy, where each job of the tiny run lists the files it opened
+AUDIT = "audit"  # the folder, in the workflow copy, where each job of the tiny run lists the files it opened
 
 
 @pytest.fixture(scope="module")
@@ -43,13 +43,23 @@ def plan(workdir, configfile):
 
 def test_tiny_run_produces_the_report(finished):
     report = (finished / TARGET).read_text()
-    for section in ("Summary", "Terrains", "Simulation and dataset per map", "Robot calibration and patch geometry",
-                    "Training of the best model", "Model selection", "Metrics of the best model", "Traversability maps",
-                    "How repeatable are the labels?", "Throughput", "Time and memory per rule"):
+    for section in (
+        "Summary",
+        "Terrains",
+        "Simulation and dataset per map",
+        "Robot calibration and patch geometry",
+        "Training of the best model",
+        "Model selection",
+        "Metrics of the best model",
+        "Traversability maps",
+        "How repeatable are the labels?",
+        "Throughput",
+        "Time and memory per rule",
+    ):
         assert section in report, section
     assert len(re.findall(r'<img alt="[^"]*" src="data:image/png;base64,', report)) >= 5
     histories = sorted((finished / "results" / "models").glob("*/*.history.csv"))
-    assert len(histories) == 4                      # the final model and the tiny selection matrix
+    assert len(histories) == 4  # the final model and the tiny selection matrix
     for path in histories:
         history = pd.read_csv(path)
         epochs = 2 if path.parent.name == "final" else 1
@@ -78,8 +88,9 @@ def undeclared_reads(record: dict) -> list[str]:
             continue
         if path.relative_to(cwd).parts[0] in (".snakemake", AUDIT):
             continue
-        if any(path.parent == out.parent and path.name.lstrip(".").startswith(out.name.split(".")[0])
-               for out in outputs):
+        if any(
+            path.parent == out.parent and path.name.lstrip(".").startswith(out.name.split(".")[0]) for out in outputs
+        ):
             continue
         undeclared.append(str(path.relative_to(cwd)))
     return undeclared
@@ -88,8 +99,18 @@ def undeclared_reads(record: dict) -> list[str]:
 def test_every_file_a_job_opens_is_an_input_of_its_rule(finished):
     records = [json.loads(f.read_text()) for f in sorted((finished / AUDIT).glob("*.json"))]
     rules = {r["rule"] for r in records}
-    assert {"terrain", "simulate", "crop", "merge", "train", "evaluate", "baseline", "interpret", "repeatability",
-            "report"} <= rules, rules
+    assert {
+        "terrain",
+        "simulate",
+        "crop",
+        "merge",
+        "train",
+        "evaluate",
+        "baseline",
+        "interpret",
+        "repeatability",
+        "report",
+    } <= rules, rules
     failures = {f"{r['rule']} {r['wildcards']}": bad for r in records if (bad := undeclared_reads(r))}
     assert not failures, failures
     # the audit sees the reads that matter: training opens the patch files through the split tables
@@ -98,7 +119,7 @@ def test_every_file_a_job_opens_is_an_input_of_its_rule(finished):
             opened = {Path(f).name for f in record["opened"]}
             assert {Path(f).name for f in record["input"] if f.endswith(".npy")} & opened, record["wildcards"]
     simulate = next(r for r in records if r["rule"] == "simulate")
-    assert any(f.endswith(".urdf") for f in simulate["opened"])      # pybullet's read, announced
+    assert any(f.endswith(".urdf") for f in simulate["opened"])  # pybullet's read, announced
 
 
 def test_no_op_rerun_plans_nothing(finished):
@@ -145,8 +166,9 @@ def test_the_robustness_rule_sees_the_whole_study_defaults_included(finished):
     jobs, _ = plan(finished, same)
     assert not jobs, jobs
     # one default of the study differing reruns the study and the report only
-    other = edited(finished, lambda c: c["robustness"].update(drop_first=DEFAULT_STUDY["drop_first"] + 0.5),
-                   "other_study.yaml")
+    other = edited(
+        finished, lambda c: c["robustness"].update(drop_first=DEFAULT_STUDY["drop_first"] + 0.5), "other_study.yaml"
+    )
     jobs, _ = plan(finished, other)
     assert set(jobs) == {"robustness", "report"}, jobs
 
@@ -187,10 +209,20 @@ CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
 
 @pytest.mark.skipif(CHROMIUM is None, reason="Debian's chromium is not installed (.ci/run installs it)")
 def test_report_renders_in_a_real_browser(finished, tmp_path):
-    flags = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-             "--disable-background-networking", "--disable-component-update", "--disable-sync",
-             f"--user-data-dir={tmp_path / 'profile'}", "--enable-logging=stderr", "--v=0",
-             "--virtual-time-budget=5000"]
+    flags = [
+        "--headless",
+        "--no-sandbox",
+        "--disable-gpu",
+        "--disable-quic",
+        "--no-first-run",
+        "--disable-background-networking",
+        "--disable-component-update",
+        "--disable-sync",
+        f"--user-data-dir={tmp_path / 'profile'}",
+        "--enable-logging=stderr",
+        "--v=0",
+        "--virtual-time-budget=5000",
+    ]
     url = (finished / TARGET).as_uri()
     dom = subprocess.run([CHROMIUM, *flags, "--dump-dom", url], capture_output=True, text=True, timeout=120)
     images = re.search(r'data-images="(\d+)"', dom.stdout)
@@ -202,9 +234,13 @@ def test_report_renders_in_a_real_browser(finished, tmp_path):
     console = [line for line in dom.stderr.splitlines() if ":CONSOLE" in line]
     assert not console, console[:5]
     shot = tmp_path / "report.png"
-    subprocess.run([CHROMIUM, *flags, "--window-size=1200,3000", f"--screenshot={shot}", url],
-                   capture_output=True, text=True, timeout=120)
-    assert shot.stat().st_size > 50_000          # a page with figures, not a blank one
+    subprocess.run(
+        [CHROMIUM, *flags, "--window-size=1200,3000", f"--screenshot={shot}", url],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert shot.stat().st_size > 50_000  # a page with figures, not a blank one
 
 
 def test_a_new_spawn_count_reruns_that_map_from_its_spawns(finished):
@@ -230,13 +266,19 @@ def test_replacing_a_user_heightmap_file_reruns_that_map(finished):
     np.save(finished / "user.npy", np.zeros((250, 250), np.float32))
 
     def add(config):
-        config["maps"]["mine"] = {"kind": "file", "path": "user.npy", "height": 1.0, "role": "train", "runs": 2,
-                                  "max_time": 5.0}
+        config["maps"]["mine"] = {
+            "kind": "file",
+            "path": "user.npy",
+            "height": 1.0,
+            "role": "train",
+            "runs": 2,
+            "max_time": 5.0,
+        }
 
     name = edited(finished, add, "with_file.yaml")
     snakemake(finished, "-j1", "results/maps/mine.npz", "--configfile", name)
     jobs, _ = plan(finished, name)
-    assert "terrain" not in jobs, jobs                      # built, nothing changed
+    assert "terrain" not in jobs, jobs  # built, nothing changed
     np.save(finished / "user.npy", np.full((250, 250), 0.05, np.float32))
     jobs, output = plan(finished, name)
     assert jobs.get("terrain") == 1 and "results/maps/mine.npz" in output, jobs
@@ -244,6 +286,7 @@ def test_replacing_a_user_heightmap_file_reruns_that_map(finished):
 
 def test_every_job_log_records_its_start_up_and_work(finished):
     import sys
+
     logs = [p for p in (finished / "results" / "logs").rglob("*.log") if p.stat().st_size]
     assert len(logs) > 20
     for log in logs:
@@ -251,9 +294,10 @@ def test_every_job_log_records_its_start_up_and_work(finished):
         if "start-up" in text:
             assert re.search(r"start-up \d+\.\d+ s", text) and re.search(r"work \d+\.\d+ s", text), log
     script = Path(__file__).resolve().parents[1] / "benchmarks" / "overhead.py"
-    run = subprocess.run([sys.executable, str(script), str(finished / "results"), "--wall", "600"],
-                         capture_output=True, text=True)
+    run = subprocess.run(
+        [sys.executable, str(script), str(finished / "results"), "--wall", "600"], capture_output=True, text=True
+    )
     assert run.returncode == 0, run.stderr
     jobs = int(re.search(r"(\d+) jobs: start-up", run.stdout).group(1))
-    assert jobs >= 0.9 * len(logs)          # nearly every job runs a script; the robot rule may not
+    assert jobs >= 0.9 * len(logs)  # nearly every job runs a script; the robot rule may not
     assert re.search(r"overhead \(start-up \+ outside\) \d+\.\d %", run.stdout)

@@ -19,15 +19,15 @@ from .terrain import simplex
 
 @dataclass(frozen=True)
 class AugmentSpec:
-    p_dropout: float = 0.8                # share of patches given dropout + coarse dropout
-    dropout: tuple = (0.05, 0.1)          # share of pixels flattened
-    coarse_dropout: tuple = (0.02, 0.1)   # share of coarse cells flattened
-    coarse_cell: tuple = (2, 4)           # coarse cell side (px)
-    p_noise: float = 0.7                  # share of patches given simplex-noise ground
-    noise_traversable: tuple = (0.005, 0.02)   # noise amplitude (m) on traversable patches
-    noise_blocked: tuple = (0.01, 0.05)        # noise amplitude (m) on the others
+    p_dropout: float = 0.8  # share of patches given dropout + coarse dropout
+    dropout: tuple = (0.05, 0.1)  # share of pixels flattened
+    coarse_dropout: tuple = (0.02, 0.1)  # share of coarse cells flattened
+    coarse_cell: tuple = (2, 4)  # coarse cell side (px)
+    p_noise: float = 0.7  # share of patches given simplex-noise ground
+    noise_traversable: tuple = (0.005, 0.02)  # noise amplitude (m) on traversable patches
+    noise_blocked: tuple = (0.01, 0.05)  # noise amplitude (m) on the others
     noise_images: int = 200
-    noise_feature_sizes: tuple = (0.1, 0.3)    # metres
+    noise_feature_sizes: tuple = (0.1, 0.3)  # metres
 
     @classmethod
     def from_config(cls, config: dict | None):
@@ -44,7 +44,7 @@ class Augmenter:
         rng = np.random.default_rng(seed)
         # a cache of unit-amplitude noise images: simplex noise is too slow to draw per batch
         images = []
-        for k in range(spec.noise_images):
+        for _ in range(spec.noise_images):
             feature = rng.uniform(*spec.noise_feature_sizes)
             n = simplex((size, size), resolution, feature, int(rng.integers(1 << 30)))
             images.append(n / max(float(np.abs(n).max()), 1e-6))
@@ -65,14 +65,19 @@ class Augmenter:
             keep = torch.rand(x.shape, generator=self.generator).to(device) >= rate
             cell = int(torch.randint(spec.coarse_cell[0], spec.coarse_cell[1] + 1, (1,), generator=self.generator))
             coarse_rate = self._uniform(n, spec.coarse_dropout, device)[:, None, None, None]
-            coarse = torch.rand((n, 1, -(-h // cell), -(-w // cell)), generator=self.generator).to(device) >= coarse_rate
+            coarse = (
+                torch.rand((n, 1, -(-h // cell), -(-w // cell)), generator=self.generator).to(device) >= coarse_rate
+            )
             coarse = F.interpolate(coarse.float(), scale_factor=cell, mode="nearest")[..., :h, :w] > 0.5
             mask = keep & coarse | ~pick[:, None, None, None]
             x = torch.where(mask, x, torch.zeros_like(x))
         pick = (torch.rand(n, generator=self.generator) < spec.p_noise).to(device)
         if pick.any():
             index = torch.randint(len(self.noise), (n,), generator=self.generator).to(device)
-            amplitude = torch.where(labels.to(device) == 1, self._uniform(n, spec.noise_traversable, device),
-                                    self._uniform(n, spec.noise_blocked, device))
+            amplitude = torch.where(
+                labels.to(device) == 1,
+                self._uniform(n, spec.noise_traversable, device),
+                self._uniform(n, spec.noise_blocked, device),
+            )
             x = x + (self.noise[index] * (amplitude * pick)[:, None, None])[:, None]
         return x

@@ -21,8 +21,9 @@ BASELINES = ("majority", "hog_rf")
 
 def hog_features(patches: np.ndarray) -> np.ndarray:
     """HOG descriptor of each patch (N, size, size) -> (N, features)."""
-    return np.stack([hog(p, orientations=6, pixels_per_cell=(8, 8), cells_per_block=(3, 3), feature_vector=True)
-                     for p in patches]).astype(np.float32)
+    return np.stack(
+        [hog(p, orientations=6, pixels_per_cell=(8, 8), cells_per_block=(3, 3), feature_vector=True) for p in patches]
+    ).astype(np.float32)
 
 
 def _features(table: pd.DataFrame, store: PatchStore) -> np.ndarray:
@@ -36,8 +37,15 @@ def sample(table: pd.DataFrame, n: int | None, seed: int) -> pd.DataFrame:
     return table.sample(n=n, random_state=seed).reset_index(drop=True)
 
 
-def run_baseline(name: str, train: pd.DataFrame, splits: dict[str, pd.DataFrame], store: PatchStore,
-                 train_samples: int | None = 20000, seed: int = 0, threads: int = 1) -> dict:
+def run_baseline(
+    name: str,
+    train: pd.DataFrame,
+    splits: dict[str, pd.DataFrame],
+    store: PatchStore,
+    train_samples: int | None = 20000,
+    seed: int = 0,
+    threads: int = 1,
+) -> dict:
     """Fit baseline ``name`` on (a sample of) ``train``; metrics on every split."""
     if name == "majority":
         share = float(train["label"].mean())
@@ -54,7 +62,8 @@ def run_baseline(name: str, train: pd.DataFrame, splits: dict[str, pd.DataFrame]
         raise ValueError(f"unknown baseline {name!r} (known: {', '.join(BASELINES)})")
     metrics = {"model": {"architecture": name, **fitted}}
     for split, table in splits.items():
-        metrics[split] = (classification_metrics(table["label"].to_numpy(), predict(table)) if len(table)
-                          else {"samples": 0})
+        metrics[split] = (
+            classification_metrics(table["label"].to_numpy(), predict(table)) if len(table) else {"samples": 0}
+        )
         log.info("%s on %s: %s", name, split, metrics[split])
     return metrics

@@ -9,7 +9,6 @@ from __future__ import annotations
 import hashlib
 import math
 import re
-from pathlib import Path
 
 import yaml
 
@@ -43,9 +42,11 @@ def catalogues() -> dict[tuple[str, ...], list[str]]:
     from .terrain import FILE_KINDS, RECIPES
 
     kinds, architectures = [*RECIPES, *FILE_KINDS], list(ARCHITECTURES)
-    return {("maps", "additionalProperties", "properties", "kind"): kinds,
-            ("training", "properties", "architecture"): architectures,
-            ("selection", "properties", "models", "propertyNames"): architectures}
+    return {
+        ("maps", "additionalProperties", "properties", "kind"): kinds,
+        ("training", "properties", "architecture"): architectures,
+        ("selection", "properties", "models", "propertyNames"): architectures,
+    }
 
 
 def with_catalogues(schema: dict) -> dict:
@@ -95,15 +96,17 @@ def validate_config(config: dict, schema_path) -> dict:
             raise ConfigError(f"config key maps.{name}.path: required for kind 'file'")
     for key in ("obstacle", "slope"):
         if config["threshold_calibration"][key] not in config["maps"]:
-            raise ConfigError(f"config key threshold_calibration.{key}: unknown map "
-                              f"{config['threshold_calibration'][key]!r}")
+            raise ConfigError(
+                f"config key threshold_calibration.{key}: unknown map {config['threshold_calibration'][key]!r}"
+            )
     for name in config["travmap"]["maps"]:
         if name not in config["maps"]:
             raise ConfigError(f"config key travmap.maps: unknown map {name!r}")
     for name, ends in config["travmap"].get("paths", {}).items():
         if name not in config["travmap"]["maps"]:
-            raise ConfigError(f"config key travmap.paths.{name}: not a map of travmap.maps "
-                              f"({', '.join(config['travmap']['maps'])})")
+            raise ConfigError(
+                f"config key travmap.paths.{name}: not a map of travmap.maps ({', '.join(config['travmap']['maps'])})"
+            )
         for end in ("start", "goal"):
             if not all(math.isfinite(v) for v in ends[end]):
                 raise ConfigError(f"config key travmap.paths.{name}.{end}: {ends[end]} is not a finite point")
@@ -134,9 +137,14 @@ def derive_seed(base: int, *parts) -> int:
 def terrain_view(config: dict, name: str) -> dict:
     """What the terrain rule of map ``name`` needs: nothing about runs, roles or spawns."""
     spec = config["maps"][name]
-    view = {"kind": spec["kind"], "height": spec["height"], "size": spec.get("size", config["terrain"]["size"]),
-            "resolution": config["terrain"]["resolution"], "params": spec.get("params", {}),
-            "seed": derive_seed(config["seed"], "terrain", name)}
+    view = {
+        "kind": spec["kind"],
+        "height": spec["height"],
+        "size": spec.get("size", config["terrain"]["size"]),
+        "resolution": config["terrain"]["resolution"],
+        "params": spec.get("params", {}),
+        "seed": derive_seed(config["seed"], "terrain", name),
+    }
     for key in ("path", "file_resolution"):
         if key in spec:
             view[key] = spec[key]
@@ -145,8 +153,12 @@ def terrain_view(config: dict, name: str) -> dict:
 
 def simulation_tuples(config: dict) -> list[tuple[str, str, str]]:
     """Every (map, texture, spawn) row of the study, in config order."""
-    return [(name, texture, spawn) for name, spec in config["maps"].items()
-            for texture in spec["textures"] for spawn in spec["spawns"]]
+    return [
+        (name, texture, spawn)
+        for name, spec in config["maps"].items()
+        for texture in spec["textures"]
+        for spawn in spec["spawns"]
+    ]
 
 
 # The name of one (map, texture, spawn) row in file names, the rules' wildcard pattern; the one

@@ -28,23 +28,38 @@ def label(advancement, threshold: float) -> np.ndarray:
     return (advancement > threshold).astype(np.int8)
 
 
-def label_table(parsed: pd.DataFrame, threshold: float, map_name: str, texture: str, spawn: str,
-                patch_file: str) -> pd.DataFrame:
+def label_table(
+    parsed: pd.DataFrame, threshold: float, map_name: str, texture: str, spawn: str, patch_file: str
+) -> pd.DataFrame:
     """One row per parsed pose (in the order of the patch array) with its label."""
-    return pd.DataFrame({
-        "map": map_name, "texture": texture, "spawn": spawn,
-        "run": parsed["run"].to_numpy(np.int32), "t": parsed["t"].to_numpy(),
-        "advancement": parsed["advancement"].to_numpy(),
-        "label": label(parsed["advancement"], threshold),
-        "patch_file": patch_file, "patch_index": np.arange(len(parsed), dtype=np.int64),
-    })[TABLE_COLUMNS]
+    return pd.DataFrame(
+        {
+            "map": map_name,
+            "texture": texture,
+            "spawn": spawn,
+            "run": parsed["run"].to_numpy(np.int32),
+            "t": parsed["t"].to_numpy(),
+            "advancement": parsed["advancement"].to_numpy(),
+            "label": label(parsed["advancement"], threshold),
+            "patch_file": patch_file,
+            "patch_index": np.arange(len(parsed), dtype=np.int64),
+        }
+    )[TABLE_COLUMNS]
 
 
-def split_runs(tables: list[pd.DataFrame], roles: dict[str, str], val_fraction: float, seed: int) -> dict[str, pd.DataFrame]:
+def split_runs(
+    tables: list[pd.DataFrame], roles: dict[str, str], val_fraction: float, seed: int
+) -> dict[str, pd.DataFrame]:
     """Merge labelled tables into the splits. ``roles`` maps each map name to train, test or
     evaluation. Validation draws ``val_fraction`` of the train maps' runs (at least one)."""
-    empty = pd.DataFrame({c: pd.Series(dtype=t) for c, t in zip(
-        TABLE_COLUMNS, ["object", "object", "object", "int32", "float64", "float64", "int8", "object", "int64"])})
+    empty = pd.DataFrame(
+        {
+            c: pd.Series(dtype=t)
+            for c, t in zip(
+                TABLE_COLUMNS, ["object", "object", "object", "int32", "float64", "float64", "int8", "object", "int64"]
+            )
+        }
+    )
     data = pd.concat([t for t in tables if len(t)], ignore_index=True) if any(len(t) for t in tables) else empty
     unknown = set(data["map"]) - set(roles)
     if unknown:
@@ -52,7 +67,9 @@ def split_runs(tables: list[pd.DataFrame], roles: dict[str, str], val_fraction: 
     role = data["map"].map(roles)
     splits = {name: data[role == name].reset_index(drop=True) for name in ("test", "evaluation")}
     train = data[role == "train"]
-    run_keys = train[["map", "texture", "spawn", "run"]].drop_duplicates().sort_values(["map", "texture", "spawn", "run"])
+    run_keys = (
+        train[["map", "texture", "spawn", "run"]].drop_duplicates().sort_values(["map", "texture", "spawn", "run"])
+    )
     rng = np.random.default_rng(seed)
     n_val = max(1, int(round(val_fraction * len(run_keys)))) if len(run_keys) > 1 else 0
     chosen = run_keys.iloc[rng.permutation(len(run_keys))[:n_val]]
@@ -74,8 +91,9 @@ class _PatchFile:
         try:
             with open(path, "rb") as handle:
                 version = np.lib.format.read_magic(handle)
-                read_header = (np.lib.format.read_array_header_1_0 if version == (1, 0)
-                               else np.lib.format.read_array_header_2_0)
+                read_header = (
+                    np.lib.format.read_array_header_1_0 if version == (1, 0) else np.lib.format.read_array_header_2_0
+                )
                 shape, fortran, dtype = read_header(handle)
                 offset = handle.tell()
         except (OSError, ValueError) as error:
@@ -120,8 +138,10 @@ class PatchStore:
     def file(self, patch_file: str) -> _PatchFile:
         if patch_file not in self._files:
             if self.declared is not None and os.path.normpath(str(patch_file)) not in self.declared:
-                raise InputError(f"{patch_file}: a table points to this patch file, which is not among the "
-                                 f"rule's inputs ({len(self.declared)} declared patch files)")
+                raise InputError(
+                    f"{patch_file}: a table points to this patch file, which is not among the "
+                    f"rule's inputs ({len(self.declared)} declared patch files)"
+                )
             self._files[patch_file] = _PatchFile(self.root / patch_file)
         return self._files[patch_file]
 
@@ -148,8 +168,9 @@ class PatchStore:
             pass
 
 
-def batches(table: pd.DataFrame, store: PatchStore, batch_size: int, shuffle: bool, seed: int = 0,
-            limit: int | None = None):
+def batches(
+    table: pd.DataFrame, store: PatchStore, batch_size: int, shuffle: bool, seed: int = 0, limit: int | None = None
+):
     """Yield (patches float32 (B, size, size), labels int64 (B,), advancement (B,), row indices)."""
     order = np.random.default_rng(seed).permutation(len(table)) if shuffle else np.arange(len(table))
     if limit is not None:
@@ -159,7 +180,7 @@ def batches(table: pd.DataFrame, store: PatchStore, batch_size: int, shuffle: bo
     labels = table["label"].to_numpy(np.int64)
     adv = table["advancement"].to_numpy(np.float32)
     for start in range(0, len(order), batch_size):
-        rows = order[start:start + batch_size]
+        rows = order[start : start + batch_size]
         yield store.gather(files[rows], indices[rows]), labels[rows], adv[rows], rows
 
 
@@ -168,7 +189,10 @@ def summarize_splits(splits: dict[str, pd.DataFrame]) -> dict:
     summary = {}
     for name, table in splits.items():
         runs = table[["map", "texture", "spawn", "run"]].drop_duplicates()
-        summary[name] = {"patches": int(len(table)), "runs": int(len(runs)),
-                         "maps": sorted(set(table["map"])),
-                         "traversable_share": float(table["label"].mean()) if len(table) else None}
+        summary[name] = {
+            "patches": int(len(table)),
+            "runs": int(len(runs)),
+            "maps": sorted(set(table["map"])),
+            "traversable_share": float(table["label"].mean()) if len(table) else None,
+        }
     return summary

@@ -55,12 +55,14 @@ from .io import atomic_path, read_parquet
 from .metrics import classification_metrics, regression_metrics, reliability
 from .models import build_model
 from .patches import Cropper
-from .precision import PRECISIONS, resolve as resolve_precision
+from .precision import PRECISIONS
+from .precision import resolve as resolve_precision
 
 log = logging.getLogger(__name__)
 
 
 # -- devices ----------------------------------------------------------------------------
+
 
 def resolve_device(name=None) -> torch.device:
     """The torch device ``name`` (a string or a device); None or ``"auto"``: CUDA when
@@ -118,6 +120,7 @@ def torch_threads(count: int | None):
 
 # -- checkpoints ------------------------------------------------------------------------
 
+
 def torch_write(path, data) -> None:
     """torch.save ``data`` to ``path`` atomically, the same data giving the same bytes."""
     # through a buffer: saved to a path, torch names the archive's records after the file,
@@ -165,6 +168,7 @@ def load_checkpoint(path, device="cpu"):
 
 # -- preparing a model for inference ----------------------------------------------------
 
+
 class ScaleShift(nn.Module):
     """An eval-mode BatchNorm2d as one fused multiply-add per element: ``x * scale + shift``."""
 
@@ -197,8 +201,12 @@ def _fold_conv_batch_norms(net: nn.Module) -> nn.Module:
     calls = Counter(node.target for node in traced.graph.nodes if node.op == "call_module")
     for node in list(traced.graph.nodes):
         source = node.args[0] if node.op == "call_module" and node.args else None
-        if not (isinstance(modules.get(node.target), nn.BatchNorm2d) and isinstance(source, torch.fx.Node)
-                and source.op == "call_module" and isinstance(modules.get(source.target), nn.Conv2d)):
+        if not (
+            isinstance(modules.get(node.target), nn.BatchNorm2d)
+            and isinstance(source, torch.fx.Node)
+            and source.op == "call_module"
+            and isinstance(modules.get(source.target), nn.Conv2d)
+        ):
             continue
         # a convolution shared by several calls, or whose raw output is also used, must stay
         if calls[source.target] > 1 or calls[node.target] > 1 or len(source.users) > 1:
@@ -236,7 +244,7 @@ def prepared_model(model: nn.Module, device, precision: str = "float32") -> nn.M
 
 
 # compiled inference networks by model, for the settings and weights they were compiled for
-_COMPILED: "weakref.WeakKeyDictionary[nn.Module, dict]" = weakref.WeakKeyDictionary()
+_COMPILED: weakref.WeakKeyDictionary[nn.Module, dict] = weakref.WeakKeyDictionary()
 
 
 def _weights_version(model: nn.Module) -> tuple:
@@ -245,8 +253,7 @@ def _weights_version(model: nn.Module) -> tuple:
     return tuple(t._version for t in itertools.chain(model.parameters(), model.buffers()))
 
 
-def compiled_model(model: nn.Module, device, precision: str, batch_size: int, size: int,
-                   threads: int | None = None):
+def compiled_model(model: nn.Module, device, precision: str, batch_size: int, size: int, threads: int | None = None):
     """A :func:`prepared_model` of ``model`` compiled by torch.compile for batches of exactly
     ``batch_size`` patches of ``size`` px, or the prepared model itself, with a warning, where
     compilation fails (no C++ compiler, an unsupported platform).
@@ -275,8 +282,11 @@ def compiled_model(model: nn.Module, device, precision: str, batch_size: int, si
             with torch_threads(threads), torch.inference_mode():
                 compiled(example.contiguous(memory_format=torch.channels_last))
         except Exception as error:  # inductor raises many types (compiler missing, lowering)
-            log.warning("torch.compile failed (%s: %s); inferring eagerly", type(error).__name__,
-                        " ".join(str(error).split())[:300])
+            log.warning(
+                "torch.compile failed (%s: %s); inferring eagerly",
+                type(error).__name__,
+                " ".join(str(error).split())[:300],
+            )
             compiled = net
         else:
             log.info("compiled the model for batches of %d in %.1f s", batch_size, time.perf_counter() - start)
@@ -285,6 +295,7 @@ def compiled_model(model: nn.Module, device, precision: str, batch_size: int, si
 
 
 # -- running it -------------------------------------------------------------------------
+
 
 def as_batch(patches: np.ndarray, device, dtype=torch.float32) -> torch.Tensor:
     """Patches (N, size, size) float32 as the model's input: (N, 1, size, size) of ``dtype`` on
@@ -319,7 +330,7 @@ def _predict(model: nn.Module, chunks, count: int, device, precision: str) -> np
 
 def _slices(patches: np.ndarray, batch_size: int):
     for start in range(0, len(patches), batch_size):
-        yield patches[start:start + batch_size], slice(start, start + batch_size)
+        yield patches[start : start + batch_size], slice(start, start + batch_size)
 
 
 def _table_chunks(table: pd.DataFrame, store: PatchStore, batch_size: int):
@@ -327,24 +338,40 @@ def _table_chunks(table: pd.DataFrame, store: PatchStore, batch_size: int):
         yield patches, rows
 
 
-def predict_patches(model: nn.Module, patches: np.ndarray, batch_size: int = 512, device=None,
-                    precision: str = "float32") -> np.ndarray:
+def predict_patches(
+    model: nn.Module, patches: np.ndarray, batch_size: int = 512, device=None, precision: str = "float32"
+) -> np.ndarray:
     """The :func:`output_scores`, float32 (N,), of patches (N, size, size) in metres. ``precision``:
     the weights' (``auto``: see :mod:`traversability.precision`); ``model`` is left as it was."""
     patches = np.ascontiguousarray(patches, dtype=np.float32)
     return _predict(model, _slices(patches, batch_size), len(patches), device, precision)
 
 
-def predict_table(model: nn.Module, table: pd.DataFrame, store: PatchStore, batch_size: int = 512,
-                  device=None, precision: str = "float32") -> np.ndarray:
+def predict_table(
+    model: nn.Module,
+    table: pd.DataFrame,
+    store: PatchStore,
+    batch_size: int = 512,
+    device=None,
+    precision: str = "float32",
+) -> np.ndarray:
     """The :func:`output_scores`, float32 (len(table),), of the patches that the rows of a split
     table name (``patch_file``, ``patch_index``), read through ``store`` batch by batch."""
     return _predict(model, _table_chunks(table, store, batch_size), len(table), device, precision)
 
 
-def predict_poses(model: nn.Module, cropper: Cropper, rows, cols, yaws, batch_size: int = 256,
-                  device=None, workers: int | None = None, precision: str = "float32",
-                  compile: bool = False) -> np.ndarray:
+def predict_poses(
+    model: nn.Module,
+    cropper: Cropper,
+    rows,
+    cols,
+    yaws,
+    batch_size: int = 256,
+    device=None,
+    workers: int | None = None,
+    precision: str = "float32",
+    compile: bool = False,
+) -> np.ndarray:
     """The :func:`output_scores` (for a classification model: the probability of traversable),
     float32 (N,), of the N poses (rows, cols in map pixels, yaws in radians), cropped by
     ``cropper``.
@@ -397,7 +424,7 @@ def predict_poses(model: nn.Module, cropper: Cropper, rows, cols, yaws, batch_si
         count = min(batch_size, len(rows) - start)
         # inference mode is per thread: set it here, not around the pool
         with torch.inference_mode():
-            out[start:start + count] = _run(net, patches, dev, dtype)[:count]
+            out[start : start + count] = _run(net, patches, dev, dtype)[:count]
 
     starts = range(0, len(rows), batch_size)
     with torch_threads(threads):
@@ -436,6 +463,7 @@ def embed_table(model: nn.Module, table: pd.DataFrame, store: PatchStore, batch_
 
 # -- evaluation -------------------------------------------------------------------------
 
+
 def evaluate_splits(model_path, split_paths: dict, threads: int = 1, *, store: PatchStore | None = None):
     """Metrics of the checkpoint at ``model_path`` on each split table (``split_paths``: name
     -> parquet path), its patches read through ``store`` (default: a PatchStore of the working
@@ -444,8 +472,10 @@ def evaluate_splits(model_path, split_paths: dict, threads: int = 1, *, store: P
     torch.set_num_threads(max(1, threads))
     model, meta = load_checkpoint(model_path, device="auto")
     store = PatchStore() if store is None else store
-    metrics, predictions = {"model": {k: meta[k] for k in ("architecture", "task", "parameters", "epoch",
-                                                            "val_roc_auc") if k in meta}}, []
+    metrics, predictions = (
+        {"model": {k: meta[k] for k in ("architecture", "task", "parameters", "epoch", "val_roc_auc") if k in meta}},
+        [],
+    )
     for name, path in split_paths.items():
         table = read_parquet(path)
         if len(table) == 0:
@@ -453,8 +483,12 @@ def evaluate_splits(model_path, split_paths: dict, threads: int = 1, *, store: P
             continue
         probability = predict_table(model, table, store)
         if meta["task"] == "regression":
-            metrics[name] = regression_metrics(table["label"].to_numpy(), table["advancement"].to_numpy(),
-                                               probability, float(meta["patch"].get("threshold", 0.2)))
+            metrics[name] = regression_metrics(
+                table["label"].to_numpy(),
+                table["advancement"].to_numpy(),
+                probability,
+                float(meta["patch"].get("threshold", 0.2)),
+            )
         else:
             metrics[name] = classification_metrics(table["label"].to_numpy(), probability)
             metrics[name]["reliability"] = reliability(table["label"].to_numpy(), probability)

@@ -83,8 +83,7 @@ def _nearest_members(features: np.ndarray, clusters: np.ndarray, centres: np.nda
     return np.asarray(ids, dtype=np.int64), np.asarray(picks, dtype=np.int64)
 
 
-def feature_space(train_features, train_labels, test_features, test_labels, k: int = 50,
-                  seed: int = 0) -> FeatureSpace:
+def feature_space(train_features, train_labels, test_features, test_labels, k: int = 50, seed: int = 0) -> FeatureSpace:
     """Fit a 2-D PCA and K-Means with ``k`` clusters (fewer when the train sample is smaller)
     on the train features (N, D), and project / assign the test features (M, D) with them:
     the test set is seen through the train set's axes and clusters, as in the thesis."""
@@ -104,10 +103,16 @@ def feature_space(train_features, train_labels, test_features, test_labels, k: i
         train_xy=pca.transform(train_features),
         test_xy=pca.transform(test_features) if len(test_features) else np.empty((0, 2)),
         explained_variance_ratio=pca.explained_variance_ratio_.copy(),
-        train_labels=np.asarray(train_labels).astype(int), test_labels=np.asarray(test_labels).astype(int),
-        train_clusters=train_clusters, test_clusters=test_clusters,
-        train_exemplars=train_exemplars, test_exemplars=test_exemplars, test_exemplar_clusters=test_ids,
-        pca=pca, kmeans=kmeans)
+        train_labels=np.asarray(train_labels).astype(int),
+        test_labels=np.asarray(test_labels).astype(int),
+        train_clusters=train_clusters,
+        test_clusters=test_clusters,
+        train_exemplars=train_exemplars,
+        test_exemplars=test_exemplars,
+        test_exemplar_clusters=test_ids,
+        pca=pca,
+        kmeans=kmeans,
+    )
 
 
 # ---------------------------------------------------------------------------------------
@@ -146,7 +151,7 @@ def grad_cam(model, patches: np.ndarray, target_class: int = 1, batch_size: int 
     out = np.empty(patches.shape, dtype=np.float32)
     with eval_mode(model):
         for start in range(0, len(patches), batch_size):
-            x = as_batch(patches[start:start + batch_size], dev)
+            x = as_batch(patches[start : start + batch_size], dev)
             with torch.no_grad():  # the convolutions need no graph: we differentiate from the maps on
                 maps = model.features(x)
             maps = maps.detach().float().requires_grad_(True)
@@ -161,7 +166,7 @@ def grad_cam(model, patches: np.ndarray, target_class: int = 1, batch_size: int 
             lo = cam.amin(dim=(1, 2), keepdim=True)
             span = cam.amax(dim=(1, 2), keepdim=True) - lo
             cam = torch.where(span > 1e-12, (cam - lo) / span.clamp_min(1e-12), torch.zeros_like(cam))
-            out[start:start + len(x)] = cam.clamp(0, 1).cpu().numpy()
+            out[start : start + len(x)] = cam.clamp(0, 1).cpu().numpy()
     return out
 
 
@@ -188,8 +193,11 @@ def select_examples(table: pd.DataFrame, n: int = 20, threshold: float = 0.5) ->
     confidence = np.abs(probability - threshold)
     correct = predicted == labels
     run_columns = [c for c in RUN_KEY if c in table.columns]
-    runs = (table.groupby(run_columns, sort=False, dropna=False).ngroup().to_numpy() if run_columns
-            else np.arange(len(table)))
+    runs = (
+        table.groupby(run_columns, sort=False, dropna=False).ngroup().to_numpy()
+        if run_columns
+        else np.arange(len(table))
+    )
 
     def top(mask, key):
         rows = np.flatnonzero(mask)
@@ -237,13 +245,15 @@ def with_probability(test_table: pd.DataFrame, predictions) -> pd.DataFrame:
     if not isinstance(predictions, pd.DataFrame):
         probability = np.asarray(predictions, dtype=float)
         if probability.shape != (len(test_table),):
-            raise ValueError(f"{probability.shape[0] if probability.ndim else 0} predictions for "
-                             f"{len(test_table)} test rows")
+            raise ValueError(
+                f"{probability.shape[0] if probability.ndim else 0} predictions for {len(test_table)} test rows"
+            )
         return test_table.assign(probability=probability)
     if "split" in predictions:
         predictions = predictions[predictions["split"] == "test"]
     merged = test_table.drop(columns=["probability"], errors="ignore").merge(
-        predictions[ROW_KEY + ["probability"]], on=ROW_KEY, how="left", validate="one_to_one")
+        predictions[ROW_KEY + ["probability"]], on=ROW_KEY, how="left", validate="one_to_one"
+    )
     missing = int(merged["probability"].isna().sum())
     if missing:
         raise ValueError(f"{missing} of {len(test_table)} test rows have no prediction")
@@ -258,9 +268,19 @@ GROUP_TITLES = {
 }
 
 
-def interpretation_figures(model, meta: dict, train_table: pd.DataFrame, test_table: pd.DataFrame, predictions,
-                           store, sample: int = 2000, seed: int = 0, k: int = 50, n_examples: int = 20,
-                           batch_size: int = 256) -> OrderedDict:
+def interpretation_figures(
+    model,
+    meta: dict,
+    train_table: pd.DataFrame,
+    test_table: pd.DataFrame,
+    predictions,
+    store,
+    sample: int = 2000,
+    seed: int = 0,
+    k: int = 50,
+    n_examples: int = 20,
+    batch_size: int = 256,
+) -> OrderedDict:
     """The chapter-6 figures, in reading order: {title: matplotlib Figure}.
 
     ``model``/``meta`` from :func:`traversability.inference.load_checkpoint` (meta["patch"] gives
@@ -283,19 +303,28 @@ def interpretation_figures(model, meta: dict, train_table: pd.DataFrame, test_ta
     train_sample = train_table.iloc[train_rows].reset_index(drop=True)
     test_sample = test_table.iloc[test_rows].reset_index(drop=True)
     if len(train_sample) >= 2:
-        space = feature_space(embed_table(model, train_sample, store, batch_size), train_sample["label"],
-                              embed_table(model, test_sample, store, batch_size), test_sample["label"], k, seed)
+        space = feature_space(
+            embed_table(model, train_sample, store, batch_size),
+            train_sample["label"],
+            embed_table(model, test_sample, store, batch_size),
+            test_sample["label"],
+            k,
+            seed,
+        )
         explained = space.explained_variance_ratio
         splits = [("train", space.train_xy, space.train_labels, space.train_exemplars, train_sample)]
         if len(test_sample):
             splits.append(("test", space.test_xy, space.test_labels, space.test_exemplars, test_sample))
         for name, xy, labels, _, _ in splits:
-            figures[f"Feature space of the {name} patches by class (PCA)"] = feature_scatter(xy, labels, explained, name)
+            figures[f"Feature space of the {name} patches by class (PCA)"] = feature_scatter(
+                xy, labels, explained, name
+            )
         for name, xy, labels, _, _ in splits:
             figures[f"Feature density of the {name} patches per class"] = feature_density(xy, labels, explained, name)
         for name, xy, labels, exemplars, table in splits:
             figures[f"K-Means exemplars of the {name} patches"] = exemplar_figure(
-                xy, labels, exemplars, _gather(table, store, exemplars), explained, name)
+                xy, labels, exemplars, _gather(table, store, exemplars), explained, name
+            )
 
     groups = select_examples(tested, n_examples, threshold)
     drawn = {}  # the rows of each group drawn so far -> its figure's key
@@ -312,7 +341,12 @@ def interpretation_figures(model, meta: dict, train_table: pd.DataFrame, test_ta
         patches = _gather(tested, store, rows)
         cams = grad_cam(model, patches, target_class=1, batch_size=batch_size)
         figures[key] = grad_cam_figure(
-            patches, cams, float(patch["resolution"]), float(patch["behind"]),
-            labels=tested["label"].to_numpy()[rows], probabilities=tested["probability"].to_numpy()[rows],
-            title=GROUP_TITLES[name])
+            patches,
+            cams,
+            float(patch["resolution"]),
+            float(patch["behind"]),
+            labels=tested["label"].to_numpy()[rows],
+            probabilities=tested["probability"].to_numpy()[rows],
+            title=GROUP_TITLES[name],
+        )
     return figures

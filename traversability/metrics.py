@@ -32,8 +32,13 @@ def reliability(labels, probability, bins: int = 10) -> dict:
     predicted = np.bincount(which, probability, minlength=bins) / np.maximum(count, 1)
     observed = np.bincount(which, labels, minlength=bins) / np.maximum(count, 1)
     ece = float(np.sum(count / max(len(labels), 1) * np.abs(observed - predicted)))
-    return {"edges": edges.tolist(), "predicted": predicted.tolist(), "observed": observed.tolist(),
-            "count": count.tolist(), "ece": ece}
+    return {
+        "edges": edges.tolist(),
+        "predicted": predicted.tolist(),
+        "observed": observed.tolist(),
+        "count": count.tolist(),
+        "ece": ece,
+    }
 
 
 def repeat_agreement(labels) -> float:

@@ -20,8 +20,12 @@ TASK_OUTPUTS = {"classification": 2, "regression": 1}
 class SqueezeExcitation(nn.Module):
     def __init__(self, channels: int, ratio: int = 4):
         super().__init__()
-        self.fc = nn.Sequential(nn.Linear(channels, channels // ratio), nn.ReLU(inplace=True),
-                                nn.Linear(channels // ratio, channels), nn.Sigmoid())
+        self.fc = nn.Sequential(
+            nn.Linear(channels, channels // ratio),
+            nn.ReLU(inplace=True),
+            nn.Linear(channels // ratio, channels),
+            nn.Sigmoid(),
+        )
 
     def forward(self, x):
         weights = self.fc(x.mean(dim=(2, 3)))
@@ -39,8 +43,9 @@ class PreActBlock(nn.Module):
         self.conv2 = nn.Conv2d(out_channels, out_channels, 3, 1, 1, bias=False)
         self.act = nn.LeakyReLU(0.1, inplace=True)
         self.se = SqueezeExcitation(out_channels) if se else nn.Identity()
-        self.shortcut = nn.Sequential(nn.Conv2d(in_channels, out_channels, 1, stride, bias=False),
-                                      nn.BatchNorm2d(out_channels))
+        self.shortcut = nn.Sequential(
+            nn.Conv2d(in_channels, out_channels, 1, stride, bias=False), nn.BatchNorm2d(out_channels)
+        )
 
     def forward(self, x):
         out = self.act(self.bn1(x))
@@ -50,8 +55,7 @@ class PreActBlock(nn.Module):
 
 
 class MicroResNet(nn.Module):
-    def __init__(self, gate: int = 7, se: bool = True, outputs: int = 2,
-                 channels: tuple[int, ...] = (16, 32, 64, 128)):
+    def __init__(self, gate: int = 7, se: bool = True, outputs: int = 2, channels: tuple[int, ...] = (16, 32, 64, 128)):
         super().__init__()
         stride = 2 if gate == 7 else 1
         self.gate = nn.Conv2d(1, channels[0], gate, stride, gate // 2, bias=False)
@@ -90,8 +94,7 @@ class OriginalCNN(nn.Module):
 
         self.conv = nn.Sequential(*conv(1, 5), *conv(5, 5), nn.MaxPool2d(2), *conv(5, 5))
         side = input_size // 2
-        self.head = nn.Sequential(nn.Flatten(), nn.Linear(5 * side * side, 128), nn.ReLU(inplace=True),
-                                  nn.Dropout(0.5))
+        self.head = nn.Sequential(nn.Flatten(), nn.Linear(5 * side * side, 128), nn.ReLU(inplace=True), nn.Dropout(0.5))
         self.fc = nn.Linear(128, outputs)
 
     def features(self, x):

@@ -23,9 +23,9 @@ cv2.setNumThreads(0)  # one patch at a time is faster single-threaded; jobs para
 
 @dataclass(frozen=True)
 class PatchGeometry:
-    behind: float       # metres of ground behind the pose sensor (robot footprint)
-    ahead: float        # metres of ground ahead of the pose sensor
-    resolution: float   # metres per pixel
+    behind: float  # metres of ground behind the pose sensor (robot footprint)
+    ahead: float  # metres of ground ahead of the pose sensor
+    resolution: float  # metres per pixel
 
     @property
     def size(self) -> int:
@@ -45,14 +45,15 @@ class PatchGeometry:
         return {**asdict(self), "size": self.size}
 
     @classmethod
-    def from_dict(cls, patch: dict) -> "PatchGeometry":
+    def from_dict(cls, patch: dict) -> PatchGeometry:
         """The geometry of a ``to_dict`` record: a calibration's or a checkpoint's ``patch``
         (extra keys such as ``size`` or ``threshold`` are ignored)."""
         return cls(float(patch["behind"]), float(patch["ahead"]), float(patch["resolution"]))
 
 
-def patch_geometry(footprint_behind: float, sensor_to_head: float, advancement: float,
-                   resolution: float) -> PatchGeometry:
+def patch_geometry(
+    footprint_behind: float, sensor_to_head: float, advancement: float, resolution: float
+) -> PatchGeometry:
     """Geometry after the thesis: footprint behind, head offset plus the flat-ground
     advancement in dt ahead (0.71 m + 0.14 m + 0.70 m -> 78 px at 2 cm/px for Krock)."""
     return PatchGeometry(behind=footprint_behind, ahead=sensor_to_head + advancement, resolution=resolution)
@@ -64,8 +65,7 @@ def patch_to_world(geometry: PatchGeometry, x: float, y: float, yaw: float):
     c, s = math.cos(yaw), math.sin(yaw)
     # patch pixel (j, i): forward u = (j + 0.5) res - behind, left v = (size/2 - i - 0.5) res
     u0, v0 = 0.5 * res - geometry.behind, (geometry.size / 2 - 0.5) * res
-    return np.array([[c * res, s * res, x + c * u0 - s * v0],
-                     [s * res, -c * res, y + s * u0 + c * v0]])
+    return np.array([[c * res, s * res, x + c * u0 - s * v0], [s * res, -c * res, y + s * u0 + c * v0]])
 
 
 class Cropper:
@@ -78,11 +78,14 @@ class Cropper:
 
     def __init__(self, heights: np.ndarray, resolution: float, geometry: PatchGeometry, source: str = "heightmap"):
         if abs(resolution - geometry.resolution) > 1e-9:
-            raise InputError(f"{source}: resolution {resolution} m/px differs from the patch resolution "
-                             f"{geometry.resolution} m/px")
+            raise InputError(
+                f"{source}: resolution {resolution} m/px differs from the patch resolution {geometry.resolution} m/px"
+            )
         if min(np.shape(heights)) < geometry.size:
-            raise InputError(f"{source}: heightmap of {np.shape(heights)[0]}x{np.shape(heights)[1]} px is smaller "
-                             f"than one patch ({geometry.size} px)")
+            raise InputError(
+                f"{source}: heightmap of {np.shape(heights)[0]}x{np.shape(heights)[1]} px is smaller "
+                f"than one patch ({geometry.size} px)"
+            )
         self.heights = np.asarray(heights, dtype=np.float32)
         self.geometry = geometry
         size = geometry.size
@@ -112,7 +115,7 @@ class Cropper:
             return out
         c, s = np.cos(yaws), np.sin(yaws)
         r0, c0 = np.floor(rows).astype(np.intp), np.floor(cols).astype(np.intp)
-        rp, cp = rows - r0 + half, cols - c0 + half          # robot in window pixels
+        rp, cp = rows - r0 + half, cols - c0 + half  # robot in window pixels
         b = g.behind / g.resolution
         matrices = np.empty((n, 2, 3))
         matrices[:, 0, 0], matrices[:, 0, 1] = c, s
@@ -129,12 +132,18 @@ class Cropper:
             count = min(chunk, n - first)
             for k in range(count):
                 i, j = corners[first + k]
-                warp(padded[i:i + width, j:j + width], matrices[first + k], dsize, dst=buffer[k], flags=flags,
-                     borderMode=border)
+                warp(
+                    padded[i : i + width, j : j + width],
+                    matrices[first + k],
+                    dsize,
+                    dst=buffer[k],
+                    flags=flags,
+                    borderMode=border,
+                )
             block = buffer[:count]
             if relative:
-                np.subtract(block, ground[first:first + count, None, None], out=block)
-            target = out[first:first + count]
+                np.subtract(block, ground[first : first + count, None, None], out=block)
+            target = out[first : first + count]
             if target.dtype == np.float16:
                 # OpenCV's float16 conversion is vectorised (F16C), NumPy's is not: 15x faster
                 cv2.add(block.reshape(-1, size), 0.0, dst=target.reshape(-1, size), dtype=cv2.CV_16F)

@@ -42,6 +42,7 @@ WEIGHT_TOLERANCE = 1e-9
 
 # ----------------------------------------------------------------------------------- geometry
 
+
 def _grid(result: dict) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, float]:
     """(probability float64 (K, G, C), yaws (K,), rows (G,), cols (C,) in map pixels,
     resolution m/px) of a travmap result, checked for consistent shapes."""
@@ -51,8 +52,10 @@ def _grid(result: dict) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray,
     cols = np.asarray(result["cols"], dtype=float).reshape(-1)
     resolution = float(result["resolution"])
     if probability.ndim != 3 or probability.shape != (len(yaws), len(rows), len(cols)):
-        raise ValueError(f"travmap probability has shape {probability.shape}; expected (headings, rows, cols) = "
-                         f"({len(yaws)}, {len(rows)}, {len(cols)}) from its yaws, rows and cols")
+        raise ValueError(
+            f"travmap probability has shape {probability.shape}; expected (headings, rows, cols) = "
+            f"({len(yaws)}, {len(rows)}, {len(cols)}) from its yaws, rows and cols"
+        )
     if not resolution > 0:
         raise ValueError(f"travmap resolution must be positive, got {resolution}")
     return probability, yaws, rows, cols, resolution
@@ -64,9 +67,11 @@ def _map_shape(result: dict, shape) -> tuple[int, int]:
     if shape is None:
         shape = result.get("shape")
     if shape is None:
-        raise ValueError("plan needs the heightmap's shape (rows, cols) in pixels to convert between world "
-                         "metres and the travmap grid: pass shape=heights.shape (the travmap result holds "
-                         "no 'shape')")
+        raise ValueError(
+            "plan needs the heightmap's shape (rows, cols) in pixels to convert between world "
+            "metres and the travmap grid: pass shape=heights.shape (the travmap result holds "
+            "no 'shape')"
+        )
     shape = tuple(int(v) for v in np.asarray(shape).reshape(-1))
     if len(shape) != 2:
         raise ValueError(f"shape must be (rows, cols), got {shape}")
@@ -98,6 +103,7 @@ def grid_extent(result: dict, shape) -> tuple[float, float, float, float]:
 
 
 # ----------------------------------------------------------------------------------- the graph
+
 
 def direction_probability(probability, yaws, theta) -> np.ndarray:
     """Probability of traversing towards world direction ``theta`` (radians, 0 = east,
@@ -137,8 +143,9 @@ def _check_weights(risk_weight: float, min_probability: float) -> None:
         raise ValueError(f"min_probability must lie in [0, 1], got {min_probability}")
 
 
-def movement_graph(result: dict, risk_weight: float = DEFAULT_RISK_WEIGHT,
-                   min_probability: float = DEFAULT_MIN_PROBABILITY) -> csr_matrix:
+def movement_graph(
+    result: dict, risk_weight: float = DEFAULT_RISK_WEIGHT, min_probability: float = DEFAULT_MIN_PROBABILITY
+) -> csr_matrix:
     """The directed 8-connected move graph of a travmap result: a (G*C, G*C) CSR matrix whose
     entry [a, b] is the cost of the move from node a to node b (node = i * C + j for grid cell
     (i, j)), see the module docstring. Only allowed moves are stored (p finite, p > 0 and
@@ -155,25 +162,25 @@ def movement_graph(result: dict, risk_weight: float = DEFAULT_RISK_WEIGHT,
         if i0 >= i1 or j0 >= j1:
             continue
         # offsets in pixels from the actual grid coordinates, so that any spacing is honoured
-        d_row = rows[i0 + d_i:i1 + d_i] - rows[i0:i1]
-        d_col = cols[j0 + d_j:j1 + d_j] - cols[j0:j1]
+        d_row = rows[i0 + d_i : i1 + d_i] - rows[i0:i1]
+        d_col = cols[j0 + d_j : j1 + d_j] - cols[j0:j1]
         d_row, d_col = np.meshgrid(d_row, d_col, indexing="ij")
         theta = np.arctan2(-d_row, d_col)  # world y grows northwards, i.e. towards row 0
         p = direction_probability(probability[:, i0:i1, j0:j1], yaws, theta)
         allowed = np.isfinite(p) & (p > 0) & (p >= min_probability)
         length = np.hypot(d_row, d_col)[allowed] * resolution
         sources.append(node[i0:i1, j0:j1][allowed])
-        targets.append(node[i0 + d_i:i1 + d_i, j0 + d_j:j1 + d_j][allowed])
+        targets.append(node[i0 + d_i : i1 + d_i, j0 + d_j : j1 + d_j][allowed])
         costs.append(length * (1 + risk_weight * -np.log(p[allowed])))
     count = n_rows * n_cols
     if not sources:
         return csr_matrix((count, count))
     # each (source, target) pair occurs once (one move per offset), so nothing is summed here
-    return csr_matrix((np.concatenate(costs), (np.concatenate(sources), np.concatenate(targets))),
-                      shape=(count, count))
+    return csr_matrix((np.concatenate(costs), (np.concatenate(sources), np.concatenate(targets))), shape=(count, count))
 
 
 # ----------------------------------------------------------------------------------- planning
+
 
 def _point(xy, name: str) -> np.ndarray:
     point = np.asarray(xy, dtype=float).reshape(-1)
@@ -201,12 +208,20 @@ def _snap(point: np.ndarray, valid: np.ndarray, xx: np.ndarray, yy: np.ndarray) 
 def _snap_note(name: str, requested, cell, distance: float, kind: str) -> str:
     if distance < 1e-9:
         return f"{name} on the grid cell at {format_point(cell)}"
-    return (f"{name} {format_point(requested)} moved {distance:.2f} m to the nearest grid cell {kind}, "
-            f"{format_point(cell)}")
+    return (
+        f"{name} {format_point(requested)} moved {distance:.2f} m to the nearest grid cell {kind}, {format_point(cell)}"
+    )
 
 
-def plan_path(result: dict, start_xy, goal_xy, *, shape=None, risk_weight: float = DEFAULT_RISK_WEIGHT,
-              min_probability: float = DEFAULT_MIN_PROBABILITY) -> dict:
+def plan_path(
+    result: dict,
+    start_xy,
+    goal_xy,
+    *,
+    shape=None,
+    risk_weight: float = DEFAULT_RISK_WEIGHT,
+    min_probability: float = DEFAULT_MIN_PROBABILITY,
+) -> dict:
     """Least-cost path from ``start_xy`` to ``goal_xy`` over the heading-aware travmap ``result``.
 
     ``start_xy``, ``goal_xy``: world points (x east, y north) in metres. ``shape``: the heightmap's
@@ -238,18 +253,33 @@ def plan_path(result: dict, start_xy, goal_xy, *, shape=None, risk_weight: float
     x, y = cell_centres(result, shape)
     xx, yy = np.meshgrid(x, y)  # (G, C), as the nodes
     n_cols = len(cols)
-    plan = {"reachable": False, "requested_start": start, "requested_goal": goal, "start": None, "goal": None,
-            "snap_distance": (math.inf, math.inf), "xy": None, "pixels": None, "cells": None,
-            "step_probability": None, "lowest_probability": math.nan, "cost": math.inf, "length": math.nan,
-            "risk_weight": float(risk_weight), "min_probability": float(min_probability)}
+    plan = {
+        "reachable": False,
+        "requested_start": start,
+        "requested_goal": goal,
+        "start": None,
+        "goal": None,
+        "snap_distance": (math.inf, math.inf),
+        "xy": None,
+        "pixels": None,
+        "cells": None,
+        "step_probability": None,
+        "lowest_probability": math.nan,
+        "cost": math.inf,
+        "length": math.nan,
+        "risk_weight": float(risk_weight),
+        "min_probability": float(min_probability),
+    }
 
-    leaves = np.diff(graph.indptr) > 0                              # an allowed move out
+    leaves = np.diff(graph.indptr) > 0  # an allowed move out
     entered = np.bincount(graph.indices, minlength=graph.shape[0]) > 0  # an allowed move in
     s, s_distance = _snap(start, leaves, xx, yy)
     g, g_distance = _snap(goal, entered, xx, yy)
     if s < 0:
-        plan["message"] = (f"No path: no move on the map has a probability of traversing of at least "
-                           f"min_probability={min_probability:g}, so the robot cannot leave any cell.")
+        plan["message"] = (
+            f"No path: no move on the map has a probability of traversing of at least "
+            f"min_probability={min_probability:g}, so the robot cannot leave any cell."
+        )
         return plan
     if np.array_equal(start, goal):
         g, g_distance = s, s_distance  # no move needed: the start's cell is the goal, entered or not
@@ -263,9 +293,11 @@ def plan_path(result: dict, start_xy, goal_xy, *, shape=None, risk_weight: float
     distance, predecessors = dijkstra(graph, directed=True, indices=s, return_predecessors=True)
     if g < 0 or not np.isfinite(distance[g]):
         reached = int(np.isfinite(distance).sum())
-        plan["message"] = (f"No path from {format_point(start)} to {format_point(goal)}: every route needs a move "
-                           f"with a probability of traversing below min_probability={min_probability:g} or unknown; "
-                           f"the start reaches {reached} of {graph.shape[0]} grid cells ({snapped}).")
+        plan["message"] = (
+            f"No path from {format_point(start)} to {format_point(goal)}: every route needs a move "
+            f"with a probability of traversing below min_probability={min_probability:g} or unknown; "
+            f"the start reaches {reached} of {graph.shape[0]} grid cells ({snapped})."
+        )
         return plan
 
     nodes = [g]
@@ -280,11 +312,21 @@ def plan_path(result: dict, start_xy, goal_xy, *, shape=None, risk_weight: float
     steps = direction_probability(probability[:, cells[:-1, 0], cells[:-1, 1]], yaws, np.arctan2(-d_row, d_col))
     length = float(np.hypot(d_row, d_col).sum() * resolution)
     lowest = float(steps.min()) if len(steps) else math.nan
-    plan.update(reachable=True, xy=xy, pixels=np.rint(pixels).astype(int), cells=cells, step_probability=steps,
-                lowest_probability=lowest, cost=float(distance[g]), length=length)
-    plan["message"] = (f"Path from {format_point(start_cell)} to {format_point(goal_cell)}: {length:.2f} m in "
-                       f"{len(steps)} steps, cost {plan['cost']:.2f}, lowest step probability {lowest:.2f} "
-                       f"({snapped}).")
+    plan.update(
+        reachable=True,
+        xy=xy,
+        pixels=np.rint(pixels).astype(int),
+        cells=cells,
+        step_probability=steps,
+        lowest_probability=lowest,
+        cost=float(distance[g]),
+        length=length,
+    )
+    plan["message"] = (
+        f"Path from {format_point(start_cell)} to {format_point(goal_cell)}: {length:.2f} m in "
+        f"{len(steps)} steps, cost {plan['cost']:.2f}, lowest step probability {lowest:.2f} "
+        f"({snapped})."
+    )
     return plan
 
 

@@ -54,8 +54,9 @@ def _by_tuple(files) -> dict[tuple[str, str, str], str]:
     return {parse_tuple_id(Path(f).name.split(".")[0]): str(f) for f in files}
 
 
-def sample_poses(splits: dict[str, pd.DataFrame], parsed, poses: int | dict[str, int], seed: int = 0,
-                 runs=None) -> pd.DataFrame:
+def sample_poses(
+    splits: dict[str, pd.DataFrame], parsed, poses: int | dict[str, int], seed: int = 0, runs=None
+) -> pd.DataFrame:
     """Up to ``poses`` poses (a count, or a count per split name) of every (split, map,
     texture) of ``splits`` (name: the split's table of patches, with map, texture, spawn,
     run, t, advancement, label), drawn at random from ``seed``, with their position and
@@ -74,19 +75,26 @@ def sample_poses(splits: dict[str, pd.DataFrame], parsed, poses: int | dict[str,
             for spawn, rows in group.groupby("spawn", sort=True):
                 key = (map_name, texture, spawn)
                 if key not in parsed_files:
-                    raise InputError(f"{tuple_id(*key)}.parquet: the parsed trajectories of a {split} pose are "
-                                     "not among the inputs")
+                    raise InputError(
+                        f"{tuple_id(*key)}.parquet: the parsed trajectories of a {split} pose are not among the inputs"
+                    )
                 parsed_table = _columns(parsed_files[key], ["run", "t", "x", "y", "yaw"])
                 wanted = len(rows)
                 rows = rows.merge(parsed_table, on=["run", "t"], how="inner")
                 if run_files is not None:
                     if key not in run_files:
-                        raise InputError(f"{tuple_id(*key)}.runs.parquet: the run table of a {split} pose is not "
-                                         "among the inputs")
+                        raise InputError(
+                            f"{tuple_id(*key)}.runs.parquet: the run table of a {split} pose is not among the inputs"
+                        )
                     rows = rows.merge(_columns(run_files[key], ["run", *SPAWN_COLUMNS]), on="run", how="inner")
                 if len(rows) < wanted:
-                    log.warning("%s: %d of %d sampled %s poses have no trajectory pose or run; left out",
-                                tuple_id(*key), wanted - len(rows), wanted, split)
+                    log.warning(
+                        "%s: %d of %d sampled %s poses have no trajectory pose or run; left out",
+                        tuple_id(*key),
+                        wanted - len(rows),
+                        wanted,
+                        split,
+                    )
                 picked.append(rows.assign(split=split))
     if not picked:
         return pd.DataFrame(columns=SAMPLE_COLUMNS)
@@ -109,12 +117,17 @@ def _under_way(job: dict, heights, resolution, robot, gait, physics) -> list[dic
     branches = []
     for pose in job["poses"]:
         rng = np.random.default_rng(int(pose["seed"]))
-        nudges = np.column_stack([rng.uniform(-job["jitter"], job["jitter"], (job["repeats"], 2)),
-                                  rng.uniform(-job["yaw_jitter"], job["yaw_jitter"], job["repeats"])])
+        nudges = np.column_stack(
+            [
+                rng.uniform(-job["jitter"], job["jitter"], (job["repeats"], 2)),
+                rng.uniform(-job["yaw_jitter"], job["yaw_jitter"], job["repeats"]),
+            ]
+        )
         branches.append(((pose["spawn_x"], pose["spawn_y"], pose["spawn_yaw"]), pose["t"], nudges))
     out = []
-    for pose, walked in zip(job["poses"], branch_walks(heights, resolution, robot, gait, physics, branches,
-                                                       job["dt"], job["urdf"])):
+    for pose, walked in zip(
+        job["poses"], branch_walks(heights, resolution, robot, gait, physics, branches, job["dt"], job["urdf"])
+    ):
         advancements, reasons = walked["advancements"], walked["reasons"]
         if walked["pose"] is None:  # a pybullet error: its reason says so
             out.append({"repeats": advancements.tolist(), "reasons": list(reasons), "replay_error_m": np.nan})
@@ -139,20 +152,44 @@ def _walk_group(job: dict) -> list[dict]:
     offset = flat_start_offset(robot, gait, physics, job["drop_first"], resolution, job["urdf"])
     out = []
     for pose in job["poses"]:
-        truth = simulate_ground_truth(heights, resolution, (pose["x"], pose["y"], pose["yaw"]), robot, gait, physics,
-                                      dt=job["dt"], runs=job["repeats"], seed=int(pose["seed"]),
-                                      drop_first=job["drop_first"], offset=offset,
-                                      position_jitter=job["jitter"], yaw_jitter=job["yaw_jitter"],
-                                      urdf_path=job["urdf"])
-        reasons = ["" if np.isfinite(a) else (r or "ended before the window")
-                   for a, r in zip(truth["advancements"], truth["reason"])]
+        truth = simulate_ground_truth(
+            heights,
+            resolution,
+            (pose["x"], pose["y"], pose["yaw"]),
+            robot,
+            gait,
+            physics,
+            dt=job["dt"],
+            runs=job["repeats"],
+            seed=int(pose["seed"]),
+            drop_first=job["drop_first"],
+            offset=offset,
+            position_jitter=job["jitter"],
+            yaw_jitter=job["yaw_jitter"],
+            urdf_path=job["urdf"],
+        )
+        reasons = [
+            "" if np.isfinite(a) else (r or "ended before the window")
+            for a, r in zip(truth["advancements"], truth["reason"])
+        ]
         out.append({"repeats": truth["advancements"].tolist(), "reasons": reasons, "replay_error_m": np.nan})
     return out
 
 
-def walk_again(poses: pd.DataFrame, maps, robot: dict, physics: dict, urdf: str, dt: float,
-               drop_first: float = 1.0, repeats: int = 4, jitter: float = 0.01, yaw_jitter: float = 0.02,
-               jobs: int = 1, start: str = "fresh") -> pd.DataFrame:
+def walk_again(
+    poses: pd.DataFrame,
+    maps,
+    robot: dict,
+    physics: dict,
+    urdf: str,
+    dt: float,
+    drop_first: float = 1.0,
+    repeats: int = 4,
+    jitter: float = 0.01,
+    yaw_jitter: float = 0.02,
+    jobs: int = 1,
+    start: str = "fresh",
+) -> pd.DataFrame:
     """``poses`` (from :func:`sample_poses`) with a ``repeats`` column: the advancement (m) of
     each of ``repeats`` walks from the pose, NaN for a walk that failed, and a ``start``
     column.
@@ -172,8 +209,12 @@ def walk_again(poses: pd.DataFrame, maps, robot: dict, physics: dict, urdf: str,
     if repeats < 2:
         raise ValueError(f"repeatability needs at least 2 walks per pose, got repeats={repeats}")
     if len(poses) == 0:
-        return poses.assign(repeats=pd.Series(dtype=object), reasons=pd.Series(dtype=object),
-                            replay_error_m=pd.Series(dtype=float), start=start)
+        return poses.assign(
+            repeats=pd.Series(dtype=object),
+            reasons=pd.Series(dtype=object),
+            replay_error_m=pd.Series(dtype=float),
+            start=start,
+        )
     columns = ["x", "y", "yaw", "seed"] + (["t", *SPAWN_COLUMNS] if start == "under_way" else [])
     missing = [c for c in columns if c not in poses]
     if missing:
@@ -181,33 +222,60 @@ def walk_again(poses: pd.DataFrame, maps, robot: dict, physics: dict, urdf: str,
         raise ValueError(f"{start.replace('_', ' ')} walks need the poses' {', '.join(missing)} ({origin})")
     # chunks of a fixed size (not of jobs): a map of many poses keeps every process busy,
     # and the split, like each pose's own seed, does not depend on the process count
-    chunks = [(name, index[first:first + CHUNK])
-              for name, index in poses.groupby(["map", "texture"], sort=True).groups.items()
-              for first in range(0, len(index), CHUNK)]
+    chunks = [
+        (name, index[first : first + CHUNK])
+        for name, index in poses.groupby(["map", "texture"], sort=True).groups.items()
+        for first in range(0, len(index), CHUNK)
+    ]
     map_files = {Path(f).name.split(".")[0]: str(f) for f in maps}  # {map}-{texture}.npz
     missing = sorted({f"{m}-{t}" for (m, t), _ in chunks} - set(map_files))
     if missing:
         raise InputError(f"{', '.join(name + '.npz' for name in missing)}: heightmap not among the inputs")
-    work = [{"heightmap": map_files[f"{m}-{t}"],
-             "poses": poses.loc[index, columns].to_dict("records"), "start": start,
-             "robot": robot, "gait": robot.get("gait", {}), "physics": physics,
-             "urdf": str(urdf) if urdf else None,
-             "dt": float(dt), "drop_first": float(drop_first), "repeats": int(repeats),
-             "jitter": float(jitter), "yaw_jitter": float(yaw_jitter)} for (m, t), index in chunks]
+    work = [
+        {
+            "heightmap": map_files[f"{m}-{t}"],
+            "poses": poses.loc[index, columns].to_dict("records"),
+            "start": start,
+            "robot": robot,
+            "gait": robot.get("gait", {}),
+            "physics": physics,
+            "urdf": str(urdf) if urdf else None,
+            "dt": float(dt),
+            "drop_first": float(drop_first),
+            "repeats": int(repeats),
+            "jitter": float(jitter),
+            "yaw_jitter": float(yaw_jitter),
+        }
+        for (m, t), index in chunks
+    ]
     for job in work:
         if not Path(job["heightmap"]).exists():
             raise InputError(f"{job['heightmap']}: heightmap missing")
     began = time.perf_counter()
-    log.info("walking %d poses of %d maps %d times each (%d walks, %s) in %d processes", len(poses),
-             len({name for name, _ in chunks}), repeats, len(poses) * repeats, start.replace("_", " "), jobs)
+    log.info(
+        "walking %d poses of %d maps %d times each (%d walks, %s) in %d processes",
+        len(poses),
+        len({name for name, _ in chunks}),
+        repeats,
+        len(poses) * repeats,
+        start.replace("_", " "),
+        jobs,
+    )
     repeated = [None] * len(poses)
 
     def done(k, name, index, walks):
         for i, w in zip(index, walks):
             repeated[i] = w
         failed = sum(1 for w in walks for r in w["reasons"] if r)
-        log.info("chunk %d/%d (%s, %d poses) done, %.0f s%s", k + 1, len(work), "-".join(name), len(index),
-                 time.perf_counter() - began, f"; {failed} walks without an advancement" if failed else "")
+        log.info(
+            "chunk %d/%d (%s, %d poses) done, %.0f s%s",
+            k + 1,
+            len(work),
+            "-".join(name),
+            len(index),
+            time.perf_counter() - began,
+            f"; {failed} walks without an advancement" if failed else "",
+        )
 
     if jobs > 1 and len(work) > 1:
         # forked workers (not spawned: a Snakemake script has no __main__ guard to re-import
@@ -218,21 +286,40 @@ def walk_again(poses: pd.DataFrame, maps, robot: dict, physics: dict, urdf: str,
     else:
         for k, ((name, index), job) in enumerate(zip(chunks, work)):
             done(k, name, index, _walk_group(job))
-    out = poses.assign(repeats=[w["repeats"] for w in repeated], reasons=[w["reasons"] for w in repeated],
-                       replay_error_m=[w["replay_error_m"] for w in repeated], start=start)
+    out = poses.assign(
+        repeats=[w["repeats"] for w in repeated],
+        reasons=[w["reasons"] for w in repeated],
+        replay_error_m=[w["replay_error_m"] for w in repeated],
+        start=start,
+    )
     failed = pd.Series([r for w in repeated for r in w["reasons"] if r], dtype=object)
     if len(failed):
-        log.warning("%d of %d walks have no advancement: %s", len(failed), len(poses) * repeats,
-                    "; ".join(f"{n} {reason}" for reason, n in failed.value_counts().items()))
+        log.warning(
+            "%d of %d walks have no advancement: %s",
+            len(failed),
+            len(poses) * repeats,
+            "; ".join(f"{n} {reason}" for reason, n in failed.value_counts().items()),
+        )
     return out
 
 
-
-def walk_from_each_start(poses: pd.DataFrame, maps, robot: dict, physics: dict, urdf: str, dt: float,
-                         starts=STARTS, jitter: float = 0.01, yaw_jitter: float = 0.02, **options) -> pd.DataFrame:
+def walk_from_each_start(
+    poses: pd.DataFrame,
+    maps,
+    robot: dict,
+    physics: dict,
+    urdf: str,
+    dt: float,
+    starts=STARTS,
+    jitter: float = 0.01,
+    yaw_jitter: float = 0.02,
+    **options,
+) -> pd.DataFrame:
     """:func:`walk_again` from each of ``starts`` in turn, in one table (the repeatability
     rule's output): the rows of every start, with the ``jitter`` (m) and ``yaw_jitter`` (rad)
     they were walked with. ``options``: walk_again's drop_first, repeats and jobs."""
-    walked = [walk_again(poses, maps, robot, physics, urdf, dt, jitter=jitter, yaw_jitter=yaw_jitter, start=start,
-                         **options) for start in starts]
+    walked = [
+        walk_again(poses, maps, robot, physics, urdf, dt, jitter=jitter, yaw_jitter=yaw_jitter, start=start, **options)
+        for start in starts
+    ]
     return pd.concat(walked, ignore_index=True).assign(jitter=jitter, yaw_jitter=yaw_jitter)

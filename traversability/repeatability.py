@@ -62,11 +62,15 @@ def _scores(group: pd.DataFrame, threshold: float) -> dict:
 def _group_scores(group: pd.DataFrame, threshold: float) -> dict:
     advancements, labels = repeat_labels(group["repeats"], threshold)
     paired = np.isfinite(advancements).sum(axis=1) >= 2
-    row = {"poses": int(len(group)), "walks": int(np.isfinite(advancements).sum()),
-           "traversable": float(np.nanmean(labels)) if np.isfinite(labels).any() else float("nan"),
-           "agreement": repeat_agreement(labels), "ceiling_auc": repeat_ceiling_auc(labels),
-           # the spread between walks, over the poses with at least two finished ones
-           "spread_m": float(np.nanmean(np.nanstd(advancements[paired], axis=1))) if paired.any() else float("nan")}
+    row = {
+        "poses": int(len(group)),
+        "walks": int(np.isfinite(advancements).sum()),
+        "traversable": float(np.nanmean(labels)) if np.isfinite(labels).any() else float("nan"),
+        "agreement": repeat_agreement(labels),
+        "ceiling_auc": repeat_ceiling_auc(labels),
+        # the spread between walks, over the poses with at least two finished ones
+        "spread_m": float(np.nanmean(np.nanstd(advancements[paired], axis=1))) if paired.any() else float("nan"),
+    }
     errors = group["replay_error_m"].to_numpy(dtype=float) if "replay_error_m" in group else np.array([])
     if np.isfinite(errors).any():  # under way: how closely the replays retraced the recorded runs
         row["replay_error_max_m"] = float(np.nanmax(errors))
@@ -87,12 +91,19 @@ def summarize(table: pd.DataFrame, threshold: float) -> dict:
     group has a single class or too few completed walks."""
     if "start" not in table:  # a table from before walks could start under way
         table = table.assign(start="fresh")
-    splits = [{"start": a, "split": s, **_scores(g, threshold)}
-              for (a, s), g in table.groupby(["start", "split"], sort=False)]
-    maps = [{"start": a, "split": s, "map": m, "texture": t, **_scores(g, threshold)}
-            for (a, s, m, t), g in table.groupby(["start", "split", "map", "texture"], sort=False)]
-    out = {"threshold": float(threshold), "splits": splits, "maps": maps,
-           "repeats": int(table["repeats"].map(len).max()) if len(table) else 0}
+    splits = [
+        {"start": a, "split": s, **_scores(g, threshold)} for (a, s), g in table.groupby(["start", "split"], sort=False)
+    ]
+    maps = [
+        {"start": a, "split": s, "map": m, "texture": t, **_scores(g, threshold)}
+        for (a, s, m, t), g in table.groupby(["start", "split", "map", "texture"], sort=False)
+    ]
+    out = {
+        "threshold": float(threshold),
+        "splits": splits,
+        "maps": maps,
+        "repeats": int(table["repeats"].map(len).max()) if len(table) else 0,
+    }
     for key in ("jitter", "yaw_jitter"):
         if key in table and len(table):
             out[key] = float(table[key].iloc[0])

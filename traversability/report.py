@@ -57,7 +57,9 @@ def _table(frame: pd.DataFrame, floatfmt: str = "{:.3f}") -> str:
         return html.escape(str(v))
 
     head = "".join(f"<th>{html.escape(str(c))}</th>" for c in frame.columns)
-    rows = "".join("<tr>" + "".join(f"<td>{cell(v)}</td>" for v in row) + "</tr>" for row in frame.itertuples(index=False))
+    rows = "".join(
+        "<tr>" + "".join(f"<td>{cell(v)}</td>" for v in row) + "</tr>" for row in frame.itertuples(index=False)
+    )
     return f"<table><thead><tr>{head}</tr></thead><tbody>{rows}</tbody></table>"
 
 
@@ -82,36 +84,69 @@ def selection_tables(metric_files, baseline_files) -> dict[str, pd.DataFrame]:
     classifiers = models[models["task"] == "classification"]
     rows = []
     for final in table[table["stage"] == "final"].itertuples():
-        rows.append({"model": f"final: {final.architecture} (full training budget)", "parameters": final.parameters,
-                     "seeds": 1, "val ROC AUC (mean)": final.val_roc_auc, "test ROC AUC (mean)": final.test_roc_auc,
-                     "test ROC AUC (top)": final.test_roc_auc, "test accuracy (mean)": final.test_accuracy})
+        rows.append(
+            {
+                "model": f"final: {final.architecture} (full training budget)",
+                "parameters": final.parameters,
+                "seeds": 1,
+                "val ROC AUC (mean)": final.val_roc_auc,
+                "test ROC AUC (mean)": final.test_roc_auc,
+                "test ROC AUC (top)": final.test_roc_auc,
+                "test accuracy (mean)": final.test_accuracy,
+            }
+        )
     for arch, group in classifiers.groupby("architecture", sort=False):
-        rows.append({"model": arch, "parameters": int(group["parameters"].iloc[0]), "seeds": len(group),
-                     "val ROC AUC (mean)": group["val_roc_auc"].mean(),
-                     "test ROC AUC (mean)": group["test_roc_auc"].mean(),
-                     "test ROC AUC (top)": group["test_roc_auc"].max(),
-                     "test accuracy (mean)": group["test_accuracy"].mean()})
+        rows.append(
+            {
+                "model": arch,
+                "parameters": int(group["parameters"].iloc[0]),
+                "seeds": len(group),
+                "val ROC AUC (mean)": group["val_roc_auc"].mean(),
+                "test ROC AUC (mean)": group["test_roc_auc"].mean(),
+                "test ROC AUC (top)": group["test_roc_auc"].max(),
+                "test accuracy (mean)": group["test_accuracy"].mean(),
+            }
+        )
     for f in baseline_files:
         b = read_json(f)
-        rows.append({"model": f"baseline: {b['model']['architecture']}", "parameters": float("nan"), "seeds": 1,
-                     "val ROC AUC (mean)": b.get("val", {}).get("roc_auc", float("nan")),
-                     "test ROC AUC (mean)": b.get("test", {}).get("roc_auc", float("nan")),
-                     "test ROC AUC (top)": b.get("test", {}).get("roc_auc", float("nan")),
-                     "test accuracy (mean)": b.get("test", {}).get("accuracy", float("nan"))})
+        rows.append(
+            {
+                "model": f"baseline: {b['model']['architecture']}",
+                "parameters": float("nan"),
+                "seeds": 1,
+                "val ROC AUC (mean)": b.get("val", {}).get("roc_auc", float("nan")),
+                "test ROC AUC (mean)": b.get("test", {}).get("roc_auc", float("nan")),
+                "test ROC AUC (top)": b.get("test", {}).get("roc_auc", float("nan")),
+                "test accuracy (mean)": b.get("test", {}).get("accuracy", float("nan")),
+            }
+        )
     table_51 = pd.DataFrame(rows)
     regressors = models[models["task"] == "regression"]
-    table_53 = pd.DataFrame([{"model": arch, "val MSE (cm²)": 1e4 * g["val_mse"].mean(),
-                              "test MSE (cm²)": 1e4 * g["test_mse"].mean(),
-                              "evaluation MSE (cm²)": 1e4 * g["evaluation_mse"].mean()}
-                             for arch, g in regressors.groupby("architecture", sort=False)])
+    table_53 = pd.DataFrame(
+        [
+            {
+                "model": arch,
+                "val MSE (cm²)": 1e4 * g["val_mse"].mean(),
+                "test MSE (cm²)": 1e4 * g["test_mse"].mean(),
+                "evaluation MSE (cm²)": 1e4 * g["evaluation_mse"].mean(),
+            }
+            for arch, g in regressors.groupby("architecture", sort=False)
+        ]
+    )
     rows = []
     for arch, g in regressors.groupby("architecture", sort=False):
         c = classifiers[classifiers["architecture"] == arch]
         for split in ("val", "test", "evaluation"):
-            rows.append({"model": arch, "set": split, "regression thresholded accuracy": g[f"{split}_accuracy"].mean(),
-                         "regression ROC AUC": g[f"{split}_roc_auc"].mean(),
-                         "classifier accuracy": c[f"{split}_accuracy"].mean() if len(c) else float("nan"),
-                         "classifier ROC AUC": c[f"{split}_roc_auc"].mean() if len(c) else float("nan")})
+            rows.append(
+                {
+                    "model": arch,
+                    "set": split,
+                    "regression thresholded accuracy": g[f"{split}_accuracy"].mean(),
+                    "regression ROC AUC": g[f"{split}_roc_auc"].mean(),
+                    "classifier accuracy": c[f"{split}_accuracy"].mean() if len(c) else float("nan"),
+                    "classifier ROC AUC": c[f"{split}_roc_auc"].mean() if len(c) else float("nan"),
+                }
+            )
     return {"5.1": table_51, "5.3": table_53, "5.4": pd.DataFrame(rows)}
 
 
@@ -156,12 +191,21 @@ def per_map_table(run_files, label_files, roles: dict | None = None) -> pd.DataF
         table = labels.get(key, pd.DataFrame({"label": [], "advancement": []}))
         failed = runs[runs["status"] != "ok"]
         reasons = ", ".join(f"{n}× {r}" for r, n in failed["reason"].value_counts().items())
-        rows.append({"map": key[0], "texture": key[1], "spawn": key[2],
-                     "role": (roles or {}).get(key[0], ""), "runs": len(runs), "failed runs": len(failed),
-                     "retried runs": int((runs["attempts"] > 1).sum()) if "attempts" in runs else 0,
-                     "failure reasons": reasons or "–", "patches": len(table),
-                     "traversable (%)": 100 * float(table["label"].mean()) if len(table) else float("nan"),
-                     "mean advancement (cm)": 100 * float(table["advancement"].mean()) if len(table) else float("nan")})
+        rows.append(
+            {
+                "map": key[0],
+                "texture": key[1],
+                "spawn": key[2],
+                "role": (roles or {}).get(key[0], ""),
+                "runs": len(runs),
+                "failed runs": len(failed),
+                "retried runs": int((runs["attempts"] > 1).sum()) if "attempts" in runs else 0,
+                "failure reasons": reasons or "–",
+                "patches": len(table),
+                "traversable (%)": 100 * float(table["label"].mean()) if len(table) else float("nan"),
+                "mean advancement (cm)": 100 * float(table["advancement"].mean()) if len(table) else float("nan"),
+            }
+        )
     return pd.DataFrame(rows)
 
 
@@ -189,8 +233,15 @@ def benchmark_table(files, rules) -> pd.DataFrame:
             continue
         data = pd.concat(frames_)
         rss = pd.to_numeric(data.get("max_rss"), errors="coerce")
-        rows.append({"rule": rule, "jobs": len(frames_), "total wall time (s)": float(data["s"].sum()),
-                     "longest job (s)": float(data["s"].max()), "largest peak memory (MB)": float(rss.max())})
+        rows.append(
+            {
+                "rule": rule,
+                "jobs": len(frames_),
+                "total wall time (s)": float(data["s"].sum()),
+                "longest job (s)": float(data["s"].max()),
+                "largest peak memory (MB)": float(rss.max()),
+            }
+        )
     return pd.DataFrame(rows)
 
 
@@ -213,14 +264,32 @@ def throughput_table(benchmarks, rules, run_files, label_files, history: pd.Data
     crop_wall = sum(_benchmark_seconds(benchmarks, rules, "crop").values())
     rows = []
     if sim_wall:
-        rows.append({"stage": "simulate", "work": f"{simulated:,.0f} simulated s", "wall time (s)": sim_wall,
-                     "rate": f"real-time factor {simulated / sim_wall:.1f} per core"})
+        rows.append(
+            {
+                "stage": "simulate",
+                "work": f"{simulated:,.0f} simulated s",
+                "wall time (s)": sim_wall,
+                "rate": f"real-time factor {simulated / sim_wall:.1f} per core",
+            }
+        )
     if crop_wall:
-        rows.append({"stage": "crop", "work": f"{patches:,} patches", "wall time (s)": crop_wall,
-                     "rate": f"{patches / crop_wall:,.0f} patches/s per core (with job start-up and I/O)"})
+        rows.append(
+            {
+                "stage": "crop",
+                "work": f"{patches:,} patches",
+                "wall time (s)": crop_wall,
+                "rate": f"{patches / crop_wall:,.0f} patches/s per core (with job start-up and I/O)",
+            }
+        )
     if "samples_per_second" in history:
-        rows.append({"stage": "train", "work": f"{len(history)} epochs", "wall time (s)": float("nan"),
-                     "rate": f"{history['samples_per_second'].mean():,.0f} samples/s"})
+        rows.append(
+            {
+                "stage": "train",
+                "work": f"{len(history)} epochs",
+                "wall time (s)": float("nan"),
+                "rate": f"{history['samples_per_second'].mean():,.0f} samples/s",
+            }
+        )
     return pd.DataFrame(rows)
 
 
@@ -242,12 +311,31 @@ def dataset_section(inputs: dict, all_labels: pd.DataFrame, patch: dict, thresho
         table = parsed.assign(label=labels["label"].to_numpy())
         # the run with the most mixed labels shows both outcomes
         run = table.groupby("run")["label"].agg(lambda v: min(v.mean(), 1 - v.mean()) * len(v)).idxmax()
-        out.append(_img(plots.figure_bytes(plots.trajectory_figure(
-            heights, resolution, table[table["run"] == run], geometry,
-            title=f"{name}, run {run}: patches every 0.5 s, green traversable, red not")), "trajectory"))
+        out.append(
+            _img(
+                plots.figure_bytes(
+                    plots.trajectory_figure(
+                        heights,
+                        resolution,
+                        table[table["run"] == run],
+                        geometry,
+                        title=f"{name}, run {run}: patches every 0.5 s, green traversable, red not",
+                    )
+                ),
+                "trajectory",
+            )
+        )
     spawns = read_parquet(inputs["example_spawns"])
-    out.append(_img(plots.figure_bytes(plots.spawns_figure(
-        heights, resolution, spawns, f"Spawn poses on {name.split('-')[0]} ({name.split('-')[2]} strategy)")), "spawns"))
+    out.append(
+        _img(
+            plots.figure_bytes(
+                plots.spawns_figure(
+                    heights, resolution, spawns, f"Spawn poses on {name.split('-')[0]} ({name.split('-')[2]} strategy)"
+                )
+            ),
+            "spawns",
+        )
+    )
     if len(all_labels):
         store = PatchStore(_as_list(inputs["patches"]))
         quantiles = np.linspace(0, 1, 40)
@@ -255,10 +343,20 @@ def dataset_section(inputs: dict, all_labels: pd.DataFrame, patch: dict, thresho
         chosen = ordered.iloc[np.unique((quantiles * (len(ordered) - 1)).round().astype(int))]
         patches = store.gather(chosen["patch_file"].to_numpy(), chosen["patch_index"].to_numpy())
         middle = len(chosen) // 3
-        out.append(_img(plots.figure_bytes(plots.patch_2d_3d(patches[middle], geometry,
-                                                             float(chosen["advancement"].iloc[middle]))), "patch"))
-        out.append(_img(plots.figure_bytes(plots.patches_by_advancement(
-            patches, chosen["advancement"].to_numpy(), threshold)), "patches by advancement"))
+        out.append(
+            _img(
+                plots.figure_bytes(
+                    plots.patch_2d_3d(patches[middle], geometry, float(chosen["advancement"].iloc[middle]))
+                ),
+                "patch",
+            )
+        )
+        out.append(
+            _img(
+                plots.figure_bytes(plots.patches_by_advancement(patches, chosen["advancement"].to_numpy(), threshold)),
+                "patches by advancement",
+            )
+        )
     return out
 
 
@@ -280,13 +378,20 @@ def repeatability_table(records: list[dict], keys: list[str]) -> pd.DataFrame:
     rows = []
     names = {"split": SPLIT_NAMES, "start": START_NAMES}
     for r in records:
-        row = {("walks" if k == "start" else k): names.get(k, {}).get(r.get(k, "fresh"), r.get(k, "fresh"))
-               for k in keys}
-        row.update({"poses": r["poses"], "traversable (%)": _percent(r["traversable"]),
-                    "walks agree (%)": _percent(r["agreement"]), "ceiling ROC AUC": r["ceiling_auc"],
-                    "dataset labels by the walks, ROC AUC": r.get("label_auc", float("nan")),
-                    "model ROC AUC, same poses": r.get("model_auc", float("nan")),
-                    "spread (cm)": _percent(r["spread_m"])})
+        row = {
+            ("walks" if k == "start" else k): names.get(k, {}).get(r.get(k, "fresh"), r.get(k, "fresh")) for k in keys
+        }
+        row.update(
+            {
+                "poses": r["poses"],
+                "traversable (%)": _percent(r["traversable"]),
+                "walks agree (%)": _percent(r["agreement"]),
+                "ceiling ROC AUC": r["ceiling_auc"],
+                "dataset labels by the walks, ROC AUC": r.get("label_auc", float("nan")),
+                "model ROC AUC, same poses": r.get("model_auc", float("nan")),
+                "spread (cm)": _percent(r["spread_m"]),
+            }
+        )
         rows.append(row)
     return pd.DataFrame(rows)
 
@@ -303,21 +408,24 @@ def repeatability_section(summary: dict) -> list[str]:
     jitter = f"{100 * summary.get('jitter', 0.01):g} cm and {summary.get('yaw_jitter', 0.02):g} rad"
     how = []
     errors = [r["replay_error_max_m"] for r in summary["splits"] if np.isfinite(r.get("replay_error_max_m", np.nan))]
-    replayed = (" exactly" if errors and max(errors) == 0 else f" within {max(errors) * 1e6:.2g} µm" if errors
-                else "")
+    replayed = " exactly" if errors and max(errors) == 0 else f" within {max(errors) * 1e6:.2g} µm" if errors else ""
     if "under_way" in starts:
-        how.append("<b>Under way</b>: the pose's own run was replayed in the simulator up to the pose, which it "
-                   f"reaches{replayed}, and from there the robot walked on after a nudge of its body of up to "
-                   f"{jitter}, its joints, speed and gait phase kept. These walks share all the dataset's walk had at "
-                   "the pose but a centimetre, so their mean label estimates what a predictor that knew the robot's "
-                   "exact state and the terrain would say: a model that sees only the patch knows less, and its ROC "
-                   "AUC against the dataset's labels has that column, <b>dataset labels by the walks</b>, above it "
-                   "(up to the few walks' coarse mean: an estimate, not a bound).")
+        how.append(
+            "<b>Under way</b>: the pose's own run was replayed in the simulator up to the pose, which it "
+            f"reaches{replayed}, and from there the robot walked on after a nudge of its body of up to "
+            f"{jitter}, its joints, speed and gait phase kept. These walks share all the dataset's walk had at "
+            "the pose but a centimetre, so their mean label estimates what a predictor that knew the robot's "
+            "exact state and the terrain would say: a model that sees only the patch knows less, and its ROC "
+            "AUC against the dataset's labels has that column, <b>dataset labels by the walks</b>, above it "
+            "(up to the few walks' coarse mean: an estimate, not a bound)."
+        )
     if "fresh" in starts:
-        how.append(f"<b>Fresh</b>: the robot was spawned anew behind the pose, with up to {jitter} of spawn noise, so "
-                   "that its flat-ground walk reaches the pose; it arrives with another speed and gait phase than "
-                   "the dataset's walk, so these walks show how repeatable a label is for a robot starting there, "
-                   "and a model can beat their ceiling where a running start matters (steps, slopes).")
+        how.append(
+            f"<b>Fresh</b>: the robot was spawned anew behind the pose, with up to {jitter} of spawn noise, so "
+            "that its flat-ground walk reaches the pose; it arrives with another speed and gait phase than "
+            "the dataset's walk, so these walks show how repeatable a label is for a robot starting there, "
+            "and a model can beat their ceiling where a running start matters (steps, slopes)."
+        )
     return [
         "<h2 id='repeatability'>How repeatable are the labels?</h2>",
         "<p>A label comes from one walk. Here the robot walked again, "
@@ -356,22 +464,37 @@ def _ceiling_sentence(summary: dict | None) -> str:
     under, fresh = rows.get(("under_way", "val")), rows.get(("fresh", "val"))
     link = "(see <a href='#repeatability'>How repeatable are the labels?</a>)."
     if under and under["label_auc"] == under["label_auc"]:
-        model = (f"; the model reaches {under['model_auc']:.2f} on those poses"
-                 if under.get("model_auc", float("nan")) == under.get("model_auc", float("nan")) else "")
-        return (f" Replayed to sampled validation poses and walked on after a centimetre's nudge, the robot "
-                f"repeats its label {100 * under['agreement']:.0f} % of the time; a predictor that knew its "
-                f"exact state would score about ROC AUC {under['label_auc']:.2f} against the dataset's labels "
-                f"(estimated from {summary.get('repeats', 'a few')} walks per pose)"
-                f"{model} {link}")
+        model = (
+            f"; the model reaches {under['model_auc']:.2f} on those poses"
+            if under.get("model_auc", float("nan")) == under.get("model_auc", float("nan"))
+            else ""
+        )
+        return (
+            f" Replayed to sampled validation poses and walked on after a centimetre's nudge, the robot "
+            f"repeats its label {100 * under['agreement']:.0f} % of the time; a predictor that knew its "
+            f"exact state would score about ROC AUC {under['label_auc']:.2f} against the dataset's labels "
+            f"(estimated from {summary.get('repeats', 'a few')} walks per pose)"
+            f"{model} {link}"
+        )
     if fresh and fresh["ceiling_auc"] == fresh["ceiling_auc"]:
-        return (f" Walked again from the same validation poses, the robot repeats its label "
-                f"{100 * fresh['agreement']:.0f} % of the time: a predictor that knows the terrain "
-                f"exactly scores ROC AUC {fresh['ceiling_auc']:.2f} against such walks {link}")
+        return (
+            f" Walked again from the same validation poses, the robot repeats its label "
+            f"{100 * fresh['agreement']:.0f} % of the time: a predictor that knows the terrain "
+            f"exactly scores ROC AUC {fresh['ceiling_auc']:.2f} against such walks {link}"
+        )
     return ""
 
 
-def summary_section(per_map: pd.DataFrame, maps: int, patches: int, patch: dict, threshold: float, dt: float,
-                    metrics: dict, ceiling: str) -> list[str]:
+def summary_section(
+    per_map: pd.DataFrame,
+    maps: int,
+    patches: int,
+    patch: dict,
+    threshold: float,
+    dt: float,
+    metrics: dict,
+    ceiling: str,
+) -> list[str]:
     """The opening summary: runs, maps, patches and the selected model's scores."""
     val, test = metrics.get("val", {}), metrics.get("test", {})
     total_runs, failed = int(per_map["runs"].sum()), int(per_map["failed runs"].sum())
@@ -383,27 +506,41 @@ def summary_section(per_map: pd.DataFrame, maps: int, patches: int, patch: dict,
         f"{threshold * 100:.0f} cm in {dt:g} s. "
         f"The selected {html.escape(metrics['model'].get('architecture', '?'))} estimator reaches "
         f"ROC AUC <b>{_fmt(val, 'roc_auc')}</b> on validation runs and <b>{_fmt(test, 'roc_auc')}</b> on the held-out "
-        f"test terrain (accuracy {_fmt(val, 'accuracy')} / {_fmt(test, 'accuracy')}).{ceiling}</p></div>"]
+        f"test terrain (accuracy {_fmt(val, 'accuracy')} / {_fmt(test, 'accuracy')}).{ceiling}</p></div>"
+    ]
 
 
 def terrains_section(maps: dict) -> list[str]:
-    return ["<h2>Terrains</h2>",
-            _img(plots.figure_bytes(plots.map_gallery(maps)), "map gallery"),
-            _img(plots.figure_bytes(plots.map_gallery_3d(maps)), "map gallery in 3-D")]
+    return [
+        "<h2>Terrains</h2>",
+        _img(plots.figure_bytes(plots.map_gallery(maps)), "map gallery"),
+        _img(plots.figure_bytes(plots.map_gallery_3d(maps)), "map gallery in 3-D"),
+    ]
 
 
 def per_map_section(per_map: pd.DataFrame, summary: dict, all_labels: pd.DataFrame, threshold: float) -> list[str]:
     """The simulation jobs' table, the splits' table (``summary``: the merge rule's) and the
     advancement per map."""
-    split_rows = pd.DataFrame([{"split": k, "patches": v["patches"], "runs": v["runs"],
-                                "traversable (%)": 100 * v["traversable_share"] if v["traversable_share"] is not None
-                                else float("nan"),
-                                "maps": ", ".join(v["maps"])} for k, v in summary.items()])
-    return ["<h2>Simulation and dataset per map</h2>",
-            "<p>One row per (map, texture, spawn strategy) simulation job. Failed runs are kept out of the "
-            "dataset and counted here with their reasons.</p>",
-            _table(per_map, "{:.1f}"), _table(split_rows, "{:.1f}"),
-            _img(plots.figure_bytes(plots.advancement_per_map(all_labels, threshold)), "advancement per map")]
+    split_rows = pd.DataFrame(
+        [
+            {
+                "split": k,
+                "patches": v["patches"],
+                "runs": v["runs"],
+                "traversable (%)": 100 * v["traversable_share"] if v["traversable_share"] is not None else float("nan"),
+                "maps": ", ".join(v["maps"]),
+            }
+            for k, v in summary.items()
+        ]
+    )
+    return [
+        "<h2>Simulation and dataset per map</h2>",
+        "<p>One row per (map, texture, spawn strategy) simulation job. Failed runs are kept out of the "
+        "dataset and counted here with their reasons.</p>",
+        _table(per_map, "{:.1f}"),
+        _table(split_rows, "{:.1f}"),
+        _img(plots.figure_bytes(plots.advancement_per_map(all_labels, threshold)), "advancement per map"),
+    ]
 
 
 def threshold_section(figures, result, threshold: float) -> list[str]:
@@ -411,53 +548,75 @@ def threshold_section(figures, result, threshold: float) -> list[str]:
     if not figures:
         return []
     t = read_json(result)
-    verdict = (f"a threshold between them, e.g. {t['suggested_threshold'] * 100:.0f} cm, separates the two"
-               if t["separated"] else "the two overlap: no threshold separates them on these maps")
+    verdict = (
+        f"a threshold between them, e.g. {t['suggested_threshold'] * 100:.0f} cm, separates the two"
+        if t["separated"]
+        else "the two overlap: no threshold separates them on these maps"
+    )
     return figures_section(
-        figures, "Choosing the label threshold",
+        figures,
+        "Choosing the label threshold",
         f"After §4.5 of the thesis: against the highest bump the robot's advancement stays below "
         f"{t['obstacle']['bound'] * 100:.0f} cm ({int(t['obstacle']['quantile'] * 100)}th percentile); up the "
         f"steepest slope ({t['slope']['steepest_degrees']:.0f}°) it stays above {t['slope']['bound'] * 100:.0f} cm "
         f"({int(t['slope']['quantile'] * 100)}th percentile); {verdict}. The labels use "
-        f"<code>dataset.threshold</code> = {threshold * 100:.0f} cm.")
+        f"<code>dataset.threshold</code> = {threshold * 100:.0f} cm.",
+    )
 
 
 def calibration_section(calibration: dict, threshold: float) -> list[str]:
     patch = calibration["patch"]
     mean, std = calibration["advancement_mean"], calibration["advancement_std"]
-    return ["<h2>Robot calibration and patch geometry</h2>", _table(pd.DataFrame([
-        {"quantity": "flat-ground speed", "value": f"{calibration['speed']:.3f} m/s"},
-        {"quantity": f"mean advancement in Δt = {calibration['dt']:g} s",
-         "value": f"{mean * 100:.1f} cm (σ {std * 100:.1f} cm)"},
-        {"quantity": "advancement / threshold", "value": f"{mean / threshold:.2f}"},
-        {"quantity": "patch: behind the pose sensor", "value": f"{patch['behind'] * 100:.1f} cm"},
-        {"quantity": "patch: ahead of the pose sensor", "value": f"{patch['ahead'] * 100:.1f} cm"},
-        {"quantity": "patch size",
-         "value": f"{patch['size']} × {patch['size']} px at {patch['resolution'] * 100:g} cm/px"},
-    ]))]
+    return [
+        "<h2>Robot calibration and patch geometry</h2>",
+        _table(
+            pd.DataFrame(
+                [
+                    {"quantity": "flat-ground speed", "value": f"{calibration['speed']:.3f} m/s"},
+                    {
+                        "quantity": f"mean advancement in Δt = {calibration['dt']:g} s",
+                        "value": f"{mean * 100:.1f} cm (σ {std * 100:.1f} cm)",
+                    },
+                    {"quantity": "advancement / threshold", "value": f"{mean / threshold:.2f}"},
+                    {"quantity": "patch: behind the pose sensor", "value": f"{patch['behind'] * 100:.1f} cm"},
+                    {"quantity": "patch: ahead of the pose sensor", "value": f"{patch['ahead'] * 100:.1f} cm"},
+                    {
+                        "quantity": "patch size",
+                        "value": f"{patch['size']} × {patch['size']} px at {patch['resolution'] * 100:g} cm/px",
+                    },
+                ]
+            )
+        ),
+    ]
 
 
 def training_section(best: str, history: pd.DataFrame) -> list[str]:
-    return [f"<h2>Training of the best model ({html.escape(best)})</h2>",
-            _img(plots.figure_bytes(plots.training_curves(history)), "training curves"),
-            _table(history.round(4), "{:.4f}")]
+    return [
+        f"<h2>Training of the best model ({html.escape(best)})</h2>",
+        _img(plots.figure_bytes(plots.training_curves(history)), "training curves"),
+        _table(history.round(4), "{:.4f}"),
+    ]
 
 
 def selection_section(metric_files, baseline_files, prediction_files, best: str, threshold: float) -> list[str]:
     """Every model of the selection matrix and the baselines (thesis Tables 5.1, 5.3, 5.4 and
     Figure 5.1)."""
     tables = selection_tables(metric_files, baseline_files)
-    out = ["<h2>Model selection</h2>",
-           "<p>Every architecture of the selection matrix, trained with the same settings; the baselines "
-           "on the same splits. The classifier with the best <b>validation</b> ROC AUC is kept as "
-           f"<code>results/models/best.pt</code>: <b>{html.escape(best)}</b>. (Thesis Table 5.1.)</p>",
-           _table(tables["5.1"])]
+    out = [
+        "<h2>Model selection</h2>",
+        "<p>Every architecture of the selection matrix, trained with the same settings; the baselines "
+        "on the same splits. The classifier with the best <b>validation</b> ROC AUC is kept as "
+        f"<code>results/models/best.pt</code>: <b>{html.escape(best)}</b>. (Thesis Table 5.1.)</p>",
+        _table(tables["5.1"]),
+    ]
     if len(tables["5.3"]):
-        out += ["<p>Regression of the advancement: mean squared error (thesis Table 5.3).</p>",
-                _table(tables["5.3"], "{:.1f}"),
-                "<p>Regression thresholded at the label threshold against the classifier of the same "
-                "architecture (thesis Table 5.4).</p>",
-                _table(tables["5.4"])]
+        out += [
+            "<p>Regression of the advancement: mean squared error (thesis Table 5.3).</p>",
+            _table(tables["5.3"], "{:.1f}"),
+            "<p>Regression thresholded at the label threshold against the classifier of the same "
+            "architecture (thesis Table 5.4).</p>",
+            _table(tables["5.4"]),
+        ]
         figure = regression_figure(metric_files, prediction_files, threshold)
         if figure is not None:
             out.append(_img(plots.figure_bytes(figure), "regression scatter"))
@@ -467,14 +626,24 @@ def selection_section(metric_files, baseline_files, prediction_files, best: str,
 def metrics_section(metrics: dict, predictions: pd.DataFrame | None) -> list[str]:
     """The best model's scores per split (thesis Table 5.2), its ROC curves (from its
     per-patch ``predictions``) and reliability diagram."""
-    rows = [{"set": SPLIT_NAMES.get(name, name), "samples": m.get("samples", 0),
-             "traversable (%)": 100 * m.get("traversable_share", float("nan")),
-             "accuracy": m.get("accuracy", float("nan")), "ROC AUC": m.get("roc_auc", float("nan")),
-             "ECE": m.get("reliability", {}).get("ece", float("nan"))}
-            for name, m in metrics.items() if name != "model"]
+    rows = [
+        {
+            "set": SPLIT_NAMES.get(name, name),
+            "samples": m.get("samples", 0),
+            "traversable (%)": 100 * m.get("traversable_share", float("nan")),
+            "accuracy": m.get("accuracy", float("nan")),
+            "ROC AUC": m.get("roc_auc", float("nan")),
+            "ECE": m.get("reliability", {}).get("ece", float("nan")),
+        }
+        for name, m in metrics.items()
+        if name != "model"
+    ]
     out = ["<h2>Metrics of the best model</h2>", "<p>(Thesis Table 5.2.)</p>" + _table(pd.DataFrame(rows))]
-    reliabilities = {SPLIT_NAMES.get(k, k): m["reliability"] for k, m in metrics.items()
-                     if k != "model" and m.get("reliability") and m.get("samples")}
+    reliabilities = {
+        SPLIT_NAMES.get(k, k): m["reliability"]
+        for k, m in metrics.items()
+        if k != "model" and m.get("reliability") and m.get("samples")
+    }
     if predictions is not None:
         from sklearn.metrics import roc_curve
 
@@ -493,9 +662,11 @@ def metrics_section(metrics: dict, predictions: pd.DataFrame | None) -> list[str
 def travmaps_section(travmap_files, maps: dict, paths: dict | None) -> list[str]:
     """Each travmap in 2-D and 3-D and a least-risk path over it (between the configured
     ``paths`` of its map, else :func:`planning.default_endpoints`)."""
-    out = ["<h2>Traversability maps</h2>",
-           "<p>Probability that the robot advances more than the threshold from each position, facing "
-           "each heading; the minimum over headings is the orientation-free map.</p>"]
+    out = [
+        "<h2>Traversability maps</h2>",
+        "<p>Probability that the robot advances more than the threshold from each position, facing "
+        "each heading; the minimum over headings is the orientation-free map.</p>",
+    ]
     for f in travmap_files:
         name = Path(f).stem
         with np.load(f) as data:
@@ -503,16 +674,21 @@ def travmaps_section(travmap_files, maps: dict, paths: dict | None) -> list[str]
         heights, resolution = maps[name]
         out.append(f"<h3>{html.escape(name)}</h3>")
         out.append(_img(plots.figure_bytes(plots.travmap_figure(heights, resolution, result, name)), f"travmap {name}"))
-        out.append(_img(plots.figure_bytes(plots.travmap_render_3d(heights, resolution, result, name)),
-                        f"travmap 3-D {name}"))
+        out.append(
+            _img(plots.figure_bytes(plots.travmap_render_3d(heights, resolution, result, name)), f"travmap 3-D {name}")
+        )
         # past the thesis: the map's point is planning; a least-risk path between two far points
         chosen = (paths or {}).get(name)
-        ends = ((tuple(chosen["start"]), tuple(chosen["goal"])) if chosen
-                else planning.default_endpoints(result, shape=heights.shape))
+        ends = (
+            (tuple(chosen["start"]), tuple(chosen["goal"]))
+            if chosen
+            else planning.default_endpoints(result, shape=heights.shape)
+        )
         if ends:
             plan = planning.plan_path(result, *ends, shape=heights.shape)
-            out.append(_img(plots.figure_bytes(plots.path_figure(heights, resolution, result, plan, name)),
-                            f"path {name}"))
+            out.append(
+                _img(plots.figure_bytes(plots.path_figure(heights, resolution, result, plan, name)), f"path {name}")
+            )
             out.append(f"<p class='note'>{html.escape(plan['message'])}</p>")
     return out
 
@@ -521,11 +697,13 @@ def interpret_section(figures) -> list[str]:
     if not figures:
         return []
     return figures_section(
-        figures, "Inside the estimator: feature space and Grad-CAM",
+        figures,
+        "Inside the estimator: feature space and Grad-CAM",
         "The 128-d features of the last convolutional layer, reduced to 2-D by a PCA fitted on a "
         "class-balanced training sample; the patches nearest the K-Means cluster centres drawn where "
         "they lie; and Grad-CAM maps (bright = the ground that raised the traversable logit) on the "
-        "best, worst, false-positive and false-negative test predictions.")
+        "best, worst, false-positive and false-negative test predictions.",
+    )
 
 
 def robustness_section(figures, summary) -> list[str]:
@@ -534,21 +712,25 @@ def robustness_section(figures, summary) -> list[str]:
         return []
     accuracy = ", ".join(f"{k.replace('_', ' ')} {100 * v:.0f} %" for k, v in read_json(summary)["accuracy"].items())
     return figures_section(
-        figures, "Robustness against the simulator",
+        figures,
+        "Robustness against the simulator",
         "Crafted terrains (a wall at increasing distance, of increasing height, their grid, corridors "
         "of decreasing width, ramps) seen by the model as one patch and walked by the robot in pybullet "
         f"from the same pose (several runs, mean and spread). Accuracy of the model against the "
-        f"simulator: {html.escape(accuracy)} (the thesis: 91 % on the grid, 40 % on corridors).")
+        f"simulator: {html.escape(accuracy)} (the thesis: 91 % on the grid, 40 % on corridors).",
+    )
 
 
 def throughput_section(benchmarks, rules, run_files, label_files, history: pd.DataFrame) -> list[str]:
     """Throughput of the stages, and time and memory per rule, from the jobs' benchmark files."""
     bench = benchmark_table(benchmarks, rules)
-    return ["<h2>Throughput</h2>",
-            _table(throughput_table(benchmarks, rules, run_files, label_files, history), "{:.1f}"),
-            "<h2>Time and memory per rule</h2>",
-            "<p class='note'>From the <code>benchmark:</code> files of this run's jobs.</p>",
-            _table(bench, "{:.1f}") if len(bench) else "<p>No benchmark files found.</p>"]
+    return [
+        "<h2>Throughput</h2>",
+        _table(throughput_table(benchmarks, rules, run_files, label_files, history), "{:.1f}"),
+        "<h2>Time and memory per rule</h2>",
+        "<p class='note'>From the <code>benchmark:</code> files of this run's jobs.</p>",
+        _table(bench, "{:.1f}") if len(bench) else "<p>No benchmark files found.</p>",
+    ]
 
 
 def build_report(inputs: dict, params: dict, output) -> None:
@@ -561,34 +743,43 @@ def build_report(inputs: dict, params: dict, output) -> None:
     metrics = read_json(_named(metric_files, best, ".json"))
     history = pd.read_csv(_named(_as_list(inputs["histories"]), best, ".history.csv"))
     # the best model's per-patch predictions: its ROC curves and its scores on the repeated poses
-    predictions = (read_parquet(_named(prediction_files, best, ".predictions.parquet"))
-                   if prediction_files else None)
+    predictions = read_parquet(_named(prediction_files, best, ".predictions.parquet")) if prediction_files else None
     maps = {Path(f).stem: load_heightmap(f) for f in inputs["maps"]}
     per_map = per_map_table(inputs["runs"], inputs["labels"], params.get("roles"))
     all_labels = pd.concat([read_parquet(f) for f in inputs["labels"]], ignore_index=True)
     repeats = repeat_summary(inputs.get("repeatability"), predictions, threshold)
     benchmarks = (_as_list(inputs.get("benchmarks", [])), _as_list(params.get("benchmark_rules", [])))
 
-    parts = [f"<!DOCTYPE html><html lang='en'><head><meta charset='utf-8'><title>Traversability report</title>"
-             f"<style>{STYLE}</style></head><body>",
-             "<h1>Traversability estimator: report</h1>",
-             *summary_section(per_map, len(maps), len(all_labels), calibration["patch"], threshold, params["dt"],
-                              metrics, _ceiling_sentence(repeats)),
-             *terrains_section(maps),
-             *per_map_section(per_map, read_json(inputs["summary"]), all_labels, threshold),
-             *dataset_section(inputs, all_labels, calibration["patch"], threshold),
-             *threshold_section(inputs.get("threshold"), inputs.get("threshold_result"), threshold),
-             *calibration_section(calibration, threshold),
-             *training_section(best, history),
-             *selection_section(metric_files, _as_list(inputs.get("baselines", [])), prediction_files, best,
-                                threshold),
-             *metrics_section(metrics, predictions),
-             *travmaps_section(inputs["travmaps"], maps, params.get("paths")),
-             *interpret_section(inputs.get("interpret")),
-             *robustness_section(inputs.get("robustness"), inputs.get("robustness_summary")),
-             *(repeatability_section(repeats) if repeats is not None else []),
-             *throughput_section(*benchmarks, inputs["runs"], inputs["labels"], history),
-             f"<p class='note'>Generated {_dt.datetime.now(_dt.timezone.utc):%Y-%m-%d %H:%M} UTC.</p>",
-             SELF_CHECK, "</body></html>"]
+    parts = [
+        f"<!DOCTYPE html><html lang='en'><head><meta charset='utf-8'><title>Traversability report</title>"
+        f"<style>{STYLE}</style></head><body>",
+        "<h1>Traversability estimator: report</h1>",
+        *summary_section(
+            per_map,
+            len(maps),
+            len(all_labels),
+            calibration["patch"],
+            threshold,
+            params["dt"],
+            metrics,
+            _ceiling_sentence(repeats),
+        ),
+        *terrains_section(maps),
+        *per_map_section(per_map, read_json(inputs["summary"]), all_labels, threshold),
+        *dataset_section(inputs, all_labels, calibration["patch"], threshold),
+        *threshold_section(inputs.get("threshold"), inputs.get("threshold_result"), threshold),
+        *calibration_section(calibration, threshold),
+        *training_section(best, history),
+        *selection_section(metric_files, _as_list(inputs.get("baselines", [])), prediction_files, best, threshold),
+        *metrics_section(metrics, predictions),
+        *travmaps_section(inputs["travmaps"], maps, params.get("paths")),
+        *interpret_section(inputs.get("interpret")),
+        *robustness_section(inputs.get("robustness"), inputs.get("robustness_summary")),
+        *(repeatability_section(repeats) if repeats is not None else []),
+        *throughput_section(*benchmarks, inputs["runs"], inputs["labels"], history),
+        f"<p class='note'>Generated {_dt.datetime.now(_dt.UTC):%Y-%m-%d %H:%M} UTC.</p>",
+        SELF_CHECK,
+        "</body></html>",
+    ]
     with atomic_path(output) as tmp, open(tmp, "w") as stream:
         stream.write("\n".join(parts))

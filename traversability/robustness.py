@@ -44,14 +44,25 @@ log = logging.getLogger(__name__)
 
 _EPS = 1e-6  # metres: a pixel centre this close to a face counts as on its far side
 
-SWEEP_COLUMNS = ["probability", "predicted_advancement", "advancement_mean", "advancement_std", "runs", "failed",
-                 "start_shift", "label", "predicted_label", "correct"]
+SWEEP_COLUMNS = [
+    "probability",
+    "predicted_advancement",
+    "advancement_mean",
+    "advancement_std",
+    "runs",
+    "failed",
+    "start_shift",
+    "label",
+    "predicted_label",
+    "correct",
+]
 
 
 # -- crafted terrains --------------------------------------------------------------------
 # Laid out around a patch's pose sensor (distances ahead of it, widths across it), unlike the
 # map recipes of terrain.py (wall, corridor, ramp: distances from the map centre): hence
 # crafted_wall, crafted_corridor and crafted_ramp.
+
 
 def _canvas(geometry: PatchGeometry, behind: float, ahead: float, width: float):
     """Flat heightmap holding the patch and the room the robot walks in, and the pose.
@@ -68,7 +79,7 @@ def _canvas(geometry: PatchGeometry, behind: float, ahead: float, width: float):
     extra_side = max(1, int(math.ceil((width - size * res) / (2 * res) - 1e-6)))
     col = geometry.sensor_col + extra_behind
     rows = size + 2 * extra_side
-    row = rows / 2 - 0.5                     # centred across: y = 0
+    row = rows / 2 - 0.5  # centred across: y = 0
     cols = int(math.ceil(col + 0.5 + max(ahead, geometry.ahead + res) / res - 1e-6))
     x, y = frames.pixel_to_world(row, col, (rows, cols), res)
     rr, cc = np.mgrid[0:rows, 0:cols]
@@ -77,8 +88,15 @@ def _canvas(geometry: PatchGeometry, behind: float, ahead: float, width: float):
     return np.zeros((rows, cols), dtype=np.float32), wx - pose[0], wy - pose[1], pose
 
 
-def crafted_wall(distance: float, height: float, geometry: PatchGeometry, thickness: float = 0.1,
-                 behind: float = 1.4, ahead: float = 1.2, width: float = 1.6):
+def crafted_wall(
+    distance: float,
+    height: float,
+    geometry: PatchGeometry,
+    thickness: float = 0.1,
+    behind: float = 1.4,
+    ahead: float = 1.2,
+    width: float = 1.6,
+):
     """A wall across the whole map ahead of the robot.
 
     The wall's near face is ``distance`` metres ahead of the pose sensor, it is ``height``
@@ -94,8 +112,16 @@ def crafted_wall(distance: float, height: float, geometry: PatchGeometry, thickn
     return heights, geometry.resolution, pose
 
 
-def crafted_corridor(width: float, geometry: PatchGeometry, height: float = 0.3, thickness: float = 0.1,
-                     entrance: float = 0.2, behind: float = 1.4, ahead: float = 1.2, map_width: float = 1.6):
+def crafted_corridor(
+    width: float,
+    geometry: PatchGeometry,
+    height: float = 0.3,
+    thickness: float = 0.1,
+    entrance: float = 0.2,
+    behind: float = 1.4,
+    ahead: float = 1.2,
+    map_width: float = 1.6,
+):
     """Two walls along the heading, their inner faces ``width / 2`` metres left and right of
     the pose sensor, ``height`` metres tall and ``thickness`` thick, from ``entrance`` metres
     ahead of the sensor to the end of the map.
@@ -113,8 +139,15 @@ def crafted_corridor(width: float, geometry: PatchGeometry, height: float = 0.3,
     return heights, geometry.resolution, pose
 
 
-def crafted_ramp(max_height: float, geometry: PatchGeometry, start: float = 0.2, length: float = 0.5,
-                 behind: float = 1.4, ahead: float = 1.2, width: float = 1.6):
+def crafted_ramp(
+    max_height: float,
+    geometry: PatchGeometry,
+    start: float = 0.2,
+    length: float = 0.5,
+    behind: float = 1.4,
+    ahead: float = 1.2,
+    width: float = 1.6,
+):
     """A ramp across the whole map: flat up to ``start`` metres ahead of the sensor, rising
     linearly to ``max_height`` metres over ``length`` metres, then a plateau at that height
     (the defaults reach the top inside the patch of the thesis's geometry).
@@ -126,8 +159,13 @@ def crafted_ramp(max_height: float, geometry: PatchGeometry, start: float = 0.2,
 
 
 def _terrain_function(kind: str):
-    functions = {"wall_distance": crafted_wall, "wall_height": crafted_wall, "grid": crafted_wall,
-                 "corridor": crafted_corridor, "ramp": crafted_ramp}
+    functions = {
+        "wall_distance": crafted_wall,
+        "wall_height": crafted_wall,
+        "grid": crafted_wall,
+        "corridor": crafted_corridor,
+        "ramp": crafted_ramp,
+    }
     if kind not in functions:
         raise ValueError(f"unknown robustness sweep {kind!r} (known: {', '.join(SWEEPS)})")
     return functions[kind]
@@ -169,6 +207,7 @@ def crafted_patch(heights: np.ndarray, resolution: float, pose, geometry: PatchG
 
 # -- the model on crafted patches -------------------------------------------------------
 
+
 def model_outputs(model, meta: dict, patches: np.ndarray):
     """(probability, predicted advancement) float64 for patches (N, size, size) in metres: a
     classification model gives the probability of traversable (NaN advancement), a
@@ -183,18 +222,38 @@ def model_outputs(model, meta: dict, patches: np.ndarray):
 
 # -- sweeps -----------------------------------------------------------------------------
 
+
 def sweep_terrains(kind: str, values, geometry: PatchGeometry, params: dict | None = None):
     """(terrains [(heights, resolution, pose)], patches (N, size, size) float32) of a sweep."""
     terrains = [crafted_terrain(kind, value, geometry, params) for value in values]
-    patches = np.stack([crafted_patch(h, r, p, geometry) for h, r, p in terrains]) if terrains else \
-        np.empty((0, geometry.size, geometry.size), dtype=np.float32)
+    patches = (
+        np.stack([crafted_patch(h, r, p, geometry) for h, r, p in terrains])
+        if terrains
+        else np.empty((0, geometry.size, geometry.size), dtype=np.float32)
+    )
     return terrains, patches
 
 
-def sweep(kind: str, values, model, meta: dict, robot: RobotSpec, gait: GaitSpec, physics: Physics = Physics(),
-          dt: float = 2.0, runs: int = 3, seed: int = 0, params: dict | None = None, drop_first: float = 1.0,
-          offset: StartOffset | None = None, position_jitter: float = 0.02, yaw_jitter: float = 0.05,
-          threshold: float | None = None, urdf_path: str | None = None, return_patches: bool = False):
+def sweep(
+    kind: str,
+    values,
+    model,
+    meta: dict,
+    robot: RobotSpec,
+    gait: GaitSpec,
+    physics: Physics = Physics(),
+    dt: float = 2.0,
+    runs: int = 3,
+    seed: int = 0,
+    params: dict | None = None,
+    drop_first: float = 1.0,
+    offset: StartOffset | None = None,
+    position_jitter: float = 0.02,
+    yaw_jitter: float = 0.05,
+    threshold: float | None = None,
+    urdf_path: str | None = None,
+    return_patches: bool = False,
+):
     """Model and simulator on every crafted terrain of sweep ``kind`` (see ``SWEEPS``).
 
     ``values`` are numbers (metres), or (height, distance) pairs for ``grid``; ``params`` the
@@ -221,14 +280,36 @@ def sweep(kind: str, values, model, meta: dict, robot: RobotSpec, gait: GaitSpec
     probability, predicted = model_outputs(model, meta, patches)
     rows = []
     for (heights, resolution, pose), value in zip(terrains, values):
-        truth = simulate_ground_truth(heights, resolution, pose, robot, gait, physics, dt, runs, seed, drop_first,
-                                      offset, position_jitter, yaw_jitter, urdf_path)
+        truth = simulate_ground_truth(
+            heights,
+            resolution,
+            pose,
+            robot,
+            gait,
+            physics,
+            dt,
+            runs,
+            seed,
+            drop_first,
+            offset,
+            position_jitter,
+            yaw_jitter,
+            urdf_path,
+        )
         shifts = truth["start_shift"][np.isfinite(truth["start_shift"])]
-        rows.append({**dict(zip(SWEEPS[kind], value if kind == "grid" else (value,))),
-                     "advancement_mean": truth["mean"], "advancement_std": truth["std"], "runs": runs,
-                     "failed": truth["failed"], "start_shift": float(shifts.mean()) if len(shifts) else float("nan")})
-        log.info("%s %s: advancement %.3f +- %.3f m (%d failed)", kind, value, truth["mean"], truth["std"],
-                 truth["failed"])
+        rows.append(
+            {
+                **dict(zip(SWEEPS[kind], value if kind == "grid" else (value,))),
+                "advancement_mean": truth["mean"],
+                "advancement_std": truth["std"],
+                "runs": runs,
+                "failed": truth["failed"],
+                "start_shift": float(shifts.mean()) if len(shifts) else float("nan"),
+            }
+        )
+        log.info(
+            "%s %s: advancement %.3f +- %.3f m (%d failed)", kind, value, truth["mean"], truth["std"], truth["failed"]
+        )
     table = pd.DataFrame(rows, columns=[*SWEEPS[kind], *SWEEP_COLUMNS[2:7]])
     table.insert(len(SWEEPS[kind]), "probability", probability)
     table.insert(len(SWEEPS[kind]) + 1, "predicted_advancement", predicted)
@@ -252,8 +333,16 @@ def accuracy(table: pd.DataFrame) -> float:
     return float((labels == predicted).mean())
 
 
-def robustness_study(model, meta: dict, robot: RobotSpec, gait: GaitSpec, physics: Physics = Physics(),
-                     dt: float = 2.0, config: dict | None = None, urdf_path: str | None = None) -> dict:
+def robustness_study(
+    model,
+    meta: dict,
+    robot: RobotSpec,
+    gait: GaitSpec,
+    physics: Physics = Physics(),
+    dt: float = 2.0,
+    config: dict | None = None,
+    urdf_path: str | None = None,
+) -> dict:
     """Every sweep of the study, from ``config`` (see :func:`study_config`, ``DEFAULT_STUDY``).
 
     Returns a dict: ``tables`` {kind: DataFrame of :func:`sweep`}, ``patches`` {kind: (N, size,
@@ -281,16 +370,40 @@ def robustness_study(model, meta: dict, robot: RobotSpec, gait: GaitSpec, physic
                 values = [(h, d) for h in heights for d in distances]
         started = time.perf_counter()
         tables[kind], patches[kind] = sweep(
-            kind, values, model, meta, robot, gait, physics, dt, int(config["runs"]),
-            seed=int(config["seed"]), params=spec, drop_first=drop_first, offset=offset,
-            position_jitter=float(jitter.get("position", 0.02)), yaw_jitter=float(jitter.get("yaw", 0.05)),
-            threshold=threshold, urdf_path=urdf_path, return_patches=True)
+            kind,
+            values,
+            model,
+            meta,
+            robot,
+            gait,
+            physics,
+            dt,
+            int(config["runs"]),
+            seed=int(config["seed"]),
+            params=spec,
+            drop_first=drop_first,
+            offset=offset,
+            position_jitter=float(jitter.get("position", 0.02)),
+            yaw_jitter=float(jitter.get("yaw", 0.05)),
+            threshold=threshold,
+            urdf_path=urdf_path,
+            return_patches=True,
+        )
         seconds[kind] = time.perf_counter() - started
-        log.info("sweep %s: %d terrains in %.1f s, accuracy %.2f", kind, len(values), seconds[kind],
-                 accuracy(tables[kind]))
+        log.info(
+            "sweep %s: %d terrains in %.1f s, accuracy %.2f", kind, len(values), seconds[kind], accuracy(tables[kind])
+        )
     scores = {kind: accuracy(table) for kind, table in tables.items()}
     scores["all"] = accuracy(pd.concat(tables.values(), ignore_index=True)) if tables else float("nan")
-    return {"tables": tables, "patches": patches, "accuracy": scores, "threshold": threshold, "dt": dt,
-            "resolution": geometry.resolution, "sensor": geometry.behind,
-            "offset": {"forward": offset.forward, "left": offset.left, "yaw": offset.yaw}, "config": config,
-            "seconds": seconds}
+    return {
+        "tables": tables,
+        "patches": patches,
+        "accuracy": scores,
+        "threshold": threshold,
+        "dt": dt,
+        "resolution": geometry.resolution,
+        "sensor": geometry.behind,
+        "offset": {"forward": offset.forward, "left": offset.left, "yaw": offset.yaw},
+        "config": config,
+        "seconds": seconds,
+    }

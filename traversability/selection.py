@@ -22,8 +22,15 @@ def model_table(metric_files) -> pd.DataFrame:
         name = Path(f).name.removesuffix(".json")
         arch, task, seed = name.rsplit("-", 2)
         stage = Path(f).parent.name
-        row = {"model": f"{stage}/{name}", "stage": stage, "architecture": arch, "task": task, "seed": int(seed),
-               "parameters": metrics["model"].get("parameters"), "epoch": metrics["model"].get("epoch")}
+        row = {
+            "model": f"{stage}/{name}",
+            "stage": stage,
+            "architecture": arch,
+            "task": task,
+            "seed": int(seed),
+            "parameters": metrics["model"].get("parameters"),
+            "epoch": metrics["model"].get("epoch"),
+        }
         for split in ("val", "test", "evaluation"):
             for key in ("accuracy", "roc_auc", "mse"):
                 row[f"{split}_{key}"] = metrics.get(split, {}).get(key, math.nan)
@@ -38,8 +45,12 @@ def select_best(metric_files, model_files, model_out, selection_out) -> dict:
     source = next(f for f in model_files if Path(f).as_posix().endswith(f"{best['model']}.pt"))
     with atomic_path(model_out) as tmp:
         shutil.copyfile(source, tmp)
-    result = {"best": best["model"], "source": str(source), "criterion": "validation ROC AUC",
-              "val_roc_auc": float(best["val_roc_auc"]),
-              "ranking": ranked.drop(columns="_auc")[["model", "val_roc_auc"]].to_dict("records")}
+    result = {
+        "best": best["model"],
+        "source": str(source),
+        "criterion": "validation ROC AUC",
+        "val_roc_auc": float(best["val_roc_auc"]),
+        "ranking": ranked.drop(columns="_auc")[["model", "val_roc_auc"]].to_dict("records"),
+    }
     write_json(result, selection_out)
     return result

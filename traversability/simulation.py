@@ -30,8 +30,18 @@ from .workflow import reading
 log = logging.getLogger(__name__)
 
 POSE_COLUMNS = ["run", "t", "x", "y", "z", "qx", "qy", "qz", "qw"]
-RUN_COLUMNS = ["run", "spawn_x", "spawn_y", "spawn_yaw", "status", "reason", "duration", "samples", "attempts",
-               "first_reason"]
+RUN_COLUMNS = [
+    "run",
+    "spawn_x",
+    "spawn_y",
+    "spawn_yaw",
+    "status",
+    "reason",
+    "duration",
+    "samples",
+    "attempts",
+    "first_reason",
+]
 
 # Reasons of World.run. The first four mean the simulation itself went wrong (a solver
 # blow-up, a penetration the contact solver threw out): worth a retry from a nearby spawn.
@@ -44,24 +54,26 @@ LEFT_MAP = "left the map"
 RETRIED_REASONS = (NON_FINITE, THROWN_OFF, FELL_THROUGH, PYBULLET_ERROR)
 # Jitter of a retried run's spawn: small next to a patch (about 1 m) and to the terrain
 # features, large enough that the solver meets a different contact configuration.
-RETRY_JITTER_XY = 0.02      # m, uniform in [-j, j] on x and on y
-RETRY_JITTER_YAW = 0.05     # rad, uniform in [-j, j]
+RETRY_JITTER_XY = 0.02  # m, uniform in [-j, j] on x and on y
+RETRY_JITTER_YAW = 0.05  # rad, uniform in [-j, j]
 
 
 @dataclass(frozen=True)
 class Physics:
-    timestep: float = 1 / 250        # s; 250 Hz as the thesis's controller
-    rate: float = 50.0               # Hz at which poses are recorded (and gait targets sent)
+    timestep: float = 1 / 250  # s; 250 Hz as the thesis's controller
+    rate: float = 50.0  # Hz at which poses are recorded (and gait targets sent)
     solver_iterations: int = 30
     ground_friction: float = 1.0
-    settle_time: float = 0.3         # s the robot stands still after spawning, before walking
+    settle_time: float = 0.3  # s the robot stands still after spawning, before walking
 
     @property
     def substeps(self) -> int:
         n = self.rate * self.timestep
         steps = int(round(1.0 / n))
         if abs(steps * n - 1.0) > 1e-6:
-            raise ValueError(f"simulation.rate ({self.rate} Hz) must divide the physics rate ({1 / self.timestep:g} Hz)")
+            raise ValueError(
+                f"simulation.rate ({self.rate} Hz) must divide the physics rate ({1 / self.timestep:g} Hz)"
+            )
         return steps
 
 
@@ -73,8 +85,14 @@ def physics_spec(config: dict) -> Physics:
 class World:
     """A pybullet DIRECT client holding one terrain and one robot."""
 
-    def __init__(self, heights: np.ndarray, resolution: float, robot: RobotSpec, physics: Physics = Physics(),
-                 urdf_path: str | None = None):
+    def __init__(
+        self,
+        heights: np.ndarray,
+        resolution: float,
+        robot: RobotSpec,
+        physics: Physics = Physics(),
+        urdf_path: str | None = None,
+    ):
         self.heights = np.asarray(heights, dtype=np.float32)
         self.resolution = float(resolution)
         self.robot = robot
@@ -82,8 +100,12 @@ class World:
         self.client = pybullet.connect(pybullet.DIRECT)
         p = self._call
         p(pybullet.setGravity, 0, 0, -9.81)
-        p(pybullet.setPhysicsEngineParameter, fixedTimeStep=physics.timestep,
-          numSolverIterations=physics.solver_iterations, deterministicOverlappingPairs=1)
+        p(
+            pybullet.setPhysicsEngineParameter,
+            fixedTimeStep=physics.timestep,
+            numSolverIterations=physics.solver_iterations,
+            deterministicOverlappingPairs=1,
+        )
         self.terrain = self._add_heightfield()
         self._owned_urdf = urdf_path is None
         if urdf_path is None:
@@ -102,9 +124,14 @@ class World:
         # pybullet lays array row r at y = (r - (R-1)/2) * res, i.e. row 0 south, and names
         # the axes the other way round from numpy: flip so that row 0 is north (frames.py).
         data = np.flipud(self.heights).astype(np.float64).ravel()
-        shape = self._call(pybullet.createCollisionShape, pybullet.GEOM_HEIGHTFIELD,
-                           meshScale=[self.resolution, self.resolution, 1.0],
-                           heightfieldData=data.tolist(), numHeightfieldRows=cols, numHeightfieldColumns=rows)
+        shape = self._call(
+            pybullet.createCollisionShape,
+            pybullet.GEOM_HEIGHTFIELD,
+            meshScale=[self.resolution, self.resolution, 1.0],
+            heightfieldData=data.tolist(),
+            numHeightfieldRows=cols,
+            numHeightfieldColumns=rows,
+        )
         # pybullet centres the heights on (min + max) / 2; raise the body to undo it
         offset = (float(self.heights.min()) + float(self.heights.max())) / 2.0
         body = self._call(pybullet.createMultiBody, 0, shape, -1, [0, 0, offset], [0, 0, 0, 1])
@@ -155,9 +182,15 @@ class World:
 
     def _command(self, targets: np.ndarray) -> None:
         n = len(self.joints)
-        self._call(pybullet.setJointMotorControlArray, self.body, self.joints, pybullet.POSITION_CONTROL,
-                   targetPositions=list(map(float, targets)), forces=[self.robot.motor_torque] * n,
-                   positionGains=[0.3] * n)
+        self._call(
+            pybullet.setJointMotorControlArray,
+            self.body,
+            self.joints,
+            pybullet.POSITION_CONTROL,
+            targetPositions=list(map(float, targets)),
+            forces=[self.robot.motor_torque] * n,
+            positionGains=[0.3] * n,
+        )
 
     def run(self, x: float, y: float, yaw: float, max_time: float, gait: GaitSpec):
         """Spawn at (x, y, yaw) and walk for ``max_time`` seconds.
@@ -236,9 +269,12 @@ class World:
         position, orientation = self.pose()
         linear, angular = self._call(pybullet.getBaseVelocity, self.body)
         roll, pitch, heading = pybullet.getEulerFromQuaternion(orientation)
-        self._call(pybullet.resetBasePositionAndOrientation, self.body,
-                   [position[0] + dx, position[1] + dy, position[2]],
-                   pybullet.getQuaternionFromEuler([roll, pitch, heading + dyaw]))
+        self._call(
+            pybullet.resetBasePositionAndOrientation,
+            self.body,
+            [position[0] + dx, position[1] + dy, position[2]],
+            pybullet.getQuaternionFromEuler([roll, pitch, heading + dyaw]),
+        )
         c, s = math.cos(dyaw), math.sin(dyaw)
         turn = lambda v: [c * v[0] - s * v[1], s * v[0] + c * v[1], v[2]]  # noqa: E731 - a 2-D rotation
         self._call(pybullet.resetBaseVelocity, self.body, turn(linear), turn(angular))
@@ -296,8 +332,9 @@ class World:
                 if reason:
                     reasons[k] = reason
                 else:
-                    advancements[k] = ((previous[0] - first[0]) * math.cos(heading)
-                                       + (previous[1] - first[1]) * math.sin(heading))
+                    advancements[k] = (previous[0] - first[0]) * math.cos(heading) + (
+                        previous[1] - first[1]
+                    ) * math.sin(heading)
         finally:
             self._call(pybullet.removeState, state)
         return {"pose": pose, "advancements": advancements, "reasons": reasons}
@@ -309,13 +346,21 @@ def retry_spawn(x: float, y: float, yaw: float, seed: int, run: int, attempt: in
     seeded by (``seed``, ``run``, ``attempt``) only, so that the same job gives the same
     retry whatever happened to its other runs."""
     dx, dy, dyaw = np.random.default_rng([int(seed), int(run), int(attempt)]).uniform(-1.0, 1.0, 3)
-    return (float(x) + RETRY_JITTER_XY * dx, float(y) + RETRY_JITTER_XY * dy,
-            float(yaw) + RETRY_JITTER_YAW * dyaw)
+    return (float(x) + RETRY_JITTER_XY * dx, float(y) + RETRY_JITTER_XY * dy, float(yaw) + RETRY_JITTER_YAW * dyaw)
 
 
-def simulate_runs(heights: np.ndarray, resolution: float, robot: RobotSpec, gait: GaitSpec, spawns: pd.DataFrame,
-                  max_time: float, physics: Physics = Physics(), urdf_path: str | None = None, seed: int = 0,
-                  retries: int = 1):
+def simulate_runs(
+    heights: np.ndarray,
+    resolution: float,
+    robot: RobotSpec,
+    gait: GaitSpec,
+    spawns: pd.DataFrame,
+    max_time: float,
+    physics: Physics = Physics(),
+    urdf_path: str | None = None,
+    seed: int = 0,
+    retries: int = 1,
+):
     """Run one simulation per spawn row (columns x, y, yaw) on one terrain.
 
     Returns (poses DataFrame with POSE_COLUMNS, runs DataFrame with RUN_COLUMNS). Poses of
@@ -335,12 +380,13 @@ def simulate_runs(heights: np.ndarray, resolution: float, robot: RobotSpec, gait
     try:
         for run, spawn in enumerate(spawns.itertuples(index=False)):
             x, y, yaw = float(spawn.x), float(spawn.y), float(spawn.yaw)
-            first_reason = None
+            first_reason = reason = None
             for attempt in range(retries + 1):
                 if attempt:
                     x, y, yaw = retry_spawn(spawn.x, spawn.y, spawn.yaw, seed, run, attempt)
-                    log.warning("run %d/%d: %s; retrying from (%.3f, %.3f, %.3f)", run + 1, len(spawns), reason,
-                                x, y, yaw)
+                    log.warning(
+                        "run %d/%d: %s; retrying from (%.3f, %.3f, %.3f)", run + 1, len(spawns), reason, x, y, yaw
+                    )
                 try:
                     poses, status, reason = world.run(x, y, yaw, max_time, gait)
                 except pybullet.error as error:
@@ -357,8 +403,17 @@ def simulate_runs(heights: np.ndarray, resolution: float, robot: RobotSpec, gait
             pose_frames.append(frame)
             duration = float(poses[-1, 0]) if len(poses) else 0.0
             run_rows.append((run, x, y, yaw, status, reason, duration, len(poses), attempt + 1, first_reason))
-            log.info("run %d/%d: %s %s (%.1f s, %d poses, %d attempt%s)", run + 1, len(spawns), status, reason,
-                     duration, len(poses), attempt + 1, "s" if attempt else "")
+            log.info(
+                "run %d/%d: %s %s (%.1f s, %d poses, %d attempt%s)",
+                run + 1,
+                len(spawns),
+                status,
+                reason,
+                duration,
+                len(poses),
+                attempt + 1,
+                "s" if attempt else "",
+            )
     finally:
         world.close()
     poses = pd.concat(pose_frames, ignore_index=True) if pose_frames else pd.DataFrame(columns=POSE_COLUMNS)
@@ -373,6 +428,7 @@ def simulate_runs(heights: np.ndarray, resolution: float, robot: RobotSpec, gait
 # pose (robustness, repeatability's fresh walks), replay a run to one of its poses and branch
 # from there (repeatability under way), or record the advancement from a pose (threshold).
 
+
 @dataclass(frozen=True)
 class StartOffset:
     """Where the robot is ``drop_first`` seconds after the gait starts on flat ground, in the
@@ -383,8 +439,14 @@ class StartOffset:
     yaw: float = 0.0
 
 
-def flat_start_offset(robot: RobotSpec, gait: GaitSpec, physics: Physics = Physics(), drop_first: float = 1.0,
-                      resolution: float = 0.02, urdf_path: str | None = None) -> StartOffset:
+def flat_start_offset(
+    robot: RobotSpec,
+    gait: GaitSpec,
+    physics: Physics = Physics(),
+    drop_first: float = 1.0,
+    resolution: float = 0.02,
+    urdf_path: str | None = None,
+) -> StartOffset:
     """Measure :class:`StartOffset` with one run on flat ground (the walk is deterministic).
 
     Spawning a run that far behind the intended pose puts the robot near it when the
@@ -409,10 +471,22 @@ def spawn_pose(pose, offset: StartOffset):
     return x - (c * offset.forward - s * offset.left), y - (s * offset.forward + c * offset.left), spawn_yaw
 
 
-def simulate_ground_truth(heights: np.ndarray, resolution: float, pose, robot: RobotSpec, gait: GaitSpec,
-                          physics: Physics = Physics(), dt: float = 2.0, runs: int = 3, seed: int = 0,
-                          drop_first: float = 1.0, offset: StartOffset | None = None, position_jitter: float = 0.02,
-                          yaw_jitter: float = 0.05, urdf_path: str | None = None) -> dict:
+def simulate_ground_truth(
+    heights: np.ndarray,
+    resolution: float,
+    pose,
+    robot: RobotSpec,
+    gait: GaitSpec,
+    physics: Physics = Physics(),
+    dt: float = 2.0,
+    runs: int = 3,
+    seed: int = 0,
+    drop_first: float = 1.0,
+    offset: StartOffset | None = None,
+    position_jitter: float = 0.02,
+    yaw_jitter: float = 0.05,
+    urdf_path: str | None = None,
+) -> dict:
     """Walk the robot ``runs`` times on one crafted terrain and measure its advancement.
 
     ``pose`` (x, y, yaw) is where the pose sensor should be when the measured window starts.
@@ -455,13 +529,26 @@ def simulate_ground_truth(heights: np.ndarray, resolution: float, pose, robot: R
     return {
         "mean": float(done.mean()) if len(done) else float("nan"),
         "std": float(done.std()) if len(done) else float("nan"),
-        "advancements": advancements, "start_shift": shifts, "status": statuses, "reason": reasons,
+        "advancements": advancements,
+        "start_shift": shifts,
+        "status": statuses,
+        "reason": reasons,
         "failed": int(runs - len(done)),
     }
 
 
-def advancement_series(heights, resolution, pose, robot: RobotSpec, gait: GaitSpec, physics: Physics,
-                       max_time: float, dt: float, drop_first: float = 1.0, urdf_path: str | None = None):
+def advancement_series(
+    heights,
+    resolution,
+    pose,
+    robot: RobotSpec,
+    gait: GaitSpec,
+    physics: Physics,
+    max_time: float,
+    dt: float,
+    drop_first: float = 1.0,
+    urdf_path: str | None = None,
+):
     """Walk from ``pose`` for ``max_time`` seconds; (times, advancement in dt) after the first
     ``drop_first`` seconds."""
     with World(heights, resolution, robot, physics, urdf_path) as world:
@@ -473,8 +560,16 @@ def advancement_series(heights, resolution, pose, robot: RobotSpec, gait: GaitSp
     return t[keep], adv[keep], status, reason
 
 
-def branch_walks(heights: np.ndarray, resolution: float, robot: RobotSpec, gait: GaitSpec, physics: Physics,
-                 branches, dt: float, urdf_path: str | None = None) -> list[dict]:
+def branch_walks(
+    heights: np.ndarray,
+    resolution: float,
+    robot: RobotSpec,
+    gait: GaitSpec,
+    physics: Physics,
+    branches,
+    dt: float,
+    urdf_path: str | None = None,
+) -> list[dict]:
     """:meth:`World.branch` for each of ``branches``, items ((x, y, yaw) of the run's spawn,
     ``at`` seconds, nudges (n, 3)), one World for all: one dict of :meth:`World.branch` per
     item. After a pybullet error the item gets ``pose`` None, NaN advancements and the error
@@ -488,8 +583,13 @@ def branch_walks(heights: np.ndarray, resolution: float, robot: RobotSpec, gait:
             except pybullet.error as error:
                 world.close()
                 world = None
-                out.append({"pose": None, "advancements": np.full(len(nudges), np.nan),
-                            "reasons": [f"{PYBULLET_ERROR}: {error}"] * len(nudges)})
+                out.append(
+                    {
+                        "pose": None,
+                        "advancements": np.full(len(nudges), np.nan),
+                        "reasons": [f"{PYBULLET_ERROR}: {error}"] * len(nudges),
+                    }
+                )
     finally:
         if world is not None:
             world.close()

@@ -31,8 +31,9 @@ def random_spawns(shape, resolution: float, runs: int, margin: float, seed: int)
     return pd.DataFrame({"x": x, "y": y, "yaw": yaw})
 
 
-def flat_candidates(heights: np.ndarray, resolution: float, window: float, tolerance: float,
-                    margin: float, step: int = 2) -> np.ndarray:
+def flat_candidates(
+    heights: np.ndarray, resolution: float, window: float, tolerance: float, margin: float, step: int = 2
+) -> np.ndarray:
     """(row, col) of window centres where abs(mean(window - centre height)) < tolerance.
 
     ``window`` is the side of the square footprint in metres, ``tolerance`` in metres.
@@ -53,14 +54,23 @@ def flat_candidates(heights: np.ndarray, resolution: float, window: float, toler
     return np.argwhere(flat & mask)
 
 
-def flat_spawns(heights: np.ndarray, resolution: float, runs: int, margin: float, seed: int,
-                window: float = 0.8, tolerance: float = 1e-3) -> pd.DataFrame:
+def flat_spawns(
+    heights: np.ndarray,
+    resolution: float,
+    runs: int,
+    margin: float,
+    seed: int,
+    window: float = 0.8,
+    tolerance: float = 1e-3,
+) -> pd.DataFrame:
     """``runs`` poses on flat ground: K-Means (k = runs) over the flat candidates, the member
     of each cluster nearest its centre; yaw uniform and independent."""
     candidates = flat_candidates(heights, resolution, window, tolerance, margin)
     if len(candidates) < runs:
-        raise InputError(f"flat spawn: only {len(candidates)} flat positions for {runs} runs "
-                         f"(window {window} m, tolerance {tolerance} m); use the random strategy")
+        raise InputError(
+            f"flat spawn: only {len(candidates)} flat positions for {runs} runs "
+            f"(window {window} m, tolerance {tolerance} m); use the random strategy"
+        )
     # imported here: scikit-learn's import (1.5 s) is most of a random-spawn job's start-up
     from sklearn.cluster import KMeans
 
@@ -75,8 +85,16 @@ def flat_spawns(heights: np.ndarray, resolution: float, runs: int, margin: float
     return pd.DataFrame({"x": x, "y": y, "yaw": yaw})
 
 
-def make_spawns(strategy: str, heights: np.ndarray, resolution: float, runs: int, margin: float, seed: int,
-                source: str = "heightmap", **options) -> pd.DataFrame:
+def make_spawns(
+    strategy: str,
+    heights: np.ndarray,
+    resolution: float,
+    runs: int,
+    margin: float,
+    seed: int,
+    source: str = "heightmap",
+    **options,
+) -> pd.DataFrame:
     """Spawn poses (x, y, yaw) by ``strategy``; errors name ``source``."""
     try:
         if strategy == "random":

@@ -23,14 +23,23 @@ DEFAULT_STUDY = {
     "seed": 0,
     "drop_first": 1.0,
     "jitter": {"position": 0.02, "yaw": 0.05},
-    "wall_distance": {"values": [0.15, 0.2, 0.25, 0.3, 0.35, 0.4, 0.5, 0.6, 0.7], "height": 0.25,
-                      "thickness": 0.1},
-    "wall_height": {"values": [0.02, 0.04, 0.06, 0.08, 0.1, 0.12, 0.15, 0.2, 0.25, 0.3], "distance": 0.25,
-                    "thickness": 0.1},
-    "grid": {"heights": [0.04, 0.08, 0.12, 0.16, 0.20, 0.25], "distances": [0.15, 0.25, 0.35, 0.45, 0.55, 0.65],
-             "thickness": 0.1},
-    "corridor": {"values": [1.0, 0.8, 0.7, 0.6, 0.55, 0.5, 0.45, 0.4, 0.3], "height": 0.3, "thickness": 0.1,
-                 "entrance": 0.2},
+    "wall_distance": {"values": [0.15, 0.2, 0.25, 0.3, 0.35, 0.4, 0.5, 0.6, 0.7], "height": 0.25, "thickness": 0.1},
+    "wall_height": {
+        "values": [0.02, 0.04, 0.06, 0.08, 0.1, 0.12, 0.15, 0.2, 0.25, 0.3],
+        "distance": 0.25,
+        "thickness": 0.1,
+    },
+    "grid": {
+        "heights": [0.04, 0.08, 0.12, 0.16, 0.20, 0.25],
+        "distances": [0.15, 0.25, 0.35, 0.45, 0.55, 0.65],
+        "thickness": 0.1,
+    },
+    "corridor": {
+        "values": [1.0, 0.8, 0.7, 0.6, 0.55, 0.5, 0.45, 0.4, 0.3],
+        "height": 0.3,
+        "thickness": 0.1,
+        "entrance": 0.2,
+    },
     "ramp": {"values": [0.05, 0.1, 0.15, 0.2, 0.25, 0.3, 0.4], "start": 0.2, "length": 0.5},
 }
 

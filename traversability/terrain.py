@@ -23,8 +23,9 @@ from .workflow import reading
 FILE_KINDS = ("dem", "file")
 
 
-def simplex(shape, resolution: float, feature_size: float, seed: int, octaves: int = 1,
-            persistence: float = 0.5) -> np.ndarray:
+def simplex(
+    shape, resolution: float, feature_size: float, seed: int, octaves: int = 1, persistence: float = 0.5
+) -> np.ndarray:
     """Simplex noise in about [-1, 1] on the pixel grid; ``feature_size`` in metres.
 
     ``noise.snoise2`` is a scalar C function; evaluating it over a frompyfunc grid costs
@@ -164,15 +165,25 @@ def corridor(shape, resolution, seed, height, widths=(0.4, 0.6, 0.8, 1.0), wall_
         half = width / 2 / resolution
         thick = max(1, int(round(wall_thickness / resolution)))
         for edge in (int(round(centre - half)) - thick, int(round(centre + half))):
-            heights[:, max(edge, 0):max(edge + thick, 0)] = height
+            heights[:, max(edge, 0) : max(edge + thick, 0)] = height
     return heights
 
 
 # The registry of generated map kinds, kind -> recipe: the one source of the map kinds, which
 # the config schema's enum (config.py) and generate_map's check read.
 RECIPES = {
-    "flat": flat, "bumps": bumps, "bars": bars, "rails": rails, "steps": steps, "slope": slope,
-    "holes": holes, "ramp": ramp, "arc_rocks": arc_rocks, "boulders": boulders, "wall": wall, "step": step,
+    "flat": flat,
+    "bumps": bumps,
+    "bars": bars,
+    "rails": rails,
+    "steps": steps,
+    "slope": slope,
+    "holes": holes,
+    "ramp": ramp,
+    "arc_rocks": arc_rocks,
+    "boulders": boulders,
+    "wall": wall,
+    "step": step,
     "corridor": corridor,
 }
 GENERATED_KINDS = tuple(RECIPES)
@@ -196,8 +207,10 @@ def check_heightmap(heights: np.ndarray, source: str, min_pixels: int = 2) -> np
     if not np.all(np.isfinite(heights)):
         raise InputError(f"{source}: heightmap holds {int((~np.isfinite(heights)).sum())} NaN or infinite values")
     if min(heights.shape) < min_pixels:
-        raise InputError(f"{source}: heightmap of {heights.shape[0]}x{heights.shape[1]} px is smaller "
-                         f"than one patch ({min_pixels} px)")
+        raise InputError(
+            f"{source}: heightmap of {heights.shape[0]}x{heights.shape[1]} px is smaller "
+            f"than one patch ({min_pixels} px)"
+        )
     return heights.astype(np.float32)
 
 
@@ -239,7 +252,9 @@ def usgs_dem() -> np.ndarray:
 
 def resample(heights: np.ndarray, shape) -> np.ndarray:
     rows, cols = shape
-    return cv2.resize(heights, (cols, rows), interpolation=cv2.INTER_CUBIC if heights.shape[0] < rows else cv2.INTER_AREA)
+    return cv2.resize(
+        heights, (cols, rows), interpolation=cv2.INTER_CUBIC if heights.shape[0] < rows else cv2.INTER_AREA
+    )
 
 
 def generate_map(spec: dict, seed: int, source: str = "map") -> tuple[np.ndarray, float]:
@@ -263,7 +278,7 @@ def generate_map(spec: dict, seed: int, source: str = "map") -> tuple[np.ndarray
         dem = usgs_dem()
         crop = params.get("crop")  # [row0, row1, col0, col1] of the DEM, else the whole DEM
         if crop:
-            dem = dem[crop[0]:crop[1], crop[2]:crop[3]]
+            dem = dem[crop[0] : crop[1], crop[2] : crop[3]]
         heights = _normalise(resample(dem, shape)) * float(spec["height"])
         return check_heightmap(heights, source), resolution
     if kind not in RECIPES:

@@ -13,8 +13,8 @@ from . import frames
 from .robot import GaitSpec, RobotSpec
 from .simulation import Physics, advancement_series
 
-STUCK_QUANTILE = 0.90   # "upper bound" of the advancement of a stuck robot
-CLIMB_QUANTILE = 0.10   # "lower bound" of the advancement of a climbing robot
+STUCK_QUANTILE = 0.90  # "upper bound" of the advancement of a stuck robot
+CLIMB_QUANTILE = 0.10  # "lower bound" of the advancement of a climbing robot
 
 
 def obstacle_pose(heights: np.ndarray, resolution: float, distance: float = 0.6):
@@ -34,8 +34,13 @@ def obstacle_pose(heights: np.ndarray, resolution: float, distance: float = 0.6)
     return float(best[1]), float(best[2]), float(best[3] % (2 * math.pi))
 
 
-def uphill_pose(heights: np.ndarray, resolution: float, run_length: float = 2.0, body_length: float = 0.85,
-                max_degrees: float = 90.0):
+def uphill_pose(
+    heights: np.ndarray,
+    resolution: float,
+    run_length: float = 2.0,
+    body_length: float = 0.85,
+    max_degrees: float = 90.0,
+):
     """A pose at the foot of the steepest stretch of the map (no steeper than ``max_degrees``),
     facing uphill. The slope is taken over a body length (a box filter), as the robot feels
     it, not pixel to pixel."""
@@ -54,31 +59,61 @@ def uphill_pose(heights: np.ndarray, resolution: float, run_length: float = 2.0,
     uphill = math.atan2(-gy[row, col], gx[row, col])
     x, y = frames.pixel_to_world(row, col, heights.shape, resolution)
     back = run_length / 2
-    return x - back * math.cos(uphill), y - back * math.sin(uphill), uphill % (2 * math.pi), \
-        math.degrees(math.atan(slope[row, col]))
+    return (
+        x - back * math.cos(uphill),
+        y - back * math.sin(uphill),
+        uphill % (2 * math.pi),
+        math.degrees(math.atan(slope[row, col])),
+    )
 
 
-def calibrate_threshold(obstacle_map, slope_map, robot: RobotSpec, gait: GaitSpec, physics: Physics, dt: float,
-                        obstacle_time: float = 20.0, slope_time: float = 10.0, max_slope_degrees: float = 15.0,
-                        urdf_path: str | None = None) -> dict:
+def calibrate_threshold(
+    obstacle_map,
+    slope_map,
+    robot: RobotSpec,
+    gait: GaitSpec,
+    physics: Physics,
+    dt: float,
+    obstacle_time: float = 20.0,
+    slope_time: float = 10.0,
+    max_slope_degrees: float = 15.0,
+    urdf_path: str | None = None,
+) -> dict:
     """Run both experiments; maps are (heights, resolution). Returns the series, the two
     bounds (metres) and the threshold in between."""
     obstacle_heights, obstacle_res = obstacle_map
     slope_heights, slope_res = slope_map
     pose = obstacle_pose(obstacle_heights, obstacle_res)
-    t_obstacle, adv_obstacle, status_o, _ = advancement_series(obstacle_heights, obstacle_res, pose, robot, gait,
-                                                                physics, obstacle_time, dt, urdf_path=urdf_path)
-    x, y, yaw, degrees = uphill_pose(slope_heights, slope_res, robot.body_length + 1.5, robot.body_length,
-                                     max_slope_degrees)
-    t_slope, adv_slope, status_s, _ = advancement_series(slope_heights, slope_res, (x, y, yaw), robot, gait,
-                                                          physics, slope_time, dt, urdf_path=urdf_path)
+    t_obstacle, adv_obstacle, status_o, _ = advancement_series(
+        obstacle_heights, obstacle_res, pose, robot, gait, physics, obstacle_time, dt, urdf_path=urdf_path
+    )
+    x, y, yaw, degrees = uphill_pose(
+        slope_heights, slope_res, robot.body_length + 1.5, robot.body_length, max_slope_degrees
+    )
+    t_slope, adv_slope, status_s, _ = advancement_series(
+        slope_heights, slope_res, (x, y, yaw), robot, gait, physics, slope_time, dt, urdf_path=urdf_path
+    )
     stuck = float(np.quantile(adv_obstacle, STUCK_QUANTILE)) if len(adv_obstacle) else float("nan")
     climbing = float(np.quantile(adv_slope, CLIMB_QUANTILE)) if len(adv_slope) else float("nan")
     return {
-        "dt": dt, "obstacle": {"t": t_obstacle.tolist(), "advancement": adv_obstacle.tolist(), "pose": list(pose),
-                               "status": status_o, "bound": stuck, "quantile": STUCK_QUANTILE},
-        "slope": {"t": t_slope.tolist(), "advancement": adv_slope.tolist(), "pose": [x, y, yaw],
-                  "steepest_degrees": degrees, "status": status_s, "bound": climbing, "quantile": CLIMB_QUANTILE},
+        "dt": dt,
+        "obstacle": {
+            "t": t_obstacle.tolist(),
+            "advancement": adv_obstacle.tolist(),
+            "pose": list(pose),
+            "status": status_o,
+            "bound": stuck,
+            "quantile": STUCK_QUANTILE,
+        },
+        "slope": {
+            "t": t_slope.tolist(),
+            "advancement": adv_slope.tolist(),
+            "pose": [x, y, yaw],
+            "steepest_degrees": degrees,
+            "status": status_s,
+            "bound": climbing,
+            "quantile": CLIMB_QUANTILE,
+        },
         "suggested_threshold": (stuck + climbing) / 2 if stuck < climbing else float("nan"),
         "separated": bool(stuck < climbing),
     }

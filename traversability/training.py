@@ -29,20 +29,34 @@ import pandas as pd
 import torch
 from torch import nn
 
+from . import precision as precisions
 from .augment import Augmenter, AugmentSpec
 from .dataset import PatchStore, batches
 from .errors import InputError
-from . import precision as precisions
 from .inference import as_batch, predict_table, resolve_device, save_checkpoint, torch_write, write_checkpoint
 from .metrics import classification_metrics
 from .models import build_model, count_parameters
 
 log = logging.getLogger(__name__)
 
-DEFAULTS = dict(architecture="microresnet-7x7-se", task="classification", epochs=5, batch_size=128,
-                optimizer="adam", learning_rate=1e-3, weight_decay=1e-4, momentum=0.9, label_smoothing=0.0,
-                pct_start=0.3, samples_per_epoch=None, seed=0, patience=None, augment=None, precision="auto",
-                compile=False)
+DEFAULTS = dict(
+    architecture="microresnet-7x7-se",
+    task="classification",
+    epochs=5,
+    batch_size=128,
+    optimizer="adam",
+    learning_rate=1e-3,
+    weight_decay=1e-4,
+    momentum=0.9,
+    label_smoothing=0.0,
+    pct_start=0.3,
+    samples_per_epoch=None,
+    seed=0,
+    patience=None,
+    augment=None,
+    precision="auto",
+    compile=False,
+)
 
 
 RESUME_FORMAT = 1
@@ -60,8 +74,13 @@ def training_fingerprint(train: pd.DataFrame, val: pd.DataFrame, settings: dict,
     the patch geometry, and the train and validation tables (size and content). A resume
     file is used only by a training with the same fingerprint."""
     digest = hashlib.blake2b(digest_size=16)
-    digest.update(json.dumps({"format": RESUME_FORMAT, "settings": settings, "patch": patch,
-                              "sizes": [len(train), len(val)]}, sort_keys=True, default=str).encode())
+    digest.update(
+        json.dumps(
+            {"format": RESUME_FORMAT, "settings": settings, "patch": patch, "sizes": [len(train), len(val)]},
+            sort_keys=True,
+            default=str,
+        ).encode()
+    )
     for table in (train, val):
         digest.update(pd.util.hash_pandas_object(table, index=False).to_numpy().tobytes())
     return digest.hexdigest()
@@ -98,16 +117,27 @@ def compiled_forward(model: nn.Module):
                 state["forward"] = compiled
                 return out
             except Exception as error:  # inductor raises many types (compiler missing, lowering)
-                log.warning("torch.compile failed (%s: %s); training eagerly", type(error).__name__,
-                            " ".join(str(error).split())[:300])
+                log.warning(
+                    "torch.compile failed (%s: %s); training eagerly",
+                    type(error).__name__,
+                    " ".join(str(error).split())[:300],
+                )
                 state["forward"] = model
         return state["forward"](x)
 
     return forward
 
 
-def train_model(train: pd.DataFrame, val: pd.DataFrame, store: PatchStore, settings: dict, patch: dict,
-                checkpoint_path, threads: int = 1, resume: bool = True):
+def train_model(
+    train: pd.DataFrame,
+    val: pd.DataFrame,
+    store: PatchStore,
+    settings: dict,
+    patch: dict,
+    checkpoint_path,
+    threads: int = 1,
+    resume: bool = True,
+):
     """Train and write the best checkpoint. Returns the per-epoch history DataFrame.
 
     ``patch`` is the patch geometry (to_dict of PatchGeometry) stored with the model.
@@ -133,17 +163,25 @@ def train_model(train: pd.DataFrame, val: pd.DataFrame, store: PatchStore, setti
     model = model.to(memory_format=torch.channels_last)
     params = [p for p in model.parameters()]
     if settings["optimizer"] == "sgd":
-        optimizer = torch.optim.SGD(params, lr=settings["learning_rate"], momentum=settings["momentum"],
-                                    weight_decay=settings["weight_decay"], nesterov=True)
+        optimizer = torch.optim.SGD(
+            params,
+            lr=settings["learning_rate"],
+            momentum=settings["momentum"],
+            weight_decay=settings["weight_decay"],
+            nesterov=True,
+        )
     else:
         # decoupled weight decay: fastai, with which the thesis trained, applies weight decay
         # to Adam this way by default (true_wd)
         optimizer = torch.optim.AdamW(params, lr=settings["learning_rate"], weight_decay=settings["weight_decay"])
     per_epoch = min(len(train), settings["samples_per_epoch"] or len(train))
     steps = math.ceil(per_epoch / settings["batch_size"])
-    scheduler = torch.optim.lr_scheduler.OneCycleLR(optimizer, max_lr=settings["learning_rate"],
-                                                    total_steps=steps * settings["epochs"],
-                                                    pct_start=settings["pct_start"])
+    scheduler = torch.optim.lr_scheduler.OneCycleLR(
+        optimizer,
+        max_lr=settings["learning_rate"],
+        total_steps=steps * settings["epochs"],
+        pct_start=settings["pct_start"],
+    )
     # class weights balance the loss when one class dominates the data
     positives = float(train["label"].mean())
     weights = torch.tensor([0.5 / max(1 - positives, 1e-3), 0.5 / max(positives, 1e-3)], device=dev)
@@ -151,19 +189,36 @@ def train_model(train: pd.DataFrame, val: pd.DataFrame, store: PatchStore, setti
     # regression targets are clipped: beyond the flat-ground advancement, or far behind the
     # robot, the exact value says nothing about traversability but dominates a squared loss
     clip = (-0.5, 1.5 * float(patch.get("ahead", 1.0)))
-    criterion = nn.MSELoss() if regression else nn.CrossEntropyLoss(
-        weight=weights, label_smoothing=settings["label_smoothing"])
-    meta = dict(architecture=settings["architecture"], task=settings["task"], patch=dict(patch),
-                parameters=count_parameters(model), settings={k: v for k, v in settings.items()},
-                precision=precision,
-                train_samples=int(len(train)), val_samples=int(len(val)))
+    criterion = (
+        nn.MSELoss() if regression else nn.CrossEntropyLoss(weight=weights, label_smoothing=settings["label_smoothing"])
+    )
+    meta = dict(
+        architecture=settings["architecture"],
+        task=settings["task"],
+        patch=dict(patch),
+        parameters=count_parameters(model),
+        settings={k: v for k, v in settings.items()},
+        precision=precision,
+        train_samples=int(len(train)),
+        val_samples=int(len(val)),
+    )
     augment = AugmentSpec.from_config(settings["augment"])
-    augmenter = Augmenter(augment, int(patch["size"]), float(patch["resolution"]), settings["seed"], dev) if augment else None
+    augmenter = (
+        Augmenter(augment, int(patch["size"]), float(patch["resolution"]), settings["seed"], dev) if augment else None
+    )
     forward = compiled_forward(model) if settings["compile"] else model
     history, best_auc, stale, stopped = [], -1.0, 0, False  # best_auc starts below the NaN stand-in
     best = {"state_dict": {}, "epoch": 0, "val_roc_auc": float("nan")}
-    log.info("training %s (%d parameters) on %s in %s: %d train / %d val patches, %d steps per epoch",
-             settings["architecture"], meta["parameters"], dev, precision, len(train), len(val), steps)
+    log.info(
+        "training %s (%d parameters) on %s in %s: %d train / %d val patches, %d steps per epoch",
+        settings["architecture"],
+        meta["parameters"],
+        dev,
+        precision,
+        len(train),
+        len(val),
+        steps,
+    )
     resume_file = resume_path(checkpoint_path)
     fingerprint = training_fingerprint(train, val, settings, patch)
     state = _read_resume(resume_file, fingerprint, dev) if resume else None
@@ -181,8 +236,11 @@ def train_model(train: pd.DataFrame, val: pd.DataFrame, store: PatchStore, setti
             augmenter.generator.set_state(state["augment_rng"].cpu())
         # Snakemake removes the outputs of a job it reruns: put the best checkpoint back
         if best["state_dict"]:
-            write_checkpoint(checkpoint_path, best["state_dict"],
-                              {**meta, "epoch": best["epoch"], "val_roc_auc": best["val_roc_auc"]})
+            write_checkpoint(
+                checkpoint_path,
+                best["state_dict"],
+                {**meta, "epoch": best["epoch"], "val_roc_auc": best["val_roc_auc"]},
+            )
         log.info("resumed from epoch %d of %d (%s)", first_epoch, settings["epochs"], resume_file)
     for epoch in range(first_epoch, settings["epochs"]):
         if stopped:
@@ -190,8 +248,9 @@ def train_model(train: pd.DataFrame, val: pd.DataFrame, store: PatchStore, setti
         model.train()
         start, seen, total_loss, waited = time.perf_counter(), 0, 0.0, 0.0
         t_wait = time.perf_counter()
-        for patches, labels, advance, _ in batches(train, store, settings["batch_size"], True,
-                                              seed=settings["seed"] * 1000 + epoch, limit=per_epoch):
+        for patches, labels, advance, _ in batches(
+            train, store, settings["batch_size"], True, seed=settings["seed"] * 1000 + epoch, limit=per_epoch
+        ):
             waited += time.perf_counter() - t_wait
             x = as_batch(patches, dev)
             y = torch.from_numpy(labels).to(dev)
@@ -217,23 +276,39 @@ def train_model(train: pd.DataFrame, val: pd.DataFrame, store: PatchStore, setti
         score = predict_table(model, val, store, device=dev)
         threshold = float(patch.get("threshold", 0.2)) if regression else 0.5
         scores = classification_metrics(val["label"].to_numpy(), score, threshold)
-        row = dict(epoch=epoch + 1, train_loss=total_loss / max(seen, 1), val_accuracy=scores["accuracy"],
-                   val_roc_auc=scores["roc_auc"], samples_per_second=seen / train_time,
-                   data_wait_share=waited / train_time, learning_rate=scheduler.get_last_lr()[0])
+        row = dict(
+            epoch=epoch + 1,
+            train_loss=total_loss / max(seen, 1),
+            val_accuracy=scores["accuracy"],
+            val_roc_auc=scores["roc_auc"],
+            samples_per_second=seen / train_time,
+            data_wait_share=waited / train_time,
+            learning_rate=scheduler.get_last_lr()[0],
+        )
         history.append(row)
         # a NaN AUC (one class only in validation) never beats a real one, but the first
         # epoch is always kept so that a model file exists
         auc = scores["roc_auc"] if scores["roc_auc"] == scores["roc_auc"] else -0.5
         improved = auc > best_auc
-        log.info("epoch %d/%d: loss %.4f, val accuracy %.3f, val ROC AUC %.4f, %.0f samples/s%s",
-                 epoch + 1, settings["epochs"], row["train_loss"], scores["accuracy"], scores["roc_auc"],
-                 row["samples_per_second"], " (best)" if improved else "")
+        log.info(
+            "epoch %d/%d: loss %.4f, val accuracy %.3f, val ROC AUC %.4f, %.0f samples/s%s",
+            epoch + 1,
+            settings["epochs"],
+            row["train_loss"],
+            scores["accuracy"],
+            scores["roc_auc"],
+            row["samples_per_second"],
+            " (best)" if improved else "",
+        )
         if improved:
             best_auc, stale = auc, 0
             # a deep copy keeps the state_dict's type and metadata: the checkpoint rewritten
             # from it on a resume is then byte for byte the one written here
-            best = {"state_dict": copy.deepcopy(model.state_dict()), "epoch": epoch + 1,
-                    "val_roc_auc": scores["roc_auc"]}
+            best = {
+                "state_dict": copy.deepcopy(model.state_dict()),
+                "epoch": epoch + 1,
+                "val_roc_auc": scores["roc_auc"],
+            }
             save_checkpoint(checkpoint_path, model, {**meta, "epoch": epoch + 1, "val_roc_auc": scores["roc_auc"]})
         else:
             stale += 1
@@ -242,14 +317,25 @@ def train_model(train: pd.DataFrame, val: pd.DataFrame, store: PatchStore, setti
                 stopped = True
         if resume:
             # only tensors, numbers, strings, lists and dicts: readable with weights_only=True
-            torch_write(resume_file, {
-                "fingerprint": fingerprint, "epoch": epoch + 1, "model": model.state_dict(),
-                "optimizer": optimizer.state_dict(), "scheduler": scheduler.state_dict(), "history": history,
-                "best_auc": best_auc, "stale": stale, "stopped": stopped, "best": best,
-                "torch_rng": torch.get_rng_state(),
-                "cuda_rng": torch.cuda.get_rng_state_all() if dev.type == "cuda" else [],
-                "augment_rng": augmenter.generator.get_state() if augmenter is not None else None,
-                "batch_seed": settings["seed"] * 1000 + epoch + 1})
+            torch_write(
+                resume_file,
+                {
+                    "fingerprint": fingerprint,
+                    "epoch": epoch + 1,
+                    "model": model.state_dict(),
+                    "optimizer": optimizer.state_dict(),
+                    "scheduler": scheduler.state_dict(),
+                    "history": history,
+                    "best_auc": best_auc,
+                    "stale": stale,
+                    "stopped": stopped,
+                    "best": best,
+                    "torch_rng": torch.get_rng_state(),
+                    "cuda_rng": torch.cuda.get_rng_state_all() if dev.type == "cuda" else [],
+                    "augment_rng": augmenter.generator.get_state() if augmenter is not None else None,
+                    "batch_seed": settings["seed"] * 1000 + epoch + 1,
+                },
+            )
     if resume:
         resume_file.unlink(missing_ok=True)
     return pd.DataFrame(history)

@@ -13,8 +13,7 @@ import pandas as pd
 from . import frames
 from .errors import InputError
 
-PARSED_COLUMNS = ["run", "t", "x", "y", "z", "roll", "pitch", "yaw", "sin_yaw", "cos_yaw", "row", "col",
-                  "advancement"]
+PARSED_COLUMNS = ["run", "t", "x", "y", "z", "roll", "pitch", "yaw", "sin_yaw", "cos_yaw", "row", "col", "advancement"]
 FLIP_LIMIT = 2.0  # rad: abs(roll) or abs(pitch) above it is a flipped pose
 
 
@@ -38,9 +37,19 @@ def footprint_corners(x, y, yaw, behind: float, ahead: float, half_width: float)
     return x[None, :] + along * c - across * s, y[None, :] + along * s + across * c
 
 
-def parse_trajectories(poses: pd.DataFrame, runs: pd.DataFrame, shape, resolution: float, dt: float,
-                       drop_first: float = 1.0, border: float = 0.44, footprint_behind: float = 0.71,
-                       footprint_ahead: float = 0.14, half_width: float = 0.25, source: str = "trajectory"):
+def parse_trajectories(
+    poses: pd.DataFrame,
+    runs: pd.DataFrame,
+    shape,
+    resolution: float,
+    dt: float,
+    drop_first: float = 1.0,
+    border: float = 0.44,
+    footprint_behind: float = 0.71,
+    footprint_ahead: float = 0.14,
+    half_width: float = 0.25,
+    source: str = "trajectory",
+):
     """Clean the raw poses of one simulation job and add euler angles, pixel coordinates and
     advancement. Only runs whose status is ``ok`` are kept.
 
@@ -58,23 +67,32 @@ def parse_trajectories(poses: pd.DataFrame, runs: pd.DataFrame, shape, resolutio
     roll, pitch, yaw = frames.quaternion_to_euler(poses["qx"], poses["qy"], poses["qz"], poses["qw"])
     data = poses[["run", "t", "x", "y", "z"]].copy()
     data["roll"], data["pitch"], data["yaw"] = roll, pitch, yaw
-    data = data[(data["t"] >= drop_first) & (np.abs(data["roll"]) <= FLIP_LIMIT) & (np.abs(data["pitch"]) <= FLIP_LIMIT)]
+    data = data[
+        (data["t"] >= drop_first) & (np.abs(data["roll"]) <= FLIP_LIMIT) & (np.abs(data["pitch"]) <= FLIP_LIMIT)
+    ]
 
     rows, cols = shape
     half_w, half_h = cols * resolution / 2 - border, rows * resolution / 2 - border
-    cx, cy = footprint_corners(data["x"].to_numpy(), data["y"].to_numpy(), data["yaw"].to_numpy(),
-                               footprint_behind, footprint_ahead, half_width)
+    cx, cy = footprint_corners(
+        data["x"].to_numpy(),
+        data["y"].to_numpy(),
+        data["yaw"].to_numpy(),
+        footprint_behind,
+        footprint_ahead,
+        half_width,
+    )
     inside = ((np.abs(cx) <= half_w) & (np.abs(cy) <= half_h)).all(axis=0)
     # cut each run at its first pose outside: cumulative "has left" flag per run
     left = pd.Series(~inside, index=data.index).groupby(data["run"]).cummax()
     data = data[~left.to_numpy()]
 
     pieces = []
-    for run, group in data.groupby("run", sort=True):
+    for _run, group in data.groupby("run", sort=True):
         if len(group) < 2:
             continue
-        adv = advancement(group["t"].to_numpy(), group["x"].to_numpy(), group["y"].to_numpy(),
-                          group["yaw"].to_numpy(), dt)
+        adv = advancement(
+            group["t"].to_numpy(), group["x"].to_numpy(), group["y"].to_numpy(), group["yaw"].to_numpy(), dt
+        )
         pieces.append(group.assign(advancement=adv))
     if not pieces:
         return pd.DataFrame({c: pd.Series(dtype="float64") for c in PARSED_COLUMNS}).astype({"run": "int32"})

@@ -58,8 +58,17 @@ def patch_corners(geometry: PatchGeometry, yaw: float) -> tuple[np.ndarray, np.n
     behind`` forward (its true extent, which rounding of ``size`` makes differ from ``ahead``
     by up to half a pixel), and ``size / 2`` px to either side."""
     res = geometry.resolution
-    forward = np.array([-geometry.behind, -geometry.behind, geometry.size * res - geometry.behind,
-                        geometry.size * res - geometry.behind]) / res
+    forward = (
+        np.array(
+            [
+                -geometry.behind,
+                -geometry.behind,
+                geometry.size * res - geometry.behind,
+                geometry.size * res - geometry.behind,
+            ]
+        )
+        / res
+    )
     left = np.array([-1.0, 1.0, -1.0, 1.0]) * geometry.size / 2
     c, s = math.cos(yaw), math.sin(yaw)
     # world x east = col, y north = -row
@@ -72,8 +81,12 @@ def fit_limits(geometry: PatchGeometry, shape, yaw: float) -> tuple[float, float
     is separable in row and column."""
     d_row, d_col = patch_corners(geometry, yaw)
     rows, cols = shape
-    return (-0.5 - d_row.min() - FIT_TOLERANCE, rows - 0.5 - d_row.max() + FIT_TOLERANCE,
-            -0.5 - d_col.min() - FIT_TOLERANCE, cols - 0.5 - d_col.max() + FIT_TOLERANCE)
+    return (
+        -0.5 - d_row.min() - FIT_TOLERANCE,
+        rows - 0.5 - d_row.max() + FIT_TOLERANCE,
+        -0.5 - d_col.min() - FIT_TOLERANCE,
+        cols - 0.5 - d_col.max() + FIT_TOLERANCE,
+    )
 
 
 def patch_fits(geometry: PatchGeometry, shape, rows, cols, yaw: float) -> np.ndarray:
@@ -89,8 +102,12 @@ def fitting_pixels(geometry: PatchGeometry, shape, yaw: float) -> tuple[int, int
     ``yaw`` are rows r0..r1 and columns c0..c1, both ends included (empty when r0 > r1 or
     c0 > c1): the integer part of the box of :func:`fit_limits`."""
     row_min, row_max, col_min, col_max = fit_limits(geometry, shape, yaw)
-    return (max(math.ceil(row_min), 0), min(math.floor(row_max), shape[0] - 1),
-            max(math.ceil(col_min), 0), min(math.floor(col_max), shape[1] - 1))
+    return (
+        max(math.ceil(row_min), 0),
+        min(math.floor(row_max), shape[0] - 1),
+        max(math.ceil(col_min), 0),
+        min(math.floor(col_max), shape[1] - 1),
+    )
 
 
 def fits_somewhere(geometry: PatchGeometry, shape, yaw: float) -> bool:
@@ -100,9 +117,20 @@ def fits_somewhere(geometry: PatchGeometry, shape, yaw: float) -> bool:
     return r0 <= r1 and c0 <= c1
 
 
-def traversability_map(model, meta: dict, heights: np.ndarray, resolution: float, headings: int = 4,
-                       stride: int = 5, batch_size: int = 256, device=None, workers: int | None = None,
-                       precision: str = "float32", compile: bool = False, source: str = "heightmap") -> dict:
+def traversability_map(
+    model,
+    meta: dict,
+    heights: np.ndarray,
+    resolution: float,
+    headings: int = 4,
+    stride: int = 5,
+    batch_size: int = 256,
+    device=None,
+    workers: int | None = None,
+    precision: str = "float32",
+    compile: bool = False,
+    source: str = "heightmap",
+) -> dict:
     """Probabilities on the strided grid of poses of one map, for every heading.
 
     ``heights``: (rows, cols) metres, row 0 north, at ``resolution`` m/px (must equal the
@@ -130,19 +158,42 @@ def traversability_map(model, meta: dict, heights: np.ndarray, resolution: float
     heading = np.concatenate([np.full(len(w), k) for k, w in enumerate(where)]).astype(int)
     cells = np.concatenate(where).reshape(-1, 2)
     where = target_device(model, device)
-    log.info("%s: %d patches (%d headings, stride %d px) on %s in %s%s", source, len(cells), headings, stride,
-             where, resolve_precision(precision, where), ", compiled" if compile else "")
+    log.info(
+        "%s: %d patches (%d headings, stride %d px) on %s in %s%s",
+        source,
+        len(cells),
+        headings,
+        stride,
+        where,
+        resolve_precision(precision, where),
+        ", compiled" if compile else "",
+    )
     start = time.perf_counter()
-    values = predict_poses(model, cropper, grid_rows[cells[:, 0]], grid_cols[cells[:, 1]], yaws[heading],
-                           batch_size=batch_size, device=device, workers=workers, precision=precision,
-                           compile=compile)
+    values = predict_poses(
+        model,
+        cropper,
+        grid_rows[cells[:, 0]],
+        grid_cols[cells[:, 1]],
+        yaws[heading],
+        batch_size=batch_size,
+        device=device,
+        workers=workers,
+        precision=precision,
+        compile=compile,
+    )
     seconds = time.perf_counter() - start
     log.info("%s: done in %.1f s (%.0f patches/s)", source, seconds, len(cells) / max(seconds, 1e-9))
     probability = np.full((headings, len(grid_rows), len(grid_cols)), np.nan, dtype=np.float32)
     probability[heading, cells[:, 0], cells[:, 1]] = values
-    return {"probability": probability, "rows": grid_rows, "cols": grid_cols, "yaws": yaws,
-            "resolution": np.float64(resolution), "stride": np.int64(stride),
-            "shape": np.asarray(heights.shape, dtype=np.int64)}
+    return {
+        "probability": probability,
+        "rows": grid_rows,
+        "cols": grid_cols,
+        "yaws": yaws,
+        "resolution": np.float64(resolution),
+        "stride": np.int64(stride),
+        "shape": np.asarray(heights.shape, dtype=np.int64),
+    }
 
 
 def _nearest(grid: np.ndarray, values: np.ndarray) -> np.ndarray:
@@ -173,7 +224,7 @@ def fill_pixels(result: dict, geometry: PatchGeometry, shape) -> np.ndarray:
             continue
         i = inside_rows[_nearest(grid_rows[inside_rows], np.arange(r0, r1 + 1))]
         j = inside_cols[_nearest(grid_cols[inside_cols], np.arange(c0, c1 + 1))]
-        out[k, r0:r1 + 1, c0:c1 + 1] = probability[k][np.ix_(i, j)]
+        out[k, r0 : r1 + 1, c0 : c1 + 1] = probability[k][np.ix_(i, j)]
     return out
 
 
@@ -183,8 +234,9 @@ def orientation_free(probability: np.ndarray) -> np.ndarray:
     return np.min(probability, axis=0)
 
 
-def orientation_free_map(model, meta: dict, heights: np.ndarray, resolution: float, headings: int = 32,
-                         stride: int = 10, **options) -> dict:
+def orientation_free_map(
+    model, meta: dict, heights: np.ndarray, resolution: float, headings: int = 32, stride: int = 10, **options
+) -> dict:
     """The orientation-free map of Chavez-Garcia et al.: the minimum probability over
     ``headings`` evenly spread headings (32 in their work), on the grid of ``stride`` px.
 
@@ -193,8 +245,13 @@ def orientation_free_map(model, meta: dict, heights: np.ndarray, resolution: flo
     ``free_headings``: the keys under which :func:`save_travmap` stores it beside a
     :func:`traversability_map` result. ``options`` go to :func:`traversability_map`."""
     result = traversability_map(model, meta, heights, resolution, headings=headings, stride=stride, **options)
-    return {"free_probability": orientation_free(result["probability"]), "free_rows": result["rows"],
-            "free_cols": result["cols"], "free_stride": np.int64(stride), "free_headings": np.int64(headings)}
+    return {
+        "free_probability": orientation_free(result["probability"]),
+        "free_rows": result["rows"],
+        "free_cols": result["cols"],
+        "free_stride": np.int64(stride),
+        "free_headings": np.int64(headings),
+    }
 
 
 def free_view(result: dict) -> dict:
@@ -210,8 +267,15 @@ def free_view(result: dict) -> dict:
         probability = np.asarray(result["probability"])
         minimum, rows, cols = orientation_free(probability), result["rows"], result["cols"]
         stride, headings = result.get("stride", 1), probability.shape[0]
-    return {"probability": np.asarray(minimum)[None], "rows": rows, "cols": cols, "stride": stride,
-            "resolution": result["resolution"], "yaws": np.zeros(1), "headings": headings}
+    return {
+        "probability": np.asarray(minimum)[None],
+        "rows": rows,
+        "cols": cols,
+        "stride": stride,
+        "resolution": result["resolution"],
+        "yaws": np.zeros(1),
+        "headings": headings,
+    }
 
 
 def save_travmap(path, result: dict) -> None:

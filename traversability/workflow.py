@@ -68,9 +68,15 @@ def audit_reads() -> list[str]:
 def write_audit(folder, snakemake, opened: list[str]) -> None:
     """One JSON per job in ``folder``: rule, wildcards, working directory, the declared inputs,
     outputs and log, and the files opened for reading."""
-    record = {"rule": snakemake.rule, "wildcards": dict(snakemake.wildcards.items()), "cwd": os.getcwd(),
-              "input": [str(f) for f in snakemake.input], "output": [str(f) for f in snakemake.output],
-              "log": [str(f) for f in snakemake.log], "opened": list(opened)}
+    record = {
+        "rule": snakemake.rule,
+        "wildcards": dict(snakemake.wildcards.items()),
+        "cwd": os.getcwd(),
+        "input": [str(f) for f in snakemake.input],
+        "output": [str(f) for f in snakemake.output],
+        "log": [str(f) for f in snakemake.log],
+        "opened": list(opened),
+    }
     os.makedirs(folder, exist_ok=True)
     name = os.path.join(folder, f"{snakemake.rule}-{os.getpid()}-{time.time_ns()}.json")
     with open(name, "w") as stream:
@@ -96,8 +102,9 @@ def run_script(main, snakemake) -> None:
     handlers = [logging.StreamHandler(sys.stderr)]
     if log_file:
         handlers.append(logging.FileHandler(log_file, mode="w"))
-    logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s %(levelname)s: %(message)s",
-                        handlers=handlers, force=True)
+    logging.basicConfig(
+        level=logging.INFO, format="%(asctime)s %(name)s %(levelname)s: %(message)s", handlers=handlers, force=True
+    )
     log = logging.getLogger(f"rule {snakemake.rule}")
     torch = sys.modules.get("torch")
     if torch is not None:  # the script imported a network's code: it gets the rule's threads

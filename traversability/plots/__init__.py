@@ -9,18 +9,47 @@ re-exports the shared names and the figures of the light stages; ``plots.robustn
 """
 
 from .common import TRAVERSABILITY_CMAP, draw_heightmap, figure_bytes, plt, save_figure, shaded, write_figures
-from .dataset import (advancement_per_map, patch_2d_3d, patch_outline, patches_by_advancement, spawns_figure,
-                      trajectory_figure)
+from .dataset import (
+    advancement_per_map,
+    patch_2d_3d,
+    patch_outline,
+    patches_by_advancement,
+    spawns_figure,
+    trajectory_figure,
+)
 from .maps import map_gallery, map_gallery_3d, map_render_3d, save_heightmap_preview
 from .models import regression_figure, regression_scatter, reliability_diagram, roc_curves, training_curves
 from .threshold import threshold_figures
-from .travmap import (compass, heading_figure, path_figure, save_travmap_figure, travmap_figure,
-                      travmap_render_3d)
+from .travmap import compass, heading_figure, path_figure, save_travmap_figure, travmap_figure, travmap_render_3d
 
 __all__ = [
-    "TRAVERSABILITY_CMAP", "advancement_per_map", "compass", "draw_heightmap", "figure_bytes", "heading_figure",
-    "map_gallery", "map_gallery_3d", "map_render_3d", "patch_2d_3d", "patch_outline", "patches_by_advancement",
-    "path_figure", "plt", "regression_figure", "regression_scatter", "reliability_diagram", "roc_curves",
-    "save_figure", "save_heightmap_preview", "save_travmap_figure", "shaded", "spawns_figure", "threshold_figures",
-    "training_curves", "trajectory_figure", "travmap_figure", "travmap_render_3d", "write_figures",
+    "TRAVERSABILITY_CMAP",
+    "advancement_per_map",
+    "compass",
+    "draw_heightmap",
+    "figure_bytes",
+    "heading_figure",
+    "map_gallery",
+    "map_gallery_3d",
+    "map_render_3d",
+    "patch_2d_3d",
+    "patch_outline",
+    "patches_by_advancement",
+    "path_figure",
+    "plt",
+    "regression_figure",
+    "regression_scatter",
+    "reliability_diagram",
+    "roc_curves",
+    "save_figure",
+    "save_heightmap_preview",
+    "save_travmap_figure",
+    "shaded",
+    "spawns_figure",
+    "threshold_figures",
+    "training_curves",
+    "trajectory_figure",
+    "travmap_figure",
+    "travmap_render_3d",
+    "write_figures",
 ]

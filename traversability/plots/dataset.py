@@ -13,8 +13,9 @@ def spawns_figure(heights, resolution, spawns, title: str):
     """Chosen spawn poses over a map (the thesis's Figure 4.12), arrows give the yaw."""
     fig, ax = plt.subplots(figsize=(5.5, 4.8))
     draw_heightmap(ax, heights, resolution, title)
-    ax.quiver(spawns["x"], spawns["y"], np.cos(spawns["yaw"]), np.sin(spawns["yaw"]), color="red", scale=25,
-              width=0.006)
+    ax.quiver(
+        spawns["x"], spawns["y"], np.cos(spawns["yaw"]), np.sin(spawns["yaw"]), color="red", scale=25, width=0.006
+    )
     ax.plot(spawns["x"], spawns["y"], "o", color="red", ms=4)
     return fig
 
@@ -25,8 +26,9 @@ def patch_outline(ax, geometry, x, y, yaw, color, lw=0.8):
 
     m = patch_to_world(geometry, x, y, yaw)
     size = geometry.size
-    corners = np.array([[-0.5, -0.5, 1], [size - 0.5, -0.5, 1], [size - 0.5, size - 0.5, 1], [-0.5, size - 0.5, 1],
-                        [-0.5, -0.5, 1]])
+    corners = np.array(
+        [[-0.5, -0.5, 1], [size - 0.5, -0.5, 1], [size - 0.5, size - 0.5, 1], [-0.5, size - 0.5, 1], [-0.5, -0.5, 1]]
+    )
     xy = corners @ m.T
     ax.plot(xy[:, 0], xy[:, 1], color=color, lw=lw)
 
@@ -85,11 +87,12 @@ def patches_by_advancement(patches: np.ndarray, advancement: np.ndarray, thresho
     span = max(float(np.abs(patches).max()), 0.05) * 100
     for ax, k in zip(axes.flat, order):
         ax.imshow(patches[k] * 100, cmap="terrain", vmin=-span, vmax=span)
-        ax.set_title(f"{advancement[k] * 100:.0f} cm", fontsize=8,
-                     color="tab:green" if advancement[k] > threshold else "tab:red")
+        ax.set_title(
+            f"{advancement[k] * 100:.0f} cm", fontsize=8, color="tab:green" if advancement[k] > threshold else "tab:red"
+        )
         ax.set_xticks([])
         ax.set_yticks([])
-    for ax in axes.flat[len(order):]:
+    for ax in axes.flat[len(order) :]:
         ax.axis("off")
     fig.suptitle(f"Patches by advancement in Δt (robot on the left, heading right; ±{span:.0f} cm colour range)")
     fig.tight_layout()

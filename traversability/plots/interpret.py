@@ -16,8 +16,8 @@ from matplotlib.ticker import MaxNLocator
 from .common import TRAVERSABILITY_CMAP, plt
 
 CLASS_NAMES = ("not traversable", "traversable")
-CAM_CMAP = "inferno"      # Grad-CAM weight on the 3-D renders: dark none, bright most
-HEIGHT_CMAP = "terrain"   # patch heights, as on the map figures
+CAM_CMAP = "inferno"  # Grad-CAM weight on the 3-D renders: dark none, bright most
+HEIGHT_CMAP = "terrain"  # patch heights, as on the map figures
 
 
 def class_colours():
@@ -27,6 +27,7 @@ def class_colours():
 
 
 # -- feature space
+
 
 def _pc_labels(ax, explained):
     ax.set_xlabel(f"principal component 1 ({100 * explained[0]:.0f} % of variance)")
@@ -39,11 +40,20 @@ def feature_scatter(xy: np.ndarray, labels: np.ndarray, explained_variance_ratio
     fig, ax = plt.subplots(figsize=(6, 5))
     for value, colour in enumerate(class_colours()):
         where = labels == value
-        ax.scatter(xy[where, 0], xy[where, 1], s=6, alpha=0.45, color=colour, linewidths=0,
-                   label=f"{CLASS_NAMES[value]} ({where.sum()})")
+        ax.scatter(
+            xy[where, 0],
+            xy[where, 1],
+            s=6,
+            alpha=0.45,
+            color=colour,
+            linewidths=0,
+            label=f"{CLASS_NAMES[value]} ({where.sum()})",
+        )
     _pc_labels(ax, explained_variance_ratio)
-    ax.set_title(f"{split.capitalize()} patches in the model's feature space:\n"
-                 "the less the colours overlap, the better the features separate the classes")
+    ax.set_title(
+        f"{split.capitalize()} patches in the model's feature space:\n"
+        "the less the colours overlap, the better the features separate the classes"
+    )
     ax.legend(loc="best", markerscale=3)
     fig.tight_layout()
     return fig
@@ -61,8 +71,7 @@ def _robust_range(values: np.ndarray, margin: float = 0.05):
     return lo - pad, hi + pad
 
 
-def feature_density(xy: np.ndarray, labels: np.ndarray, explained_variance_ratio, split: str = "train",
-                    bins: int = 40):
+def feature_density(xy: np.ndarray, labels: np.ndarray, explained_variance_ratio, split: str = "train", bins: int = 40):
     """Figures 6.4-6.5: per class, the share of its patches in each cell of the PCA plane
     (histogram2d on bins shared by both classes, so that the panels compare)."""
     labels = np.asarray(labels).astype(int)
@@ -78,8 +87,9 @@ def feature_density(xy: np.ndarray, labels: np.ndarray, explained_variance_ratio
         _pc_labels(ax, explained_variance_ratio)
         ax.set_title(f"{CLASS_NAMES[value]} ({where.sum()} patches)")
         ax.set_facecolor("0.93")
-    fig.suptitle(f"Density of the {split} patches per class in feature space: "
-                 "distinct peaks mean the classes are told apart")
+    fig.suptitle(
+        f"Density of the {split} patches per class in feature space: distinct peaks mean the classes are told apart"
+    )
     fig.tight_layout()
     return fig
 
@@ -102,13 +112,13 @@ def spread_boxes(centres: np.ndarray, size: float, bounds, iterations: int = 500
     middle = (np.array([x0, y0]) + np.array([x1, y1])) / 2
     low, high = np.where(low <= high, low, middle), np.where(low <= high, high, middle)
     centres = np.clip(centres, low, high)
-    gap = size * 1.02   # a hair apart, so that rounding does not leave them touching
+    gap = size * 1.02  # a hair apart, so that rounding does not leave them touching
     index = np.arange(len(centres))
     # coincident centres: split them along a fixed diagonal by index
     ties = np.sign(index[None, :] - index[:, None])[:, :, None]
     axes = np.arange(2)
     for _ in range(iterations):
-        delta = centres[None, :, :] - centres[:, None, :]          # [i, j] = j - i
+        delta = centres[None, :, :] - centres[:, None, :]  # [i, j] = j - i
         overlap = gap - np.abs(delta)
         hits = (overlap > 0).all(axis=2)
         np.fill_diagonal(hits, False)
@@ -122,8 +132,15 @@ def spread_boxes(centres: np.ndarray, size: float, bounds, iterations: int = 500
     return centres
 
 
-def exemplar_figure(xy: np.ndarray, labels: np.ndarray, exemplars: np.ndarray, exemplar_patches: np.ndarray,
-                    explained_variance_ratio, split: str = "train", thumbnail_points: float = 34.0):
+def exemplar_figure(
+    xy: np.ndarray,
+    labels: np.ndarray,
+    exemplars: np.ndarray,
+    exemplar_patches: np.ndarray,
+    explained_variance_ratio,
+    split: str = "train",
+    thumbnail_points: float = 34.0,
+):
     """Figures 6.6-6.7: the patch nearest each K-Means centre, drawn as a thumbnail at its PCA
     coordinates over all patches (grey). ``exemplars`` indexes ``xy``/``labels``;
     ``exemplar_patches`` (len(exemplars), H, W) holds their heights in metres. Thumbnails
@@ -144,8 +161,12 @@ def exemplar_figure(xy: np.ndarray, labels: np.ndarray, exemplars: np.ndarray, e
         lo, hi = np.percentile(heights_cm, [1, 99])
         norm = Normalize(vmin=lo, vmax=hi if hi > lo else lo + 1)
         cmap = plt.get_cmap(HEIGHT_CMAP)
-        fig.colorbar(plt.cm.ScalarMappable(norm=norm, cmap=cmap), ax=ax, shrink=0.7,
-                     label="thumbnail height relative to the robot (cm)")
+        fig.colorbar(
+            plt.cm.ScalarMappable(norm=norm, cmap=cmap),
+            ax=ax,
+            shrink=0.7,
+            label="thumbnail height relative to the robot (cm)",
+        )
         # OffsetImage's zoom is in points per image pixel
         zoom = thumbnail_points / max(heights_cm.shape[1:])
         colours = class_colours()
@@ -153,24 +174,32 @@ def exemplar_figure(xy: np.ndarray, labels: np.ndarray, exemplars: np.ndarray, e
         anchors = xy[exemplars]
         to_pixels = ax.transData
         extent = ax.get_window_extent()
-        side = (thumbnail_points + 6) * fig.dpi / 72        # image, pad and frame
+        side = (thumbnail_points + 6) * fig.dpi / 72  # image, pad and frame
         placed = spread_boxes(to_pixels.transform(anchors), side, (extent.x0, extent.x1, extent.y0, extent.y1))
         placed = to_pixels.inverted().transform(placed)
         ax.plot(anchors[:, 0], anchors[:, 1], "o", color="black", ms=2.5, zorder=3)
         for index, heights, (bx, by) in zip(exemplars, heights_cm, placed):
             image = OffsetImage(cmap(norm(heights)), zoom=zoom, interpolation="nearest")
             # annotation_clip off: a thumbnail whose true point lies past the plotted range is drawn too
-            box = AnnotationBbox(image, (xy[index, 0], xy[index, 1]), xybox=(bx, by), frameon=True, pad=0.15,
-                                 annotation_clip=False,
-                                 bboxprops=dict(edgecolor=colours[labels[index]], linewidth=2.2),
-                                 arrowprops=dict(arrowstyle="-", color="0.25", lw=0.7, shrinkA=0, shrinkB=0))
+            box = AnnotationBbox(
+                image,
+                (xy[index, 0], xy[index, 1]),
+                xybox=(bx, by),
+                frameon=True,
+                pad=0.15,
+                annotation_clip=False,
+                bboxprops=dict(edgecolor=colours[labels[index]], linewidth=2.2),
+                arrowprops=dict(arrowstyle="-", color="0.25", lw=0.7, shrinkA=0, shrinkB=0),
+            )
             ax.add_artist(box)
         for value, colour in enumerate(colours):
             ax.plot([], [], "s", mfc="none", mec=colour, mew=2, ms=10, label=f"frame: labelled {CLASS_NAMES[value]}")
         ax.plot([], [], "o", color="black", ms=2.5, label="the thumbnail's true coordinates")
     _pc_labels(ax, explained_variance_ratio)
-    ax.set_title(f"{split.capitalize()} patches nearest the {len(exemplars)} K-Means centres "
-                 "(heading → right):\nneighbouring thumbnails show the terrain the model groups together")
+    ax.set_title(
+        f"{split.capitalize()} patches nearest the {len(exemplars)} K-Means centres "
+        "(heading → right):\nneighbouring thumbnails show the terrain the model groups together"
+    )
     # below the axes: inside, it would hide thumbnails
     ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.08), ncol=4, fontsize=8, frameon=False)
     return fig
@@ -178,9 +207,18 @@ def exemplar_figure(xy: np.ndarray, labels: np.ndarray, exemplars: np.ndarray, e
 
 # -- Grad-CAM
 
-def grad_cam_figure(patches: np.ndarray, cams: np.ndarray, resolution: float, behind: float,
-                    labels=None, probabilities=None, title: str = "Grad-CAM", ncols: int = 5,
-                    max_quads: int = 24):
+
+def grad_cam_figure(
+    patches: np.ndarray,
+    cams: np.ndarray,
+    resolution: float,
+    behind: float,
+    labels=None,
+    probabilities=None,
+    title: str = "Grad-CAM",
+    ncols: int = 5,
+    max_quads: int = 24,
+):
     """Figures 6.9-6.12: one 3-D render per patch, heights (cm) coloured by its Grad-CAM map.
 
     ``patches`` and ``cams`` (N, H, W): heights in metres and maps in [0, 1]; ``resolution``
@@ -201,13 +239,21 @@ def grad_cam_figure(patches: np.ndarray, cams: np.ndarray, resolution: float, be
     width, height = 3.3 * ncols + 1.0, 3.1 * nrows + 0.7
     fig = plt.figure(figsize=(width, height))
     # fixed margins, the colour bar in its own axes: no layout pass over twenty 3-D axes
-    fig.subplots_adjust(left=0.01, right=1 - 1.1 / width, bottom=0.02, top=1 - 0.65 / height,
-                        wspace=0.12, hspace=0.22)
+    fig.subplots_adjust(left=0.01, right=1 - 1.1 / width, bottom=0.02, top=1 - 0.65 / height, wspace=0.12, hspace=0.22)
     for i in range(n):
         ax = fig.add_subplot(nrows, ncols, i + 1, projection="3d")
         Z = 100 * patches[i]
-        ax.plot_surface(X, Y, Z, facecolors=cmap(np.clip(cams[i], 0, 1)), rstride=stride, cstride=stride,
-                        linewidth=0, antialiased=False, shade=False)
+        ax.plot_surface(
+            X,
+            Y,
+            Z,
+            facecolors=cmap(np.clip(cams[i], 0, 1)),
+            rstride=stride,
+            cstride=stride,
+            linewidth=0,
+            antialiased=False,
+            shade=False,
+        )
         top = float(Z.max()) + 2
         ax.quiver(0, 0, top, forward[-1], 0, 0, color="black", linewidth=1.5, arrow_length_ratio=0.2)
         ax.scatter([0], [0], [top], color="black", s=8)
@@ -231,7 +277,8 @@ def grad_cam_figure(patches: np.ndarray, cams: np.ndarray, resolution: float, be
         ax.set_xlabel("forward (cm)")
         ax.set_ylabel("left (cm)")
     cax = fig.add_axes((1 - 0.85 / width, 0.25, 0.18 / width, 0.5))
-    fig.colorbar(plt.cm.ScalarMappable(cmap=cmap, norm=plt.Normalize(0, 1)), cax=cax,
-                 label="Grad-CAM weight (0: none, 1: most)")
+    fig.colorbar(
+        plt.cm.ScalarMappable(cmap=cmap, norm=plt.Normalize(0, 1)), cax=cax, label="Grad-CAM weight (0: none, 1: most)"
+    )
     fig.suptitle(title, y=1 - 0.15 / height)
     return fig

@@ -23,7 +23,7 @@ def map_gallery(maps: dict[str, tuple[np.ndarray, float]], ncols: int = 4):
     for ax, name in zip(axes.flat, names):
         heights, resolution = maps[name]
         draw_heightmap(ax, heights, resolution, f"{name}: {heights.min() * 100:.0f} to {heights.max() * 100:.0f} cm")
-    for ax in axes.flat[len(names):]:
+    for ax in axes.flat[len(names) :]:
         ax.axis("off")
     fig.suptitle("The terrains the robot walked on (colour: height)")
     fig.tight_layout()
@@ -57,8 +57,13 @@ def map_gallery_3d(maps: dict[str, tuple[np.ndarray, float]], ncols: int = 4):
     fig = plt.figure(figsize=(3.6 * ncols, 3.2 * nrows))
     for k, name in enumerate(names):
         heights, resolution = maps[name]
-        map_render_3d(heights, resolution, name, fig.add_subplot(nrows, ncols, k + 1, projection="3d"),
-                      step=max(1, heights.shape[0] // 60))
+        map_render_3d(
+            heights,
+            resolution,
+            name,
+            fig.add_subplot(nrows, ncols, k + 1, projection="3d"),
+            step=max(1, heights.shape[0] // 60),
+        )
     fig.suptitle("The terrains in 3-D (heights exaggerated ×2 where flat)")
     fig.tight_layout()
     return fig

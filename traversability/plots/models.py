@@ -47,8 +47,12 @@ def reliability_diagram(reliabilities: dict):
     for name, r in reliabilities.items():
         count = np.asarray(r["count"])
         used = count > 0
-        ax.plot(np.asarray(r["predicted"])[used], np.asarray(r["observed"])[used], marker="o",
-                label=f"{name} (ECE {r['ece']:.3f})")
+        ax.plot(
+            np.asarray(r["predicted"])[used],
+            np.asarray(r["observed"])[used],
+            marker="o",
+            label=f"{name} (ECE {r['ece']:.3f})",
+        )
     ax.plot([0, 1], [0, 1], color="grey", ls=":", lw=1, label="perfectly calibrated")
     ax.set_xlabel("predicted probability of traversing")
     ax.set_ylabel("observed share traversable")
@@ -87,8 +91,11 @@ def regression_figure(predictions, threshold: float, model: str, names: dict | N
     held-out set. ``predictions``: the evaluate rule's table (split, advancement, and
     probability holding the predicted advancement in metres); the validation set is left out
     (it chose the model); ``names``: how to call each split. None when no held-out set has rows."""
-    sets = {(names or {}).get(name, name): (group["advancement"], group["probability"])
-            for name, group in predictions.groupby("split", sort=False) if name != "val" and len(group)}
+    sets = {
+        (names or {}).get(name, name): (group["advancement"], group["probability"])
+        for name, group in predictions.groupby("split", sort=False)
+        if name != "val" and len(group)
+    }
     if not sets:
         return None
     return regression_scatter(sets, threshold, f"Regression by {model.split('/')[-1]}")

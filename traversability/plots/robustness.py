@@ -13,8 +13,12 @@ from ..robustness import accuracy
 from ..study import SWEEPS
 from .common import TRAVERSABILITY_CMAP, plt
 
-_AXIS = {"distance": "wall distance ahead of the pose sensor (cm)", "height": "wall height (cm)",
-         "width": "corridor width (cm)", "max_height": "ramp's maximum height (cm)"}
+_AXIS = {
+    "distance": "wall distance ahead of the pose sensor (cm)",
+    "height": "wall height (cm)",
+    "width": "corridor width (cm)",
+    "max_height": "ramp's maximum height (cm)",
+}
 _TITLES = {
     "wall_distance": "Wall at increasing distance: the robot advances until its head meets the wall",
     "wall_height": "Wall of increasing height: low walls are climbed, tall ones stop the robot",
@@ -36,20 +40,27 @@ def _thumbnails(fig, grid_row, patches, values, label, resolution, sensor=None, 
         ax = fig.add_subplot(sub[0, slot])
         size = patches[k].shape[0] * resolution * 100
         image = ax.imshow(patches[k] * 100, cmap="terrain", vmin=vmin, vmax=vmax, extent=(0, size, size, 0))
-        if sensor is not None:   # the pose sensor, heading to the right
-            ax.annotate("", xy=(sensor * 100 + 25, size / 2), xytext=(sensor * 100, size / 2),
-                        arrowprops=dict(arrowstyle="->", color="red", lw=1.5))
+        if sensor is not None:  # the pose sensor, heading to the right
+            ax.annotate(
+                "",
+                xy=(sensor * 100 + 25, size / 2),
+                xytext=(sensor * 100, size / 2),
+                arrowprops=dict(arrowstyle="->", color="red", lw=1.5),
+            )
         ax.set_title(label(values[k]), fontsize=8)
         ax.set_xticks([])
         ax.set_yticks([])
     if image is not None:
-        plt.colorbar(image, ax=fig.axes[-len(picks):], label="height (cm)", shrink=0.8, pad=0.01)
+        plt.colorbar(image, ax=fig.axes[-len(picks) :], label="height (cm)", shrink=0.8, pad=0.01)
 
 
 def fixed_parameters(params: dict | None) -> str:
     """The parameters a sweep holds fixed, for a title: ``"height 25 cm, thickness 10 cm"``."""
-    return ", ".join(f"{key.replace('_', ' ')} {float(value) * 100:.0f} cm" for key, value in (params or {}).items()
-                     if key not in ("values", "heights", "distances"))
+    return ", ".join(
+        f"{key.replace('_', ' ')} {float(value) * 100:.0f} cm"
+        for key, value in (params or {}).items()
+        if key not in ("values", "heights", "distances")
+    )
 
 
 def _runs_text(table: pd.DataFrame, unit: str, where: str) -> str:
@@ -60,8 +71,15 @@ def _runs_text(table: pd.DataFrame, unit: str, where: str) -> str:
     return text + (f"; {failed} of {runs * len(table)} failed" if failed else "")
 
 
-def sweep_figure(kind: str, table: pd.DataFrame, threshold: float, patches=None, resolution: float = 0.02,
-                 sensor: float | None = None, params: dict | None = None):
+def sweep_figure(
+    kind: str,
+    table: pd.DataFrame,
+    threshold: float,
+    patches=None,
+    resolution: float = 0.02,
+    sensor: float | None = None,
+    params: dict | None = None,
+):
     """Model vs simulator along one 1-D sweep: the simulated advancement (mean and spread of
     the runs, cm) with the threshold, the model's probability on a second axis, each point
     marked agree / disagree; above it, some of the crafted patches (heading to the right, the
@@ -72,19 +90,30 @@ def sweep_figure(kind: str, table: pd.DataFrame, threshold: float, patches=None,
     fig = plt.figure(figsize=(9, 7.4 if patches is not None else 5.0))
     grid = fig.add_gridspec(2 if patches is not None else 1, 1, height_ratios=[1, 2.4] if patches is not None else [1])
     if patches is not None:
-        _thumbnails(fig, grid[0], patches, table[name].to_numpy(), lambda v: f"{v * 100:.0f} cm", resolution,
-                    sensor)
+        _thumbnails(fig, grid[0], patches, table[name].to_numpy(), lambda v: f"{v * 100:.0f} cm", resolution, sensor)
     ax = fig.add_subplot(grid[-1])
-    ax.errorbar(x, table["advancement_mean"] * 100, yerr=table["advancement_std"] * 100, marker="o", capsize=3,
-                color="tab:blue", label="simulator: advancement (mean ± std of runs)")
+    ax.errorbar(
+        x,
+        table["advancement_mean"] * 100,
+        yerr=table["advancement_std"] * 100,
+        marker="o",
+        capsize=3,
+        color="tab:blue",
+        label="simulator: advancement (mean ± std of runs)",
+    )
     ax.axhline(threshold * 100, color="tab:blue", ls="--", lw=1, label=f"threshold {threshold * 100:.0f} cm")
     ax.set_xlabel(_AXIS[name])
     ax.set_ylabel("advancement in Δt (cm)", color="tab:blue")
     right = ax.twinx()
     classifier = table["probability"].notna().any()
     score = table["probability"] if classifier else table["predicted_advancement"] * 100
-    right.plot(x, score, marker="s", color="tab:orange", label="model: " + ("probability" if classifier else
-                                                                            "predicted advancement (cm)"))
+    right.plot(
+        x,
+        score,
+        marker="s",
+        color="tab:orange",
+        label="model: " + ("probability" if classifier else "predicted advancement (cm)"),
+    )
     if classifier:
         right.axhline(0.5, color="tab:orange", ls=":", lw=1, label="probability 0.5")
         right.set_ylim(-0.05, 1.05)
@@ -101,11 +130,20 @@ def sweep_figure(kind: str, table: pd.DataFrame, threshold: float, patches=None,
     lines = ax.get_legend_handles_labels()
     more = right.get_legend_handles_labels()
     # below the axes: inside, it would hide points wherever they lie
-    ax.legend(lines[0] + more[0], lines[1] + more[1], fontsize=8, loc="upper center", ncol=3,
-              bbox_to_anchor=(0.5, -0.14), frameon=False)
+    ax.legend(
+        lines[0] + more[0],
+        lines[1] + more[1],
+        fontsize=8,
+        loc="upper center",
+        ncol=3,
+        bbox_to_anchor=(0.5, -0.14),
+        frameon=False,
+    )
     fixed = fixed_parameters(params)
-    fig.suptitle(f"{_TITLES[kind]}\nmodel agrees with the simulator on {accuracy(table):.0%} of the terrains"
-                 f" ({fixed + '; ' if fixed else ''}{_runs_text(table, 'terrain', 'on each')})")
+    fig.suptitle(
+        f"{_TITLES[kind]}\nmodel agrees with the simulator on {accuracy(table):.0%} of the terrains"
+        f" ({fixed + '; ' if fixed else ''}{_runs_text(table, 'terrain', 'on each')})"
+    )
     return fig
 
 
@@ -132,10 +170,15 @@ def grid_figure(table: pd.DataFrame, threshold: float, params: dict | None = Non
     fig, axes = plt.subplots(1, 2, figsize=(11, 4.6))
     top = max(float(np.nanmax(simulator)) if np.isfinite(simulator).any() else 1.0, threshold * 100 + 1)
     low = min(float(np.nanmin(simulator)) if np.isfinite(simulator).any() else 0.0, threshold * 100 - 1)
-    panels = [(model, "model: probability of traversing" if classifier else "model: predicted advancement (cm)",
-               dict(vmin=0, vmax=1) if classifier else dict(norm=TwoSlopeNorm(threshold * 100, low, top)), "{:.2f}"),
-              (simulator, "simulator: advancement in Δt (cm)", dict(norm=TwoSlopeNorm(threshold * 100, low, top)),
-               "{:.0f}")]
+    panels = [
+        (
+            model,
+            "model: probability of traversing" if classifier else "model: predicted advancement (cm)",
+            dict(vmin=0, vmax=1) if classifier else dict(norm=TwoSlopeNorm(threshold * 100, low, top)),
+            "{:.2f}",
+        ),
+        (simulator, "simulator: advancement in Δt (cm)", dict(norm=TwoSlopeNorm(threshold * 100, low, top)), "{:.0f}"),
+    ]
     for ax, (values, title, scale, fmt) in zip(axes, panels):
         image = ax.imshow(values, cmap=TRAVERSABILITY_CMAP, origin="lower", aspect="auto", **scale)
         plt.colorbar(image, ax=ax, label=title.split(": ")[1])
@@ -151,9 +194,11 @@ def grid_figure(table: pd.DataFrame, threshold: float, params: dict | None = Non
         ax.set_ylabel(_AXIS["height"])
         ax.set_title(title)
     fixed = fixed_parameters(params)
-    fig.suptitle(f"Walls of every height and distance: model and simulator agree on {accuracy(table):.0%} "
-                 f"of the cells (framed: they disagree)\nthreshold {threshold * 100:.0f} cm; "
-                 f"{fixed + '; ' if fixed else ''}{_runs_text(table, 'cell', 'in each')}")
+    fig.suptitle(
+        f"Walls of every height and distance: model and simulator agree on {accuracy(table):.0%} "
+        f"of the cells (framed: they disagree)\nthreshold {threshold * 100:.0f} cm; "
+        f"{fixed + '; ' if fixed else ''}{_runs_text(table, 'cell', 'in each')}"
+    )
     fig.tight_layout()
     return fig
 
@@ -163,17 +208,28 @@ def accuracy_figure(scores: dict):
     names = [k for k in scores if k != "all"]
     fig, ax = plt.subplots(figsize=(6, 3.4))
     values = [scores[k] * 100 for k in names]
-    ax.bar([k.replace("_", " ") for k in names], values,
-           color=["tab:green" if v >= 75 else "tab:orange" if v >= 50 else "tab:red" for v in values])
+    ax.bar(
+        [k.replace("_", " ") for k in names],
+        values,
+        color=["tab:green" if v >= 75 else "tab:orange" if v >= 50 else "tab:red" for v in values],
+    )
     for k, v in enumerate(values):
         ax.text(k, v + 1, f"{v:.0f} %", ha="center", fontsize=9)
-    ax.axhline(scores.get("all", np.nan) * 100, color="black", ls="--", lw=1,
-               label=f"all crafted terrains: {scores.get('all', np.nan):.0%}")
+    ax.axhline(
+        scores.get("all", np.nan) * 100,
+        color="black",
+        ls="--",
+        lw=1,
+        label=f"all crafted terrains: {scores.get('all', np.nan):.0%}",
+    )
     ax.set_ylim(0, 110)
     ax.set_ylabel("accuracy against the simulator (%)")
     ax.set_xlabel("sweep of crafted terrains")
-    ax.set_title("Where the model agrees with the simulator on crafted terrains\n"
-                 "(green: 75 % or more, orange: 50 to 75 %, red: below 50 %)", fontsize=10)
+    ax.set_title(
+        "Where the model agrees with the simulator on crafted terrains\n"
+        "(green: 75 % or more, orange: 50 to 75 %, red: below 50 %)",
+        fontsize=10,
+    )
     ax.legend(fontsize=8, loc="lower right")
     fig.tight_layout()
     return fig
@@ -193,10 +249,12 @@ def robustness_figures(results: dict) -> dict:
     for kind, table in tables.items():
         if kind == "grid":
             figures["Walls: grid of heights and distances, model vs simulator"] = grid_figure(
-                table, threshold, config.get(kind))
+                table, threshold, config.get(kind)
+            )
         else:
             figures[f"{kind.replace('_', ' ').capitalize()}: model vs simulator"] = sweep_figure(
-                kind, table, threshold, patches.get(kind), resolution, sensor, config.get(kind))
+                kind, table, threshold, patches.get(kind), resolution, sensor, config.get(kind)
+            )
     if tables:
         figures["Accuracy against the simulator per sweep"] = accuracy_figure(results["accuracy"])
     return figures

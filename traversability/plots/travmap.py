@@ -21,9 +21,10 @@ def save_travmap_figure(path, heights, resolution, result: dict, title: str = ""
 def travmap_figure(heights, resolution, result: dict, title: str = ""):
     """Probability of traversing per heading, over the shaded terrain; arrows give the heading."""
     from ..travmap import free_view
+
     probability = result["probability"]
     headings = probability.shape[0]
-    panels = headings + 1                       # and the orientation-free minimum
+    panels = headings + 1  # and the orientation-free minimum
     ncols = min(panels, 5)
     nrows = int(np.ceil(panels / ncols))
     fig, axes = plt.subplots(nrows, ncols, figsize=(3.8 * ncols + 1, 3.6 * nrows), squeeze=False)
@@ -31,7 +32,7 @@ def travmap_figure(heights, resolution, result: dict, title: str = ""):
     relief = shaded(heights, resolution)
     from ..planning import grid_extent
 
-    cells = grid_extent(result, heights.shape)   # each grid cell centred on its pose
+    cells = grid_extent(result, heights.shape)  # each grid cell centred on its pose
     image = None
     free = free_view(result)
     for k, ax in enumerate(axes.flat):
@@ -40,19 +41,38 @@ def travmap_figure(heights, resolution, result: dict, title: str = ""):
             continue
         ax.imshow(relief, cmap="gray", extent=extent, origin="upper")
         if k == headings:
-            image = ax.imshow(free["probability"][0], cmap=TRAVERSABILITY_CMAP, vmin=0, vmax=1, alpha=0.65,
-                              extent=grid_extent(free, heights.shape), origin="upper", interpolation="nearest")
+            image = ax.imshow(
+                free["probability"][0],
+                cmap=TRAVERSABILITY_CMAP,
+                vmin=0,
+                vmax=1,
+                alpha=0.65,
+                extent=grid_extent(free, heights.shape),
+                origin="upper",
+                interpolation="nearest",
+            )
             ax.set_title(f"minimum over {free['headings']} headings")
             ax.set_xlabel("x, east (m)")
             ax.set_ylabel("y, north (m)")
             continue
-        image = ax.imshow(probability[k], cmap=TRAVERSABILITY_CMAP, vmin=0, vmax=1, alpha=0.65,
-                          extent=cells,
-                          origin="upper", interpolation="nearest")
+        image = ax.imshow(
+            probability[k],
+            cmap=TRAVERSABILITY_CMAP,
+            vmin=0,
+            vmax=1,
+            alpha=0.65,
+            extent=cells,
+            origin="upper",
+            interpolation="nearest",
+        )
         yaw = float(result["yaws"][k])
-        length = 0.25 * extent[1]       # a quarter of the half-width of the map
-        ax.annotate("", xy=(length * np.cos(yaw), length * np.sin(yaw)), xytext=(0, 0),
-                    arrowprops=dict(arrowstyle="-|>", color="black", lw=2.5, mutation_scale=20))
+        length = 0.25 * extent[1]  # a quarter of the half-width of the map
+        ax.annotate(
+            "",
+            xy=(length * np.cos(yaw), length * np.sin(yaw)),
+            xytext=(0, 0),
+            arrowprops=dict(arrowstyle="-|>", color="black", lw=2.5, mutation_scale=20),
+        )
         ax.set_title(f"heading {np.degrees(yaw):.0f}° (arrow)")
         ax.set_xlabel("x, east (m)")
         ax.set_ylabel("y, north (m)")
@@ -79,12 +99,13 @@ def _probability_surface(ax, heights, resolution, rows, cols, probability, step:
     ax.set_ylabel("y, north (m)")
     ax.set_zlabel("height (m)")
     ax.set_box_aspect((1, 1, aspect))
-    ax.zaxis.set_major_locator(MaxNLocator(2))   # a flat box has room for few height ticks
+    ax.zaxis.set_major_locator(MaxNLocator(2))  # a flat box has room for few height ticks
     ax.tick_params(axis="z", labelsize=7)
 
 
-def travmap_render_3d(heights, resolution, result: dict, title: str = "", step: int | None = None,
-                      max_headings: int = 8):
+def travmap_render_3d(
+    heights, resolution, result: dict, title: str = "", step: int | None = None, max_headings: int = 8
+):
     """The terrain as 3-D surfaces coloured by the probability (red not traversable, green
     traversable, grey where no patch fits): one per heading of ``result`` (up to
     ``max_headings``; more are left to the 2-D figure) and one for the minimum over headings."""
@@ -94,11 +115,22 @@ def travmap_render_3d(heights, resolution, result: dict, title: str = "", step: 
     rows, cols = np.asarray(result["rows"]), np.asarray(result["cols"])
     yaws = np.asarray(result["yaws"], dtype=float)
     free = free_view(result)
-    panels = [] if len(yaws) > max_headings else [
-        (probability[k], rows, cols, f"facing {np.degrees(yaw):.0f}°{compass(yaw)}") for k, yaw in enumerate(yaws)]
-    if not (len(panels) == 1 and free["headings"] == 1):    # the worst of one heading is that heading
-        panels.append((free["probability"][0], np.asarray(free["rows"]), np.asarray(free["cols"]),
-                       f"worst of {free['headings']} headings"))
+    panels = (
+        []
+        if len(yaws) > max_headings
+        else [
+            (probability[k], rows, cols, f"facing {np.degrees(yaw):.0f}°{compass(yaw)}") for k, yaw in enumerate(yaws)
+        ]
+    )
+    if not (len(panels) == 1 and free["headings"] == 1):  # the worst of one heading is that heading
+        panels.append(
+            (
+                free["probability"][0],
+                np.asarray(free["rows"]),
+                np.asarray(free["cols"]),
+                f"worst of {free['headings']} headings",
+            )
+        )
     # one height scale for every panel, from the whole map: its relief doubled, at least 5 %
     # of the width so that a flat map still shows as a surface
     span = max(heights.shape) * resolution
@@ -110,11 +142,14 @@ def travmap_render_3d(heights, resolution, result: dict, title: str = "", step: 
     fig = plt.figure(figsize=(5.2 * ncols, 4.4 * nrows))
     for k, (values, grid_rows, grid_cols, name) in enumerate(panels):
         ax = fig.add_subplot(nrows, ncols, k + 1, projection="3d")
-        _probability_surface(ax, heights, resolution, grid_rows, grid_cols, values,
-                             step or max(1, len(grid_rows) // 60), aspect)
+        _probability_surface(
+            ax, heights, resolution, grid_rows, grid_cols, values, step or max(1, len(grid_rows) // 60), aspect
+        )
         ax.set_title(name)
-    fig.suptitle(f"{title}: traversability in 3-D per heading and in the worst heading\n"
-                 f"red: the robot is stopped, green: it advances; {scale}")
+    fig.suptitle(
+        f"{title}: traversability in 3-D per heading and in the worst heading\n"
+        f"red: the robot is stopped, green: it advances; {scale}"
+    )
     fig.tight_layout()
     return fig
 
@@ -144,21 +179,41 @@ def path_figure(heights: np.ndarray, resolution: float, result: dict, plan: dict
     extent = frames.map_extent(heights.shape, resolution)
     ax.imshow(shaded(heights, resolution), cmap="gray", extent=extent, origin="upper")
     free = orientation_free(np.asarray(result["probability"], dtype=float))
-    image = ax.imshow(free, cmap=TRAVERSABILITY_CMAP, vmin=0, vmax=1, alpha=0.65, origin="upper",
-                      extent=grid_extent(result, heights.shape), interpolation="nearest")
+    image = ax.imshow(
+        free,
+        cmap=TRAVERSABILITY_CMAP,
+        vmin=0,
+        vmax=1,
+        alpha=0.65,
+        origin="upper",
+        extent=grid_extent(result, heights.shape),
+        interpolation="nearest",
+    )
     headings = np.asarray(result["probability"]).shape[0]
-    fig.colorbar(image, ax=ax, label=f"probability of traversing, worst of {headings} headings",
-                 shrink=0.8)
+    fig.colorbar(image, ax=ax, label=f"probability of traversing, worst of {headings} headings", shrink=0.8)
     outline = [patheffects.withStroke(linewidth=4.5, foreground="white")]
     if plan["reachable"]:
-        ax.plot(plan["xy"][:, 0], plan["xy"][:, 1], color="tab:blue", lw=2.2, path_effects=outline,
-                label="least-risk path (heading-aware cost)")
+        ax.plot(
+            plan["xy"][:, 0],
+            plan["xy"][:, 1],
+            color="tab:blue",
+            lw=2.2,
+            path_effects=outline,
+            label="least-risk path (heading-aware cost)",
+        )
     cell = max(abs(extent[1] - extent[0]) / max(len(result["cols"]), 1), 1e-12)
     for name, marker, key in (("start", "o", "start"), ("goal", "*", "goal")):
         snapped, requested = plan.get(key), plan[f"requested_{key}"]
         if snapped is not None:
-            ax.plot(*snapped, marker=marker, color="white", mec="black", ms=11 if marker == "*" else 8,
-                    ls="none", label=name)
+            ax.plot(
+                *snapped,
+                marker=marker,
+                color="white",
+                mec="black",
+                ms=11 if marker == "*" else 8,
+                ls="none",
+                label=name,
+            )
         # show where the point was asked for when snapping moved it by more than half a cell
         if snapped is None or np.hypot(*(np.asarray(snapped) - requested)) > cell / 2:
             ax.plot(*requested, marker="x", color="black", ms=7, ls="none", label=f"{name} as requested")
@@ -180,21 +235,32 @@ def path_figure(heights: np.ndarray, resolution: float, result: dict, plan: dict
         lowest_text = f"lowest step probability {lowest:.2f}" if np.isfinite(lowest) else "no step needed"
         sentence = f"Least-risk path from {format_point(a)} to {format_point(b)}\n{plan['length']:.1f} m, {lowest_text}"
     else:
-        sentence = (f"No path from {format_point(a)} to {format_point(b)}\nwith every step's probability of traversing "
-                    f"≥ {plan['min_probability']:g}")
+        sentence = (
+            f"No path from {format_point(a)} to {format_point(b)}\nwith every step's probability of traversing "
+            f"≥ {plan['min_probability']:g}"
+        )
     ax.set_title(f"{title}: {sentence}" if title else sentence, fontsize=10)
     return fig
 
 
-def heading_figure(heights: np.ndarray, resolution: float, probability: np.ndarray, title: str,
-                   yaw: float | None = None):
+def heading_figure(
+    heights: np.ndarray, resolution: float, probability: np.ndarray, title: str, yaw: float | None = None
+):
     """Probability (rows, cols; NaN uncoloured) over the hill-shaded terrain, axes in metres
     east and north of the map centre; an arrow shows the heading ``yaw`` (radians) if given."""
     fig, ax = plt.subplots(figsize=(6.4, 5.4))
     extent = frames.map_extent(heights.shape, resolution)
     ax.imshow(shaded(heights, resolution), cmap="gray", extent=extent, origin="upper")
-    image = ax.imshow(probability, cmap=TRAVERSABILITY_CMAP, vmin=0, vmax=1, alpha=0.7, extent=extent,
-                      origin="upper", interpolation="nearest")
+    image = ax.imshow(
+        probability,
+        cmap=TRAVERSABILITY_CMAP,
+        vmin=0,
+        vmax=1,
+        alpha=0.7,
+        extent=extent,
+        origin="upper",
+        interpolation="nearest",
+    )
     if yaw is not None:
         west, east, south, north = extent
         length = 0.1 * min(east - west, north - south)
