@@ -110,3 +110,11 @@ def test_light_modules_do_not_import_heavy_ones(module, heavy):
     code = f"import sys, {module}; print({heavy!r} in sys.modules)"
     result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert result.stdout.strip() == "False", f"importing {module} imports {heavy}"
+
+
+def test_validating_a_config_imports_no_torch():
+    """The Snakefile validates the config at every DAG build (and on a cluster, in every job):
+    the registries it fills the schema's enums from stay free of torch."""
+    code = "import sys; from traversability.config import catalogues; catalogues(); print('torch' in sys.modules)"
+    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert result.stdout.strip() == "False"

@@ -36,8 +36,8 @@ def _key(path) -> str:
 def catalogues() -> dict[tuple[str, ...], list[str]]:
     """The schema's enums that the package's registries own, by their place in the schema: the
     map kinds (terrain.RECIPES and the file kinds) and the architectures (models.ARCHITECTURES),
-    so that a new recipe or architecture is valid config without an edit of the schema. Imports
-    terrain and models (torch: about a second)."""
+    so that a new recipe or architecture is valid config without an edit of the schema. Both
+    registries import no torch (the Snakefile validates at every DAG build)."""
     from .models import ARCHITECTURES
     from .terrain import FILE_KINDS, RECIPES
 

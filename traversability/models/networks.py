@@ -1,20 +1,11 @@
-"""Traversability estimators: MicroResNet variants (the thesis) and the CNN of
-Chavez-Garcia et al. (2018), built by name with :func:`build_model` from the registry
-:data:`ARCHITECTURES` (name -> builder).
-
-MicroResNet: a gate convolution (7x7 stride 2, or 3x3 stride 1) to 16 channels, then one
-pre-activated basic block per stage (16->32, 32->64, 64->128, each halving the resolution),
-optionally with squeeze-excitation (ratio 4), LeakyReLU 0.1, 1x1 conv + BN shortcuts,
-adaptive average pooling and a linear head: 2 logits for classification, 1 value for
-regression. Input: (N, 1, H, W) patches in metres relative to the robot.
-"""
+"""The networks of :mod:`traversability.models`: MicroResNet's blocks and the CNN of
+Chavez-Garcia et al. (2018), as torch modules (built by name through the registry in
+:mod:`traversability.models`)."""
 
 from __future__ import annotations
 
 import torch
 from torch import nn
-
-TASK_OUTPUTS = {"classification": 2, "regression": 1}
 
 
 class SqueezeExcitation(nn.Module):
@@ -105,65 +96,3 @@ class OriginalCNN(nn.Module):
 
     def forward(self, x):
         return self.fc(self.embed(x))
-
-
-# -- the architectures by name: a generic builder per family, one public builder per name
-# (the way torchvision's models/resnet.py writes its variants), each (task, input_size) -> model
-
-
-def _outputs(task: str) -> int:
-    if task not in TASK_OUTPUTS:
-        raise ValueError(f"unknown task {task!r} (known: {', '.join(TASK_OUTPUTS)})")
-    return TASK_OUTPUTS[task]
-
-
-def _microresnet(gate: int, se: bool, task: str) -> MicroResNet:
-    # the input size does not matter: adaptive pooling before the head
-    return MicroResNet(gate=gate, se=se, outputs=_outputs(task))
-
-
-def microresnet_7x7_se(task: str = "classification", input_size: int = 78) -> MicroResNet:
-    """MicroResNet with a 7x7 stride-2 gate and squeeze-excitation (the thesis's best)."""
-    return _microresnet(7, True, task)
-
-
-def microresnet_7x7(task: str = "classification", input_size: int = 78) -> MicroResNet:
-    """MicroResNet with a 7x7 stride-2 gate, no squeeze-excitation."""
-    return _microresnet(7, False, task)
-
-
-def microresnet_3x3_se(task: str = "classification", input_size: int = 78) -> MicroResNet:
-    """MicroResNet with a 3x3 stride-1 gate and squeeze-excitation."""
-    return _microresnet(3, True, task)
-
-
-def microresnet_3x3(task: str = "classification", input_size: int = 78) -> MicroResNet:
-    """MicroResNet with a 3x3 stride-1 gate, no squeeze-excitation."""
-    return _microresnet(3, False, task)
-
-
-def original(task: str = "classification", input_size: int = 78) -> OriginalCNN:
-    """The CNN of Chavez-Garcia et al. (2018), its first fully connected layer sized for
-    patches of ``input_size`` px."""
-    return OriginalCNN(input_size, _outputs(task))
-
-
-ARCHITECTURES = {
-    "microresnet-7x7-se": microresnet_7x7_se,
-    "microresnet-7x7": microresnet_7x7,
-    "microresnet-3x3-se": microresnet_3x3_se,
-    "microresnet-3x3": microresnet_3x3,
-    "original": original,
-}
-
-
-def build_model(name: str, task: str = "classification", input_size: int = 78) -> nn.Module:
-    """The architecture ``name`` (a key of ARCHITECTURES) with the head of ``task``, for
-    patches of ``input_size`` px."""
-    if name not in ARCHITECTURES:
-        raise ValueError(f"unknown architecture {name!r} (known: {', '.join(ARCHITECTURES)})")
-    return ARCHITECTURES[name](task, input_size)
-
-
-def count_parameters(model: nn.Module) -> int:
-    return sum(p.numel() for p in model.parameters())
