@@ -16,6 +16,7 @@ JOB = textwrap.dedent("""
     write_parquet(pd.DataFrame({"a": [1, 2]}), "before.parquet")     # before the audit: not recorded
     np.save("array.npy", np.zeros(3))
     open("text.txt", "w").write("x")
+    open("child.txt", "w").write("z")
 
     class Names(list):
         def items(self):
@@ -33,6 +34,11 @@ JOB = textwrap.dedent("""
         os.close(os.open("text.txt", os.O_RDONLY))
         reading("urdf.urdf")                           # a C reader's file, announced
         open("written.txt", "w").write("y")            # written only: not a read
+        child = os.fork()                              # a forked worker's reads count as the job's
+        if child == 0:
+            open("child.txt").read()
+            os._exit(0)
+        os.waitpid(child, 0)
 
     job = types.SimpleNamespace(rule="toy", wildcards=names([], map="m"), input=names(["before.parquet"]),
                                 output=names(["written.txt"]), log=names([]), threads=1)
@@ -57,10 +63,12 @@ def test_a_job_under_audit_lists_the_files_it_opened_for_reading(tmp_path):
     assert record["rule"] == "toy" and record["wildcards"] == {"map": "m"}
     assert record["input"] == ["before.parquet"] and record["output"] == ["written.txt"]
     opened = [name.removeprefix(str(tmp_path) + "/") for name in record["opened"]]
-    for name in ("before.parquet", "array.npy", "text.txt", "urdf.urdf"):
+    for name in ("before.parquet", "array.npy", "text.txt", "urdf.urdf", "child.txt"):
         assert name in opened, (name, opened)
     assert opened.count("text.txt") == 1  # each file once
     assert "written.txt" not in opened
+    assert not [name for name in opened if name.startswith("audit/")]  # nor the audit's own files
+    assert not list((tmp_path / "audit").glob("*.reads"))  # the stream of reads is folded into the record
 
 
 def test_without_the_variable_nothing_is_recorded(tmp_path):

@@ -93,3 +93,8 @@ def test_a_store_of_declared_files_refuses_any_other(tmp_path):
         store.gather(np.array(["a.npy", "b.npy"]), np.array([0, 1]))
     assert PatchStore(root=tmp_path).gather(np.array(["b.npy"]), np.array([1])).shape == (1, 8, 8)  # library use
     store.close()
+
+
+def test_a_store_given_one_path_instead_of_a_list_says_so(tmp_path):
+    with pytest.raises(TypeError, match="list of patch files"):
+        PatchStore(str(tmp_path))

@@ -11,6 +11,8 @@ import pytest
 import yaml
 from conftest import copy_workflow, planned_jobs, snakemake
 
+from traversability.training import resume_path
+
 pytestmark = pytest.mark.slow
 TARGET = "results/report.html"
 
@@ -76,7 +78,8 @@ def test_tiny_run_produces_the_report(finished):
 def undeclared_reads(record: dict) -> list[str]:
     """The files of the workflow copy that a job opened for reading and its rule does not declare:
     all but its inputs, its outputs and the temporaries beside them (atomic writes, the training's
-    resume file), its log, and Snakemake's and the audit's own folders."""
+    resume file), its log, and Snakemake's and the audit's own folders. Reads of forked workers
+    (the repeatability walks) count as the job's."""
     cwd = Path(record["cwd"])
     inputs = {(cwd / f).resolve() for f in record["input"]}
     logs = {(cwd / f).resolve() for f in record["log"]}
@@ -88,10 +91,11 @@ def undeclared_reads(record: dict) -> list[str]:
             continue
         if path.relative_to(cwd).parts[0] in (".snakemake", AUDIT):
             continue
-        if any(
-            path.parent == out.parent and path.name.lstrip(".").startswith(out.name.split(".")[0]) for out in outputs
-        ):
-            continue
+        if any(path.parent == out.parent and path.name.startswith(f".{out.name}.") for out in outputs):
+            continue  # the temporary of an atomic write (io.atomic_path), renamed to the output
+        if path in {resume_path(out) for out in outputs}:
+            continue  # training's resume file, beside its model
+
         undeclared.append(str(path.relative_to(cwd)))
     return undeclared
 

@@ -131,6 +131,11 @@ class PatchStore:
     and ``files`` are paths relative to ``root``."""
 
     def __init__(self, files=None, *, root: str | Path = "."):
+        if isinstance(files, (str, os.PathLike)):
+            # a lone path would read as a list of characters; the root is a keyword
+            raise TypeError(
+                f"PatchStore(files) takes a list of patch files, got the path {files!r} (root= for a folder)"
+            )
         self.root = Path(root)
         self.declared = None if files is None else {os.path.normpath(str(f)) for f in files}
         self._files: dict[str, _PatchFile] = {}

@@ -35,12 +35,14 @@ def reading(path):
     return path
 
 
-def audit_reads() -> list[str]:
-    """Start recording the absolute paths of the files this process opens for reading (Python's
-    "open" audit event: builtins.open, os.open, np.load, torch.load; and READ_EVENT); returns the
-    list, which grows in order of first opening. An audit hook cannot be removed: for job
-    processes only."""
-    opened: list[str] = []
+def audit_reads(stream: str) -> None:
+    """Record in the file ``stream``, one absolute path a line, every file this process and the
+    processes it forks open for reading (Python's "open" audit event: builtins.open, os.open,
+    np.load, torch.load; and READ_EVENT). The hook writes each path as it is opened, with
+    ``os.write`` on a descriptor opened in append mode (which raises no audit event, and which
+    forked workers inherit, so their reads are recorded too). An audit hook cannot be removed:
+    for job processes only."""
+    fd = os.open(stream, os.O_WRONLY | os.O_APPEND | os.O_CREAT, 0o644)
     seen: set[str] = set()
 
     def hook(event, args):
@@ -59,15 +61,20 @@ def audit_reads() -> list[str]:
             path = os.path.abspath(os.fsdecode(path))
             if path not in seen:
                 seen.add(path)
-                opened.append(path)
+                os.write(fd, (path + "\n").encode())
 
     sys.addaudithook(hook)
-    return opened
 
 
-def write_audit(folder, snakemake, opened: list[str]) -> None:
+def write_audit(folder, snakemake, stream: str) -> None:
     """One JSON per job in ``folder``: rule, wildcards, working directory, the declared inputs,
-    outputs and log, and the files opened for reading."""
+    outputs and log, and the files the job (and its forked workers) opened for reading, in the
+    order of first opening (read back from ``stream``, which is then removed)."""
+    with open(stream) as lines:  # (this open is recorded too: left out)
+        opened = [
+            path for path in dict.fromkeys(line.rstrip("\n") for line in lines) if path != os.path.abspath(stream)
+        ]
+    os.unlink(stream)
     record = {
         "rule": snakemake.rule,
         "wildcards": dict(snakemake.wildcards.items()),
@@ -75,12 +82,16 @@ def write_audit(folder, snakemake, opened: list[str]) -> None:
         "input": [str(f) for f in snakemake.input],
         "output": [str(f) for f in snakemake.output],
         "log": [str(f) for f in snakemake.log],
-        "opened": list(opened),
+        "opened": opened,
     }
+    with open(os.path.join(folder, os.path.basename(stream).replace(".reads", ".json")), "w") as out:
+        json.dump(record, out, indent=1)
+
+
+def audit_stream(folder, rule: str) -> str:
+    """A new file in ``folder`` for the reads of one job of ``rule``."""
     os.makedirs(folder, exist_ok=True)
-    name = os.path.join(folder, f"{snakemake.rule}-{os.getpid()}-{time.time_ns()}.json")
-    with open(name, "w") as stream:
-        json.dump(record, stream, indent=1)
+    return os.path.join(folder, f"{rule}-{os.getpid()}-{time.time_ns()}.reads")
 
 
 def run_script(main, snakemake) -> None:
@@ -97,7 +108,9 @@ def run_script(main, snakemake) -> None:
     opened for reading (:func:`audit_reads`), to check them against its rule's inputs.
     """
     audit = os.environ.get(AUDIT_ENV)
-    opened = audit_reads() if audit else None
+    stream = audit_stream(audit, snakemake.rule) if audit else None
+    if stream:
+        audit_reads(stream)
     log_file = snakemake.log[0] if len(snakemake.log) else None
     handlers = [logging.StreamHandler(sys.stderr)]
     if log_file:
@@ -125,4 +138,4 @@ def run_script(main, snakemake) -> None:
         raise
     finally:
         if audit:
-            write_audit(audit, snakemake, opened)
+            write_audit(audit, snakemake, stream)
