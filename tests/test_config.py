@@ -1,13 +1,25 @@
 """Bad configs fail with one clear line naming the key, in the package and through Snakemake."""
 
 import copy
+import re
+from pathlib import Path
 
 import pytest
 import yaml
 from conftest import ROOT, copy_workflow, snakemake
 
-from traversability.config import derive_seed, load_yaml, terrain_view, validate_config
-from traversability.errors import ConfigError
+from traversability.config import (
+    derive_seed,
+    load_yaml,
+    parse_texture_id,
+    parse_tuple_id,
+    terrain_view,
+    texture_id,
+    tuple_id,
+    tuple_of_file,
+    validate_config,
+)
+from traversability.errors import ConfigError, InputError
 
 SCHEMA = ROOT / "schemas" / "config.schema.yaml"
 
@@ -127,3 +139,36 @@ def test_snakemake_reports_a_bad_config_in_one_line(tmp_path, config):
     output = result.stdout + result.stderr
     assert "Invalid configuration: config key maps.bars1.kind: 'lava' is not one of" in output
     assert "Traceback" not in output
+
+
+def test_tuple_and_texture_names_round_trip():
+    assert tuple_id("bars1", "none", "random") == "bars1-none-random"
+    assert parse_tuple_id(tuple_id("bars1", "grass", "grid")) == ("bars1", "grass", "grid")
+    assert texture_id("bars1", "none") == "bars1-none"
+    assert parse_texture_id(texture_id("steps_2", "rocks")) == ("steps_2", "rocks")
+
+
+def test_a_per_tuple_file_names_its_tuple():
+    """The stem before the first '.': a table and its run table name the same tuple."""
+    for path in ("results/labels/bars1-none-random.parquet", "runs/bars1-none-random.runs.parquet"):
+        assert tuple_of_file(path) == ("bars1", "none", "random")
+    assert tuple_of_file(Path("/x/y.z/bars1-none-random.npy")) == ("bars1", "none", "random")
+
+
+@pytest.mark.parametrize(
+    ("parse", "name", "pattern"),
+    [
+        (parse_tuple_id, "bars1-none", "{map}-{texture}-{spawn}"),
+        (parse_tuple_id, "bars1-none-random-extra", "{map}-{texture}-{spawn}"),
+        (parse_texture_id, "bars1", "{map}-{texture}"),
+        (parse_texture_id, "bars1-none-random", "{map}-{texture}"),
+    ],
+)
+def test_a_name_of_the_wrong_parts_is_a_clear_error(parse, name, pattern):
+    with pytest.raises(ValueError, match=re.escape(f"'{name}' is not a {pattern} name")):
+        parse(name)
+
+
+def test_a_file_not_named_by_a_tuple_is_an_input_error():
+    with pytest.raises(InputError, match=r"maps/bars1-none\.npz: not a per-tuple file"):
+        tuple_of_file("maps/bars1-none.npz")

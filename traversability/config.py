@@ -9,10 +9,11 @@ from __future__ import annotations
 import hashlib
 import math
 import re
+from pathlib import Path
 
 import yaml
 
-from .errors import ConfigError
+from .errors import ConfigError, InputError
 
 NAME = re.compile(r"^[A-Za-z0-9_]+$")  # map and texture names: no path separators, no '-'
 
@@ -161,16 +162,51 @@ def simulation_tuples(config: dict) -> list[tuple[str, str, str]]:
     ]
 
 
-# The name of one (map, texture, spawn) row in file names, the rules' wildcard pattern; the one
-# place it is spelled (tuple_id builds it, parse_tuple_id reads it back).
+# The names of a textured map and of one (map, texture, spawn) row in file names, the rules'
+# wildcard patterns; the one place they are spelled (texture_id and tuple_id build them,
+# parse_texture_id and parse_tuple_id read them back, tuple_of_file reads a file's).
+TEXTURED = "{map}-{texture}"
 TUPLE = "{map}-{texture}-{spawn}"
 
 
+def _parse(name: str, pattern: str, parts: int) -> tuple[str, ...]:
+    fields = str(name).split("-")
+    if len(fields) != parts:
+        raise ValueError(f"{name!r} is not a {pattern} name ({parts} names without '-', joined by '-')")
+    return tuple(fields)
+
+
+def texture_id(map_name: str, texture: str) -> str:
+    """The name of map ``map_name`` with ``texture`` (``"none"``: untextured), ``{map}-{texture}``:
+    its heightmap is ``maps/{texture_id}.npz``."""
+    return TEXTURED.format(map=map_name, texture=texture)
+
+
+def parse_texture_id(name: str) -> tuple[str, str]:
+    """(map, texture) of a :func:`texture_id`; a ValueError naming ``name`` if it is none (names
+    hold no '-', see NAME)."""
+    map_name, texture = _parse(name, TEXTURED, 2)
+    return map_name, texture
+
+
 def tuple_id(map_name: str, texture: str, spawn: str) -> str:
+    """The name of the (map, texture, spawn) row in file names, ``{map}-{texture}-{spawn}``."""
     return TUPLE.format(map=map_name, texture=texture, spawn=spawn)
 
 
 def parse_tuple_id(name: str) -> tuple[str, str, str]:
-    """(map, texture, spawn) of a :func:`tuple_id` (names hold no '-', see NAME)."""
-    map_name, texture, spawn = name.split("-")
+    """(map, texture, spawn) of a :func:`tuple_id`; a ValueError naming ``name`` if it is none
+    (names hold no '-', see NAME)."""
+    map_name, texture, spawn = _parse(name, TUPLE, 3)
     return map_name, texture, spawn
+
+
+def tuple_of_file(path) -> tuple[str, str, str]:
+    """(map, texture, spawn) of a per-tuple file, named ``{tuple_id}.<suffixes>`` (the name's
+    part before its first '.'): ``labels/bars1-none-random.parquet`` and
+    ``runs/bars1-none-random.runs.parquet`` are both ("bars1", "none", "random"). A file
+    named otherwise is an InputError naming it."""
+    try:
+        return parse_tuple_id(Path(path).name.split(".")[0])
+    except ValueError as error:
+        raise InputError(f"{path}: not a per-tuple file ({error})") from None

@@ -32,7 +32,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from .config import parse_tuple_id, tuple_id
+from .config import texture_id, tuple_id, tuple_of_file
 from .errors import InputError
 from .io import load_heightmap, read_parquet
 from .robot import gait_spec, robot_spec
@@ -50,8 +50,8 @@ STARTS = ("under_way", "fresh")
 
 
 def _by_tuple(files) -> dict[tuple[str, str, str], str]:
-    """{(map, texture, spawn): file} of per-tuple files named ``{tuple_id}.<suffixes>``."""
-    return {parse_tuple_id(Path(f).name.split(".")[0]): str(f) for f in files}
+    """{(map, texture, spawn): file} of per-tuple files (:func:`~traversability.config.tuple_of_file`)."""
+    return {tuple_of_file(f): str(f) for f in files}
 
 
 def sample_poses(
@@ -228,12 +228,12 @@ def walk_again(
         for first in range(0, len(index), CHUNK)
     ]
     map_files = {Path(f).name.split(".")[0]: str(f) for f in maps}  # {map}-{texture}.npz
-    missing = sorted({f"{m}-{t}" for (m, t), _ in chunks} - set(map_files))
+    missing = sorted({texture_id(m, t) for (m, t), _ in chunks} - set(map_files))
     if missing:
         raise InputError(f"{', '.join(name + '.npz' for name in missing)}: heightmap not among the inputs")
     work = [
         {
-            "heightmap": map_files[f"{m}-{t}"],
+            "heightmap": map_files[texture_id(m, t)],
             "poses": poses.loc[index, columns].to_dict("records"),
             "start": start,
             "robot": robot,
@@ -271,7 +271,7 @@ def walk_again(
             "chunk %d/%d (%s, %d poses) done, %.0f s%s",
             k + 1,
             len(work),
-            "-".join(name),
+            texture_id(*name),
             len(index),
             time.perf_counter() - began,
             f"; {failed} walks without an advancement" if failed else "",

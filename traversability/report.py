@@ -11,7 +11,7 @@ import numpy as np
 import pandas as pd
 
 from . import planning, plots, repeatability
-from .config import parse_tuple_id
+from .config import tuple_of_file
 from .io import atomic_path, load_heightmap, read_json, read_parquet
 
 STYLE = """
@@ -175,18 +175,13 @@ def figures_section(path, heading: str, intro: str) -> list[str]:
     return out
 
 
-def _tuple_of(path) -> tuple[str, str, str]:
-    """(map, texture, spawn) of a per-tuple file such as results/runs/{tuple}.runs.parquet."""
-    return parse_tuple_id(Path(path).name.split(".")[0])
-
-
 def per_map_table(run_files, label_files, roles: dict | None = None) -> pd.DataFrame:
     """Runs, failed runs (with reasons), patches, traversable share, mean advancement per
     (map, texture, spawn) row."""
     rows = []
-    labels = {_tuple_of(f): read_parquet(f) for f in label_files}
+    labels = {tuple_of_file(f): read_parquet(f) for f in label_files}
     for f in run_files:
-        key = _tuple_of(f)
+        key = tuple_of_file(f)
         runs = read_parquet(f)
         table = labels.get(key, pd.DataFrame({"label": [], "advancement": []}))
         failed = runs[runs["status"] != "ok"]
@@ -306,6 +301,7 @@ def dataset_section(inputs: dict, all_labels: pd.DataFrame, patch: dict, thresho
     parsed = read_parquet(inputs["example_parsed"])
     labels = read_parquet(inputs["example_labels"])
     name = Path(inputs["example_parsed"]).stem
+    map_name, _, spawn = tuple_of_file(inputs["example_parsed"])
     out = ["<h2>What the dataset looks like</h2>"]
     if len(parsed):
         table = parsed.assign(label=labels["label"].to_numpy())
@@ -329,9 +325,7 @@ def dataset_section(inputs: dict, all_labels: pd.DataFrame, patch: dict, thresho
     out.append(
         _img(
             plots.figure_bytes(
-                plots.spawns_figure(
-                    heights, resolution, spawns, f"Spawn poses on {name.split('-')[0]} ({name.split('-')[2]} strategy)"
-                )
+                plots.spawns_figure(heights, resolution, spawns, f"Spawn poses on {map_name} ({spawn} strategy)")
             ),
             "spawns",
         )
@@ -598,15 +592,17 @@ def training_section(best: str, history: pd.DataFrame) -> list[str]:
     ]
 
 
-def selection_section(metric_files, baseline_files, prediction_files, best: str, threshold: float) -> list[str]:
+def selection_section(
+    metric_files, baseline_files, prediction_files, best: str, threshold: float, checkpoint="best.pt"
+) -> list[str]:
     """Every model of the selection matrix and the baselines (thesis Tables 5.1, 5.3, 5.4 and
-    Figure 5.1)."""
+    Figure 5.1); ``checkpoint``: where the select rule copied the best model, as shown."""
     tables = selection_tables(metric_files, baseline_files)
     out = [
         "<h2>Model selection</h2>",
         "<p>Every architecture of the selection matrix, trained with the same settings; the baselines "
         "on the same splits. The classifier with the best <b>validation</b> ROC AUC is kept as "
-        f"<code>results/models/best.pt</code>: <b>{html.escape(best)}</b>. (Thesis Table 5.1.)</p>",
+        f"<code>{html.escape(str(checkpoint))}</code>: <b>{html.escape(best)}</b>. (Thesis Table 5.1.)</p>",
         _table(tables["5.1"]),
     ]
     if len(tables["5.3"]):
@@ -739,6 +735,8 @@ def build_report(inputs: dict, params: dict, output) -> None:
     threshold = params["threshold"]
     calibration = read_json(inputs["calibration"])
     best = read_json(inputs["selection"])["best"]
+    # the select rule writes the best model beside its selection file, under the same stem
+    checkpoint = Path(inputs["selection"]).with_suffix(".pt")
     metric_files, prediction_files = _as_list(inputs["metrics"]), _as_list(inputs.get("predictions", []))
     metrics = read_json(_named(metric_files, best, ".json"))
     history = pd.read_csv(_named(_as_list(inputs["histories"]), best, ".history.csv"))
@@ -770,7 +768,9 @@ def build_report(inputs: dict, params: dict, output) -> None:
         *threshold_section(inputs.get("threshold"), inputs.get("threshold_result"), threshold),
         *calibration_section(calibration, threshold),
         *training_section(best, history),
-        *selection_section(metric_files, _as_list(inputs.get("baselines", [])), prediction_files, best, threshold),
+        *selection_section(
+            metric_files, _as_list(inputs.get("baselines", [])), prediction_files, best, threshold, checkpoint
+        ),
         *metrics_section(metrics, predictions),
         *travmaps_section(inputs["travmaps"], maps, params.get("paths")),
         *interpret_section(inputs.get("interpret")),
