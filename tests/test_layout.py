@@ -104,6 +104,10 @@ def test_scripts_only_unpack_snakemake_and_call_the_package(script):
         ("traversability.metrics", "torch"),  # scores are numpy and scikit-learn
         ("traversability.planning", "matplotlib"),  # paths are computation; plots draws them
         ("traversability.study", "torch"),  # the Snakefile imports it at every DAG build
+        ("traversability.plots.robustness", "torch"),  # drawing the study's figures runs no model
+        ("traversability.plots.robustness", "pybullet"),  # nor a simulation (study.accuracy scores)
+        ("traversability.plots", "torch"),  # every stage's figures are re-exported: all light
+        ("traversability.plots", "pybullet"),
     ],
 )
 def test_light_modules_do_not_import_heavy_ones(module, heavy):

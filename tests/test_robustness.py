@@ -5,7 +5,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from traversability import robustness, simulation
+from traversability import robustness, simulation, study
 from traversability.models import build_model
 from traversability.patches import PatchGeometry
 from traversability.plots import robustness as robustness_plots
@@ -249,8 +249,8 @@ def hand_made_table():
 def test_accuracy_counts_only_the_labelled_rows():
     table = hand_made_table()
     # labelled rows 0, 1, 2, 4: right on 0 and 2
-    assert robustness.accuracy(table) == pytest.approx(0.5)
-    assert math.isnan(robustness.accuracy(table.assign(label=pd.array([pd.NA] * 5, dtype="Int8"))))
+    assert study.accuracy(table) == pytest.approx(0.5)
+    assert math.isnan(study.accuracy(table.assign(label=pd.array([pd.NA] * 5, dtype="Int8"))))
 
 
 def test_figures_of_hand_made_results():

@@ -37,7 +37,7 @@ from .inference import predict_patches
 from .patches import Cropper, PatchGeometry
 from .robot import GaitSpec, RobotSpec
 from .simulation import Physics, StartOffset, flat_start_offset, simulate_ground_truth
-from .study import DEFAULT_STUDY, SWEEPS, study_config  # noqa: F401  (DEFAULT_STUDY: part of this module's API)
+from .study import DEFAULT_STUDY, SWEEPS, accuracy, study_config  # noqa: F401  (DEFAULT_STUDY: part of this module's API)
 
 log = logging.getLogger(__name__)
 
@@ -320,17 +320,6 @@ def sweep(
     table["correct"] = (table["label"] == table["predicted_label"]).astype("Int8")
     table = table[[*SWEEPS[kind], *SWEEP_COLUMNS]]
     return (table, patches) if return_patches else table
-
-
-def accuracy(table: pd.DataFrame) -> float:
-    """Share of rows whose predicted label equals the simulator's label, over the rows that
-    have a label (NaN when none has)."""
-    known = table["label"].notna().to_numpy()
-    if not known.any():
-        return float("nan")
-    labels = table["label"].to_numpy()[known].astype(int)
-    predicted = table["predicted_label"].to_numpy()[known].astype(int)
-    return float((labels == predicted).mean())
 
 
 def robustness_study(

@@ -1,10 +1,17 @@
 """The crafted-terrain study's settings (see :mod:`traversability.robustness`): its sweeps,
-their default values and how a config overrides them. Light on purpose (no torch, no
-pybullet): the Snakefile reads it to pass the rule the whole study, so that a change of the
-defaults here reruns the study as a change of the config does.
+their default values and how a config overrides them; and the score of a sweep's table
+(:func:`accuracy`). Light on purpose (no torch, no pybullet, no matplotlib, no pandas): the
+Snakefile reads it to pass the rule the whole study, so that a change of the defaults here
+reruns the study as a change of the config does, and the study's figures
+(:mod:`traversability.plots.robustness`) score the tables without the simulation.
 """
 
 from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 # sweep -> the terrain parameters that vary along it (the columns of its table); not the map
 # kinds (terrain.KINDS)
@@ -54,3 +61,14 @@ def study_config(config: dict | None = None) -> dict:
         else:
             merged[key] = value
     return merged
+
+
+def accuracy(table: pd.DataFrame) -> float:
+    """Share of rows whose predicted label equals the simulator's label, over the rows that
+    have a label (NaN when none has)."""
+    known = table["label"].notna().to_numpy()
+    if not known.any():
+        return float("nan")
+    labels = table["label"].to_numpy()[known].astype(int)
+    predicted = table["predicted_label"].to_numpy()[known].astype(int)
+    return float((labels == predicted).mean())

@@ -4,8 +4,10 @@
 figures share (``plt``, ``TRAVERSABILITY_CMAP``, ``figure_bytes``, ``save_figure``,
 ``write_figures``); the stages' figures are in :mod:`.maps`, :mod:`.dataset`, :mod:`.models`,
 :mod:`.travmap`, :mod:`.threshold`, :mod:`.robustness` and :mod:`.interpret`. This package
-re-exports the shared names and the figures of the light stages; ``plots.robustness`` and
-``plots.interpret`` are imported by name, as they pull in the study (and so torch, pybullet).
+re-exports the shared names and every stage's figures. All of it is light: it imports
+matplotlib, numpy and pandas, but neither torch nor pybullet (:mod:`.robustness` scores the
+sweep tables with :func:`traversability.study.accuracy`, not the study's simulation; the
+computations of :mod:`.interpret` are in :mod:`traversability.interpret`, which imports it).
 """
 
 from .common import TRAVERSABILITY_CMAP, draw_heightmap, figure_bytes, plt, save_figure, shaded, write_figures
@@ -17,17 +19,25 @@ from .dataset import (
     spawns_figure,
     trajectory_figure,
 )
+from .interpret import exemplar_figure, feature_density, feature_scatter, grad_cam_figure
 from .maps import map_gallery, map_gallery_3d, map_render_3d, save_heightmap_preview
 from .models import regression_figure, regression_scatter, reliability_diagram, roc_curves, training_curves
+from .robustness import accuracy_figure, grid_figure, robustness_figures, sweep_figure
 from .threshold import threshold_figures
 from .travmap import compass, heading_figure, path_figure, save_travmap_figure, travmap_figure, travmap_render_3d
 
 __all__ = [
     "TRAVERSABILITY_CMAP",
+    "accuracy_figure",
     "advancement_per_map",
     "compass",
     "draw_heightmap",
+    "exemplar_figure",
+    "feature_density",
+    "feature_scatter",
     "figure_bytes",
+    "grad_cam_figure",
+    "grid_figure",
     "heading_figure",
     "map_gallery",
     "map_gallery_3d",
@@ -40,12 +50,14 @@ __all__ = [
     "regression_figure",
     "regression_scatter",
     "reliability_diagram",
+    "robustness_figures",
     "roc_curves",
     "save_figure",
     "save_heightmap_preview",
     "save_travmap_figure",
     "shaded",
     "spawns_figure",
+    "sweep_figure",
     "threshold_figures",
     "training_curves",
     "trajectory_figure",

@@ -9,8 +9,7 @@ import pandas as pd
 from matplotlib.colors import TwoSlopeNorm
 from matplotlib.patches import Rectangle
 
-from ..robustness import accuracy
-from ..study import SWEEPS
+from ..study import SWEEPS, accuracy
 from .common import TRAVERSABILITY_CMAP, plt
 
 _AXIS = {
