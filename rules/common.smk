@@ -2,6 +2,7 @@
 import sys
 
 from traversability.config import (
+    TEXTURED,
     TUPLE,
     canonical,
     derive_seed,

@@ -32,11 +32,11 @@ rule texture:
     input:
         heightmap=rules.terrain.output.heightmap,
     output:
-        heightmap="<results>/maps/{map}-{texture}.npz",
+        heightmap=f"<results>/maps/{TEXTURED}.npz",
     log:
-        rule_log("texture", "{map}-{texture}"),
+        rule_log("texture", TEXTURED),
     benchmark:
-        rule_benchmark("texture", "{map}-{texture}")
+        rule_benchmark("texture", TEXTURED)
     conda:
         "../envs/traversability.yaml"
     threads: 1
