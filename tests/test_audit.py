@@ -8,7 +8,7 @@ import textwrap
 
 # an audit hook stays for the life of its interpreter: each case runs in a fresh one
 JOB = textwrap.dedent("""
-    import os, sys, types
+    import os, sys, tempfile, types
     import numpy as np, pandas as pd
     from traversability.io import read_parquet, write_parquet
     from traversability.workflow import run_script, reading
@@ -34,6 +34,7 @@ JOB = textwrap.dedent("""
         os.close(os.open("text.txt", os.O_RDONLY))
         reading("urdf.urdf")                           # a C reader's file, announced
         open("written.txt", "w").write("y")            # written only: not a read
+        os.close(tempfile.mkstemp(dir=".", prefix="new.")[0])  # created new (O_EXCL): nothing to read
         child = os.fork()                              # a forked worker's reads count as the job's
         if child == 0:
             open("child.txt").read()
@@ -67,6 +68,7 @@ def test_a_job_under_audit_lists_the_files_it_opened_for_reading(tmp_path):
         assert name in opened, (name, opened)
     assert opened.count("text.txt") == 1  # each file once
     assert "written.txt" not in opened
+    assert not [name for name in opened if name.startswith("new.")]
     assert not [name for name in opened if name.startswith("audit/")]  # nor the audit's own files
     assert not list((tmp_path / "audit").glob("*.reads"))  # the stream of reads is folded into the record
 

@@ -91,10 +91,9 @@ def undeclared_reads(record: dict) -> list[str]:
             continue
         if path.relative_to(cwd).parts[0] in (".snakemake", AUDIT):
             continue
-        if any(path.parent == out.parent and path.name.startswith(f".{out.name}.") for out in outputs):
-            continue  # the temporary of an atomic write (io.atomic_path), renamed to the output
-        if path in {resume_path(out) for out in outputs}:
-            continue  # training's resume file, beside its model
+        written = [*outputs, *(resume_path(out) for out in outputs)]  # training's resume file, beside its model
+        if path in written or any(path.parent == w.parent and path.name.startswith(f".{w.name}.") for w in written):
+            continue  # or the temporary of an atomic write of one of them (io.atomic_path), renamed to it
 
         undeclared.append(str(path.relative_to(cwd)))
     return undeclared

@@ -51,8 +51,10 @@ def audit_reads(stream: str) -> None:
             if isinstance(mode, str):
                 if "r" not in mode and "+" not in mode:
                     return
-            elif flags is not None and flags & os.O_ACCMODE == os.O_WRONLY:
-                return
+            elif flags is not None and (
+                flags & os.O_ACCMODE == os.O_WRONLY or flags & (os.O_CREAT | os.O_EXCL) == os.O_CREAT | os.O_EXCL
+            ):
+                return  # written only, or created new (mkstemp): nothing there to read
         elif event == READ_EVENT:
             path = args[0]
         else:
