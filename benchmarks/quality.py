@@ -6,8 +6,12 @@ Run (after the data stages of a preset, e.g. ``snakemake -j2 results/dataset/tra
     python benchmarks/quality.py [--root .] [--architecture microresnet-7x7-se] [--epochs 5]
                                  [--samples-per-epoch 150000] [--learning-rate 1e-3]
                                  [--weight-decay 1e-4] [--label-smoothing 0]
-                                 [--no-augment] [--seed 0]
+                                 [--no-augment] [--mirror 0.5] [--seed 0]
                                  [--out /tmp/quality]
+
+``--mirror P`` mirrors a share P of the training patches left-right about the heading axis
+(augment.AugmentSpec.p_mirror); every split is also scored with the test-time mirror average
+(the mean probability of a patch and of its mirror), printed as "mirror-averaged".
 
 Trains with the project's ``train_model`` (the best epoch by validation ROC AUC is kept),
 then prints ROC AUC and accuracy on validation, test and evaluation, and ROC AUC per map and
@@ -22,6 +26,7 @@ import logging
 import time
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 import torch
 
@@ -29,6 +34,16 @@ from traversability.dataset import PatchStore
 from traversability.inference import load_checkpoint, predict_table
 from traversability.metrics import classification_metrics
 from traversability.training import train_model
+
+
+class MirroredStore:
+    """A PatchStore's patches mirrored left-right about the heading axis (rows reversed)."""
+
+    def __init__(self, store: PatchStore):
+        self.store = store
+
+    def gather(self, files, indices):
+        return np.ascontiguousarray(self.store.gather(files, indices)[:, ::-1, :])
 
 
 def main():
@@ -41,6 +56,7 @@ def main():
     parser.add_argument("--weight-decay", type=float, default=1e-4)
     parser.add_argument("--label-smoothing", type=float, default=0.0)
     parser.add_argument("--no-augment", action="store_true", help="train without augmentation")
+    parser.add_argument("--mirror", type=float, default=0.0, help="share of training patches mirrored left-right")
     parser.add_argument(
         "--threshold", type=float, default=0.2, help="the dataset's threshold (m), stored with the model"
     )
@@ -66,7 +82,7 @@ def main():
         "weight_decay": args.weight_decay,
         "label_smoothing": args.label_smoothing,
         "seed": args.seed,
-        "augment": None if args.no_augment else {"p_dropout": 0.8, "p_noise": 0.7},
+        "augment": None if args.no_augment else {"p_dropout": 0.8, "p_noise": 0.7, "p_mirror": args.mirror},
     }
     start = time.perf_counter()
     history = train_model(
@@ -75,10 +91,18 @@ def main():
     print(history.to_string(index=False))
     model, _ = load_checkpoint(model_path)
     for name in ("val", "test", "evaluation"):
-        table = splits[name].assign(probability=predict_table(model, splits[name], store))
+        table = splits[name].assign(
+            probability=predict_table(model, splits[name], store),
+            mirrored=predict_table(model, splits[name], MirroredStore(store)),
+        )
         table.to_parquet(args.out / f"{name}.predictions.parquet")
-        scores = classification_metrics(table["label"].to_numpy(), table["probability"].to_numpy(), 0.5)
-        print(f"{name}: ROC AUC {scores['roc_auc']:.3f}, accuracy {scores['accuracy']:.3f}, {len(table):,} patches")
+        labels = table["label"].to_numpy()
+        scores = classification_metrics(labels, table["probability"].to_numpy(), 0.5)
+        averaged = classification_metrics(labels, (table["probability"] + table["mirrored"]).to_numpy() / 2, 0.5)
+        print(
+            f"{name}: ROC AUC {scores['roc_auc']:.3f}, accuracy {scores['accuracy']:.3f}, {len(table):,} patches; "
+            f"mirror-averaged ROC AUC {averaged['roc_auc']:.3f}"
+        )
         for (map_name, texture), group in table.groupby(["map", "texture"]):
             auc = (
                 classification_metrics(group["label"].to_numpy(), group["probability"].to_numpy(), 0.5)["roc_auc"]

@@ -22,3 +22,13 @@ def test_no_augmentation_when_probabilities_are_zero():
     augment = Augmenter(AugmentSpec(p_dropout=0.0, p_noise=0.0, noise_images=2), 20, 0.02)
     x = torch.randn(8, 1, 20, 20)
     assert torch.equal(augment(x, torch.zeros(8, dtype=torch.long)), x)
+
+
+def test_the_mirror_reverses_the_lateral_axis_of_about_its_share_of_patches():
+    augment = Augmenter(AugmentSpec(p_dropout=0.0, p_noise=0.0, noise_images=2, p_mirror=0.5), 20, 0.02, seed=3)
+    x = torch.randn(400, 1, 20, 20)
+    y = augment(x, torch.zeros(400, dtype=torch.long))
+    mirrored = torch.tensor([torch.equal(a, b.flip(-2)) for a, b in zip(y, x)])
+    untouched = torch.tensor([torch.equal(a, b) for a, b in zip(y, x)])
+    assert bool((mirrored ^ untouched).all())  # each patch either mirrored (rows reversed: left <-> right) or not
+    assert 150 < int(mirrored.sum()) < 250

@@ -1,6 +1,8 @@
-"""Label-preserving augmentation of patch batches (no flips, no rotations: a wall ahead must
-stay ahead). After the thesis: dropout flattens random pixels, coarse dropout flattens small
-regions, and simplex-noise ground is added, gentler on traversable patches than on the rest.
+"""Label-preserving augmentation of patch batches (no rotations and no flip along the heading:
+a wall ahead must stay ahead). After the thesis: dropout flattens random pixels, coarse dropout
+flattens small regions, and simplex-noise ground is added, gentler on traversable patches than
+on the rest. Past the thesis, optionally: the left-right mirror about the heading axis (the
+patch's rows reversed), which preserves the label of a left-right symmetric robot.
 
 Everything works on whole batches of tensors on the batch's device, so it costs little next
 to the model on the CPU and on a GPU.
@@ -28,6 +30,7 @@ class AugmentSpec:
     noise_blocked: tuple = (0.01, 0.05)  # noise amplitude (m) on the others
     noise_images: int = 200
     noise_feature_sizes: tuple = (0.1, 0.3)  # metres
+    p_mirror: float = 0.0  # share of patches mirrored left-right (rows reversed: the lateral axis)
 
     @classmethod
     def from_config(cls, config: dict | None):
@@ -80,4 +83,7 @@ class Augmenter:
                 self._uniform(n, spec.noise_blocked, device),
             )
             x = x + (self.noise[index] * (amplitude * pick)[:, None, None])[:, None]
+        if spec.p_mirror > 0:  # (no draw otherwise: a spec without the mirror augments as before)
+            pick = (torch.rand(n, generator=self.generator) < spec.p_mirror).to(device)
+            x = torch.where(pick[:, None, None, None], x.flip(-2), x)
         return x
