@@ -122,6 +122,7 @@ properties:
           noise_blocked: {type: array, items: {type: number, minimum: 0}, minItems: 2, maxItems: 2}
           noise_images: {type: integer, minimum: 1}
           noise_feature_sizes: {type: array, items: {type: number, exclusiveMinimum: 0}, minItems: 2, maxItems: 2}
+          p_mirror: {type: number, minimum: 0, maximum: 1, description: "share of patches mirrored left-right about the heading axis (label-preserving for a left-right symmetric robot); 0 by default"}
   selection:
     type: object
     additionalProperties: false
