@@ -358,3 +358,23 @@ def test_the_summary_keeps_starts_apart_and_the_report_explains_both(walked, und
     ]
     html = "\n".join(repeatability_section(summary))
     assert "Under way" in html and "Fresh" in html and "<td>under way</td><td>validation</td>" in html
+
+
+def test_the_model_is_also_scored_on_every_patch_of_each_split_and_map():
+    walked = pd.DataFrame(
+        {"split": "val", "map": ["a", "a"], "texture": "none", "label": [1, 0], "repeats": [[0.5, 0.6], [0.0, 0.1]]}
+    )
+    summary = repeatability.summarize(walked, THRESHOLD)
+    predictions = pd.DataFrame(
+        {
+            "split": ["val"] * 4 + ["test"] * 2,
+            "map": ["a", "a", "b", "b", "c", "c"],
+            "texture": "none",
+            "label": [1, 0, 1, 0, 1, 0],
+            "probability": [0.9, 0.1, 0.2, 0.8, 0.6, 0.4],
+        }
+    )
+    scored = repeatability.with_model_scores(summary, predictions)
+    assert scored["splits"][0]["model_auc_all"] == 0.75  # val: 3 of the 4 (positive, negative) pairs in order
+    assert scored["maps"][0]["model_auc_all"] == 1.0  # val, a
+    assert scored["splits"][0]["agreement"] == summary["splits"][0]["agreement"]  # the walks' scores kept

@@ -108,3 +108,24 @@ def summarize(table: pd.DataFrame, threshold: float) -> dict:
         if key in table and len(table):
             out[key] = float(table[key].iloc[0])
     return out
+
+
+def with_model_scores(summary: dict, predictions: pd.DataFrame) -> dict:
+    """``summary`` (of :func:`summarize`) with ``model_auc_all`` in each record: the model's ROC
+    AUC against the dataset's labels on every patch of that split (and map and texture), not
+    only on the few walked poses, from ``predictions`` (a split, map, texture, label and
+    probability per patch). That is the number to hold against the record's ceiling and
+    exact-state estimate: how far the model is from what the labels allow."""
+    whole = {s: _auc(g["label"], g["probability"]) for s, g in predictions.groupby("split", sort=False)}
+    per_map = {
+        key: _auc(g["label"], g["probability"])
+        for key, g in predictions.groupby(["split", "map", "texture"], sort=False)
+    }
+    return {
+        **summary,
+        "splits": [{**r, "model_auc_all": whole.get(r["split"], float("nan"))} for r in summary["splits"]],
+        "maps": [
+            {**r, "model_auc_all": per_map.get((r["split"], r["map"], r["texture"]), float("nan"))}
+            for r in summary["maps"]
+        ],
+    }

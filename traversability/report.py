@@ -383,6 +383,7 @@ def repeatability_table(records: list[dict], keys: list[str]) -> pd.DataFrame:
                 "ceiling ROC AUC": r["ceiling_auc"],
                 "dataset labels by the walks, ROC AUC": r.get("label_auc", float("nan")),
                 "model ROC AUC, same poses": r.get("model_auc", float("nan")),
+                "model ROC AUC, every patch": r.get("model_auc_all", float("nan")),
                 "spread (cm)": _percent(r["spread_m"]),
             }
         )
@@ -427,8 +428,12 @@ def repeatability_section(summary: dict) -> list[str]:
         "runs, and each walk was labelled by the same threshold. <b>Walks agree</b>: the share of "
         "pairs of walks from one pose with the same label. "
         "<b>Ceiling ROC AUC</b>: that of predicting one walk's label by the others' mean. Where both are low, "
-        "the simulator itself does not repeat. " + " ".join(how) + " The model's column scores it on the same "
-        "few poses against the dataset's labels: a small sample, for comparison only.</p>",
+        "the simulator itself does not repeat. "
+        + " ".join(how)
+        + " The model's columns score it against the dataset's labels on the same "
+        "few poses (a small sample, for comparison only) and on every patch of the split or map: the "
+        "distance from the last column to the ceiling and to the exact-state estimate is how much better a model "
+        "could do on these labels.</p>",
         _table(splits, "{:.3f}"),
         "<details><summary>Per map</summary>" + _table(maps, "{:.3f}") + "</details>",
     ]
@@ -445,9 +450,10 @@ def repeat_summary(path, predictions: pd.DataFrame | None, threshold: float) -> 
     if not path:
         return None
     walked = read_parquet(path)
-    if predictions is not None:
-        walked = repeatability.with_predictions(walked, predictions)
-    return repeatability.summarize(walked, threshold)
+    if predictions is None:
+        return repeatability.summarize(walked, threshold)
+    summary = repeatability.summarize(repeatability.with_predictions(walked, predictions), threshold)
+    return repeatability.with_model_scores(summary, predictions)
 
 
 def _ceiling_sentence(summary: dict | None) -> str:
