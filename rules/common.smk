@@ -1,5 +1,6 @@
 # Config validation, helper functions and target lists shared by every rule.
 import sys
+from types import SimpleNamespace
 
 from traversability.config import (
     TEXTURED,
@@ -85,6 +86,12 @@ def training_settings(wildcards):
                 settings[key] = SELECTION[key]
     settings.update(architecture=wildcards.arch, task=wildcards.task, seed=int(wildcards.seed))
     return canonical(settings)
+
+
+def training_budget(stage):
+    """The epochs and samples per epoch of the final model or of the selection matrix."""
+    settings = training_settings(SimpleNamespace(**{**FINAL, "stage": stage}))
+    return canonical({key: settings[key] for key in ("epochs", "samples_per_epoch")})
 
 
 def map_spec(wildcards):

@@ -79,5 +79,7 @@ rule report:
         paths=canonical(config["travmap"]["paths"]),
         # the rule of each benchmark file, in the order of input.benchmarks
         benchmark_rules=[name for _, name in BENCHMARKS],
+        # the training budget of each stage, which the model-selection tables name
+        budgets={stage: training_budget(stage) for stage in ("final", "selection")},
     script:
         "../scripts/report.py"

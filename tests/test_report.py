@@ -37,3 +37,14 @@ def test_throughput_uses_the_simulate_rules_files(tmp_path):
     table = throughput_table(files, ["simulate"], [runs], [labels], pd.DataFrame({"epoch": [1]}))
     assert table["stage"].tolist() == ["simulate"]
     assert table.iloc[0]["rate"] == "real-time factor 10.0 per core"
+
+
+def test_the_selection_tables_say_which_budget_each_stage_trained_on():
+    from traversability.report import budget_sentence
+
+    text = budget_sentence(
+        {"final": {"epochs": 5, "samples_per_epoch": 30000}, "selection": {"epochs": 3, "samples_per_epoch": None}}
+    )
+    assert "final/</code> model trained for 5 epochs of 30,000 patches" in text
+    assert "sample budget of 3 epochs of every training patch" in text
+    assert budget_sentence(None) == ""

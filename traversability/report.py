@@ -598,17 +598,47 @@ def training_section(best: str, history: pd.DataFrame) -> list[str]:
     ]
 
 
+def budget_sentence(budgets: dict | None) -> str:
+    """Which training budget the rows of the selection tables came from: ``budgets`` maps a
+    stage (``final``, ``selection``) to its ``epochs`` and ``samples_per_epoch`` (None: every
+    training patch each epoch); "" without them."""
+    if not budgets:
+        return ""
+
+    def budget(stage):
+        b = budgets[stage]
+        per_epoch = (
+            "every training patch" if b.get("samples_per_epoch") is None else f"{b['samples_per_epoch']:,} patches"
+        )
+        return f"{b['epochs']} epoch{'s' if b['epochs'] != 1 else ''} of {per_epoch}"
+
+    text = []
+    if "final" in budgets:
+        text.append(f"the <code>final/</code> model trained for {budget('final')}")
+    if "selection" in budgets:
+        text.append(f"the <code>selection/</code> models on the matrix's sample budget of {budget('selection')}")
+    return " Budgets: " + "; ".join(text) + " (a ranking at a smaller budget need not hold at a larger one)."
+
+
 def selection_section(
-    metric_files, baseline_files, prediction_files, best: str, threshold: float, checkpoint="best.pt"
+    metric_files,
+    baseline_files,
+    prediction_files,
+    best: str,
+    threshold: float,
+    checkpoint="best.pt",
+    budgets: dict | None = None,
 ) -> list[str]:
     """Every model of the selection matrix and the baselines (thesis Tables 5.1, 5.3, 5.4 and
-    Figure 5.1); ``checkpoint``: where the select rule copied the best model, as shown."""
+    Figure 5.1); ``checkpoint``: where the select rule copied the best model, as shown;
+    ``budgets``: see :func:`budget_sentence`."""
     tables = selection_tables(metric_files, baseline_files)
     out = [
         "<h2>Model selection</h2>",
         "<p>Every architecture of the selection matrix, trained with the same settings; the baselines "
         "on the same splits. The classifier with the best <b>validation</b> ROC AUC is kept as "
-        f"<code>{html.escape(str(checkpoint))}</code>: <b>{html.escape(best)}</b>. (Thesis Table 5.1.)</p>",
+        f"<code>{html.escape(str(checkpoint))}</code>: <b>{html.escape(best)}</b>. (Thesis Table 5.1.)"
+        f"{budget_sentence(budgets)}</p>",
         _table(tables["5.1"]),
     ]
     if len(tables["5.3"]):
@@ -775,7 +805,13 @@ def build_report(inputs: dict, params: dict, output) -> None:
         *calibration_section(calibration, threshold),
         *training_section(best, history),
         *selection_section(
-            metric_files, _as_list(inputs.get("baselines", [])), prediction_files, best, threshold, checkpoint
+            metric_files,
+            _as_list(inputs.get("baselines", [])),
+            prediction_files,
+            best,
+            threshold,
+            checkpoint,
+            params.get("budgets"),
         ),
         *metrics_section(metrics, predictions),
         *travmaps_section(inputs["travmaps"], maps, params.get("paths")),
