@@ -74,16 +74,23 @@ training:               # the final model, and the settings shared by the select
     p_noise: 0.7
     p_mirror: 0.5       # left-right mirror about the heading: test ROC AUC 0.863 -> 0.877 over 3 seeds (issue 15)
 
-# Model selection: every architecture x task x seed is trained with the settings above; the
-# classifier with the best validation ROC AUC becomes results/models/best.pt
+# The model the user gets: training.architecture trained with 3 seeds (training.seed, +1, +2),
+# their probabilities averaged over each patch and its left-right mirror (issue 15: over 3 seeds
+# a lone model's test ROC AUC spans 0.870-0.888; the mirror adds 0.004-0.010, the average of
+# seeds 0.004-0.008). The ensemble is one more candidate of the selection below.
+ensemble:
+  members: 3
+  mirror: true
+
+# Model selection: the classifier with the best validation ROC AUC (the final models, their
+# ensemble and the models below) becomes results/models/best.pt. The default run compares the
+# CNN of Chavez-Garcia et al. on the matrix's small sample budget and the baselines; the full
+# matrix of the thesis (every architecture x task x 5 seeds) is configs/thesis.yaml's: at this
+# budget its ranking did not repeat from seed to seed.
 selection:
   seeds: [0]
   models:
-    microresnet-7x7-se: [classification, regression]
-    microresnet-7x7: [classification, regression]
-    microresnet-3x3-se: [classification]
-    microresnet-3x3: [classification]
-    original: [classification, regression]
+    original: [classification]
   baselines: [majority, hog_rf]
   baseline_samples: 20000
   epochs: 3                 # the matrix trains on a sample: 3 x 6,000 patches per model

@@ -10,6 +10,7 @@ simulation: {}
 dataset: {dt: 2.0, threshold: 0.20, val_fraction: 0.25}
 threshold_calibration: {obstacle: bumps1, slope: quarry, obstacle_time: 6.0, slope_time: 4.0}
 training: {epochs: 2, batch_size: 64, samples_per_epoch: 1024}
+ensemble: {members: 2, mirror: true}
 selection:
   seeds: [0]
   models: {microresnet-7x7-se: [classification, regression], original: [classification]}

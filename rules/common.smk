@@ -37,23 +37,34 @@ ROBOT = config["robot"]["name"]
 TUPLES = simulation_tuples(config)
 TRAINING = canonical({k: v for k, v in config["training"].items() if k not in ("architecture", "task", "seed")})
 SELECTION = config["selection"]
+ENSEMBLE = config.get("ensemble")
 # A model is named "{stage}/{arch}-{task}-{seed}" (MODEL). The final model gets the full
-# training budget; the selection matrix the budget of selection.epochs / samples_per_epoch.
+# training budget, once per ensemble member (seeds training.seed, training.seed + 1, ...); the
+# selection matrix the budget of selection.epochs / samples_per_epoch. The ensemble of the
+# final models is "final/ensemble-classification-{first seed}" (rule ensemble).
 MODEL = "{stage}/{arch}-{task}-{seed}"
-FINAL = dict(
-    stage="final",
-    arch=config["training"]["architecture"],
-    task="classification",
-    seed=config["training"]["seed"],
-)
+FINALS = [
+    dict(
+        stage="final",
+        arch=config["training"]["architecture"],
+        task="classification",
+        seed=config["training"]["seed"] + member,
+    )
+    for member in range(ENSEMBLE["members"] if ENSEMBLE else 1)
+]
+FINAL = FINALS[0]
+ENSEMBLED = [dict(FINAL, arch="ensemble")] if ENSEMBLE else []
 SELECTED = [
     dict(stage="selection", arch=arch, task=task, seed=seed)
     for arch, tasks in SELECTION["models"].items()
     for task in tasks
     for seed in SELECTION["seeds"]
 ]
-MODEL_ROWS = [FINAL] + SELECTED
-CLASSIFIER_ROWS = [m for m in MODEL_ROWS if m["task"] == "classification"]
+# the models trained, and the models evaluated (those and the ensemble): every classifier of
+# the second list is a candidate of the selection
+MODEL_ROWS = FINALS + SELECTED
+EVALUATED_ROWS = MODEL_ROWS + ENSEMBLED
+CLASSIFIER_ROWS = [m for m in EVALUATED_ROWS if m["task"] == "classification"]
 
 
 def zipped(rows):

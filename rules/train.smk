@@ -27,6 +27,31 @@ rule train:
         "../scripts/train.py"
 
 
+# the ensemble's file matches the train rule's pattern too: it is this rule's
+ruleorder: ensemble > train
+
+
+rule ensemble:
+    input:
+        members=per_model(rules.train.output.model, FINALS),
+    output:
+        model=rules.train.output.model.format(**ENSEMBLED[0]) if ENSEMBLE else "<results>/models/final/ensemble.pt",
+    log:
+        rule_log("ensemble"),
+    benchmark:
+        rule_benchmark("ensemble")
+    conda:
+        "../envs/traversability.yaml"
+    threads: 1
+    resources:
+        mem_mb=1000,
+        runtime=5,
+    params:
+        mirror=bool(ENSEMBLE and ENSEMBLE["mirror"]),
+    script:
+        "../scripts/ensemble.py"
+
+
 rule evaluate:
     input:
         model=rules.train.output.model,

@@ -142,6 +142,14 @@ properties:
       baseline_samples: {type: [integer, "null"], minimum: 1, default: 20000, description: training patches for HOG + RF}
       epochs: {type: [integer, "null"], minimum: 1, default: null, description: training budget of the matrix (default training.epochs)}
       samples_per_epoch: {type: [integer, "null"], minimum: 1, default: null, description: training budget of the matrix}
+  ensemble:
+    type: [object, "null"]
+    default: null
+    additionalProperties: false
+    description: "the model the user gets: training.architecture trained with `members` seeds (training.seed, training.seed + 1, ...) and averaged; a candidate of the selection like every classifier; null - a single final model"
+    properties:
+      members: {type: integer, minimum: 1, maximum: 16, default: 3}
+      mirror: {type: boolean, default: true, description: "also average each patch with its left-right mirror about the heading (test-time augmentation; for a left-right symmetric robot)"}
   robustness:
     type: [object, "null"]
     default: null

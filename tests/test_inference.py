@@ -9,6 +9,7 @@ from torch import nn
 
 from traversability import inference
 from traversability.dataset import PatchStore
+from traversability.errors import InputError
 from traversability.models import build_model
 from traversability.patches import PatchGeometry
 
@@ -147,3 +148,56 @@ def test_the_inference_copy_folds_batch_norms_and_computes_the_same(architecture
     with torch.no_grad():
         np.testing.assert_allclose(net(x).numpy(), model(x).numpy(), atol=1e-5)
     assert model.training is False and any(isinstance(m, nn.BatchNorm2d) for m in model.modules())
+
+
+def _trained_like(architecture, task, seed):
+    """A model with random weights and batch-norm statistics that differ from their defaults."""
+    torch.manual_seed(seed)
+    model = build_model(architecture, task, SIZE)
+    for module in model.modules():
+        if isinstance(module, nn.BatchNorm2d):
+            module.running_mean.uniform_(-0.1, 0.1)
+            module.running_var.uniform_(0.5, 2.0)
+    with torch.no_grad():
+        model.fc.weight.mul_(300.0)  # scores spread over (0, 1), not all near 0.5
+    return model.eval()
+
+
+def test_an_ensemble_averages_its_members_probabilities_and_their_mirror(patches, tmp_path):
+    geometry = PatchGeometry(0.3, 0.5, 0.02).to_dict()
+    members = [_trained_like("microresnet-7x7-se", "classification", seed) for seed in (1, 2)]
+    paths = []
+    for seed, model in zip((1, 2), members):
+        paths.append(tmp_path / "final" / f"microresnet-7x7-se-classification-{seed}.pt")
+        meta = {"architecture": "microresnet-7x7-se", "task": "classification", "patch": geometry, "epoch": 3}
+        inference.save_checkpoint(paths[-1], model, {**meta, "parameters": 10, "settings": {"seed": seed}})
+    single = [inference.predict_patches(m, patches) for m in members]
+    mirrored = [inference.predict_patches(m, patches[:, ::-1]) for m in members]
+
+    meta = inference.write_ensemble(paths, tmp_path / "plain.pt")
+    assert meta["architecture"] == "ensemble" and meta["parameters"] == 20 and meta["mirror"] is False
+    assert [m["model"] for m in meta["members"]] == [f"final/{p.stem}" for p in paths]
+    assert [m["seed"] for m in meta["members"]] == [1, 2]
+    plain, loaded_meta = inference.load_checkpoint(tmp_path / "plain.pt")
+    assert loaded_meta == meta
+    np.testing.assert_allclose(inference.predict_patches(plain, patches), np.mean(single, 0), atol=1e-5)
+
+    inference.write_ensemble(paths, tmp_path / "mirror.pt", mirror=True)
+    both, _ = inference.load_checkpoint(tmp_path / "mirror.pt")
+    expected = np.mean(single + mirrored, 0)
+    np.testing.assert_allclose(inference.predict_patches(both, patches), expected, atol=1e-5)
+    assert np.abs(expected - np.mean(single, 0)).max() > 0.01  # the mirror changes the scores
+    assert inference.interpretable(both) is both.members[0] and inference.interpretable(members[0]) is members[0]
+
+
+def test_an_ensemble_of_models_of_different_kinds_is_refused_naming_the_file(tmp_path):
+    paths = []
+    for task, seed in (("classification", 0), ("regression", 1)):
+        paths.append(tmp_path / f"{task}.pt")
+        meta = {"architecture": "microresnet-3x3", "task": task, "patch": PatchGeometry(0.3, 0.5, 0.02).to_dict()}
+        inference.save_checkpoint(paths[-1], _trained_like("microresnet-3x3", task, seed), meta)
+    with pytest.raises(InputError, match=r"regression\.pt: task or patch geometry differs"):
+        inference.write_ensemble(paths, tmp_path / "e.pt")
+    with pytest.raises(InputError, match="at least one member"):
+        inference.write_ensemble([], tmp_path / "e.pt")
+    assert not (tmp_path / "e.pt").exists()

@@ -89,7 +89,9 @@ def test_table_5_1_has_mean_and_top_per_architecture_and_the_baselines(metric_fi
     assert se["test ROC AUC (top)"] == pytest.approx(0.90)
     assert se["val ROC AUC (mean)"] == pytest.approx(0.91)
     assert table.loc["baseline: hog_rf", "test ROC AUC (mean)"] == pytest.approx(0.78)
-    assert table.loc["final: microresnet-7x7-se (full training budget)", "test ROC AUC (top)"] == pytest.approx(0.93)
+    assert table.loc[
+        "final: microresnet-7x7-se (full training budget, one seed)", "test ROC AUC (top)"
+    ] == pytest.approx(0.93)
     assert "microresnet-7x7-se" in table.index and not any("regression" in m for m in table.index)
 
 
@@ -131,3 +133,31 @@ def test_figure_5_1_plots_the_regressor_with_the_lowest_validation_mse(metric_fi
     assert regression_figure(metric_files, [other], 0.2) is None
     classifiers = [f for f in metric_files if "classification" in f]
     assert regression_figure(classifiers, [str(best)], 0.2) is None
+
+
+def test_an_ensemble_competes_on_validation_and_its_members_and_spread_are_shown(metric_files, tmp_path):
+    final = tmp_path / "metrics" / "final"
+    seed1 = _metrics(final / "microresnet-7x7-se-classification-1.json", 314282, (0.9, 0.94), (0.88, 0.89), (0.7, 0.7))
+    ensemble = final / "ensemble-classification-0.json"
+    _metrics(ensemble, 628564, (0.91, 0.96), (0.89, 0.94), (0.7, 0.76))
+    data = read_json(ensemble)
+    members = ["final/microresnet-7x7-se-classification-0", "final/microresnet-7x7-se-classification-1"]
+    data["model"].update(architecture="ensemble", members=[{"model": m} for m in members], mirror=True)
+    write_json(data, ensemble)
+    files = [metric_files[0], seed1, *metric_files[1:], str(ensemble)]
+    classifiers = [f for f in files if "classification" in f]
+    models = []
+    for f in classifiers:
+        model = tmp_path / "models" / f.split("metrics/")[1].replace(".json", ".pt")
+        model.parent.mkdir(parents=True, exist_ok=True)
+        model.write_bytes(model.name.encode())
+        models.append(str(model))
+    result = select_best(classifiers, models, tmp_path / "best.pt", tmp_path / "best.json")
+    assert result["best"] == "final/ensemble-classification-0" and result["members"] == members
+    table = selection_tables(files, [])["5.1"].set_index("model")
+    seeds = table.loc["final: microresnet-7x7-se (full training budget, 2 seeds)"]
+    assert seeds["seeds"] == 2
+    assert (seeds["test ROC AUC (low)"], seeds["test ROC AUC (top)"]) == pytest.approx((0.89, 0.93))
+    assert table.loc["final: their ensemble (mean probability)", "test ROC AUC (mean)"] == pytest.approx(0.94)
+    # a single model's selection names no members
+    assert "members" not in select_best(classifiers[:2], models[:2], tmp_path / "b.pt", tmp_path / "b.json")

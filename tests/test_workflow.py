@@ -11,6 +11,7 @@ import pytest
 import yaml
 from conftest import copy_workflow, planned_jobs, snakemake
 
+from traversability.io import read_json
 from traversability.training import resume_path
 
 pytestmark = pytest.mark.slow
@@ -61,12 +62,20 @@ def test_tiny_run_produces_the_report(finished):
         assert section in report, section
     assert len(re.findall(r'<img alt="[^"]*" src="data:image/png;base64,', report)) >= 5
     histories = sorted((finished / "results" / "models").glob("*/*.history.csv"))
-    assert len(histories) == 4  # the final model and the tiny selection matrix
+    assert len(histories) == 5  # the two seeds of the final model and the tiny selection matrix
     for path in histories:
         history = pd.read_csv(path)
         epochs = 2 if path.parent.name == "final" else 1
         assert len(history) == epochs and history["train_loss"].notna().all(), path
     assert (finished / "results" / "models" / "best.pt").is_file()
+    ranking = [r["model"] for r in read_json(finished / "results" / "models" / "best.json")["ranking"]]
+    assert "final/ensemble-classification-0" in ranking and len(ranking) == 5  # the ensemble competes
+    ensemble = read_json(finished / "results" / "metrics" / "final" / "ensemble-classification-0.json")["model"]
+    assert [m["model"] for m in ensemble["members"]] == [
+        "final/microresnet-7x7-se-classification-0",
+        "final/microresnet-7x7-se-classification-1",
+    ]
+    assert ensemble["mirror"] is True
     for baseline in ("majority", "hog_rf"):
         assert (finished / "results" / "baselines" / f"{baseline}.json").is_file()
     runs = pd.concat(pd.read_parquet(p) for p in (finished / "results" / "runs").glob("*.runs.parquet"))
@@ -138,14 +147,14 @@ def test_editing_one_map_reruns_only_that_map_onward(finished):
     assert "results/runs/bumps1-none-random.parquet" not in output
     for rule in ("merge", "select", "report"):
         assert jobs.get(rule) == 1, (rule, jobs)
-    assert jobs.get("train") == 4 and jobs.get("evaluate") == 4 and jobs.get("baseline") == 2, jobs
+    assert jobs.get("train") == 5 and jobs.get("evaluate") == 6 and jobs.get("baseline") == 2, jobs
 
 
 def test_changing_the_threshold_reruns_label_onward_and_no_simulation(finished):
     name = edited(finished, lambda c: c["dataset"].update(threshold=0.25))
     jobs, _ = plan(finished, name)
     assert "simulate" not in jobs and "parse" not in jobs and "crop" not in jobs, jobs
-    assert jobs.get("label") == 4 and jobs.get("merge") == 1 and jobs.get("train") == 4, jobs
+    assert jobs.get("label") == 4 and jobs.get("merge") == 1 and jobs.get("train") == 5, jobs
 
 
 def test_changing_the_time_window_reruns_parse_onward(finished):
@@ -158,7 +167,16 @@ def test_changing_a_training_setting_reruns_training_onward(finished):
     name = edited(finished, lambda c: c["training"].update(learning_rate=0.002))
     jobs, _ = plan(finished, name)
     # the fresh walks of rule repeatability do not depend on the model: the report joins its scores
-    assert set(jobs) == {"train", "evaluate", "select", "travmap", "interpret", "robustness", "report"}, jobs
+    assert set(jobs) == {"train", "ensemble", "evaluate", "select", "travmap", "interpret", "robustness", "report"}, (
+        jobs
+    )
+
+
+def test_changing_the_ensemble_reruns_it_and_no_training(finished):
+    name = edited(finished, lambda c: c["ensemble"].update(mirror=False))
+    jobs, output = plan(finished, name)
+    assert "train" not in jobs and jobs.get("ensemble") == 1 and jobs.get("evaluate") == 1, jobs
+    assert "results/metrics/final/ensemble-classification-0.json" in output
 
 
 def test_the_robustness_rule_sees_the_whole_study_defaults_included(finished):

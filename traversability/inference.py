@@ -18,7 +18,9 @@ Conventions:
   into a device;
 * a checkpoint is a torch file ``{"state_dict": ..., "meta": ...}`` (:func:`write_checkpoint`,
   :func:`load_checkpoint`: the format's one owner), ``meta`` naming the architecture, task and
-  patch geometry (``PatchGeometry.to_dict``).
+  patch geometry (``PatchGeometry.to_dict``); an ensemble's (:func:`write_ensemble`) names
+  ``architecture: ensemble``, its ``members`` and whether it averages the mirror too, and
+  loads as one module whose output follows the same score convention.
 
 Inference runs a copy of the model (:func:`prepared_model`) with its batch norms folded away,
 in channels-last memory, under inference mode; the caller's model is never changed. Over the
@@ -156,7 +158,7 @@ def load_checkpoint(path, device="cpu"):
             warnings.simplefilter("ignore", UserWarning)
             checkpoint = torch.load(path, map_location=device, weights_only=True)
         meta = checkpoint["meta"]
-        model = build_model(meta["architecture"], meta["task"], int(meta["patch"]["size"]))
+        model = _build(meta)
         model.load_state_dict(checkpoint["state_dict"])
     except (pickle.UnpicklingError, OSError, AttributeError, ImportError):
         # torch.load's errors for files that are not torch checkpoints at all
@@ -164,6 +166,73 @@ def load_checkpoint(path, device="cpu"):
     except (RuntimeError, KeyError, TypeError, ValueError, EOFError) as error:
         raise InputError(f"{path}: not a checkpoint of this tool or of another architecture ({error})") from None
     return model.to(device).eval(), meta
+
+
+def _build(meta: dict) -> nn.Module:
+    """The untrained module a checkpoint's ``meta`` describes: one architecture, or an
+    :class:`~traversability.models.networks.Ensemble` of the ``members`` it lists."""
+    size = int(meta["patch"]["size"])
+    if "members" not in meta:
+        return build_model(meta["architecture"], meta["task"], size)
+    from .models import TASK_OUTPUTS
+    from .models.networks import Ensemble
+
+    members = [build_model(m["architecture"], meta["task"], size) for m in meta["members"]]
+    return Ensemble(members, TASK_OUTPUTS[meta["task"]], mirror=bool(meta.get("mirror", False)))
+
+
+def write_ensemble(member_paths, path, mirror: bool = False) -> dict:
+    """Write the checkpoint of the :class:`~traversability.models.networks.Ensemble` of the
+    checkpoints at ``member_paths`` (one task and patch geometry: InputError naming the odd
+    one out otherwise) to ``path``; ``mirror``: also average each patch with its left-right
+    mirror. Returns its meta: the first member's task and patch, ``architecture: ensemble``,
+    the ``members`` (architecture, seed, epoch, validation ROC AUC, file name) and the total
+    ``parameters``."""
+    if not member_paths:
+        raise InputError("an ensemble needs at least one member model")
+    loaded = [load_checkpoint(p) for p in member_paths]
+    first = loaded[0][1]
+    for p, (_, meta) in zip(member_paths, loaded):
+        if meta["task"] != first["task"] or meta["patch"] != first["patch"]:
+            raise InputError(
+                f"{p}: task or patch geometry differs from {member_paths[0]}'s; an ensemble averages models of one kind"
+            )
+    from .models import TASK_OUTPUTS
+    from .models.networks import Ensemble
+
+    model = Ensemble([m for m, _ in loaded], TASK_OUTPUTS[first["task"]], mirror=mirror)
+    keep = ("architecture", "epoch", "val_roc_auc")
+    meta = {
+        "architecture": "ensemble",
+        "task": first["task"],
+        "patch": first["patch"],
+        "mirror": bool(mirror),
+        "members": [
+            {
+                "model": f"{Path(p).parent.name}/{Path(p).stem}",
+                **{k: m[k] for k in keep if k in m},
+                "seed": m.get("settings", {}).get("seed"),
+            }
+            for p, (_, m) in zip(member_paths, loaded)
+        ],
+        "parameters": sum(int(m.get("parameters", 0)) for _, m in loaded),
+    }
+    save_checkpoint(path, model, meta)
+    log.info(
+        "ensemble of %d %s models%s: %s",
+        len(loaded),
+        first["task"],
+        " and their mirror" if mirror else "",
+        ", ".join(m["model"] for m in meta["members"]),
+    )
+    return meta
+
+
+def interpretable(model: nn.Module) -> nn.Module:
+    """The network whose features an interpretation reads: ``model`` itself, or an
+    ensemble's first member (an average of models has no one feature space)."""
+    members = getattr(model, "members", None)
+    return members[0] if members is not None else model
 
 
 # -- preparing a model for inference ----------------------------------------------------
@@ -464,6 +533,10 @@ def embed_table(model: nn.Module, table: pd.DataFrame, store: PatchStore, batch_
 # -- evaluation -------------------------------------------------------------------------
 
 
+# what a metrics file says of its model (from the checkpoint's meta)
+MODEL_KEYS = ("architecture", "task", "parameters", "epoch", "val_roc_auc", "members", "mirror")
+
+
 def evaluate_splits(model_path, split_paths: dict, threads: int = 1, *, store: PatchStore | None = None):
     """Metrics of the checkpoint at ``model_path`` on each split table (``split_paths``: name
     -> parquet path), its patches read through ``store`` (default: a PatchStore of the working
@@ -473,7 +546,7 @@ def evaluate_splits(model_path, split_paths: dict, threads: int = 1, *, store: P
     model, meta = load_checkpoint(model_path, device="auto")
     store = PatchStore() if store is None else store
     metrics, predictions = (
-        {"model": {k: meta[k] for k in ("architecture", "task", "parameters", "epoch", "val_roc_auc") if k in meta}},
+        {"model": {k: meta[k] for k in MODEL_KEYS if k in meta}},
         [],
     )
     for name, path in split_paths.items():

@@ -29,7 +29,7 @@ import torch.nn.functional as F
 from sklearn.cluster import KMeans
 from sklearn.decomposition import PCA
 
-from .inference import as_batch, embed_table, eval_mode, model_device, predict_table
+from .inference import as_batch, embed_table, eval_mode, interpretable, model_device, predict_table
 from .plots.interpret import exemplar_figure, feature_density, feature_scatter, grad_cam_figure
 
 # the patch rows that identify a row of a split table (patch_index counts within one
@@ -296,6 +296,9 @@ def interpretation_figures(
     if predictions is None:
         predictions = predict_table(model, test_table, store, batch_size=batch_size)
     tested = with_probability(test_table, predictions)
+    # the groups come from the model's own predictions; the features and Grad-CAM from the
+    # network it is (an ensemble's first member)
+    model = interpretable(model)
 
     figures = OrderedDict()
     train_rows = balanced_sample(train_table["label"], sample, seed)

@@ -82,31 +82,29 @@ def selection_tables(metric_files, baseline_files) -> dict[str, pd.DataFrame]:
     table = model_table(metric_files)
     models = table[table["stage"] == "selection"]
     classifiers = models[models["task"] == "classification"]
+
+    def row(name, group):
+        return {
+            "model": name,
+            "parameters": int(group["parameters"].iloc[0]),
+            "seeds": len(group),
+            "val ROC AUC (mean)": group["val_roc_auc"].mean(),
+            "test ROC AUC (mean)": group["test_roc_auc"].mean(),
+            "test ROC AUC (low)": group["test_roc_auc"].min(),
+            "test ROC AUC (top)": group["test_roc_auc"].max(),
+            "test accuracy (mean)": group["test_accuracy"].mean(),
+        }
+
     rows = []
-    for final in table[table["stage"] == "final"].itertuples():
-        rows.append(
-            {
-                "model": f"final: {final.architecture} (full training budget)",
-                "parameters": final.parameters,
-                "seeds": 1,
-                "val ROC AUC (mean)": final.val_roc_auc,
-                "test ROC AUC (mean)": final.test_roc_auc,
-                "test ROC AUC (top)": final.test_roc_auc,
-                "test accuracy (mean)": final.test_accuracy,
-            }
-        )
+    finals = table[table["stage"] == "final"]
+    for arch, group in finals.groupby("architecture", sort=False):
+        if arch == "ensemble":
+            rows.append({**row("final: their ensemble (mean probability)", group), "seeds": 1})
+        else:
+            seeds = "one seed" if len(group) == 1 else f"{len(group)} seeds"
+            rows.append(row(f"final: {arch} (full training budget, {seeds})", group))
     for arch, group in classifiers.groupby("architecture", sort=False):
-        rows.append(
-            {
-                "model": arch,
-                "parameters": int(group["parameters"].iloc[0]),
-                "seeds": len(group),
-                "val ROC AUC (mean)": group["val_roc_auc"].mean(),
-                "test ROC AUC (mean)": group["test_roc_auc"].mean(),
-                "test ROC AUC (top)": group["test_roc_auc"].max(),
-                "test accuracy (mean)": group["test_accuracy"].mean(),
-            }
-        )
+        rows.append(row(arch, group))
     for f in baseline_files:
         b = read_json(f)
         rows.append(
@@ -116,6 +114,7 @@ def selection_tables(metric_files, baseline_files) -> dict[str, pd.DataFrame]:
                 "seeds": 1,
                 "val ROC AUC (mean)": b.get("val", {}).get("roc_auc", float("nan")),
                 "test ROC AUC (mean)": b.get("test", {}).get("roc_auc", float("nan")),
+                "test ROC AUC (low)": b.get("test", {}).get("roc_auc", float("nan")),
                 "test ROC AUC (top)": b.get("test", {}).get("roc_auc", float("nan")),
                 "test accuracy (mean)": b.get("test", {}).get("accuracy", float("nan")),
             }
@@ -590,9 +589,17 @@ def calibration_section(calibration: dict, threshold: float) -> list[str]:
     ]
 
 
-def training_section(best: str, history: pd.DataFrame) -> list[str]:
+def training_section(best: str, history: pd.DataFrame, members: list[str] | None = None) -> list[str]:
+    """The training curves and per-epoch table of ``best``; ``members``: the models of the
+    ensemble that was selected, of which ``best`` is the first."""
+    title = f"Training of the best model ({html.escape(best)})"
+    if members:
+        title = (
+            f"Training of the best model's first member ({html.escape(best)}, one of the "
+            f"{len(members)} seeds the selected ensemble averages)"
+        )
     return [
-        f"<h2>Training of the best model ({html.escape(best)})</h2>",
+        f"<h2>{title}</h2>",
         _img(plots.figure_bytes(plots.training_curves(history)), "training curves"),
         _table(history.round(4), "{:.4f}"),
     ]
@@ -770,12 +777,15 @@ def build_report(inputs: dict, params: dict, output) -> None:
     ``output``: its sections in the order of the study."""
     threshold = params["threshold"]
     calibration = read_json(inputs["calibration"])
-    best = read_json(inputs["selection"])["best"]
+    selection = read_json(inputs["selection"])
+    best = selection["best"]
+    # an ensemble has no training history of its own: its first member's is shown
+    trained = selection.get("members", [best])[0]
     # the select rule writes the best model beside its selection file, under the same stem
     checkpoint = Path(inputs["selection"]).with_suffix(".pt")
     metric_files, prediction_files = _as_list(inputs["metrics"]), _as_list(inputs.get("predictions", []))
     metrics = read_json(_named(metric_files, best, ".json"))
-    history = pd.read_csv(_named(_as_list(inputs["histories"]), best, ".history.csv"))
+    history = pd.read_csv(_named(_as_list(inputs["histories"]), trained, ".history.csv"))
     # the best model's per-patch predictions: its ROC curves and its scores on the repeated poses
     predictions = read_parquet(_named(prediction_files, best, ".predictions.parquet")) if prediction_files else None
     maps = {Path(f).stem: load_heightmap(f) for f in inputs["maps"]}
@@ -803,7 +813,7 @@ def build_report(inputs: dict, params: dict, output) -> None:
         *dataset_section(inputs, all_labels, calibration["patch"], threshold),
         *threshold_section(inputs.get("threshold"), inputs.get("threshold_result"), threshold),
         *calibration_section(calibration, threshold),
-        *training_section(best, history),
+        *training_section(trained, history, selection.get("members")),
         *selection_section(
             metric_files,
             _as_list(inputs.get("baselines", [])),

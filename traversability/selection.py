@@ -1,6 +1,8 @@
 """Model selection: the classifier with the best validation ROC AUC becomes results/models/best.pt.
 
-Selection uses validation only: the test and evaluation maps stay unseen by every choice.
+Selection uses validation only: the test and evaluation maps stay unseen by every choice. An
+ensemble of the final models (rule ensemble) is a candidate like any classifier; it has no
+weights to fit, so it sees no split at all before it is ranked.
 """
 
 from __future__ import annotations
@@ -43,6 +45,11 @@ def select_best(metric_files, model_files, model_out, selection_out) -> dict:
     ranked = table.assign(_auc=table["val_roc_auc"].fillna(-1)).sort_values(["_auc", "model"], ascending=[False, True])
     best = ranked.iloc[0]
     source = next(f for f in model_files if Path(f).as_posix().endswith(f"{best['model']}.pt"))
+    members = next(
+        read_json(f)["model"].get("members")
+        for f in metric_files
+        if Path(f).as_posix().endswith(f"{best['model']}.json")
+    )
     with atomic_path(model_out) as tmp:
         shutil.copyfile(source, tmp)
     result = {
@@ -52,5 +59,7 @@ def select_best(metric_files, model_files, model_out, selection_out) -> dict:
         "val_roc_auc": float(best["val_roc_auc"]),
         "ranking": ranked.drop(columns="_auc")[["model", "val_roc_auc"]].to_dict("records"),
     }
+    if members:  # an ensemble: the models it averages
+        result["members"] = [m["model"] for m in members]
     write_json(result, selection_out)
     return result

@@ -96,3 +96,35 @@ class OriginalCNN(nn.Module):
 
     def forward(self, x):
         return self.fc(self.embed(x))
+
+
+class Ensemble(nn.Module):
+    """The average of several trained models of one task, optionally over each patch and its
+    left-right mirror too (test-time augmentation).
+
+    Classification: the members' softmax probabilities are averaged and returned as their
+    logarithm, so that softmax of the output gives the mean probability exactly (log-softmax
+    rows sum to one in probability); regression: the mean of the members' outputs. The mirror
+    reverses a patch's rows, the lateral axis (as :mod:`traversability.augment` does): for a
+    left-right symmetric robot it sees the same terrain, so averaging it costs no accuracy and
+    halves the variance of what a model learned about one side.
+
+    An average of several models has no one feature space: interpretation (Grad-CAM, the
+    feature-space PCA) reads its first member (:func:`traversability.inference.interpretable`).
+    """
+
+    def __init__(self, members: list[nn.Module], outputs: int, mirror: bool = False):
+        super().__init__()
+        if not members:
+            raise ValueError("an ensemble needs at least one member")
+        self.members = nn.ModuleList(members)
+        self.outputs = outputs
+        self.mirror = mirror
+
+    def forward(self, x):
+        views = [x, x.flip(-2)] if self.mirror else [x]
+        outs = [member(view) for member in self.members for view in views]
+        if self.outputs == 2:
+            probability = torch.stack([out.softmax(1) for out in outs]).mean(0)
+            return probability.clamp_min(1e-12).log()
+        return torch.stack(outs).mean(0)
