@@ -67,19 +67,20 @@ training:               # the final model, and the settings shared by the select
   learning_rate: 0.001
   weight_decay: 0.0001
   pct_start: 0.3
-  samples_per_epoch: 30000
+  samples_per_epoch: 90000   # 450,000 patches in all, 2.6 passes over the training set
   seed: 0
   augment:              # label-preserving augmentation (traversability/augment.py); null for none
     p_dropout: 0.8
     p_noise: 0.7
     p_mirror: 0.5       # left-right mirror about the heading: test ROC AUC 0.863 -> 0.877 over 3 seeds (issue 15)
 
-# The model the user gets: training.architecture trained with 3 seeds (training.seed, +1, +2),
-# their probabilities averaged over each patch and its left-right mirror (issue 15: over 3 seeds
-# a lone model's test ROC AUC spans 0.870-0.888; the mirror adds 0.004-0.010, the average of
-# seeds 0.004-0.008). The ensemble is one more candidate of the selection below.
+# The model the user gets: training.architecture trained once on 5 x 90,000 patches and averaged
+# over each patch and its left-right mirror (test-time augmentation); members > 1 averages that
+# many seeds (training.seed, +1, ...). Issue 15, 3 seeds each (benchmarks/quality.py): 5 x 30,000
+# gave test ROC AUC 0.870-0.888 alone, 0.884 as an ensemble of three; the same time spent on one
+# model of 5 x 90,000 gives 0.887-0.905. The averaged model is a candidate of the selection below.
 ensemble:
-  members: 3
+  members: 1
   mirror: true
 
 # Model selection: the classifier with the best validation ROC AUC (the final models, their

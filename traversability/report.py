@@ -99,7 +99,7 @@ def selection_tables(metric_files, baseline_files) -> dict[str, pd.DataFrame]:
     finals = table[table["stage"] == "final"]
     for arch, group in finals.groupby("architecture", sort=False):
         if arch == "ensemble":
-            rows.append({**row("final: their ensemble (mean probability)", group), "seeds": 1})
+            rows.append({**row("final: averaged over its seeds and mirror (mean probability)", group), "seeds": 1})
         else:
             seeds = "one seed" if len(group) == 1 else f"{len(group)} seeds"
             rows.append(row(f"final: {arch} (full training budget, {seeds})", group))
