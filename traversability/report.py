@@ -593,11 +593,13 @@ def training_section(best: str, history: pd.DataFrame, members: list[str] | None
     """The training curves and per-epoch table of ``best``; ``members``: the models of the
     ensemble that was selected, of which ``best`` is the first."""
     title = f"Training of the best model ({html.escape(best)})"
-    if members:
+    if members and len(members) > 1:
         title = (
             f"Training of the best model's first member ({html.escape(best)}, one of the "
             f"{len(members)} seeds the selected ensemble averages)"
         )
+    elif members:
+        title = f"Training of the best model's network ({html.escape(best)}, which the selected model averages)"
     return [
         f"<h2>{title}</h2>",
         _img(plots.figure_bytes(plots.training_curves(history)), "training curves"),
@@ -642,7 +644,8 @@ def selection_section(
     tables = selection_tables(metric_files, baseline_files)
     out = [
         "<h2>Model selection</h2>",
-        "<p>Every architecture of the selection matrix, trained with the same settings; the baselines "
+        "<p>The final model, its average over seeds and mirror (where configured) and every "
+        "architecture of the selection matrix, trained with the same settings; the baselines "
         "on the same splits. The classifier with the best <b>validation</b> ROC AUC is kept as "
         f"<code>{html.escape(str(checkpoint))}</code>: <b>{html.escape(best)}</b>. (Thesis Table 5.1.)"
         f"{budget_sentence(budgets)}</p>",
