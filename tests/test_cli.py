@@ -152,9 +152,9 @@ def test_python_m_predict_writes_every_file_in_the_pixel_grid(untrained_model, t
     assert not (out / "heading-03.png").exists()
     # the default precision is auto, and the summary line says what it resolved to here
     assert f" in {resolve_precision('auto', 'cpu')} in " in run.stdout
-    # progress while it runs: what is predicted where, then the time it took
-    assert "trav: " in run.stdout and "patches (3 headings, stride 4 px) on cpu" in run.stdout, run.stdout
-    assert "done in" in run.stdout and "done in" not in run.stderr, run.stderr
+    # progress while it runs: what is predicted where, the tiles done and the time left, then the time it took
+    assert "trav: " in run.stdout and "3 headings, stride 4 px, on cpu" in run.stdout, run.stdout
+    assert "tile 1/1 (100 %)" in run.stdout and " left" in run.stdout and "tile" not in run.stderr, run.stderr
 
 
 def test_float32_gives_the_exact_values_that_the_default_auto_approximates(untrained_model, tmp_path):
@@ -224,7 +224,8 @@ def error_cases(tmp_path, model):
         "missing heightmap": ([str(model), str(tmp_path / "nope.png")], tmp_path / "nope.png"),
         "unreadable png": ([str(model), str(tmp_path / "garbage.png")], tmp_path / "garbage.png"),
         "unreadable npy": ([str(model), str(tmp_path / "garbage.npy")], tmp_path / "garbage.npy"),
-        "other resolution": ([str(model), str(tmp_path / "map.npy"), "--resolution", "0.05"], tmp_path / "map.npy"),
+        # 25 times the model's 0.02 m/px: past the 10x that is resampled
+        "absurd resolution": ([str(model), str(tmp_path / "map.npy"), "--resolution", "0.5"], tmp_path / "map.npy"),
         "smaller than a patch": ([str(model), str(tmp_path / "small.npy")], tmp_path / "small.npy"),
         "no pose fits": ([str(model), str(tmp_path / "one_patch.npy")], tmp_path / "one_patch.npy"),
     }
@@ -236,7 +237,7 @@ CASES = [
     "missing heightmap",
     "unreadable png",
     "unreadable npy",
-    "other resolution",
+    "absurd resolution",
     "smaller than a patch",
     "no pose fits",
 ]

@@ -3,18 +3,29 @@
 Commands (one sub-parser each, added by an ``add_*`` function):
 
 ``predict MODEL HEIGHTMAP``
-    Traversability of a heightmap of your own with a trained model file. Writes to ``--out``:
-    ``probability.npy`` (float32, headings x rows x columns of the map's pixel grid: value
-    ``[k, r, c]`` for the pose sensor at the centre of pixel (r, c), row 0 north, facing
-    heading k, ``k * 360 / headings`` degrees counter-clockwise from east; NaN where no patch
-    fits inside the map), ``minimum.npy`` (the minimum over headings: orientation-free; over
-    ``--free-headings`` headings when given), and a figure of each: ``heading-KK.png`` and
-    ``minimum.png``.
+    Traversability of a heightmap of your own with a trained model file: a GeoTIFF DEM (pixel
+    size, CRS, transform and nodata from the file) or a PNG / TIFF / ``.npy`` with
+    ``--resolution``, resampled to the model's resolution when it differs, predicted tile by
+    tile (:func:`traversability.travmap.tiled_traversability`). Writes to ``--out``, on the
+    model's grid (:class:`traversability.gis.MapOutputs`): ``traversability.tif`` (a band per
+    heading plus the orientation-free minimum, the DEM's CRS), ``costmap.pgm`` +
+    ``costmap.yaml`` (ROS map_server / nav2), ``probability.npy`` (float32, headings x rows x
+    columns: value ``[k, r, c]`` for the pose sensor at the centre of pixel (r, c), row 0
+    north, facing heading k, ``k * 360 / headings`` degrees counter-clockwise from east; NaN
+    where no patch fits inside the map or the patch touches a hole), ``minimum.npy`` (the
+    minimum over headings: orientation-free; over ``--free-headings`` headings when given),
+    and a figure of each: ``heading-KK.png`` and ``minimum.png``.
 
-Errors the user can fix (a missing or unreadable file, a resolution that differs from the
-model's, a map smaller than one patch) print one line naming the file and exit with status 2.
-The package's progress lines (what is predicted where, compilation, the time taken) go to
-standard output while a command runs, its warnings to standard error.
+``plan MODEL HEIGHTMAP --start X Y --goal X Y``
+    The same outputs, and the least-risk path over the heading-aware map
+    (:func:`traversability.planning.plan_path`) as ``path.geojson`` (a LineString in the DEM's
+    CRS units, or file pixels without a georeference) and ``path.png``.
+
+Errors the user can fix (a missing or unreadable file, a geographic CRS, a rotated transform,
+a pixel size more than 10 times the model's either way, a map smaller than one patch) print
+one line naming the file and exit with status 2. The package's progress lines (what is
+predicted where, tiles done and the time left, the time taken) go to standard output while a
+command runs, its warnings to standard error.
 """
 
 from __future__ import annotations
@@ -24,7 +35,6 @@ import contextlib
 import logging
 import os
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
@@ -63,7 +73,78 @@ def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="trav", description="Ground traversability for a legged robot.")
     commands = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     add_predict(commands)
+    add_plan(commands)
     return parser
+
+
+def add_map_options(command, headings: int, stride: int) -> None:
+    """The options ``predict`` and ``plan`` share: the model, the map and how to run it."""
+    command.add_argument("model", type=Path, metavar="MODEL", help="trained model file (.pt from the train rule)")
+    command.add_argument(
+        "heightmap",
+        type=Path,
+        metavar="HEIGHTMAP",
+        help="GeoTIFF DEM (projected CRS in metres, float metres, nodata = holes), or PNG (8/16-bit), "
+        "TIFF or .npy; row 0 is the north edge; .npy holds metres",
+    )
+    command.add_argument(
+        "--resolution",
+        type=positive_float,
+        default=None,
+        help="metres per pixel of a heightmap without a georeference (PNG, .npy, plain TIFF); a GeoTIFF "
+        "gives its own. Resampled to the model's resolution when it differs (at most 10x either way)",
+    )
+    command.add_argument(
+        "--height-scale",
+        type=positive_float,
+        default=1.0,
+        help="metres of the brightest grey level of a PNG/TIFF without a georeference (ignored for .npy "
+        "and GeoTIFF; default 1)",
+    )
+    command.add_argument(
+        "--headings", type=positive_int, default=headings, help=f"number of headings (default {headings})"
+    )
+    command.add_argument(
+        "--free-headings",
+        type=positive_int,
+        default=None,
+        help="headings of the orientation-free minimum (e.g. 32, as Chavez-Garcia et al.; "
+        "default: the minimum over --headings)",
+    )
+    command.add_argument(
+        "--stride",
+        type=positive_int,
+        default=stride,
+        help=f"evaluate every STRIDE-th pixel and fill the others from the nearest (default {stride})",
+    )
+    command.add_argument("--out", type=Path, required=True, help="folder for the outputs (created)")
+    command.add_argument("--device", default=None, help="torch device (default: cuda when available, else cpu)")
+    command.add_argument("--batch-size", type=positive_int, default=256, help="patches per batch (default 256)")
+    command.add_argument(
+        "--threads", type=positive_int, default=None, help="CPU worker threads (default: the CPUs this process may use)"
+    )
+    command.add_argument(
+        "--tile",
+        type=positive_int,
+        default=None,
+        help="side of the tiles the map is predicted in, px (default 1024): memory stays bounded "
+        "whatever the map's size",
+    )
+    command.add_argument(
+        "--precision",
+        choices=("float32", "bfloat16", "auto"),
+        default="auto",
+        help="weights' precision; bfloat16 is about 1.4 times as fast on recent CPUs and moves "
+        "probabilities by up to ~1e-2; auto (the default): bfloat16 where the CPU (AMX, "
+        "AVX512-BF16) or GPU has it, else float32; float32 for the exact values",
+    )
+    command.add_argument(
+        "--compile",
+        action="store_true",
+        help="run the model compiled by torch.compile: 5-40 s to compile, then 1.5 to 1.7 times as "
+        "fast on a 2-core CPU (worth it from a few hundred thousand patches); falls back to "
+        "eager",
+    )
 
 
 def add_predict(commands) -> None:
@@ -72,63 +153,45 @@ def add_predict(commands) -> None:
         help="traversability of a heightmap with a trained model",
         description="Probability that the robot traverses from every pixel of HEIGHTMAP, facing each of "
         "--headings headings (heading k: k*360/headings degrees counter-clockwise from east), "
-        "as .npy arrays and figures in --out.",
+        "as a GeoTIFF, a ROS costmap, .npy arrays and figures in --out.",
     )
-    predict.add_argument("model", type=Path, metavar="MODEL", help="trained model file (.pt from the train rule)")
-    predict.add_argument(
-        "heightmap",
-        type=Path,
-        metavar="HEIGHTMAP",
-        help="PNG (8/16-bit), TIFF or .npy; row 0 is the north edge; .npy holds metres",
-    )
-    predict.add_argument(
-        "--resolution",
-        type=positive_float,
-        required=True,
-        help="metres per pixel of the heightmap; must equal the model's",
-    )
-    predict.add_argument(
-        "--height-scale",
-        type=positive_float,
-        default=1.0,
-        help="metres of the brightest grey level of a PNG/TIFF (ignored for .npy; default 1)",
-    )
-    predict.add_argument("--headings", type=positive_int, default=4, help="number of headings (default 4)")
-    predict.add_argument(
-        "--free-headings",
-        type=positive_int,
-        default=None,
-        help="headings of the orientation-free minimum.npy (e.g. 32, as Chavez-Garcia et al.; "
-        "default: the minimum over --headings)",
-    )
-    predict.add_argument(
-        "--stride",
-        type=positive_int,
-        default=1,
-        help="evaluate every STRIDE-th pixel and fill the others from the nearest (default 1)",
-    )
-    predict.add_argument("--out", type=Path, required=True, help="folder for the outputs (created)")
-    predict.add_argument("--device", default=None, help="torch device (default: cuda when available, else cpu)")
-    predict.add_argument("--batch-size", type=positive_int, default=256, help="patches per batch (default 256)")
-    predict.add_argument(
-        "--threads", type=positive_int, default=None, help="CPU worker threads (default: the CPUs this process may use)"
-    )
-    predict.add_argument(
-        "--precision",
-        choices=("float32", "bfloat16", "auto"),
-        default="auto",
-        help="weights' precision; bfloat16 is about 1.4 times as fast on recent CPUs and moves "
-        "probabilities by up to ~1e-2; auto (the default): bfloat16 where the CPU (AMX, "
-        "AVX512-BF16) or GPU has it, else float32; float32 for the exact values",
-    )
-    predict.add_argument(
-        "--compile",
-        action="store_true",
-        help="run the model compiled by torch.compile: 5-40 s to compile, then 1.5 to 1.7 times as "
-        "fast on a 2-core CPU (worth it from a few hundred thousand patches); falls back to "
-        "eager",
-    )
+    add_map_options(predict, headings=4, stride=1)
     predict.set_defaults(run=run_predict)
+
+
+def point(text: str) -> float:
+    value = float(text)
+    if not np.isfinite(value):
+        raise argparse.ArgumentTypeError(f"must be a finite number, got {text}")
+    return value
+
+
+def add_plan(commands) -> None:
+    plan = commands.add_parser(
+        "plan",
+        help="least-risk path over a heightmap with a trained model",
+        description="The least-risk path from --start to --goal over the heading-aware traversability of "
+        "HEIGHTMAP (each move costs its length times 1 + risk weight x -log of the probability of "
+        "traversing in its direction), as path.geojson and path.png in --out beside the outputs of "
+        "predict. Points are in the DEM's CRS units (x east, y north), or in pixels of a file "
+        "without a georeference (x = column, y = row).",
+    )
+    add_map_options(plan, headings=8, stride=5)
+    plan.add_argument("--start", type=point, nargs=2, required=True, metavar=("X", "Y"), help="where the path starts")
+    plan.add_argument("--goal", type=point, nargs=2, required=True, metavar=("X", "Y"), help="where it ends")
+    plan.add_argument(
+        "--risk-weight",
+        type=float,
+        default=None,
+        help="metres a step of probability p costs on top of its length, per -log p (default 2)",
+    )
+    plan.add_argument(
+        "--min-probability",
+        type=float,
+        default=None,
+        help="moves less likely to succeed than this are not taken (default 0.5)",
+    )
+    plan.set_defaults(run=run_plan)
 
 
 def one_line(error: BaseException) -> str:
@@ -148,74 +211,97 @@ def load_classifier(path: Path):
     return model, meta
 
 
-def check_resolution(resolution: float, meta: dict, model_path: Path, heightmap_path: Path) -> None:
-    trained = float(meta["patch"]["resolution"])
-    if abs(resolution - trained) > 1e-9:
+def check_fits(source, geometry, yaws, stride: int, path: Path) -> None:
+    """Before any work: an InputError when no patch fits inside the map at any pixel and
+    heading, a UsageError when some fits but no pixel of the strided grid has one; a warning
+    for each heading that no evaluated pixel has a fitting patch for (it will be all NaN)."""
+    from .travmap import evaluation_grid, fits_somewhere, patch_fits
+
+    shape = source.shape
+    where = f"the {shape[0]}x{shape[1]} px map"
+    if min(shape) < geometry.size:
         raise InputError(
-            f"{heightmap_path}: --resolution {resolution:g} m/px differs from the {trained:g} m/px "
-            f"the model {model_path} was trained at; resample the heightmap to {trained:g} m/px"
+            f"{path}: heightmap of {shape[0]}x{shape[1]} px is smaller than one patch ({geometry.size} px)"
         )
+    rows, cols = evaluation_grid(shape, stride)
+    rr, cc = np.meshgrid(rows, cols, indexing="ij", sparse=True)
+    evaluated = [bool(patch_fits(geometry, shape, rr, cc, yaw).any()) for yaw in yaws]
+    anywhere = [fits_somewhere(geometry, shape, yaw) for yaw in yaws]
+    if not any(evaluated):
+        if stride > 1 and any(anywhere):
+            raise UsageError(
+                f"--stride {stride}: no evaluated pixel of {where} has a patch that fits inside it; use a smaller stride"
+            )
+        # e.g. a map of exactly one patch: the pose sensor sits between pixel centres there
+        raise InputError(
+            f"{path}: no patch of {geometry.size} px fits inside {where} at any pixel and heading; use a larger map"
+        )
+    for yaw, fits, somewhere in zip(yaws, evaluated, anywhere):
+        if not fits:
+            skipped = stride > 1 and somewhere
+            print(
+                f"trav: warning: {path}: no {'evaluated pixel' if skipped else 'pixel'} of {where} has a "
+                f"patch of {geometry.size} px inside it facing {np.degrees(yaw):.0f}°"
+                f"{f' at --stride {stride}' if skipped else ''}: all NaN",
+                file=sys.stderr,
+            )
 
 
-def write_outputs(
-    out: Path,
-    heights: np.ndarray,
-    resolution: float,
-    probability: np.ndarray,
-    yaws: np.ndarray,
-    name: str,
-    minimum: np.ndarray | None = None,
-    free_headings: int | None = None,
-) -> list[Path]:
-    """The arrays and figures of ``predict`` in ``out``; returns the paths written.
-    ``minimum``: the orientation-free map over ``free_headings`` headings (default: the
-    minimum of ``probability`` over its own headings)."""
-    from .io import write_npy
+def crs_label(georeference) -> str | None:
+    """The name of a georeferenced DEM's CRS for figure axes (``EPSG:32632``), None for a file
+    without a georeference (its figures keep the world frame: metres from the map centre)."""
+    from .gis import epsg_of
+
+    if not georeference.georeferenced:
+        return None
+    epsg = epsg_of(georeference.crs)
+    return f"EPSG:{epsg}" if epsg else "CRS"
+
+
+def map_centre_offset(source) -> tuple[float, float]:
+    """The CRS coordinates of the world frame's origin (the map centre) of ``source``."""
+    rows, cols = source.shape
+    x, y = source.georeference.pixel_to_crs(rows / 2 - 0.5, cols / 2 - 0.5)
+    return float(x), float(y)
+
+
+def write_figures(outputs, source, name: str, free_headings: int | None) -> list[Path]:
+    """``heading-KK.png`` and ``minimum.png`` from the previews of ``outputs`` (a MapOutputs)."""
     from .plots import heading_figure, save_figure
-    from .travmap import orientation_free
 
-    if minimum is None:
-        minimum, free_headings = orientation_free(probability), len(yaws)
-    paths = [out / "probability.npy", out / "minimum.npy"]
-    write_npy(probability, paths[0])
-    write_npy(minimum, paths[1])
+    resolution = source.resolution * outputs.preview_step
+    label = crs_label(source.georeference)
+    crs = (map_centre_offset(source), label) if label else None
+    paths = []
+    yaws = outputs.yaws
     for k, yaw in enumerate(yaws):
-        path = out / f"heading-{k:02d}.png"
+        path = outputs.out / f"heading-{k:02d}.png"
         title = (
             f"{name}: probability of traversing when facing {np.degrees(yaw):.0f}° (arrow)\n"
             f"heading {k} of {len(yaws)}, counter-clockwise from east; green: traversable"
         )
-        save_figure(heading_figure(heights, resolution, probability[k], title, yaw), path)
+        figure = heading_figure(outputs.preview_heights, resolution, outputs.preview_probability[k], title, yaw, crs)
+        save_figure(figure, path)
         paths.append(path)
-    path = out / "minimum.png"
+    path = outputs.out / "minimum.png"
     title = (
         f"{name}: probability of traversing whatever the heading\n"
-        f"(minimum over {free_headings} headings); green: traversable in every heading"
+        f"(minimum over {free_headings or len(yaws)} headings); green: traversable in every heading"
     )
-    save_figure(heading_figure(heights, resolution, minimum, title), path)
+    save_figure(heading_figure(outputs.preview_heights, resolution, outputs.preview_minimum, title, crs=crs), path)
     paths.append(path)
     return paths
 
 
-def pixel_minimum(result: dict, geometry, shape) -> np.ndarray:
-    """The minimum over the headings of ``result`` spread to every pixel (NaN where some
-    heading's patch does not fit), one heading at a time so that memory stays at one map."""
-    from .travmap import fill_pixels
-
-    minimum = None
-    for k in range(len(result["yaws"])):
-        one = {**result, "probability": np.asarray(result["probability"])[k : k + 1], "yaws": result["yaws"][k : k + 1]}
-        filled = fill_pixels(one, geometry, shape)[0]
-        minimum = filled if minimum is None else np.minimum(minimum, filled)  # NaN wins: worst case unknown
-    return minimum
-
-
-def run_predict(args) -> int:
+def predict_map(args, grid: bool = False):
+    """Run the model of ``args`` over its heightmap tile by tile, writing the outputs of
+    ``predict`` to ``args.out``. Returns (source, outputs (a closed MapOutputs, with its previews
+    and, with ``grid``, the strided grid's probabilities), summary, paths written)."""
+    from .gis import MapOutputs, open_dem
     from .inference import resolve_device
     from .patches import PatchGeometry
     from .precision import resolve
-    from .terrain import load_heightmap_file
-    from .travmap import fill_pixels, fits_somewhere, traversability_map
+    from .travmap import DEFAULT_TILE, evaluation_grid, heading_yaws, tiled_traversability
 
     try:
         device = resolve_device(args.device)
@@ -224,70 +310,121 @@ def run_predict(args) -> int:
     if args.out.exists() and not args.out.is_dir():
         raise UsageError(f"--out {args.out}: exists and is not a folder")
     model, meta = load_classifier(args.model)
-    check_resolution(args.resolution, meta, args.model, args.heightmap)
-    heights = load_heightmap_file(args.heightmap, args.height_scale)
     geometry = PatchGeometry.from_dict(meta["patch"])
-    start = time.perf_counter()
-    options = dict(
-        stride=args.stride,
-        batch_size=args.batch_size,
-        device=device,
-        workers=args.threads or (available_cpus() if device.type == "cpu" else None),
-        precision=args.precision,
-        compile=args.compile,
-        source=str(args.heightmap),
-    )
-    result = traversability_map(model, meta, heights, args.resolution, headings=args.headings, **options)
-    probability = fill_pixels(result, geometry, heights.shape)
-    empty = [k for k in range(args.headings) if not np.isfinite(probability[k]).any()]
-    where = f"the {heights.shape[0]}x{heights.shape[1]} px map"
-    if len(empty) == args.headings:
-        if args.stride > 1 and any(fits_somewhere(geometry, heights.shape, yaw) for yaw in result["yaws"]):
-            raise UsageError(
-                f"--stride {args.stride}: no evaluated pixel of {where} has a patch that fits inside it; "
-                f"use a smaller stride"
-            )
-        # e.g. a map of exactly one patch: the pose sensor sits between pixel centres there
-        raise InputError(
-            f"{args.heightmap}: no patch of {geometry.size} px fits inside {where} at any pixel "
-            f"and heading; use a larger map"
+    source = open_dem(args.heightmap, geometry.resolution, args.resolution, args.height_scale)
+    with contextlib.closing(source):
+        yaws = heading_yaws(args.headings)
+        check_fits(source, geometry, yaws, args.stride, args.heightmap)
+        if args.free_headings:
+            check_fits(source, geometry, heading_yaws(args.free_headings), args.stride, args.heightmap)
+        options = dict(
+            stride=args.stride,
+            free_headings=args.free_headings,
+            tile=args.tile or DEFAULT_TILE,
+            batch_size=args.batch_size,
+            device=device,
+            workers=args.threads or (available_cpus() if device.type == "cpu" else None),
+            precision=args.precision,
+            compile=args.compile,
         )
-    for k in empty:
-        skipped = args.stride > 1 and fits_somewhere(geometry, heights.shape, result["yaws"][k])
-        print(
-            f"trav: warning: {args.heightmap}: no {'evaluated pixel' if skipped else 'pixel'} of {where} has a "
-            f"patch of {geometry.size} px inside it facing {np.degrees(result['yaws'][k]):.0f}°"
-            f"{f' at --stride {args.stride}' if skipped else ''}: all NaN",
-            file=sys.stderr,
-        )
-    minimum = None
-    if args.free_headings:
-        free = traversability_map(model, meta, heights, args.resolution, headings=args.free_headings, **options)
-        minimum = pixel_minimum(free, geometry, heights.shape)
-    seconds = time.perf_counter() - start
-    try:
-        paths = write_outputs(
-            args.out,
-            heights,
-            args.resolution,
-            probability,
-            result["yaws"],
-            args.heightmap.name,
-            minimum,
-            args.free_headings,
-        )
-    except OSError as error:
-        culprit = error.filename or args.out
-        raise InputError(f"{culprit}: cannot write the outputs ({error.strerror or error})") from None
-    patches = int(np.isfinite(result["probability"]).sum()) + (
-        int(np.isfinite(free["probability"]).sum()) if args.free_headings else 0
-    )
+        try:
+            the_grid = evaluation_grid(source.shape, args.stride) if grid else None
+            with MapOutputs(args.out, source, yaws, args.free_headings, grid=the_grid) as outputs:
+                summary = tiled_traversability(model, meta, source, args.headings, on_tile=outputs.write, **options)
+            paths = outputs.paths + write_figures(outputs, source, args.heightmap.name, args.free_headings)
+        except OSError as error:
+            culprit = error.filename or args.out
+            raise InputError(f"{culprit}: cannot write the outputs ({error.strerror or error})") from None
+    rows, cols = source.shape
+    seconds, patches = summary["seconds"], summary["patches"]
     print(
         f"{patches:,} patches on {device} in {resolve(args.precision, device)} in {seconds:.1f} s "
-        f"({patches / max(seconds, 1e-9):,.0f} per s); map {heights.shape[0]}x{heights.shape[1]} px, {args.headings} headings, stride {args.stride} px"
+        f"({patches / max(seconds, 1e-9):,.0f} per s); map {rows}x{cols} px at {source.resolution:g} m/px, "
+        f"{args.headings} headings, stride {args.stride} px, {summary['tiles']} tiles"
     )
+    if summary["holes"]:
+        print(
+            f"holes: {summary['holes']:,} px ({100 * summary['holes'] / (rows * cols):.1f} % of the map); "
+            f"{summary['hole_patches']:,} patches touching one left out (NaN)"
+        )
+    return source, outputs, summary, paths
+
+
+def run_predict(args) -> int:
+    _, _, _, paths = predict_map(args)
     for path in paths:
         print(f"wrote {path}")
+    return 0
+
+
+def run_plan(args) -> int:
+    from . import frames, planning
+    from .gis import write_path_geojson
+    from .plots import path_figure, save_figure
+
+    options = {}
+    if args.risk_weight is not None:
+        options["risk_weight"] = args.risk_weight
+    if args.min_probability is not None:
+        options["min_probability"] = args.min_probability
+    source, outputs, summary, paths = predict_map(args, grid=True)
+    georeference, shape, resolution = source.georeference, source.shape, source.resolution
+    rows, cols = outputs.grid
+    result = {
+        "probability": outputs.grid_probability,
+        "rows": rows,
+        "cols": cols,
+        "yaws": outputs.yaws,
+        "resolution": resolution,
+        "stride": args.stride,
+        "shape": np.asarray(shape),
+    }
+
+    def to_world(xy):
+        row, col = georeference.crs_to_pixel(*xy)
+        return [float(v) for v in frames.pixel_to_world(row, col, shape, resolution)]
+
+    try:
+        plan = planning.plan_path(result, to_world(args.start), to_world(args.goal), shape=shape, **options)
+    except ValueError as error:
+        raise UsageError(one_line(error)) from None
+    label = crs_label(georeference)
+    crs = (map_centre_offset(source), label) if label else None
+    figure = path_figure(
+        outputs.preview_heights, resolution * outputs.preview_step, result, plan, args.heightmap.name, crs
+    )
+    save_figure(figure, args.out / "path.png")
+    paths.append(args.out / "path.png")
+    for path in paths:
+        print(f"wrote {path}")
+    if not plan["reachable"]:
+        print(f"trav: {plan['message']}", file=sys.stderr)
+        return 1
+    pixels = np.asarray(plan["pixels"], dtype=float)
+    x, y = georeference.pixel_to_crs(pixels[:, 0], pixels[:, 1])
+    coordinates = [tuple(args.start)] + list(zip(x.tolist(), y.tolist())) + [tuple(args.goal)]
+    # the requested points join the snapped cells unless they are those cells already
+    coordinates = [
+        p for i, p in enumerate(coordinates) if i == 0 or not np.allclose(p, coordinates[i - 1], rtol=0, atol=1e-9)
+    ]
+    length = float(np.hypot(*np.diff(np.asarray(coordinates), axis=0).T).sum() * georeference.unit)
+    properties = {
+        "length_m": length,
+        "planned_length_m": float(plan["length"]),
+        "lowest_step_probability": float(plan["lowest_probability"]),
+        "cost": float(plan["cost"]),
+        "steps": len(plan["step_probability"]),
+        "risk_weight": plan["risk_weight"],
+        "min_probability": plan["min_probability"],
+        "headings": args.headings,
+        "stride_px": args.stride,
+        "resolution_m": resolution,
+        "snap_distance_m": [float(d) for d in plan["snap_distance"]],
+        "heightmap": str(args.heightmap),
+    }
+    write_path_geojson(args.out / "path.geojson", coordinates, properties, georeference)
+    print(f"wrote {args.out / 'path.geojson'}")
+    print(plan["message"])
     return 0
 
 

@@ -25,6 +25,7 @@ import time
 
 import numpy as np
 
+from .errors import InputError
 from .inference import predict_poses, target_device
 from .io import atomic_path
 from .patches import Cropper, PatchGeometry
@@ -206,25 +207,32 @@ def _nearest(grid: np.ndarray, values: np.ndarray) -> np.ndarray:
     return np.where(take_lower, upper - 1, upper)
 
 
-def fill_pixels(result: dict, geometry: PatchGeometry, shape) -> np.ndarray:
+def fill_pixels(result: dict, geometry: PatchGeometry, shape, window=None) -> np.ndarray:
     """The strided ``result`` of :func:`traversability_map` spread to every pixel of the map
     of ``shape``: float32 (headings, rows, cols), ``[k, r, c]`` for the pose at pixel (r, c)
     facing heading k. A pixel whose patch fits takes the value of the nearest evaluated pose
     that fits (the poses that fit form a box, so the nearest is found per axis); the others
-    are NaN, as is a heading whose fitting box holds no grid pose."""
+    are NaN, as is a heading whose fitting box holds no grid pose.
+
+    ``window``: (r0, r1, c0, c1), only the pixels of rows r0..r1-1 and columns c0..c1-1,
+    returned as (headings, r1 - r0, c1 - c0); ``result`` then needs only the grid poses within
+    one stride of the window (the nearest fitting pose of a fitting pixel is never farther),
+    which is how :func:`tiled_traversability` fills a tile exactly as the whole map."""
     probability = np.asarray(result["probability"])
     grid_rows, grid_cols = np.asarray(result["rows"]), np.asarray(result["cols"])
-    out = np.full((probability.shape[0], *shape), np.nan, dtype=np.float32)
+    w_r0, w_r1, w_c0, w_c1 = window if window is not None else (0, shape[0], 0, shape[1])
+    out = np.full((probability.shape[0], w_r1 - w_r0, w_c1 - w_c0), np.nan, dtype=np.float32)
     for k, yaw in enumerate(np.asarray(result["yaws"], dtype=float)):
         row_min, row_max, col_min, col_max = fit_limits(geometry, shape, yaw)
         r0, r1, c0, c1 = fitting_pixels(geometry, shape, yaw)
+        r0, r1, c0, c1 = max(r0, w_r0), min(r1, w_r1 - 1), max(c0, w_c0), min(c1, w_c1 - 1)
         inside_rows = np.flatnonzero((grid_rows >= row_min) & (grid_rows <= row_max))
         inside_cols = np.flatnonzero((grid_cols >= col_min) & (grid_cols <= col_max))
         if r0 > r1 or c0 > c1 or len(inside_rows) == 0 or len(inside_cols) == 0:
             continue
         i = inside_rows[_nearest(grid_rows[inside_rows], np.arange(r0, r1 + 1))]
         j = inside_cols[_nearest(grid_cols[inside_cols], np.arange(c0, c1 + 1))]
-        out[k, r0 : r1 + 1, c0 : c1 + 1] = probability[k][np.ix_(i, j)]
+        out[k, r0 - w_r0 : r1 - w_r0 + 1, c0 - w_c0 : c1 - w_c0 + 1] = probability[k][np.ix_(i, j)]
     return out
 
 
@@ -281,3 +289,178 @@ def free_view(result: dict) -> dict:
 def save_travmap(path, result: dict) -> None:
     with atomic_path(path) as tmp:
         np.savez_compressed(tmp, **result)
+
+
+# -- maps of any size: tile by tile ------------------------------------------------------
+
+DEFAULT_TILE = 1024  # px; a tile's crop window, patches and outputs stay within ~100 MB
+PROGRESS_SECONDS = 10.0  # at most one progress line this often (and one per tile at the end)
+
+
+def tile_windows(shape, tile: int):
+    """(r0, r1, c0, c1) of the tiles of ``tile`` x ``tile`` px covering a map of ``shape``, row
+    by row from the north-west; the last row and column of tiles are smaller."""
+    if tile < 1:
+        raise ValueError(f"tile must be at least 1 px, got {tile}")
+    for r0 in range(0, shape[0], tile):
+        for c0 in range(0, shape[1], tile):
+            yield r0, min(r0 + tile, shape[0]), c0, min(c0 + tile, shape[1])
+
+
+def crop_reach(geometry: PatchGeometry) -> int:
+    """Pixels around a pose that a crop of its patch may read (:class:`Cropper`'s window)."""
+    reach = math.hypot(max(geometry.behind, geometry.ahead) / geometry.resolution, geometry.size / 2)
+    return int(math.ceil(reach)) + 2
+
+
+def hole_touched(cropper_of_holes: Cropper, rows, cols, yaws, chunk: int = 1024) -> np.ndarray:
+    """True for each pose whose patch reads a hole: its crop of the hole mask (1 on holes) by
+    the same bilinear warp as the heights' is non-zero somewhere (warpAffine's weights are
+    tabulated in 1/32 px, so a pixel the warp does not read weighs exactly 0)."""
+    touched = np.zeros(len(rows), dtype=bool)
+    for first in range(0, len(rows), chunk):
+        part = slice(first, first + chunk)
+        patches = cropper_of_holes.crop_many(rows[part], cols[part], yaws[part], dtype=np.float32, relative=False)
+        touched[part] = patches.reshape(len(patches), -1).max(axis=1) > 0
+    return touched
+
+
+def tiled_traversability(
+    model,
+    meta: dict,
+    source,
+    headings: int = 4,
+    stride: int = 5,
+    free_headings: int | None = None,
+    tile: int = DEFAULT_TILE,
+    on_tile=None,
+    batch_size: int = 256,
+    device=None,
+    workers: int | None = None,
+    precision: str = "float32",
+    compile: bool = False,
+) -> dict:
+    """Traversability of a map of any size, tile by tile, in memory that does not grow with it.
+
+    ``source``: the map on the model's grid, with ``shape`` (rows, cols), ``resolution`` (m/px,
+    the model's), ``name`` and ``read(r0, r1, c0, c1)`` -> float32 metres of those rows and
+    columns, NaN on holes. For every tile of :func:`tile_windows`, ``on_tile(window,
+    probability, minimum, heights)`` receives ``window`` (r0, r1, c0, c1), ``probability``
+    float32 (headings, r1 - r0, c1 - c0) filled to every pixel as :func:`fill_pixels` fills the
+    whole map, ``minimum`` (r1 - r0, c1 - c0) the orientation-free minimum (over
+    ``free_headings`` headings when given, else over ``headings``; NaN where any is) and the
+    tile's ``heights``. The answers equal the untiled map's exactly: each tile evaluates the
+    grid poses within one stride of it, cropped from a window of heights that holds every pixel
+    their patches read.
+
+    Holes: a pose whose patch reads a hole pixel is not evaluated (NaN), so at stride 1 no pixel
+    whose patch touches a hole has a value; at stride S a pixel takes its nearest evaluated
+    pose's value as ever (NaN when that pose's patch touches a hole).
+
+    Returns a summary: ``patches`` (evaluated grid poses, each counted once however many tiles
+    evaluated it), ``hole_patches`` (grid poses left out for touching a hole), ``holes``
+    (hole pixels), ``tiles``, ``seconds``, ``yaws``, ``free_yaws``. Progress lines with the
+    share done and an ETA are logged at INFO. Other arguments: see :func:`traversability_map`.
+    """
+    if meta.get("task", "classification") != "classification":
+        raise ValueError(f"tiled_traversability needs a classification model, not a {meta['task']} one")
+    geometry = PatchGeometry.from_dict(meta["patch"])
+    shape = tuple(int(n) for n in source.shape)
+    if min(shape) < geometry.size:
+        raise InputError(
+            f"{source.name}: heightmap of {shape[0]}x{shape[1]} px is smaller than one patch ({geometry.size} px)"
+        )
+    yaws = heading_yaws(headings)
+    free_yaws = heading_yaws(free_headings) if free_headings else yaws
+    every_yaw = np.concatenate([yaws, free_yaws]) if free_headings else yaws
+    grid_rows, grid_cols = evaluation_grid(shape, stride)
+    reach = crop_reach(geometry)
+    where = target_device(model, device)
+    windows = list(tile_windows(shape, tile))
+    log.info(
+        "%s: %dx%d px in %d tiles of up to %d px, %d headings%s, stride %d px, on %s in %s%s",
+        source.name,
+        *shape,
+        len(windows),
+        tile,
+        headings,
+        f" (+{free_headings} for the orientation-free minimum)" if free_headings else "",
+        stride,
+        where,
+        resolve_precision(precision, where),
+        ", compiled" if compile else "",
+    )
+    summary = {"patches": 0, "hole_patches": 0, "holes": 0, "tiles": len(windows), "yaws": yaws, "free_yaws": free_yaws}
+    start = last_line = time.perf_counter()
+    done_pixels = 0
+    for number, (r0, r1, c0, c1) in enumerate(windows, 1):
+        # the grid poses within one stride of the tile: every pose fill_pixels may take
+        rows = grid_rows[(grid_rows >= r0 - stride) & (grid_rows < r1 + stride)]
+        cols = grid_cols[(grid_cols >= c0 - stride) & (grid_cols < c1 + stride)]
+        w_r0, w_r1 = max(int(rows[0]) - reach, 0), min(int(rows[-1]) + reach + 1, shape[0])
+        w_c0, w_c1 = max(int(cols[0]) - reach, 0), min(int(cols[-1]) + reach + 1, shape[1])
+        heights = np.asarray(source.read(w_r0, w_r1, w_c0, w_c1), dtype=np.float32)
+        holes = ~np.isfinite(heights)
+        summary["holes"] += int(holes[r0 - w_r0 : r1 - w_r0, c0 - w_c0 : c1 - w_c0].sum())
+        rr, cc = np.meshgrid(rows, cols, indexing="ij")
+        poses = [np.argwhere(patch_fits(geometry, shape, rr, cc, yaw)) for yaw in every_yaw]
+        heading = np.concatenate([np.full(len(p), k) for k, p in enumerate(poses)]).astype(int)
+        cells = np.concatenate(poses).reshape(-1, 2)
+        pose_rows, pose_cols = rows[cells[:, 0]].astype(float), cols[cells[:, 1]].astype(float)
+        own = (pose_rows >= r0) & (pose_rows < r1) & (pose_cols >= c0) & (pose_cols < c1)
+        keep = np.ones(len(cells), dtype=bool)
+        values = np.full(len(cells), np.nan, dtype=np.float32)
+        # a tile without a fitting pose (at the map's edge) may have a window smaller than a patch
+        if len(cells):
+            if holes.any():
+                hole_cropper = Cropper(holes.astype(np.float32), geometry.resolution, geometry, source=source.name)
+                keep = ~hole_touched(hole_cropper, pose_rows - w_r0, pose_cols - w_c0, every_yaw[heading])
+            # holes get a finite stand-in: no evaluated patch reads one (hole_touched), and a pixel
+            # the warp does not read weighs 0, which a NaN would still turn into NaN
+            filled = np.where(holes, np.float32(0), heights)
+            values[keep] = predict_poses(
+                model,
+                Cropper(filled, geometry.resolution, geometry, source=source.name),
+                pose_rows[keep] - w_r0,
+                pose_cols[keep] - w_c0,
+                every_yaw[heading[keep]],
+                batch_size=batch_size,
+                device=device,
+                workers=workers,
+                precision=precision,
+                compile=compile,
+            )
+        summary["patches"] += int((keep & own).sum())
+        summary["hole_patches"] += int((~keep & own).sum())
+        grid = np.full((len(every_yaw), len(rows), len(cols)), np.nan, dtype=np.float32)
+        grid[heading, cells[:, 0], cells[:, 1]] = values
+        window = (r0, r1, c0, c1)
+        result = {"probability": grid[:headings], "rows": rows, "cols": cols, "yaws": yaws}
+        probability = fill_pixels(result, geometry, shape, window)
+        if free_headings:
+            free = {"probability": grid[headings:], "rows": rows, "cols": cols, "yaws": free_yaws}
+            minimum = orientation_free(fill_pixels(free, geometry, shape, window))
+        else:
+            minimum = orientation_free(probability)
+        if on_tile is not None:
+            on_tile(window, probability, minimum, heights[r0 - w_r0 : r1 - w_r0, c0 - w_c0 : c1 - w_c0])
+        done_pixels += (r1 - r0) * (c1 - c0)
+        now = time.perf_counter()
+        if now - last_line >= PROGRESS_SECONDS or number == len(windows):
+            last_line, share = now, done_pixels / (shape[0] * shape[1])
+            log.info(
+                "%s: tile %d/%d (%.0f %%), %d patches, %.0f patches/s, %s left",
+                source.name,
+                number,
+                len(windows),
+                100 * share,
+                summary["patches"],
+                summary["patches"] / max(now - start, 1e-9),
+                _duration((now - start) * (1 - share) / share),
+            )
+    summary["seconds"] = time.perf_counter() - start
+    return summary
+
+
+def _duration(seconds: float) -> str:
+    return f"{seconds:.0f} s" if seconds < 120 else f"{seconds / 60:.1f} min"

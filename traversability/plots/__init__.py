@@ -10,7 +10,7 @@ sweep tables with :func:`traversability.study.accuracy`, not the study's simulat
 computations of :mod:`.interpret` are in :mod:`traversability.interpret`, which imports it).
 """
 
-from .common import TRAVERSABILITY_CMAP, draw_heightmap, figure_bytes, plt, save_figure, shaded, write_figures
+from .common import TRAVERSABILITY_CMAP, crs_axes, draw_heightmap, figure_bytes, plt, save_figure, shaded, write_figures
 from .dataset import (
     advancement_per_map,
     patch_2d_3d,
@@ -31,6 +31,7 @@ __all__ = [
     "accuracy_figure",
     "advancement_per_map",
     "compass",
+    "crs_axes",
     "draw_heightmap",
     "exemplar_figure",
     "feature_density",

@@ -58,3 +58,25 @@ def draw_heightmap(ax, heights: np.ndarray, resolution: float, title: str = "", 
     if colorbar:
         plt.colorbar(image, ax=ax, label="height (cm)", shrink=0.8)
     return image
+
+
+def crs_axes(ax, offset, crs_name: str) -> None:
+    """Label the axes of ``ax``, drawn in world metres (:mod:`traversability.frames`), in the
+    DEM's CRS: a world point (x, y) is at (x + offset[0], y + offset[1]) there (a north-up
+    metric georeference only shifts the world frame). Ticks fall on round CRS values."""
+    from matplotlib.ticker import FixedLocator, FuncFormatter, MaxNLocator
+
+    for axis, limits, shift, name in (
+        (ax.xaxis, ax.get_xlim(), offset[0], "easting"),
+        (ax.yaxis, ax.get_ylim(), offset[1], "northing"),
+    ):
+        lo, hi = sorted(limits)
+        ticks = MaxNLocator(5).tick_values(lo + shift, hi + shift)
+        ticks = ticks[(ticks >= lo + shift) & (ticks <= hi + shift)]
+        spacing = float(np.diff(ticks).min()) if len(ticks) > 1 else 1.0
+        digits = max(0, -int(np.floor(np.log10(spacing)))) if spacing > 0 else 0
+        axis.set_major_locator(FixedLocator(ticks - shift))
+        axis.set_major_formatter(FuncFormatter(lambda v, _, s=shift, d=digits: f"{v + s:.{d}f}"))
+        axis.set_label_text(f"{name} (m, {crs_name})")
+    ax.set_xlim(*ax.get_xlim())
+    ax.set_ylim(*ax.get_ylim())

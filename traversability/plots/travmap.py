@@ -11,7 +11,7 @@ from matplotlib import patheffects
 from matplotlib.ticker import MaxNLocator
 
 from .. import frames
-from .common import TRAVERSABILITY_CMAP, plt, save_figure, shaded
+from .common import TRAVERSABILITY_CMAP, crs_axes, plt, save_figure, shaded
 
 
 def save_travmap_figure(path, heights, resolution, result: dict, title: str = "") -> None:
@@ -162,14 +162,18 @@ def compass(yaw: float) -> str:
     return f" ({names[int(round(eighths)) % 8]})" if abs(eighths - round(eighths)) < 1e-6 else ""
 
 
-def path_figure(heights: np.ndarray, resolution: float, result: dict, plan: dict, title: str = ""):
+def path_figure(
+    heights: np.ndarray, resolution: float, result: dict, plan: dict, title: str = "", crs: tuple | None = None
+):
     """The plan of :func:`traversability.planning.plan_path` drawn on its map: the orientation-free traversability
     (minimum over headings) over the shaded terrain, the path with start and goal markers
     (and the requested points where snapping moved them), axes in world metres.
 
     ``heights``: (rows, cols) m, row 0 north, the map ``result`` was computed on, at
     ``resolution`` m/px. ``title``: the map's name, prefixed to a title that states the path's
-    length and its lowest step probability (or that no path exists). Returns the Figure.
+    length and its lowest step probability (or that no path exists). ``crs``: (offset, name)
+    to label the axes in a DEM's CRS (:func:`~traversability.plots.common.crs_axes`). Returns
+    the Figure.
     """
     from ..planning import format_point, grid_extent
     from ..travmap import orientation_free
@@ -240,14 +244,23 @@ def path_figure(heights: np.ndarray, resolution: float, result: dict, plan: dict
             f"≥ {plan['min_probability']:g}"
         )
     ax.set_title(f"{title}: {sentence}" if title else sentence, fontsize=10)
+    if crs is not None:
+        crs_axes(ax, *crs)
     return fig
 
 
 def heading_figure(
-    heights: np.ndarray, resolution: float, probability: np.ndarray, title: str, yaw: float | None = None
+    heights: np.ndarray,
+    resolution: float,
+    probability: np.ndarray,
+    title: str,
+    yaw: float | None = None,
+    crs: tuple | None = None,
 ):
     """Probability (rows, cols; NaN uncoloured) over the hill-shaded terrain, axes in metres
-    east and north of the map centre; an arrow shows the heading ``yaw`` (radians) if given."""
+    east and north of the map centre, or in a DEM's CRS with ``crs`` = (offset, name) (see
+    :func:`~traversability.plots.common.crs_axes`); an arrow shows the heading ``yaw``
+    (radians) if given."""
     fig, ax = plt.subplots(figsize=(6.4, 5.4))
     extent = frames.map_extent(heights.shape, resolution)
     ax.imshow(shaded(heights, resolution), cmap="gray", extent=extent, origin="upper")
@@ -271,5 +284,9 @@ def heading_figure(
     ax.set_ylabel("y, north (m)")
     ax.set_title(title, fontsize=10)
     fig.colorbar(image, ax=ax, shrink=0.85, label="probability of traversing (red: no, green: yes)")
-    fig.text(0.01, 0.01, "uncoloured: no patch fits inside the map there", fontsize=8, color="dimgrey")
+    fig.text(
+        0.01, 0.01, "uncoloured: no patch fits inside the map there, or it touches a hole", fontsize=8, color="dimgrey"
+    )
+    if crs is not None:
+        crs_axes(ax, *crs)
     return fig
