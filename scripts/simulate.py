@@ -1,6 +1,6 @@
 """Snakemake entry point of rule simulate: every run of one (map, texture, spawn) row."""
 
-from traversability.io import load_heightmap, read_parquet, write_parquet
+from traversability.io import load_heightmap, load_holes, read_parquet, write_parquet
 from traversability.robot import gait_spec, robot_spec
 from traversability.simulation import physics_spec, simulate_runs
 from traversability.workflow import run_script
@@ -21,6 +21,7 @@ def main(snakemake):
         physics_spec(p.physics),
         urdf_path=snakemake.input.urdf,
         seed=int(p.seed),
+        holes=load_holes(snakemake.input.heightmap),
     )
     write_parquet(poses, snakemake.output.trajectories)
     write_parquet(runs, snakemake.output.runs)

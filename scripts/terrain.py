@@ -2,14 +2,14 @@
 
 from traversability.io import save_heightmap
 from traversability.plots import save_heightmap_preview
-from traversability.terrain import generate_map
+from traversability.terrain import make_map
 from traversability.workflow import run_script
 
 
 def main(snakemake):
     spec = snakemake.params.spec
-    heights, resolution = generate_map(spec, spec["seed"], source=f"map {snakemake.wildcards.map}")
-    save_heightmap(snakemake.output.heightmap, heights, resolution)
+    heights, resolution, holes, georeference = make_map(spec, spec["seed"], source=f"map {snakemake.wildcards.map}")
+    save_heightmap(snakemake.output.heightmap, heights, resolution, holes, georeference)
     save_heightmap_preview(
         snakemake.output.preview, heights, resolution, title=f"{snakemake.wildcards.map} ({spec['kind']})"
     )

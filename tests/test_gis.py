@@ -6,19 +6,22 @@ import json
 
 import cv2
 import numpy as np
+import pandas as pd
 import pytest
 import rasterio
 import torch
 import yaml
 from rasterio.transform import from_origin
 
-from traversability import raster, terrain
+from traversability import frames, raster, spawn, terrain
 from traversability.cli import main
 from traversability.errors import InputError
 from traversability.gis import ArraySource, open_dem
 from traversability.inference import save_checkpoint
 from traversability.models import build_model
 from traversability.patches import PatchGeometry
+from traversability.robot import GaitSpec, RobotSpec
+from traversability.simulation import simulate_runs
 from traversability.travmap import (
     fill_pixels,
     heading_yaws,
@@ -271,3 +274,49 @@ def test_plan_writes_a_geojson_path_from_start_to_goal_in_crs_units(model_path, 
     assert length >= np.hypot(1.2, 1.0) - 1e-9
     assert 0 <= feature["properties"]["lowest_step_probability"] <= 1
     assert cv2.imread(str(out / "path.png")) is not None
+
+
+# -- a GeoTIFF as a training map: holes filled low, no spawn near one, runs end at one --------
+
+
+def test_a_file_map_from_a_geotiff_keeps_its_georeference_and_fills_its_holes_low(tmp_path):
+    heights = usgs((60, 60))  # 5 cm pixels: a 3 x 3 m map
+    heights[10:14, 40:44] = np.nan
+    spec = {"kind": "file", "path": str(write_dem(tmp_path / "dem.tif", heights, 0.05)), "height": 1.0}
+    filled, resolution, holes, georeference = terrain.make_map({**spec, "resolution": RES}, 0)
+    assert filled.shape == (150, 150) and resolution == RES and np.isfinite(filled).all()
+    assert georeference.transform == pytest.approx((RES, 0, WEST, 0, -RES, NORTH))
+    assert holes[25:35, 100:110].all() and not holes[:20].any() and 100 <= holes.sum() <= 14 * 14
+    assert filled[holes].max() == pytest.approx(filled[~holes].min() - terrain.HOLE_DEPTH)
+    assert terrain.generate_map({**spec, "resolution": RES}, 0)[0] == pytest.approx(filled)
+
+
+def test_no_spawn_lands_near_a_hole_and_a_map_without_holes_spawns_as_before():
+    shape = (250, 250)  # 5 x 5 m
+    holes = np.zeros(shape, dtype=bool)
+    holes[100:150, :125] = True  # the west half of a 1 m strip across the middle
+    before = spawn.random_spawns(shape, RES, 40, 0.3, seed=3)
+    assert before.equals(spawn.random_spawns(shape, RES, 40, 0.3, seed=3, holes=np.zeros(shape, bool)))
+    for strategy in ("random", "flat"):
+        poses = spawn.make_spawns(strategy, np.zeros(shape, np.float32), RES, 40, 0.3, seed=3, holes=holes)
+        assert len(poses) == 40, strategy
+        hole_rows, hole_cols = np.nonzero(holes)
+        hx, hy = frames.pixel_to_world(hole_rows, hole_cols, shape, RES)
+        distance = np.hypot(poses["x"].to_numpy()[:, None] - hx, poses["y"].to_numpy()[:, None] - hy).min(axis=1)
+        assert distance.min() > spawn.HOLE_CLEARANCE - RES, strategy
+
+
+def test_a_run_that_reaches_a_hole_ends_there_with_its_reason():
+    shape = (150, 200)  # 3 x 4 m, flat
+    holes = np.zeros(shape, dtype=bool)
+    x, _ = frames.pixel_to_world(0, np.arange(shape[1]), shape, RES)
+    holes[:, (x >= 0.3) & (x <= 0.9)] = True  # a trench 0.6 m wide across the way, 0.6 m ahead
+    heights = terrain.fill_holes(np.zeros(shape, np.float32), holes)
+    spawns = pd.DataFrame({"x": [-0.3], "y": [0.0], "yaw": [0.0]})
+    poses, runs = simulate_runs(heights, RES, RobotSpec(), GaitSpec(), spawns, 6.0, holes=holes)
+    assert runs["status"].tolist() == ["ok"] and runs["reason"].tolist() == [terrain.REACHED_HOLE]
+    assert runs["duration"].iloc[0] < 6.0
+    last = poses.iloc[-1]
+    assert 0.3 - terrain.HOLE_REACH - 2 * RES <= last["x"] <= 0.3  # stopped at the edge, not in the trench
+    _, free = simulate_runs(heights, RES, RobotSpec(), GaitSpec(), spawns, 6.0)  # the same walk, holes unknown
+    assert free["reason"].iloc[0] != terrain.REACHED_HOLE

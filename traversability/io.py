@@ -76,9 +76,19 @@ def write_npy(array: np.ndarray, path) -> None:
         np.save(tmp, array)
 
 
-def save_heightmap(path, heights: np.ndarray, resolution: float) -> None:
+def save_heightmap(path, heights: np.ndarray, resolution: float, holes=None, georeference=None) -> None:
+    """A map archive: ``heights`` (metres, finite), ``resolution`` (m/px); with ``holes`` (bool,
+    the heights' shape, True where the source DEM had no data: filled low, see
+    :func:`traversability.terrain.fill_holes`) when any, and the ``georeference`` of the map's grid
+    (:class:`traversability.raster.Georeference`) when it has a real one."""
+    extras = {}
+    if holes is not None and np.any(holes):
+        extras["holes"] = np.asarray(holes, dtype=bool)
+    if georeference is not None and georeference.georeferenced:
+        extras["transform"] = np.asarray(georeference.transform, dtype=np.float64)
+        extras["crs"] = np.asarray(georeference.crs or "")
     with atomic_path(path) as tmp:
-        np.savez_compressed(tmp, heights=heights.astype(np.float32), resolution=np.float64(resolution))
+        np.savez_compressed(tmp, heights=heights.astype(np.float32), resolution=np.float64(resolution), **extras)
 
 
 def load_heightmap(path) -> tuple[np.ndarray, float]:
@@ -93,3 +103,20 @@ def load_heightmap(path) -> tuple[np.ndarray, float]:
     except (OSError, ValueError, KeyError) as error:
         raise InputError(f"{path}: not a heightmap archive ({error})") from None
     return check_heightmap(heights, str(path)), resolution
+
+
+def load_holes(path) -> np.ndarray | None:
+    """The hole mask (bool, the heights' shape) of a map archive, None when it has no holes."""
+    with np.load(path, allow_pickle=False) as data:
+        return data["holes"] if "holes" in data else None
+
+
+def load_georeference(path):
+    """The :class:`traversability.raster.Georeference` of a map archive's grid (a ``file`` map
+    read from a GeoTIFF), None when it has none."""
+    from .raster import Georeference
+
+    with np.load(path, allow_pickle=False) as data:
+        if "transform" not in data:
+            return None
+        return Georeference(tuple(float(v) for v in data["transform"]), str(data["crs"]) or None, 1.0)

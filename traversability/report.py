@@ -13,6 +13,7 @@ import pandas as pd
 from . import planning, plots, repeatability
 from .config import tuple_of_file
 from .io import atomic_path, load_heightmap, read_json, read_parquet
+from .terrain import REACHED_HOLE
 
 STYLE = """
 body{font-family:system-ui,-apple-system,Segoe UI,Roboto,sans-serif;max-width:1150px;margin:2em auto;padding:0 1em;color:#222}
@@ -196,6 +197,8 @@ def per_map_table(run_files, label_files, roles: dict | None = None) -> pd.DataF
                 "failed runs": len(failed),
                 "retried runs": int((runs["attempts"] > 1).sum()) if "attempts" in runs else 0,
                 "failure reasons": reasons or "–",
+                # file maps of DEMs with holes (nodata): runs end where they reach one
+                "runs ended at a hole": int((runs["reason"] == REACHED_HOLE).sum()),
                 "patches": len(table),
                 "traversable (%)": 100 * float(table["label"].mean()) if len(table) else float("nan"),
                 "mean advancement (cm)": 100 * float(table["advancement"].mean()) if len(table) else float("nan"),

@@ -24,6 +24,7 @@ import pybullet
 
 from . import frames
 from .robot import GaitSpec, RobotSpec, build_urdf, joint_names, joint_targets
+from .terrain import HOLE_REACH, REACHED_HOLE
 from .trajectory import advancement
 from .workflow import reading
 
@@ -51,6 +52,9 @@ FELL_THROUGH = "fell through the terrain"
 PYBULLET_ERROR = "pybullet error"
 FLIPPED = "flipped over"
 LEFT_MAP = "left the map"
+# a DEM's hole (terrain.fill_holes: a pit in the heightfield) ends the run as the map's edge
+# does, with status ok (the poses before it are real): terrain.REACHED_HOLE, within
+# terrain.HOLE_REACH of a hole pixel
 RETRIED_REASONS = (NON_FINITE, THROWN_OFF, FELL_THROUGH, PYBULLET_ERROR)
 # Jitter of a retried run's spawn: small next to a patch (about 1 m) and to the terrain
 # features, large enough that the solver meets a different contact configuration.
@@ -92,9 +96,16 @@ class World:
         robot: RobotSpec,
         physics: Physics = Physics(),
         urdf_path: str | None = None,
+        holes: np.ndarray | None = None,
     ):
         self.heights = np.asarray(heights, dtype=np.float32)
         self.resolution = float(resolution)
+        self.near_hole = None  # pixels within HOLE_REACH of a hole (bool), None: no holes
+        if holes is not None and np.any(holes):
+            import cv2
+
+            distance = cv2.distanceTransform((~np.asarray(holes, dtype=bool)).astype(np.uint8), cv2.DIST_L2, 5)
+            self.near_hole = distance * self.resolution <= HOLE_REACH
         self.robot = robot
         self.physics = physics
         self.client = pybullet.connect(pybullet.DIRECT)
@@ -248,6 +259,8 @@ class World:
             return "failed", THROWN_OFF, flipped_for
         if abs(position[0]) > inside_x or abs(position[1]) > inside_y:
             return "ok", LEFT_MAP, flipped_for
+        if self.near_hole is not None and self._over(self.near_hole, position):
+            return "ok", REACHED_HOLE, flipped_for
         if position[2] < lowest:
             return "failed", FELL_THROUGH, flipped_for
         roll, pitch, _ = pybullet.getEulerFromQuaternion(orientation)
@@ -255,6 +268,13 @@ class World:
         if flipped_for > rate:
             return "failed", FLIPPED, flipped_for
         return "ok", "", flipped_for
+
+    def _over(self, mask: np.ndarray, position) -> bool:
+        """True when the pixel under world point ``position`` (x, y, ...) is set in ``mask``."""
+        row, col = frames.world_to_pixel(position[0], position[1], mask.shape, self.resolution)
+        row = min(max(int(round(float(row))), 0), mask.shape[0] - 1)
+        col = min(max(int(round(float(col))), 0), mask.shape[1] - 1)
+        return bool(mask[row, col])
 
     def _step(self, t: float, gait: GaitSpec) -> None:
         """Send the gait's targets for time ``t`` and advance one recording period."""
@@ -360,8 +380,10 @@ def simulate_runs(
     urdf_path: str | None = None,
     seed: int = 0,
     retries: int = 1,
+    holes: np.ndarray | None = None,
 ):
-    """Run one simulation per spawn row (columns x, y, yaw) on one terrain.
+    """Run one simulation per spawn row (columns x, y, yaw) on one terrain; ``holes``: the
+    map's hole mask (a run that reaches one ends, reason REACHED_HOLE), None: no holes.
 
     Returns (poses DataFrame with POSE_COLUMNS, runs DataFrame with RUN_COLUMNS). Poses of
     failed runs are kept in the trajectory file (for inspection) and marked in the run table;
@@ -376,7 +398,7 @@ def simulate_runs(
     inputs and ``seed`` only: the same call gives identical frames.
     """
     pose_frames, run_rows = [], []
-    world = World(heights, resolution, robot, physics, urdf_path)
+    world = World(heights, resolution, robot, physics, urdf_path, holes)
     try:
         for run, spawn in enumerate(spawns.itertuples(index=False)):
             x, y, yaw = float(spawn.x), float(spawn.y), float(spawn.yaw)
@@ -393,7 +415,7 @@ def simulate_runs(
                     poses, status, reason = np.empty((0, 8)), "failed", f"{PYBULLET_ERROR}: {error}"
                     # the client may be half-way through a step or gone: start from a new one
                     world.close()
-                    world = World(heights, resolution, robot, physics, urdf_path)
+                    world = World(heights, resolution, robot, physics, urdf_path, holes)
                 if first_reason is None:
                     first_reason = reason
                 if status == "ok" or not reason.startswith(RETRIED_REASONS):
@@ -416,6 +438,9 @@ def simulate_runs(
             )
     finally:
         world.close()
+    if holes is not None and np.any(holes):
+        ended = sum(row[5] == REACHED_HOLE for row in run_rows)
+        log.info("%d of %d runs ended at a hole of the map", ended, len(run_rows))
     poses = pd.concat(pose_frames, ignore_index=True) if pose_frames else pd.DataFrame(columns=POSE_COLUMNS)
     poses["run"] = poses["run"].astype("int32")
     runs = pd.DataFrame(run_rows, columns=RUN_COLUMNS)

@@ -7,6 +7,8 @@ footprint-sized neighbourhood is flat, spread over the map by K-Means, one spawn
 
 from __future__ import annotations
 
+import logging
+
 import numpy as np
 import pandas as pd
 
@@ -15,18 +17,56 @@ from .errors import InputError
 
 SPAWN_COLUMNS = ["x", "y", "yaw"]
 STRATEGIES = ("random", "flat")
+# no spawn within this many metres of a hole of a DEM (terrain.fill_holes): the robot's
+# footprint reaches 0.71 m behind its pose sensor, whatever its yaw
+HOLE_CLEARANCE = 0.75  # m
+# random spawns on a map with holes are drawn in rounds until enough land clear of them
+MAX_DRAW_ROUNDS = 100
+
+log = logging.getLogger(__name__)
 
 
-def random_spawns(shape, resolution: float, runs: int, margin: float, seed: int) -> pd.DataFrame:
-    """``runs`` poses uniform in the map shrunk by ``margin`` metres on every side."""
+def clear_of_holes(holes: np.ndarray, resolution: float, clearance: float = HOLE_CLEARANCE) -> np.ndarray:
+    """True at the pixels farther than ``clearance`` metres from every hole pixel."""
+    import cv2
+
+    distance = cv2.distanceTransform((~np.asarray(holes, dtype=bool)).astype(np.uint8), cv2.DIST_L2, 5)
+    return distance * resolution > clearance
+
+
+def random_spawns(shape, resolution: float, runs: int, margin: float, seed: int, holes=None) -> pd.DataFrame:
+    """``runs`` poses uniform in the map shrunk by ``margin`` metres on every side; with
+    ``holes`` (a bool mask), only poses :func:`clear_of_holes`, drawn in rounds of ``runs`` from
+    the same generator until enough are (without holes: the first round, as ever)."""
     rng = np.random.default_rng(seed)
     rows, cols = shape
     m = margin / resolution
     if 2 * m >= min(rows, cols) - 1:
         raise InputError(f"spawn margin {margin} m leaves no room on a {rows}x{cols} px map")
-    row = rng.uniform(m, rows - 1 - m, runs)
-    col = rng.uniform(m, cols - 1 - m, runs)
-    yaw = rng.uniform(0.0, 2 * np.pi, runs)  # a separate draw: independent of position
+    clear = None if holes is None or not np.any(holes) else clear_of_holes(holes, resolution)
+    kept, drawn = [], 0
+    for _ in range(MAX_DRAW_ROUNDS):
+        row = rng.uniform(m, rows - 1 - m, runs)
+        col = rng.uniform(m, cols - 1 - m, runs)
+        yaw = rng.uniform(0.0, 2 * np.pi, runs)  # a separate draw: independent of position
+        drawn += runs
+        if clear is not None:
+            ok = clear[np.rint(row).astype(int), np.rint(col).astype(int)]
+            row, col, yaw = row[ok], col[ok], yaw[ok]
+        kept.append(np.stack([row, col, yaw], axis=1))
+        if sum(map(len, kept)) >= runs:
+            break
+    poses = np.concatenate(kept)
+    if len(poses) < runs:
+        raise InputError(f"only {len(poses)} of {drawn} random spawns lie {HOLE_CLEARANCE} m clear of a hole")
+    if clear is not None:
+        log.info(
+            "random spawns: %d of %d drawn lay within %g m of a hole, left out",
+            drawn - len(poses),
+            drawn,
+            HOLE_CLEARANCE,
+        )
+    row, col, yaw = poses[:runs].T
     x, y = frames.pixel_to_world(row, col, shape, resolution)
     return pd.DataFrame({"x": x, "y": y, "yaw": yaw})
 
@@ -62,10 +102,21 @@ def flat_spawns(
     seed: int,
     window: float = 0.8,
     tolerance: float = 1e-3,
+    holes=None,
 ) -> pd.DataFrame:
     """``runs`` poses on flat ground: K-Means (k = runs) over the flat candidates, the member
-    of each cluster nearest its centre; yaw uniform and independent."""
+    of each cluster nearest its centre; yaw uniform and independent. With ``holes`` (a bool
+    mask), only candidates :func:`clear_of_holes`."""
     candidates = flat_candidates(heights, resolution, window, tolerance, margin)
+    if holes is not None and np.any(holes):
+        clear = clear_of_holes(holes, resolution)[candidates[:, 0], candidates[:, 1]]
+        log.info(
+            "flat spawns: %d of %d flat positions within %g m of a hole, left out",
+            (~clear).sum(),
+            len(candidates),
+            HOLE_CLEARANCE,
+        )
+        candidates = candidates[clear]
     if len(candidates) < runs:
         raise InputError(
             f"flat spawn: only {len(candidates)} flat positions for {runs} runs "
@@ -93,14 +144,16 @@ def make_spawns(
     margin: float,
     seed: int,
     source: str = "heightmap",
+    holes=None,
     **options,
 ) -> pd.DataFrame:
-    """Spawn poses (x, y, yaw) by ``strategy``; errors name ``source``."""
+    """Spawn poses (x, y, yaw) by ``strategy``, none near ``holes`` (a bool mask, None: no
+    holes); errors name ``source``."""
     try:
         if strategy == "random":
-            return random_spawns(heights.shape, resolution, runs, margin, seed)
+            return random_spawns(heights.shape, resolution, runs, margin, seed, holes)
         if strategy == "flat":
-            return flat_spawns(heights, resolution, runs, margin, seed, **options)
+            return flat_spawns(heights, resolution, runs, margin, seed, holes=holes, **options)
     except InputError as error:
         raise InputError(f"{source}: {error}") from None
     raise InputError(f"unknown spawn strategy {strategy!r} (known: {', '.join(STRATEGIES)})")

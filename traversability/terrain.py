@@ -257,21 +257,77 @@ def resample(heights: np.ndarray, shape) -> np.ndarray:
     )
 
 
+# A hole of a DEM (nodata) becomes a pit this deep below the lowest valid height, so that the
+# physics heightfield (which takes finite heights only) holds it; runs end on reaching one
+# (simulation.REACHED_HOLE), no spawn lands near one (spawn.clear_of_holes).
+HOLE_DEPTH = 0.5  # m
+# the reason of a run that ends at a hole (status ok, as leaving the map: the poses before it
+# are real), when its pose sensor comes within HOLE_REACH metres (the head offset) of one
+REACHED_HOLE = "reached a hole"
+HOLE_REACH = 0.14  # m
+
+
+def fill_holes(heights: np.ndarray, holes: np.ndarray | None) -> np.ndarray:
+    """``heights`` with the ``holes`` pixels (bool mask; NaN pixels too) set HOLE_DEPTH metres
+    below the lowest valid height: finite everywhere, as pybullet's heightfield needs."""
+    heights = np.asarray(heights, dtype=np.float32)
+    holes = ~np.isfinite(heights) if holes is None else np.asarray(holes, dtype=bool) | ~np.isfinite(heights)
+    if not holes.any():
+        return heights
+    if holes.all():
+        raise InputError("heightmap holds no valid height (every pixel is a hole)")
+    lowest = float(heights[~holes].min())
+    return np.where(holes, np.float32(lowest - HOLE_DEPTH), heights).astype(np.float32)
+
+
+def read_file_map(spec: dict, source: str = "map"):
+    """(heights m, resolution m/px, holes bool mask or None, georeference or None) of a ``file``
+    map: a GeoTIFF DEM (pixel size, transform, CRS and nodata from the file; ``height`` and
+    ``file_resolution`` unused: its values are metres) or a PNG / TIFF / .npy scaled by
+    ``height`` at ``file_resolution`` m/px; resampled to ``resolution`` m/px, holes filled low."""
+    from . import raster
+
+    resolution = float(spec["resolution"])
+    path = spec["path"]
+    if raster.is_geotiff(path):
+        heights, georeference = raster.read_geotiff(path)
+    else:
+        heights = load_heightmap_file(path, float(spec["height"]))
+        georeference = raster.pixel_georeference(float(spec.get("file_resolution", resolution)))
+    factors = raster.resampling_factors(georeference, resolution, path)
+    if factors != (1.0, 1.0):
+        heights = raster.resample_heights(heights, *factors)
+        georeference = georeference.scaled(*factors)
+    holes = ~np.isfinite(heights)
+    try:
+        heights = fill_holes(heights, holes)
+    except InputError as error:
+        raise InputError(f"{path}: {error}") from None
+    return check_heightmap(heights, source), resolution, (holes if holes.any() else None), georeference
+
+
+def make_map(spec: dict, seed: int, source: str = "map"):
+    """(heights, resolution, holes, georeference) of one map of the config: :func:`generate_map`'s
+    heights and resolution, and for a ``file`` map its hole mask and georeference (None when it
+    has none, and for every generated map)."""
+    if spec["kind"] == "file":
+        return read_file_map(spec, source)
+    heights, resolution = generate_map(spec, seed, source)
+    return heights, resolution, None, None
+
+
 def generate_map(spec: dict, seed: int, source: str = "map") -> tuple[np.ndarray, float]:
     """Heightmap (metres) and resolution (m/px) of one map of the config.
 
     ``spec`` holds ``kind``, ``height`` (height scale, metres), ``size`` (metres, square),
-    ``resolution`` (m/px) and the recipe's own ``params``; file kinds also ``path``.
+    ``resolution`` (m/px) and the recipe's own ``params``; file kinds also ``path`` (see
+    :func:`read_file_map`, which also gives a file map's holes and georeference).
     """
     kind, resolution = spec["kind"], float(spec["resolution"])
     params = dict(spec.get("params") or {})
     if kind == "file":
-        heights = load_heightmap_file(spec["path"], float(spec["height"]))
-        file_resolution = float(spec.get("file_resolution", resolution))
-        if abs(file_resolution - resolution) > 1e-12:
-            shape = tuple(int(round(n * file_resolution / resolution)) for n in heights.shape)
-            heights = resample(heights, shape)
-        return check_heightmap(heights, source), resolution
+        heights, resolution, _, _ = read_file_map(spec, source)
+        return heights, resolution
     pixels = int(round(float(spec["size"]) / resolution))
     shape = (pixels, pixels)
     if kind == "dem":
