@@ -1,6 +1,7 @@
 """Snakemake entry point of rule texture: add a rock texture to a map ("none": the map itself)."""
 
-from traversability.io import load_georeference, load_heightmap, load_holes, save_heightmap
+from traversability.io import load_heightmap, load_holes, save_heightmap
+from traversability.raster import load_georeference
 from traversability.terrain import fill_holes, rocks
 from traversability.workflow import run_script
 

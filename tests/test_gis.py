@@ -18,6 +18,7 @@ from traversability.cli import main
 from traversability.errors import InputError
 from traversability.gis import ArraySource, open_dem
 from traversability.inference import save_checkpoint
+from traversability.io import load_holes, save_heightmap
 from traversability.models import build_model
 from traversability.patches import PatchGeometry
 from traversability.robot import GaitSpec, RobotSpec
@@ -289,6 +290,12 @@ def test_a_file_map_from_a_geotiff_keeps_its_georeference_and_fills_its_holes_lo
     assert holes[25:35, 100:110].all() and not holes[:20].any() and 100 <= holes.sum() <= 14 * 14
     assert filled[holes].max() == pytest.approx(filled[~holes].min() - terrain.HOLE_DEPTH)
     assert terrain.generate_map({**spec, "resolution": RES}, 0)[0] == pytest.approx(filled)
+    # the map archive keeps both for the stages after it (spawns, simulate, texture, report)
+    save_heightmap(tmp_path / "map.npz", filled, resolution, holes, georeference)
+    np.testing.assert_array_equal(load_holes(tmp_path / "map.npz"), holes)
+    assert raster.load_georeference(tmp_path / "map.npz") == georeference
+    save_heightmap(tmp_path / "plain.npz", filled, resolution)
+    assert load_holes(tmp_path / "plain.npz") is None and raster.load_georeference(tmp_path / "plain.npz") is None
 
 
 def test_no_spawn_lands_near_a_hole_and_a_map_without_holes_spawns_as_before():
@@ -320,3 +327,32 @@ def test_a_run_that_reaches_a_hole_ends_there_with_its_reason():
     assert 0.3 - terrain.HOLE_REACH - 2 * RES <= last["x"] <= 0.3  # stopped at the edge, not in the trench
     _, free = simulate_runs(heights, RES, RobotSpec(), GaitSpec(), spawns, 6.0)  # the same walk, holes unknown
     assert free["reason"].iloc[0] != terrain.REACHED_HOLE
+
+
+def test_the_figures_of_a_georeferenced_map_carry_its_crs_coordinates():
+    from traversability import plots
+    from traversability.gis import figure_crs
+
+    shape = (150, 200)
+    georeference = raster.Georeference((RES, 0.0, WEST, 0.0, -RES, NORTH), rasterio.crs.CRS.from_epsg(EPSG).to_wkt())
+    offset, name = figure_crs(georeference, shape)
+    assert name == f"EPSG:{EPSG}" and offset == pytest.approx((WEST + 2.0, NORTH - 1.5))  # the map centre
+    assert figure_crs(raster.pixel_georeference(RES), shape) is None
+    rows, cols = np.arange(2, 150, 5), np.arange(2, 200, 5)
+    result = {
+        "probability": np.full((4, len(rows), len(cols)), 0.7, np.float32),
+        "rows": rows,
+        "cols": cols,
+        "yaws": heading_yaws(4),
+        "resolution": RES,
+        "stride": 5,
+    }
+    figure = plots.travmap_figure(np.zeros(shape, np.float32), RES, result, "dem", (offset, name))
+    ax = figure.axes[0]
+    assert ax.get_xlabel() == f"easting (m, EPSG:{EPSG})" and ax.get_ylabel() == f"northing (m, EPSG:{EPSG})"
+    figure.canvas.draw()
+    eastings = [float(t.get_text()) for t in ax.get_xticklabels() if t.get_text()]
+    # ticks on round CRS values inside the map's 4 m of easting, at the world positions they name
+    assert len(eastings) >= 3 and all(WEST <= e <= WEST + 4 for e in eastings)
+    np.testing.assert_allclose(ax.get_xticks(), np.array(eastings) - offset[0])
+    plots.plt.close(figure)

@@ -247,31 +247,13 @@ def check_fits(source, geometry, yaws, stride: int, path: Path) -> None:
             )
 
 
-def crs_label(georeference) -> str | None:
-    """The name of a georeferenced DEM's CRS for figure axes (``EPSG:32632``), None for a file
-    without a georeference (its figures keep the world frame: metres from the map centre)."""
-    from .gis import epsg_of
-
-    if not georeference.georeferenced:
-        return None
-    epsg = epsg_of(georeference.crs)
-    return f"EPSG:{epsg}" if epsg else "CRS"
-
-
-def map_centre_offset(source) -> tuple[float, float]:
-    """The CRS coordinates of the world frame's origin (the map centre) of ``source``."""
-    rows, cols = source.shape
-    x, y = source.georeference.pixel_to_crs(rows / 2 - 0.5, cols / 2 - 0.5)
-    return float(x), float(y)
-
-
 def write_figures(outputs, source, name: str, free_headings: int | None) -> list[Path]:
     """``heading-KK.png`` and ``minimum.png`` from the previews of ``outputs`` (a MapOutputs)."""
+    from .gis import figure_crs
     from .plots import heading_figure, save_figure
 
     resolution = source.resolution * outputs.preview_step
-    label = crs_label(source.georeference)
-    crs = (map_centre_offset(source), label) if label else None
+    crs = figure_crs(source.georeference, source.shape)
     paths = []
     yaws = outputs.yaws
     for k, yaw in enumerate(yaws):
@@ -359,7 +341,7 @@ def run_predict(args) -> int:
 
 def run_plan(args) -> int:
     from . import frames, planning
-    from .gis import write_path_geojson
+    from .gis import figure_crs, write_path_geojson
     from .plots import path_figure, save_figure
 
     options = {}
@@ -388,8 +370,7 @@ def run_plan(args) -> int:
         plan = planning.plan_path(result, to_world(args.start), to_world(args.goal), shape=shape, **options)
     except ValueError as error:
         raise UsageError(one_line(error)) from None
-    label = crs_label(georeference)
-    crs = (map_centre_offset(source), label) if label else None
+    crs = figure_crs(georeference, shape)
     figure = path_figure(
         outputs.preview_heights, resolution * outputs.preview_step, result, plan, args.heightmap.name, crs
     )

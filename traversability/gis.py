@@ -344,6 +344,19 @@ def epsg_of(crs_wkt: str | None) -> int | None:
     return CRS.from_wkt(crs_wkt).to_epsg()
 
 
+def figure_crs(georeference, shape) -> tuple | None:
+    """(offset, name) for :func:`traversability.plots.crs_axes` of a map of ``shape`` px on a
+    north-up metric ``georeference``: the CRS coordinates of its centre (the world frame's
+    origin) and the CRS's name (``EPSG:32632``); None for a map without a georeference, whose
+    figures keep the world frame (metres from the map centre)."""
+    if georeference is None or not georeference.georeferenced:
+        return None
+    rows, cols = shape
+    x, y = georeference.pixel_to_crs(rows / 2 - 0.5, cols / 2 - 0.5)
+    epsg = epsg_of(georeference.crs)
+    return (float(x), float(y)), f"EPSG:{epsg}" if epsg else "CRS"
+
+
 def write_path_geojson(path, coordinates, properties: dict, georeference: raster.Georeference) -> None:
     """A GeoJSON FeatureCollection of one LineString of ``coordinates`` ((N, 2) in the DEM's
     CRS units, or file pixels x = column, y = row without a georeference) with ``properties``.

@@ -109,14 +109,3 @@ def load_holes(path) -> np.ndarray | None:
     """The hole mask (bool, the heights' shape) of a map archive, None when it has no holes."""
     with np.load(path, allow_pickle=False) as data:
         return data["holes"] if "holes" in data else None
-
-
-def load_georeference(path):
-    """The :class:`traversability.raster.Georeference` of a map archive's grid (a ``file`` map
-    read from a GeoTIFF), None when it has none."""
-    from .raster import Georeference
-
-    with np.load(path, allow_pickle=False) as data:
-        if "transform" not in data:
-            return None
-        return Georeference(tuple(float(v) for v in data["transform"]), str(data["crs"]) or None, 1.0)

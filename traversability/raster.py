@@ -94,6 +94,15 @@ class Georeference:
 PIXEL_TRANSFORM = (1.0, 0.0, -0.5, 0.0, 1.0, -0.5)
 
 
+def load_georeference(path) -> Georeference | None:
+    """The georeference of a map archive's grid (:func:`traversability.io.save_heightmap` of a
+    ``file`` map read from a GeoTIFF), None when it has none."""
+    with np.load(path, allow_pickle=False) as data:
+        if "transform" not in data:
+            return None
+        return Georeference(tuple(float(v) for v in data["transform"]), str(data["crs"]) or None, 1.0)
+
+
 def pixel_georeference(resolution: float) -> Georeference:
     """The georeference of a file without one: x = column, y = row of its pixel centres."""
     return Georeference(PIXEL_TRANSFORM, None, float(resolution))

@@ -13,6 +13,7 @@ import pandas as pd
 from . import planning, plots, repeatability
 from .config import tuple_of_file
 from .io import atomic_path, load_heightmap, read_json, read_parquet
+from .raster import load_georeference
 from .terrain import REACHED_HOLE
 
 STYLE = """
@@ -694,9 +695,13 @@ def metrics_section(metrics: dict, predictions: pd.DataFrame | None) -> list[str
     return out
 
 
-def travmaps_section(travmap_files, maps: dict, paths: dict | None) -> list[str]:
+def travmaps_section(travmap_files, maps: dict, paths: dict | None, georeferences: dict | None = None) -> list[str]:
     """Each travmap in 2-D and 3-D and a least-risk path over it (between the configured
-    ``paths`` of its map, else :func:`planning.default_endpoints`)."""
+    ``paths`` of its map, else :func:`planning.default_endpoints`). ``georeferences``: map ->
+    :class:`~traversability.raster.Georeference` of a map read from a GeoTIFF, whose figures
+    then carry its CRS coordinates on their axes."""
+    from .gis import figure_crs
+
     out = [
         "<h2>Traversability maps</h2>",
         "<p>Probability that the robot advances more than the threshold from each position, facing "
@@ -707,8 +712,10 @@ def travmaps_section(travmap_files, maps: dict, paths: dict | None) -> list[str]
         with np.load(f) as data:
             result = {k: data[k] for k in data.files}
         heights, resolution = maps[name]
+        crs = figure_crs((georeferences or {}).get(name), heights.shape)
         out.append(f"<h3>{html.escape(name)}</h3>")
-        out.append(_img(plots.figure_bytes(plots.travmap_figure(heights, resolution, result, name)), f"travmap {name}"))
+        figure = plots.travmap_figure(heights, resolution, result, name, crs)
+        out.append(_img(plots.figure_bytes(figure), f"travmap {name}"))
         out.append(
             _img(plots.figure_bytes(plots.travmap_render_3d(heights, resolution, result, name)), f"travmap 3-D {name}")
         )
@@ -722,7 +729,9 @@ def travmaps_section(travmap_files, maps: dict, paths: dict | None) -> list[str]
         if ends:
             plan = planning.plan_path(result, *ends, shape=heights.shape)
             out.append(
-                _img(plots.figure_bytes(plots.path_figure(heights, resolution, result, plan, name)), f"path {name}")
+                _img(
+                    plots.figure_bytes(plots.path_figure(heights, resolution, result, plan, name, crs)), f"path {name}"
+                )
             )
             out.append(f"<p class='note'>{html.escape(plan['message'])}</p>")
     return out
@@ -782,6 +791,7 @@ def build_report(inputs: dict, params: dict, output) -> None:
     # the best model's per-patch predictions: its ROC curves and its scores on the repeated poses
     predictions = read_parquet(_named(prediction_files, best, ".predictions.parquet")) if prediction_files else None
     maps = {Path(f).stem: load_heightmap(f) for f in inputs["maps"]}
+    georeferences = {Path(f).stem: load_georeference(f) for f in inputs["maps"]}
     per_map = per_map_table(inputs["runs"], inputs["labels"], params.get("roles"))
     all_labels = pd.concat([read_parquet(f) for f in inputs["labels"]], ignore_index=True)
     repeats = repeat_summary(inputs.get("repeatability"), predictions, threshold)
@@ -817,7 +827,7 @@ def build_report(inputs: dict, params: dict, output) -> None:
             params.get("budgets"),
         ),
         *metrics_section(metrics, predictions),
-        *travmaps_section(inputs["travmaps"], maps, params.get("paths")),
+        *travmaps_section(inputs["travmaps"], maps, params.get("paths"), georeferences),
         *interpret_section(inputs.get("interpret")),
         *robustness_section(inputs.get("robustness"), inputs.get("robustness_summary")),
         *(repeatability_section(repeats) if repeats is not None else []),

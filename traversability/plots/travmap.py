@@ -18,8 +18,9 @@ def save_travmap_figure(path, heights, resolution, result: dict, title: str = ""
     save_figure(travmap_figure(heights, resolution, result, title), path)
 
 
-def travmap_figure(heights, resolution, result: dict, title: str = ""):
-    """Probability of traversing per heading, over the shaded terrain; arrows give the heading."""
+def travmap_figure(heights, resolution, result: dict, title: str = "", crs: tuple | None = None):
+    """Probability of traversing per heading, over the shaded terrain; arrows give the heading.
+    ``crs``: (offset, name) to label the axes in a DEM's CRS (see :func:`crs_axes`)."""
     from ..travmap import free_view
 
     probability = result["probability"]
@@ -76,6 +77,9 @@ def travmap_figure(heights, resolution, result: dict, title: str = ""):
         ax.set_title(f"heading {np.degrees(yaw):.0f}° (arrow)")
         ax.set_xlabel("x, east (m)")
         ax.set_ylabel("y, north (m)")
+    if crs is not None:
+        for ax in axes.flat[: headings + 1]:
+            crs_axes(ax, *crs)
     fig.colorbar(image, ax=axes, label="probability of traversing", shrink=0.8)
     fig.suptitle(f"{title}: where the robot can go, per heading (green: traversable)")
     return fig
