@@ -356,3 +356,17 @@ def test_the_figures_of_a_georeferenced_map_carry_its_crs_coordinates():
     assert len(eastings) >= 3 and all(WEST <= e <= WEST + 4 for e in eastings)
     np.testing.assert_allclose(ax.get_xticks(), np.array(eastings) - offset[0])
     plots.plt.close(figure)
+
+
+def test_a_geotiff_at_the_models_pixel_size_is_read_window_by_window_with_its_holes(tmp_path):
+    heights = usgs((90, 120))
+    heights[30:35, 50:52] = np.nan
+    source = open_dem(write_dem(tmp_path / "dem.tif", heights, RES), RES, resolution=0.05)  # --resolution ignored
+    try:
+        assert type(source).__name__ == "GeoTiffSource" and source.shape == (90, 120)
+        window = source.read(25, 40, 45, 60)
+        assert window.shape == (15, 15) and window.dtype == np.float32
+        np.testing.assert_array_equal(np.isnan(window), np.isnan(heights[25:40, 45:60]))
+        np.testing.assert_array_equal(window[~np.isnan(window)], heights[25:40, 45:60][~np.isnan(window)])
+    finally:
+        source.close()
