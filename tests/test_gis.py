@@ -149,7 +149,7 @@ def poses_near_hole(shape, hole, yaw, margin):
 
 
 @pytest.mark.parametrize("tile", [37, 64])
-def test_tiled_equals_untiled_exactly_and_nan_exactly_where_patches_touch_the_hole(model, tile):
+def test_tiled_equals_untiled_exactly_on_odd_sizes_over_several_tiles(model, tile):
     shape = (131, 157)  # odd sizes, several tiles
     heights = usgs(shape)
     stride = 3
