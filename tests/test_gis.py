@@ -357,6 +357,16 @@ def test_the_figures_of_a_georeferenced_map_carry_its_crs_coordinates():
     np.testing.assert_allclose(ax.get_xticks(), np.array(eastings) - offset[0])
     plots.plt.close(figure)
 
+    # trav plan draws over a preview of a large map (every n-th pixel): the grid stays where it is
+    from traversability.planning import grid_extent, plan_path
+
+    result["shape"] = np.asarray(shape)
+    plan = plan_path(result, (-1.0, -0.5), (1.0, 0.5), shape=shape)
+    figure = plots.path_figure(np.zeros((75, 100), np.float32), 2 * RES, result, plan, "dem", (offset, name))
+    probability_image = figure.axes[0].get_images()[1]
+    assert probability_image.get_extent() == pytest.approx(grid_extent(result, shape))
+    plots.plt.close(figure)
+
 
 def test_a_geotiff_at_the_models_pixel_size_is_read_window_by_window_with_its_holes(tmp_path):
     heights = usgs((90, 120))

@@ -174,7 +174,8 @@ def path_figure(
     (and the requested points where snapping moved them), axes in world metres.
 
     ``heights``: (rows, cols) m, row 0 north, the map ``result`` was computed on, at
-    ``resolution`` m/px. ``title``: the map's name, prefixed to a title that states the path's
+    ``resolution`` m/px (or a preview of it, every n-th pixel at n times the resolution, when
+    ``result`` holds its map's ``shape``). ``title``: the map's name, prefixed to a title that states the path's
     length and its lowest step probability (or that no path exists). ``crs``: (offset, name)
     to label the axes in a DEM's CRS (:func:`~traversability.plots.common.crs_axes`). Returns
     the Figure.
@@ -194,7 +195,8 @@ def path_figure(
         vmax=1,
         alpha=0.65,
         origin="upper",
-        extent=grid_extent(result, heights.shape),
+        # the grid's own map shape: ``heights`` may be a preview of a large map (trav plan)
+        extent=grid_extent(result, tuple(int(n) for n in result.get("shape", heights.shape))),
         interpolation="nearest",
     )
     headings = np.asarray(result["probability"]).shape[0]
