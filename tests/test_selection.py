@@ -158,6 +158,8 @@ def test_an_ensemble_competes_on_validation_and_its_members_and_spread_are_shown
     seeds = table.loc["final: microresnet-7x7-se (full training budget, 2 seeds)"]
     assert seeds["seeds"] == 2
     assert (seeds["test ROC AUC (low)"], seeds["test ROC AUC (top)"]) == pytest.approx((0.89, 0.93))
-    assert table.loc["final: averaged over its seeds and mirror (mean probability)", "test ROC AUC (mean)"] == pytest.approx(0.94)
+    assert table.loc[
+        "final: averaged over its seeds and mirror (mean probability)", "test ROC AUC (mean)"
+    ] == pytest.approx(0.94)
     # a single model's selection names no members
     assert "members" not in select_best(classifiers[:2], models[:2], tmp_path / "b.pt", tmp_path / "b.json")
