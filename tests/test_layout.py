@@ -104,6 +104,7 @@ def test_scripts_only_unpack_snakemake_and_call_the_package(script):
         ("traversability.metrics", "torch"),  # scores are numpy and scikit-learn
         ("traversability.planning", "matplotlib"),  # paths are computation; plots draws them
         ("traversability.study", "torch"),  # the Snakefile imports it at every DAG build
+        ("traversability.robots", "pybullet"),  # and robots, to read the robots: mapping
         ("traversability.plots.robustness", "torch"),  # drawing the study's figures runs no model
         ("traversability.plots.robustness", "pybullet"),  # nor a simulation (study.accuracy scores)
         ("traversability.plots", "torch"),  # every stage's figures are re-exported: all light

@@ -1,15 +1,20 @@
 """Calibration: the robot's flat-ground advancement in dt, from which the patch length ahead
-of the robot is derived (so that the same pipeline serves any robot)."""
+of the robot is derived (so that the same pipeline serves any robot), and its footprint."""
 
 from __future__ import annotations
 
 import numpy as np
 import pandas as pd
 
+from . import robots
+from .errors import ConfigError
 from .patches import patch_geometry
 from .robot import GaitSpec, RobotSpec
-from .simulation import Physics, simulate_runs
+from .simulation import Physics, measure_footprint, simulate_runs
 from .trajectory import parse_trajectories
+
+# below this flat-ground speed (m/s) a robot "does not move": its controller is wrong
+STILL_SPEED = 0.01
 
 
 def calibrate(
@@ -25,7 +30,13 @@ def calibrate(
     urdf_path: str | None = None,
 ) -> dict:
     """Walk ``runs`` times on a flat ``size`` m map from its centre (evenly spread headings)
-    and return the advancement statistics and the patch geometry they give."""
+    and return the advancement statistics, the footprint (``robots.footprint``: the spec's
+    for a generated robot, measured at rest for a URDF) and the patch geometry they give.
+    ``robot`` and ``gait``: a body and its controller (``robots``). A robot that does not
+    move (slower than STILL_SPEED) or whose runs all fail is a ConfigError naming it."""
+    footprint = robots.footprint(robot) or measure_footprint(robot, urdf_path)
+    robot = robots.with_footprint(robot, footprint)
+    name = getattr(robot, "name", "?")
     pixels = int(round(size / resolution))
     heights = np.zeros((pixels, pixels), dtype=np.float32)
     yaw = np.arange(runs) * 2 * np.pi / runs
@@ -39,9 +50,12 @@ def calibrate(
         dt,
         drop_first=drop_first,
         border=0.0,
-        footprint_behind=robot.footprint_behind,
-        footprint_ahead=robot.sensor_to_head,
+        footprint_behind=footprint.behind,
+        footprint_ahead=footprint.ahead,
     )
+    failed = table[table["status"] != "ok"]
+    if len(failed) == runs:
+        raise ConfigError(f"robot {name}: every calibration run on flat ground failed ({failed['reason'].iloc[0]})")
     if parsed.empty:
         raise RuntimeError(f"calibration produced no poses: max_time {max_time} s must exceed drop_first + dt")
     adv = parsed["advancement"].to_numpy()
@@ -50,8 +64,14 @@ def calibrate(
     start = poses.groupby("run").first()
     end = poses.groupby("run").last()
     speed = float(np.mean(np.hypot(end["x"] - start["x"], end["y"] - start["y"]) / max_time))
-    geometry = patch_geometry(robot.footprint_behind, robot.sensor_to_head, mean, resolution)
+    if speed < STILL_SPEED or mean <= 0:
+        raise ConfigError(
+            f"robot {name}: does not move forward on flat ground in calibration "
+            f"(speed {speed:.3f} m/s, advancement in {dt:g} s {mean:.3f} m): check its controller"
+        )
+    geometry = patch_geometry(footprint.behind, footprint.ahead, mean, resolution)
     return {
+        "robot": name,
         "dt": dt,
         "runs": runs,
         "failed_runs": int((table["status"] != "ok").sum()),
@@ -62,5 +82,6 @@ def calibrate(
         "speed": speed,
         "samples": int(len(adv)),
         "covered_seconds": float((duration["max"] - duration["min"]).sum()),
+        "footprint": footprint.to_dict(),
         "patch": geometry.to_dict(),
     }

@@ -16,14 +16,15 @@ import logging
 import math
 import os
 import tempfile
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 import pandas as pd
 import pybullet
 
-from . import frames
-from .robot import GaitSpec, RobotSpec, build_urdf, joint_names, joint_targets
+from . import frames, robots
+from .errors import ConfigError
+from .robot import GaitSpec, RobotSpec
 from .trajectory import advancement
 from .workflow import reading
 
@@ -83,7 +84,11 @@ def physics_spec(config: dict) -> Physics:
 
 
 class World:
-    """A pybullet DIRECT client holding one terrain and one robot."""
+    """A pybullet DIRECT client holding one terrain and one robot.
+
+    ``robot`` is a body of :mod:`traversability.robots` (RobotSpec, WheeledSpec, UrdfBody);
+    the ``gait`` of :meth:`run` and :meth:`branch` its controller (GaitSpec, Gait, Wheels).
+    A URDF body without a footprint gets the one :func:`measure_footprint` finds."""
 
     def __init__(
         self,
@@ -95,7 +100,10 @@ class World:
     ):
         self.heights = np.asarray(heights, dtype=np.float32)
         self.resolution = float(resolution)
+        if robots.footprint(robot) is None:
+            robot = robots.with_footprint(robot, measure_footprint(robot, urdf_path))
         self.robot = robot
+        self.footprint = robots.footprint(robot)
         self.physics = physics
         self.client = pybullet.connect(pybullet.DIRECT)
         p = self._call
@@ -107,14 +115,12 @@ class World:
             deterministicOverlappingPairs=1,
         )
         self.terrain = self._add_heightfield()
-        self._owned_urdf = urdf_path is None
-        if urdf_path is None:
-            handle, urdf_path = tempfile.mkstemp(suffix=".urdf")
-            with os.fdopen(handle, "w") as stream:
-                stream.write(build_urdf(robot))
-        self.urdf_path = urdf_path
+        self.urdf_path, self._owned_urdf = _urdf_file(robot, urdf_path)
         self.body = None
         self.joints: list[int] = []
+        self.sensor = -1  # link index of the pose sensor; -1: the base
+        self._controls: dict = {}
+        self._control = None
 
     def _call(self, function, *args, **kwargs):
         return function(*args, physicsClientId=self.client, **kwargs)
@@ -154,43 +160,89 @@ class World:
     # -- robot -------------------------------------------------------------------------
     def spawn_height(self, x: float, y: float, yaw: float) -> float:
         """Base height that puts the feet just above the highest ground under the footprint."""
-        along = np.linspace(-self.robot.footprint_behind, self.robot.sensor_to_head, 24)
-        across = np.linspace(-0.2, 0.2, 9)
+        footprint = self.footprint
+        along = np.linspace(-footprint.behind, footprint.ahead, 24)
+        across = np.linspace(-footprint.width / 2, footprint.width / 2, 9)
         a, c = np.meshgrid(along, across)
         wx = x + a * math.cos(yaw) - c * math.sin(yaw)
         wy = y + a * math.sin(yaw) + c * math.cos(yaw)
         ground = float(np.max(frames.height_at(self.heights, self.resolution, wx, wy)))
-        return ground + self.robot.torso_height + 0.02
+        return ground + footprint.height + 0.02
 
-    def reset_robot(self, x: float, y: float, yaw: float) -> None:
+    def reset_robot(self, x: float, y: float, yaw: float, gait=None) -> None:
+        """Load the robot at (x, y, yaw), feet above the ground; ``gait`` (its controller) names
+        the joints to drive. A joint or sensor link missing from the URDF is a ConfigError."""
         if self.body is not None:
             self._call(pybullet.removeBody, self.body)
         z = self.spawn_height(x, y, yaw)
         orientation = pybullet.getQuaternionFromEuler([0, 0, yaw])
         self.body = self._call(pybullet.loadURDF, reading(self.urdf_path), [x, y, z], orientation)
-        by_name = {}
-        for j in range(self._call(pybullet.getNumJoints, self.body)):
-            info = self._call(pybullet.getJointInfo, self.body, j)
-            by_name[info[1].decode()] = j
-        self.joints = [by_name[name] for name in joint_names()]
-        for j in range(-1, self._call(pybullet.getNumJoints, self.body)):
-            self._call(pybullet.changeDynamics, self.body, j, lateralFriction=self.robot.foot_friction)
+        joints, links = _joints_and_links(self._call, self.body)
+        self.sensor = _sensor_index(self.robot, links)
+        if gait is not None:
+            self._control = self._control_of(gait)
+            missing = [name for name in self._control.joints if name not in joints]
+            if missing:
+                raise ConfigError(
+                    f"robot {_name(self.robot)}: no joint {missing[0]!r} in {self.urdf_path} "
+                    f"(joints: {', '.join(joints) or 'none'})"
+                )
+            self.joints = [joints[name] for name in self._control.joints]
+            if self._control.reset:
+                for j, angle in zip(self.joints, self._control.settle):
+                    self._call(pybullet.resetJointState, self.body, j, float(angle))
+        link_friction = robots.friction(self.robot)
+        if link_friction is not None:
+            for j in range(-1, self._call(pybullet.getNumJoints, self.body)):
+                self._call(pybullet.changeDynamics, self.body, j, lateralFriction=link_friction)
+
+    def _control_of(self, gait) -> robots.Control:
+        """The robot's :class:`robots.Control` for controller ``gait`` (wheel radii measured
+        where a Wheels controller leaves them out), one per controller."""
+        key = id(gait)
+        if key not in self._controls:
+            if isinstance(gait, robots.Wheels) and gait.wheel_radius is None:
+                joints, _ = _joints_and_links(self._call, self.body)
+                radii = []
+                for name, _ in gait.joints:
+                    if name not in joints:
+                        raise ConfigError(f"robot {_name(self.robot)}: no wheel joint {name!r} in {self.urdf_path}")
+                    low, high = self._call(pybullet.getAABB, self.body, joints[name])
+                    radii.append((high[2] - low[2]) / 2)
+                gait = replace(gait, wheel_radius=float(np.mean(radii)))
+            self._controls[key] = robots.control(self.robot, gait)
+        return self._controls[key]
 
     def pose(self):
-        position, orientation = self._call(pybullet.getBasePositionAndOrientation, self.body)
-        return position, orientation
+        """Position and orientation (quaternion x, y, z, w) of the pose sensor: the base's
+        centre of mass frame, or the sensor link's."""
+        if self.sensor < 0:
+            return self._call(pybullet.getBasePositionAndOrientation, self.body)
+        state = self._call(pybullet.getLinkState, self.body, self.sensor, computeForwardKinematics=1)
+        return state[0], state[1]
 
-    def _command(self, targets: np.ndarray) -> None:
-        n = len(self.joints)
-        self._call(
-            pybullet.setJointMotorControlArray,
-            self.body,
-            self.joints,
-            pybullet.POSITION_CONTROL,
-            targetPositions=list(map(float, targets)),
-            forces=[self.robot.motor_torque] * n,
-            positionGains=[0.3] * n,
-        )
+    def _command(self, t: float, settle: bool = False) -> None:
+        control = self._control
+        values = list(map(float, control.settle if settle else control.targets(t)))
+        if control.mode == "position":
+            self._call(
+                pybullet.setJointMotorControlArray,
+                self.body,
+                self.joints,
+                pybullet.POSITION_CONTROL,
+                targetPositions=values,
+                forces=list(control.forces),
+                positionGains=list(control.gains),
+            )
+        else:
+            self._call(
+                pybullet.setJointMotorControlArray,
+                self.body,
+                self.joints,
+                pybullet.VELOCITY_CONTROL,
+                targetVelocities=values,
+                forces=list(control.forces),
+            )
 
     def run(self, x: float, y: float, yaw: float, max_time: float, gait: GaitSpec):
         """Spawn at (x, y, yaw) and walk for ``max_time`` seconds.
@@ -223,8 +275,8 @@ class World:
 
     def _start(self, x: float, y: float, yaw: float, gait: GaitSpec) -> None:
         """Spawn at (x, y, yaw) and let the robot settle in the gait's first posture: time 0."""
-        self.reset_robot(x, y, yaw)
-        self._command(joint_targets(0.0, gait))
+        self.reset_robot(x, y, yaw, gait)
+        self._command(0.0, settle=True)
         for _ in range(int(round(self.physics.settle_time / self.physics.timestep))):
             self._call(pybullet.stepSimulation)
 
@@ -258,7 +310,7 @@ class World:
 
     def _step(self, t: float, gait: GaitSpec) -> None:
         """Send the gait's targets for time ``t`` and advance one recording period."""
-        self._command(joint_targets(t, gait))
+        self._command(t)
         for _ in range(self.physics.substeps):
             self._call(pybullet.stepSimulation)
 
@@ -338,6 +390,74 @@ class World:
         finally:
             self._call(pybullet.removeState, state)
         return {"pose": pose, "advancements": advancements, "reasons": reasons}
+
+
+def _name(body) -> str:
+    return getattr(body, "name", "?")
+
+
+def _urdf_file(body, urdf_path):
+    """(path of the URDF to load, whether it is a temporary file of this World's)."""
+    if urdf_path is not None:
+        return urdf_path, False
+    text = robots.urdf_text(body)
+    if text is None:
+        return body.path, False
+    handle, path = tempfile.mkstemp(suffix=".urdf")
+    with os.fdopen(handle, "w") as stream:
+        stream.write(text)
+    return path, True
+
+
+def _joints_and_links(call, body) -> tuple[dict[str, int], dict[str, int]]:
+    """Joint index by joint name and link index by link name (the base link: -1)."""
+    joints, links = {}, {call(pybullet.getBodyInfo, body)[0].decode(): -1}
+    for j in range(call(pybullet.getNumJoints, body)):
+        info = call(pybullet.getJointInfo, body, j)
+        joints[info[1].decode()] = j
+        links[info[12].decode()] = j
+    return joints, links
+
+
+def _sensor_index(body, links: dict[str, int]) -> int:
+    sensor = getattr(body, "sensor_link", None)
+    if sensor is None:
+        return -1
+    if sensor not in links:
+        raise ConfigError(f"robot {_name(body)}: no sensor link {sensor!r} in {body.path} (links: {', '.join(links)})")
+    return links[sensor]
+
+
+def measure_footprint(body, urdf_path: str | None = None) -> robots.Footprint:
+    """The footprint of ``body`` at rest (joints at zero, in the air): the union of every
+    link's collision bounding box (pybullet's getAABB, which adds its small contact margin),
+    in the frame of the pose sensor with the robot facing +x. ``height``: the sensor above
+    the lowest point."""
+    path, owned = _urdf_file(body, urdf_path)
+    client = pybullet.connect(pybullet.DIRECT)
+    try:
+        call = lambda f, *a, **k: f(*a, physicsClientId=client, **k)  # noqa: E731 - bind the client
+        try:
+            loaded = call(pybullet.loadURDF, reading(path), [0, 0, 0], [0, 0, 0, 1])
+        except pybullet.error as error:
+            raise ConfigError(f"robot {_name(body)}: pybullet cannot load {path} ({error})") from None
+        _, links = _joints_and_links(call, loaded)
+        sensor = _sensor_index(body, links)
+        if sensor < 0:
+            origin = call(pybullet.getBasePositionAndOrientation, loaded)[0]
+        else:
+            origin = call(pybullet.getLinkState, loaded, sensor, computeForwardKinematics=1)[0]
+        boxes = np.array(
+            [np.concatenate(call(pybullet.getAABB, loaded, j)) for j in range(-1, call(pybullet.getNumJoints, loaded))]
+        )
+    finally:
+        pybullet.disconnect(client)
+        if owned:
+            os.unlink(path)
+    low, high = boxes[:, :3].min(axis=0) - origin, boxes[:, 3:].max(axis=0) - origin
+    return robots.Footprint(
+        behind=float(-low[0]), ahead=float(high[0]), width=float(high[1] - low[1]), height=float(-low[2])
+    )
 
 
 def retry_spawn(x: float, y: float, yaw: float, seed: int, run: int, attempt: int = 1) -> tuple[float, float, float]:

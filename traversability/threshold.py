@@ -9,9 +9,9 @@ import math
 
 import numpy as np
 
-from . import frames
+from . import frames, robots
 from .robot import GaitSpec, RobotSpec
-from .simulation import Physics, advancement_series
+from .simulation import Physics, advancement_series, measure_footprint
 
 STUCK_QUANTILE = 0.90  # "upper bound" of the advancement of a stuck robot
 CLIMB_QUANTILE = 0.10  # "lower bound" of the advancement of a climbing robot
@@ -87,9 +87,10 @@ def calibrate_threshold(
     t_obstacle, adv_obstacle, status_o, _ = advancement_series(
         obstacle_heights, obstacle_res, pose, robot, gait, physics, obstacle_time, dt, urdf_path=urdf_path
     )
-    x, y, yaw, degrees = uphill_pose(
-        slope_heights, slope_res, robot.body_length + 1.5, robot.body_length, max_slope_degrees
-    )
+    # the Krock-like robot's spec names its length; any other robot's is its footprint's
+    footprint = robots.footprint(robot) or measure_footprint(robot, urdf_path)
+    length = getattr(robot, "body_length", footprint.behind + footprint.ahead)
+    x, y, yaw, degrees = uphill_pose(slope_heights, slope_res, length + 1.5, length, max_slope_degrees)
     t_slope, adv_slope, status_s, _ = advancement_series(
         slope_heights, slope_res, (x, y, yaw), robot, gait, physics, slope_time, dt, urdf_path=urdf_path
     )

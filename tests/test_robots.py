@@ -1,0 +1,198 @@
+"""Robots as data (traversability/robots.py): every kind in pybullet on heightfield terrain."""
+
+import numpy as np
+import pytest
+import yaml
+
+from traversability import robots, terrain
+from traversability.calibration import calibrate
+from traversability.errors import ConfigError
+from traversability.robot import GaitSpec, joint_targets
+from traversability.simulation import FLIPPED, Physics, World, measure_footprint
+
+RES = 0.02
+
+HUSKY = """
+kind: urdf
+urdf: husky/husky.urdf
+sensor_link: base_link
+controller:
+  type: wheels
+  speed: 0.3
+  force: 30
+  joints: {front_left_wheel: 1, front_right_wheel: 1, rear_left_wheel: 1, rear_right_wheel: 1}
+"""
+
+
+def a1_trot() -> dict:
+    """Unitree's A1 of pybullet_data trotting: diagonal legs together, the thigh sweeping back
+    in stance (positive pitch moves the foot back), the calf folding in swing."""
+    joints = {}
+    for leg, phase in (("FR", 0.0), ("RL", 0.0), ("FL", 0.5), ("RR", 0.5)):
+        joints[f"{leg}_hip_joint"] = {"offset": 0.0}
+        joints[f"{leg}_upper_joint"] = {"offset": 0.8, "amplitude": -0.3, "phase": phase, "shape": "stance"}
+        joints[f"{leg}_lower_joint"] = {"offset": -1.6, "amplitude": -0.5, "phase": phase, "shape": "lift"}
+    controller = {"type": "gait", "frequency": 2.5, "duty": 0.6, "force": 30, "gain": 0.5, "joints": joints}
+    return {"kind": "urdf", "urdf": "a1/a1.urdf", "sensor_link": "trunk", "controller": controller}
+
+
+def drive(robot, heights, x, seconds):
+    with World(heights, RES, robot.body) as world:
+        return world.run(x, 0.0, 0.0, seconds, robot.controller)
+
+
+def flat(pixels=200):
+    return np.zeros((pixels, pixels), dtype=np.float32)
+
+
+def steady_speed(poses, after=1.0):
+    t, x = poses[:, 0], poses[:, 1]
+    keep = t >= after
+    # speed over each second: steady means every one of them near the mean
+    per_second = np.diff(x[keep][::50]) / 1.0
+    return float((x[keep][-1] - x[keep][0]) / (t[keep][-1] - t[keep][0])), per_second
+
+
+def test_krock_gait_is_an_instance_of_the_general_gait():
+    gait = GaitSpec()
+    general = robots.krock_gait(gait)
+    for t in np.linspace(0.0, 3.0, 151):
+        np.testing.assert_allclose(robots.gait_targets(t, general), joint_targets(t, gait), atol=1e-9)
+
+
+def test_krock_parses_from_the_old_and_the_new_key():
+    old = {"robot": {"name": "krock", "mass": 1.4, "gait": {"frequency": 1.0}}}
+    (robot,) = robots.parse_robots(old).values()
+    assert robot.name == "krock" and robot.kind == "generated_legged"
+    assert robot.body.mass == 1.4 and robot.controller == GaitSpec(frequency=1.0)
+    new = robots.parse_robots({"robots": {"krock": {"kind": "generated_legged", "mass": 1.4}}})
+    assert new["krock"].body == robot.body
+
+
+def test_generated_wheeled_drives_steadily_at_its_speed():
+    robot = robots.parse_robot("pioneer", {"kind": "generated_wheeled"})
+    poses, status, reason = drive(robot, flat(), -1.5, 4.0)
+    assert status == "ok", reason
+    speed, per_second = steady_speed(poses)
+    assert speed == pytest.approx(0.15, abs=0.01)
+    assert np.all(np.abs(per_second - 0.15) < 0.02)
+    assert abs(poses[-1, 2]) < 0.02  # straight on
+    # the chassis rides at its spec's height
+    assert poses[-1, 3] == pytest.approx(robot.body.footprint.height, abs=0.01)
+
+
+def test_generated_wheeled_climbs_5cm_and_is_stopped_by_15cm():
+    robot = robots.parse_robot("pioneer", {"kind": "generated_wheeled"})
+    step = terrain.step((150, 200), RES, 0, height=0.05, distance=0.0)
+    poses, status, _ = drive(robot, step, -0.45, 7.0)
+    assert status == "ok"
+    assert poses[-1, 1] > 0.45  # all four wheels past the edge at x = 0
+    assert poses[-1, 3] == pytest.approx(0.05 + robot.body.footprint.height, abs=0.01)
+    wall = terrain.wall((150, 200), RES, 0, height=0.15, distance=0.0, thickness=0.2)
+    poses, status, _ = drive(robot, wall, -0.45, 5.0)
+    assert status == "ok"
+    assert poses[-1, 1] < 0.0 - robot.body.length / 2 + 0.03  # its front at the wall
+    assert poses[-1, 1] - poses[-101, 1] < 0.02  # stopped: no advancement in the last 2 s
+
+
+def test_generated_footprints_match_their_spec():
+    pioneer = robots.parse_robot("pioneer", {"kind": "generated_wheeled", "length": 0.6, "width": 0.4})
+    measured, spec = measure_footprint(pioneer.body), pioneer.body.footprint
+    # pybullet's bounding boxes carry a contact margin of a few millimetres
+    for name in ("behind", "ahead", "width", "height"):
+        assert getattr(measured, name) == pytest.approx(getattr(spec, name), abs=0.01), name
+    krock = robots.parse_robot("krock", {"kind": "generated_legged"})
+    measured, spec = measure_footprint(krock.body), robots.footprint(krock.body)
+    # the recorded pose is the base link's centre of mass, 3 cm behind the designed sensor:
+    # the body's length is the spec's, split 0.68 / 0.17 instead of 0.71 / 0.14
+    assert measured.behind + measured.ahead == pytest.approx(spec.behind + spec.ahead, abs=0.01)
+    assert measured.ahead == pytest.approx(spec.ahead + 0.03, abs=0.01)
+    assert measured.height == pytest.approx(spec.height, abs=0.01)
+
+
+def test_husky_with_wheels_loads_through_config_and_drives_forward():
+    robot = robots.parse_robots({"robots": {"husky": yaml.safe_load(HUSKY)}})["husky"]
+    assert robot.body.path.endswith("husky/husky.urdf")
+    poses, status, reason = drive(robot, flat(), -1.5, 3.0)
+    assert status == "ok", reason
+    speed, _ = steady_speed(poses)
+    # wheel radius measured from the wheels' collision cylinders (0.178 m)
+    assert speed == pytest.approx(0.3, abs=0.03)
+
+
+def test_a1_trots_forward_through_config():
+    robot = robots.parse_robot("a1", a1_trot())
+    poses, status, reason = drive(robot, flat(), -1.5, 3.0)
+    assert status == "ok", reason
+    speed, per_second = steady_speed(poses)
+    assert speed > 0.3
+    assert np.all(per_second > 0.15)  # every second it moves on
+    assert poses[-1, 3] > 0.15  # standing, not lying
+    assert FLIPPED not in reason
+
+
+@pytest.mark.parametrize(
+    ("spec", "message"),
+    [
+        ({"kind": "hovercraft"}, "config key robots.r.kind: 'hovercraft' is not one of"),
+        ({"kind": "generated_wheeled", "wheel_diameter": -1}, "config key robots.r.wheel_diameter: -1 must be"),
+        ({"kind": "generated_wheeled", "wheels": 6}, "config key robots.r.wheels: unknown"),
+        ({"kind": "generated_legged", "gait": {"hop": 1}}, "config key robots.r.gait.hop: unknown"),
+        ({"kind": "urdf", "controller": {"type": "wheels"}}, "config key robots.r.urdf: required"),
+        ({"kind": "urdf", "urdf": "nowhere.urdf", "controller": {}}, "config key robots.r.urdf: URDF 'nowhere.urdf'"),
+        ({"kind": "urdf", "urdf": "a1/a1.urdf", "controller": {"type": "fly"}}, "robots.r.controller.type: one of"),
+        (
+            {"kind": "urdf", "urdf": "a1/a1.urdf", "controller": {"type": "wheels", "joints": {"a": 2}}},
+            "robots.r.controller.joints.a: the sign must be 1 or -1",
+        ),
+        (
+            {"kind": "urdf", "urdf": "a1/a1.urdf", "controller": {"type": "gait", "joints": {"a": {"shape": "saw"}}}},
+            "robots.r.controller.joints.a.shape: 'saw' is not one of",
+        ),
+        ({"kind": "generated_legged", "threshold": 0}, "config key robots.r.threshold: 0 must be a number > 0"),
+    ],
+)
+def test_bad_robot_configs_give_one_line(spec, message):
+    with pytest.raises(ConfigError) as error:
+        robots.parse_robot("r", spec)
+    assert message in str(error.value)
+    assert "\n" not in str(error.value)
+
+
+def test_missing_sensor_link_or_joint_names_the_robot():
+    spec = a1_trot()
+    robot = robots.parse_robot("a1", {**spec, "sensor_link": "head"})
+    with pytest.raises(ConfigError, match=r"^robot a1: no sensor link 'head' in .*a1.urdf \(links: trunk, "):
+        World(flat(50), RES, robot.body)
+    wheels = {"type": "wheels", "joints": {"FR_wheel": 1}}
+    robot = robots.parse_robot("a1", {**spec, "controller": wheels})
+    with World(flat(50), RES, robot.body) as world, pytest.raises(ConfigError, match="^robot a1: no wheel joint 'FR"):
+        world.run(0.0, 0.0, 0.0, 0.1, robot.controller)
+
+
+def test_default_threshold_is_krocks_share_of_the_advancement():
+    krock = robots.parse_robot("krock", {"kind": "generated_legged"})
+    pioneer = robots.parse_robot("pioneer", {"kind": "generated_wheeled"})
+    assert robots.default_threshold(krock, 0.9, 0.20) == 0.20
+    assert robots.default_threshold(pioneer, 0.30, 0.20) == pytest.approx(0.30 * 2 / 7)
+    own = robots.parse_robot("pioneer", {"kind": "generated_wheeled", "threshold": 0.1})
+    assert robots.default_threshold(own, 0.30, 0.20) == 0.1
+
+
+def test_calibration_of_the_wheeled_robot_sets_its_patch_and_threshold():
+    robot = robots.parse_robot("pioneer", {"kind": "generated_wheeled"})
+    result = calibrate(robot.body, robot.controller, Physics(), 2, 3.5, 2.0, RES, 6.0)
+    assert result["robot"] == "pioneer" and result["failed_runs"] == 0
+    assert result["speed"] == pytest.approx(0.15, abs=0.01)
+    assert result["advancement_mean"] == pytest.approx(0.30, abs=0.02)
+    assert result["advancement_std"] < 0.01  # a wheeled robot advances evenly
+    assert result["footprint"] == pytest.approx(robot.body.footprint.to_dict())
+    assert result["patch"]["behind"] == pytest.approx(0.254)
+    assert result["patch"]["ahead"] == pytest.approx(0.254 + result["advancement_mean"])
+    assert robots.default_threshold(robot, result["advancement_mean"], 0.20) == pytest.approx(0.086, abs=0.01)
+
+
+def test_a_robot_that_does_not_move_fails_calibration_in_one_line():
+    robot = robots.parse_robot("stuck", {"kind": "generated_wheeled", "speed": 0.0})
+    with pytest.raises(ConfigError, match=r"^robot stuck: does not move forward on flat ground in calibration \("):
+        calibrate(robot.body, robot.controller, Physics(), 1, 3.5, 2.0, RES, 4.0)

@@ -1,0 +1,464 @@
+"""Robots as data: the ``robots:`` mapping of the config, one description per robot.
+
+Three kinds (:data:`KINDS`), each a *body* (what is loaded into pybullet, and its footprint)
+and a *controller* (what its joints are told at time t):
+
+- ``generated_legged``: the Krock-like robot of :mod:`traversability.robot`, body
+  :class:`~traversability.robot.RobotSpec`, controller :class:`~traversability.robot.GaitSpec`
+  (its gait is also one instance of the general :class:`Gait`, see :func:`krock_gait`);
+- ``generated_wheeled``: a four-wheel skid-steer robot from primitives, :class:`WheeledSpec`
+  (Pioneer 3-AT defaults), driven by :class:`Wheels`;
+- ``urdf``: a user's URDF file, :class:`UrdfBody`, driven by :class:`Wheels` or :class:`Gait`.
+
+Bodies and controllers are plain data; :func:`control` turns a (body, controller) pair into
+the :class:`Control` that :mod:`traversability.simulation` sends to pybullet (which this
+module does not import). Frames: x forward, y left, z up; the pose sensor is the origin.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import re
+from collections.abc import Callable
+from dataclasses import dataclass, fields, replace
+from pathlib import Path
+
+import numpy as np
+
+from .errors import ConfigError
+from .robot import GaitSpec, RobotSpec, _box_inertia, _joint, _link, build_urdf, joint_names, joint_targets
+
+KINDS = ("generated_legged", "generated_wheeled", "urdf")
+CONTROLLERS = ("wheels", "gait")
+SHAPES = ("sine", "stance", "lift")
+# Krock's flat-ground advancement in dt = 2 s with the default spec and gait (results of the
+# default run's calibration): the thesis's 0.20 m threshold is 2/7 of it, and a robot without
+# a threshold of its own gets the same share of its own advancement (default_threshold)
+KROCK_ADVANCEMENT = 0.70
+
+
+@dataclass(frozen=True)
+class Footprint:
+    """The robot's extent at rest in the frame of its pose sensor (metres): ``behind`` and
+    ``ahead`` of it along the heading, ``width`` across, and ``height`` of the sensor above
+    the lowest point of the robot (where it touches flat ground)."""
+
+    behind: float
+    ahead: float
+    width: float
+    height: float
+
+    def to_dict(self) -> dict:
+        return {f.name: float(getattr(self, f.name)) for f in fields(self)}
+
+
+@dataclass(frozen=True)
+class WheeledSpec:
+    """A four-wheel skid-steer robot: a box chassis on four cylinders (defaults: the Pioneer
+    3-AT, 0.508 x 0.497 m over the wheels, wheels of 0.215 m, 12 kg). The pose sensor is the
+    centre of the chassis; the wheels' fronts reach the chassis' ends."""
+
+    name: str = "pioneer"
+    length: float = 0.508  # overall, front to back
+    width: float = 0.497  # overall, over the wheels
+    body_height: float = 0.15  # of the chassis box
+    ground_clearance: float = 0.08  # chassis bottom above flat ground
+    wheel_diameter: float = 0.215
+    wheel_width: float = 0.095
+    mass: float = 12.0  # kg, wheels included
+    wheel_share: float = 0.25  # of the mass in the four wheels
+    friction: float = 1.0
+
+    @property
+    def wheel_radius(self) -> float:
+        return self.wheel_diameter / 2
+
+    @property
+    def footprint(self) -> Footprint:
+        return Footprint(self.length / 2, self.length / 2, self.width, self.ground_clearance + self.body_height / 2)
+
+
+WHEEL_JOINTS = ("front_left_wheel", "front_right_wheel", "rear_left_wheel", "rear_right_wheel")
+
+
+def build_wheeled_urdf(spec: WheeledSpec) -> str:
+    """URDF text of a :class:`WheeledSpec` robot: chassis box (base link, origin at its
+    centre) and four continuous wheel joints (axis +y: a positive speed drives forward)."""
+    r, ww = spec.wheel_radius, spec.wheel_width
+    body_width = spec.width - 2 * ww
+    wheel_mass = spec.mass * spec.wheel_share / 4
+    body_mass = spec.mass - 4 * wheel_mass
+    box = f'<box size="{spec.length:.4f} {body_width:.4f} {spec.body_height:.4f}"/>'
+    parts = [f'<robot name="{spec.name}">']
+    parts.append(
+        _link("chassis", body_mass, box, inertia=_box_inertia(body_mass, spec.length, body_width, spec.body_height))
+    )
+    axle_z = r - spec.footprint.height
+    wheel_inertia = (
+        wheel_mass * (3 * r * r + ww * ww) / 12,
+        wheel_mass * r * r / 2,
+        wheel_mass * (3 * r * r + ww * ww) / 12,
+    )
+    contact = f'<contact><lateral_friction value="{spec.friction}"/></contact>'
+    for name in WHEEL_JOINTS:
+        side = 1 if "left" in name else -1
+        x = (spec.length / 2 - r) * (1 if name.startswith("front") else -1)
+        y = (spec.width / 2 - ww / 2) * side
+        # The wheel is drawn as a cylinder but collides as a sphere of its radius, set inward
+        # so that it ends at the wheel's outer face: it meets the ground and a step's edge where
+        # the cylinder's rim would, and pybullet's sphere-heightfield contact is about 7 times
+        # cheaper than its cylinder-heightfield one (real-time factor 21 against 3 on flat ground).
+        ixx, iyy, izz = wheel_inertia
+        parts.append(
+            f'<link name="{name}_link">{contact}'
+            f'<inertial><mass value="{wheel_mass:.5f}"/>'
+            f'<inertia ixx="{ixx:.3e}" ixy="0" ixz="0" iyy="{iyy:.3e}" iyz="0" izz="{izz:.3e}"/></inertial>'
+            f'<visual><origin xyz="0 0 0" rpy="1.5708 0 0"/>'
+            f'<geometry><cylinder radius="{r:.4f}" length="{ww:.4f}"/></geometry></visual>'
+            f'<collision><origin xyz="0 {side * (ww / 2 - r):.4f} 0"/>'
+            f'<geometry><sphere radius="{r:.4f}"/></geometry></collision></link>'
+        )
+        parts.append(_joint(name, "continuous", "chassis", f"{name}_link", (x, y, axle_z), (0, 1, 0), None))
+    parts.append("</robot>")
+    return "\n".join(parts)
+
+
+@dataclass(frozen=True)
+class UrdfBody:
+    """A robot from a URDF file: ``path`` (resolved, see :func:`resolve_urdf`), the link of its
+    pose sensor (None: the base link), the lateral friction of every link (None: the file's),
+    and its footprint, measured at rest (``simulation.measure_footprint``) when None."""
+
+    name: str
+    path: str
+    sensor_link: str | None = None
+    friction: float | None = None
+    footprint: Footprint | None = None
+
+
+@dataclass(frozen=True)
+class Wheels:
+    """Wheel joints turned at a fixed speed: ``joints`` (name, sign) pairs (sign -1 where a
+    positive joint speed drives backwards), ``speed`` (m/s at the rim), ``wheel_radius`` (m),
+    ``force`` (N m, the most each motor gives). A URDF robot's ``wheel_radius`` may be left
+    out: ``simulation`` measures it from the wheel links' collision shapes."""
+
+    joints: tuple[tuple[str, float], ...]
+    speed: float = 0.15
+    wheel_radius: float | None = None  # None: measured from the wheels' collision shapes
+    force: float = 10.0
+
+
+@dataclass(frozen=True)
+class JointWave:
+    """One joint's periodic target: ``offset + amplitude * shape(phase of the cycle)``, the
+    joint ``phase`` (fraction of the cycle) behind the gait's."""
+
+    offset: float = 0.0
+    amplitude: float = 0.0
+    phase: float = 0.0
+    shape: str = "sine"
+
+
+@dataclass(frozen=True)
+class Gait:
+    """Open-loop periodic joint targets, position-controlled: ``frequency`` (cycles/s),
+    ``duty`` (share of the cycle in stance, for the ``stance`` and ``lift`` shapes), one
+    :class:`JointWave` per joint name, ``force`` (N m) and ``gain`` (pybullet's position gain)
+    of every motor. Shapes of the cycle's phase p in [0, 1) (:func:`wave`): ``sine``
+    sin(2 pi p); ``stance`` +1 to -1 linearly in stance, back along a half cosine in swing
+    (a foot sweeping back on the ground, then forward in the air); ``lift`` 0 in stance, a
+    half sine in swing (raising the foot)."""
+
+    joints: tuple[tuple[str, JointWave], ...]
+    frequency: float = 1.0
+    duty: float = 0.5
+    force: float = 20.0
+    gain: float = 0.3
+
+
+def wave(shape: str, phase, duty: float):
+    """The ``shape`` of :class:`Gait` at ``phase`` (fraction of the cycle, any real)."""
+    p = np.mod(phase, 1.0)
+    if shape == "sine":
+        return np.sin(2 * np.pi * p)
+    swing = np.clip((p - duty) / (1.0 - duty), 0.0, 1.0)
+    if shape == "stance":
+        return np.where(p < duty, 1.0 - 2.0 * p / duty, -np.cos(np.pi * swing))
+    if shape == "lift":
+        return np.where(p < duty, 0.0, np.sin(np.pi * swing))
+    raise ValueError(f"unknown gait shape {shape!r} (known: {', '.join(SHAPES)})")
+
+
+def gait_targets(t: float, gait: Gait) -> np.ndarray:
+    """Target angle of every joint of ``gait`` at time ``t`` (seconds), in its joint order."""
+    cycle = t * gait.frequency
+    return np.asarray(
+        [w.offset + w.amplitude * float(wave(w.shape, cycle - w.phase, gait.duty)) for _, w in gait.joints]
+    )
+
+
+def krock_gait(gait: GaitSpec, robot: RobotSpec = RobotSpec()) -> Gait:
+    """Krock's gait (:func:`traversability.robot.joint_targets`) as a :class:`Gait`: the same
+    targets (to rounding), so the general gait covers it. The dataset runs keep the original
+    function, whose rounding the default trajectories were recorded with."""
+    waves = [
+        ("spine", JointWave(amplitude=gait.spine_swing)),
+        ("tail1_joint", JointWave(amplitude=-gait.tail_swing)),
+        ("tail2_joint", JointWave(amplitude=-gait.tail_swing, phase=1.0 / (2 * math.pi))),
+    ]
+    for leg in ("left_front", "right_front", "left_rear", "right_rear"):
+        side = 1.0 if leg.startswith("left") else -1.0
+        phase = gait.phases[leg]
+        waves += [
+            (f"{leg}_hip_yaw", JointWave(amplitude=-side * gait.hip_swing, phase=phase, shape="stance")),
+            (f"{leg}_hip_roll", JointWave(amplitude=side * gait.lift, phase=phase, shape="lift")),
+            (f"{leg}_knee", JointWave(amplitude=-side * gait.knee_tuck, phase=phase, shape="lift")),
+        ]
+    return Gait(tuple(waves), frequency=gait.frequency, duty=gait.duty, force=robot.motor_torque, gain=0.3)
+
+
+# -- what simulation sends to pybullet --------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Control:
+    """The commands of one (body, controller): ``joints`` by name, ``mode`` ("position" or
+    "velocity"), ``targets(t)`` (rad or rad/s, one per joint), ``forces`` (N m) and ``gains``
+    (position gains, None for velocity control), the ``settle`` targets held while the robot
+    settles after spawning, and whether joints are ``reset`` to them at spawn."""
+
+    joints: tuple[str, ...]
+    mode: str
+    targets: Callable[[float], np.ndarray]
+    forces: tuple[float, ...]
+    gains: tuple[float, ...] | None
+    settle: np.ndarray
+    reset: bool = False
+
+
+def control(body, controller) -> Control:
+    """The :class:`Control` of ``controller`` (GaitSpec, Gait or Wheels) on ``body``."""
+    if isinstance(controller, GaitSpec):
+        names = tuple(joint_names())
+        n = len(names)
+        # exactly the calls the Krock-like robot always made (the default trajectories' bytes)
+        return Control(
+            names,
+            "position",
+            lambda t: joint_targets(t, controller),
+            (body.motor_torque,) * n,
+            (0.3,) * n,
+            joint_targets(0.0, controller),
+        )
+    if isinstance(controller, Gait):
+        names = tuple(name for name, _ in controller.joints)
+        n = len(names)
+        return Control(
+            names,
+            "position",
+            lambda t: gait_targets(t, controller),
+            (controller.force,) * n,
+            (controller.gain,) * n,
+            gait_targets(0.0, controller),
+            reset=not isinstance(body, RobotSpec),
+        )
+    if isinstance(controller, Wheels):
+        names = tuple(name for name, _ in controller.joints)
+        speeds = np.asarray([sign * controller.speed / controller.wheel_radius for _, sign in controller.joints])
+        return Control(
+            names, "velocity", lambda t: speeds, (controller.force,) * len(names), None, np.zeros(len(names))
+        )
+    raise TypeError(f"not a controller: {controller!r}")
+
+
+def footprint(body) -> Footprint | None:
+    """The footprint of ``body``: from the spec for the generated robots (Krock: 0.71 m behind
+    its sensor, 0.14 m ahead, its legs' 0.4 m span, 0.16 m torso height), measured for a URDF
+    (None until ``simulation.measure_footprint`` filled it in)."""
+    if isinstance(body, RobotSpec):
+        return Footprint(body.footprint_behind, body.sensor_to_head, 0.4, body.torso_height)
+    if isinstance(body, WheeledSpec):
+        return body.footprint
+    return body.footprint
+
+
+def urdf_text(body) -> str | None:
+    """URDF of a generated body; None for a :class:`UrdfBody` (its file is loaded as it is)."""
+    if isinstance(body, RobotSpec):
+        return build_urdf(body)
+    if isinstance(body, WheeledSpec):
+        return build_wheeled_urdf(body)
+    return None
+
+
+def friction(body) -> float | None:
+    """Lateral friction set on every link after loading (None: leave the file's)."""
+    return body.foot_friction if isinstance(body, RobotSpec) else body.friction
+
+
+# -- from the config ----------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Robot:
+    """One entry of ``robots:``: its name, kind, body, controller and label ``threshold``
+    (None: :func:`default_threshold` of its calibration)."""
+
+    name: str
+    kind: str
+    body: object
+    controller: object
+    threshold: float | None = None
+
+
+def robots_config(config: dict) -> dict:
+    """The ``robots:`` mapping of ``config``; a config with the old single ``robot:`` key reads
+    as one ``generated_legged`` robot named by its ``name``."""
+    if config.get("robots"):
+        return config["robots"]
+    old = dict(config.get("robot") or {})
+    name = old.pop("name", "krock")
+    return {name: {"kind": "generated_legged", **old}}
+
+
+def _dataclass(cls, values: dict, key: str, skip=()):
+    known = {f.name for f in fields(cls)} - set(skip)
+    unknown = sorted(set(values) - known)
+    if unknown:
+        raise ConfigError(f"config key {key}.{unknown[0]}: unknown (known: {', '.join(sorted(known))})")
+    for name, value in values.items():
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            if name != "name":
+                raise ConfigError(f"config key {key}.{name}: {value!r} is not a number")
+        elif not math.isfinite(value) or value < 0:
+            raise ConfigError(f"config key {key}.{name}: {value!r} must be a finite number >= 0")
+    return cls(**values)
+
+
+def resolve_urdf(path: str, key: str) -> str:
+    """An absolute URDF path: ``path`` itself if absolute, else relative to the working
+    directory if there, else relative to ``pybullet_data`` (husky/husky.urdf, a1/a1.urdf)."""
+    import pybullet_data  # a data package: its import is a path, no pybullet
+
+    candidates = [Path(path)] if os.path.isabs(path) else [Path(path), Path(pybullet_data.getDataPath()) / path]
+    for candidate in candidates:
+        if candidate.is_file():
+            return str(candidate.resolve())
+    raise ConfigError(
+        f"config key {key}: URDF {path!r} not found (absolute, relative to the working directory, or to pybullet_data)"
+    )
+
+
+def _controller(spec, key: str):
+    if not isinstance(spec, dict) or spec.get("type") not in CONTROLLERS:
+        raise ConfigError(f"config key {key}.type: one of {', '.join(CONTROLLERS)} required")
+    spec = dict(spec)
+    kind = spec.pop("type")
+    joints = spec.pop("joints", None)
+    if not isinstance(joints, dict) or not joints:
+        raise ConfigError(f"config key {key}.joints: a mapping of joint names required")
+    if kind == "wheels":
+        pairs = []
+        for name, sign in joints.items():
+            if sign not in (1, -1):
+                raise ConfigError(f"config key {key}.joints.{name}: the sign must be 1 or -1, not {sign!r}")
+            pairs.append((str(name), float(sign)))
+        return Wheels(tuple(pairs), **_numbers(spec, Wheels, key))
+    waves = []
+    for name, wave_spec in joints.items():
+        wave_spec = dict(wave_spec or {})
+        shape = wave_spec.pop("shape", "sine")
+        if shape not in SHAPES:
+            raise ConfigError(f"config key {key}.joints.{name}.shape: {shape!r} is not one of {', '.join(SHAPES)}")
+        for k, v in wave_spec.items():
+            if k not in ("offset", "amplitude", "phase"):
+                raise ConfigError(
+                    f"config key {key}.joints.{name}.{k}: unknown (known: amplitude, offset, phase, shape)"
+                )
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+                raise ConfigError(f"config key {key}.joints.{name}.{k}: {v!r} is not a finite number")
+        waves.append((str(name), JointWave(shape=shape, **{k: float(v) for k, v in wave_spec.items()})))
+    gait = Gait(tuple(waves), **_numbers(spec, Gait, key))
+    if not 0 < gait.duty < 1:
+        raise ConfigError(f"config key {key}.duty: {gait.duty} must lie strictly between 0 and 1")
+    return gait
+
+
+def _numbers(spec: dict, cls, key: str) -> dict:
+    """``spec``'s scalar fields of ``cls`` checked as finite numbers >= 0 (joints aside)."""
+    known = {f.name for f in fields(cls)} - {"joints"}
+    for name, value in spec.items():
+        if name not in known:
+            raise ConfigError(f"config key {key}.{name}: unknown (known: joints, type, {', '.join(sorted(known))})")
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or value < 0:
+            raise ConfigError(f"config key {key}.{name}: {value!r} must be a finite number >= 0")
+    return {k: float(v) for k, v in spec.items()}
+
+
+def parse_robot(name: str, spec: dict, threshold_key: bool = True) -> Robot:
+    """The :class:`Robot` of ``robots.NAME``; one ConfigError naming the key at fault."""
+    key = f"robots.{name}"
+    if not re.match(r"^[A-Za-z0-9_]+$", str(name)):
+        raise ConfigError(f"config key {key}: robot names may hold letters, digits and _ only")
+    if not isinstance(spec, dict):
+        raise ConfigError(f"config key {key}: a mapping required")
+    spec = dict(spec)
+    kind = spec.pop("kind", "generated_legged")
+    if kind not in KINDS:
+        raise ConfigError(f"config key {key}.kind: {kind!r} is not one of {', '.join(KINDS)}")
+    threshold = spec.pop("threshold", None)
+    if threshold is not None and (
+        isinstance(threshold, bool) or not isinstance(threshold, (int, float)) or threshold <= 0
+    ):
+        raise ConfigError(f"config key {key}.threshold: {threshold!r} must be a number > 0 (metres)")
+    if kind == "generated_legged":
+        gait = spec.pop("gait", None) or {}
+        body = _dataclass(RobotSpec, {"name": name, **spec}, key)
+        controller = _dataclass(GaitSpec, dict(gait), f"{key}.gait", skip=("phases",))
+    elif kind == "generated_wheeled":
+        drive = {k: spec.pop(k) for k in ("speed", "wheel_force") if k in spec}
+        body = _dataclass(WheeledSpec, {"name": name, **spec}, key)
+        controller = Wheels(
+            tuple((joint, 1.0) for joint in WHEEL_JOINTS),
+            speed=float(drive.get("speed", 0.15)),
+            wheel_radius=body.wheel_radius,
+            force=float(drive.get("wheel_force", 10.0)),
+        )
+    else:
+        for required in ("urdf", "controller"):
+            if required not in spec:
+                raise ConfigError(f"config key {key}.{required}: required for kind 'urdf'")
+        path = resolve_urdf(str(spec.pop("urdf")), f"{key}.urdf")
+        controller = _controller(spec.pop("controller"), f"{key}.controller")
+        sensor = spec.pop("sensor_link", None)
+        link_friction = spec.pop("friction", None)
+        if spec:
+            raise ConfigError(
+                f"config key {key}.{sorted(spec)[0]}: unknown (known: controller, friction, kind, sensor_link, threshold, urdf)"
+            )
+        body = UrdfBody(name, path, None if sensor is None else str(sensor), link_friction)
+    return Robot(name, kind, body, controller, None if threshold is None else float(threshold))
+
+
+def parse_robots(config: dict) -> dict[str, Robot]:
+    """Every robot of the config (:func:`robots_config`), by name, in config order."""
+    return {name: parse_robot(name, spec) for name, spec in robots_config(config).items()}
+
+
+def default_threshold(robot: Robot, advancement: float, krock_threshold: float) -> float:
+    """The label threshold of ``robot`` (metres): its own ``threshold`` when the config gives
+    one; ``krock_threshold`` (``dataset.threshold``, the thesis's 0.20 m) for the Krock-like
+    kind, as before; else the same share of its calibrated flat-ground ``advancement`` in dt
+    that ``krock_threshold`` is of :data:`KROCK_ADVANCEMENT` (0.20 / 0.70 = 2/7)."""
+    if robot.threshold is not None:
+        return robot.threshold
+    if robot.kind == "generated_legged":
+        return float(krock_threshold)
+    return float(krock_threshold) * float(advancement) / KROCK_ADVANCEMENT
+
+
+def with_footprint(body, measured: Footprint):
+    """``body`` with its measured footprint (a :class:`UrdfBody`; generated bodies keep theirs)."""
+    return replace(body, footprint=measured) if isinstance(body, UrdfBody) else body
