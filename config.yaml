@@ -12,28 +12,31 @@ textures:
   rocks1: {height: 0.04, feature_sizes: [0.1, 0.2, 0.5]}
   rocks2: {height: 0.08, feature_sizes: [0.1, 0.2, 0.5]}
 
-# The Krock-like robot: the URDF is generated from this spec (results/robot/krock.urdf)
-robot:
-  name: krock
-  body_length: 0.85     # head tip to tail tip
-  sensor_to_head: 0.14  # pose sensor (IMU) to head tip
-  torso_height: 0.16    # pose sensor above flat ground while walking
-  body_width: 0.16
-  body_thickness: 0.05
-  upper_leg: 0.18       # sideways reach of the sprawling upper leg
-  foot_radius: 0.02
-  mass: 1.4             # kg
-  motor_torque: 1.5     # N m
-  motor_speed: 8.0      # rad/s
-  foot_friction: 1.0
-  gait:                 # fixed open-loop forward gait, one leg after the other
-    frequency: 1.0      # steps of each leg per second
-    duty: 0.75
-    hip_swing: 0.8
-    lift: 0.5
-    knee_tuck: 0.6
-    spine_swing: 0.4
-    tail_swing: 0.2
+# The robots, name -> description; each one's results sit under results/{name}/ (kinds:
+# generated_legged, generated_wheeled, urdf; see the README and configs/robots.yaml).
+# The Krock-like robot: the URDF is generated from this spec (results/krock/robot.urdf)
+robots:
+  krock:
+    kind: generated_legged
+    body_length: 0.85     # head tip to tail tip
+    sensor_to_head: 0.14  # pose sensor (IMU) to head tip
+    torso_height: 0.16    # pose sensor above flat ground while walking
+    body_width: 0.16
+    body_thickness: 0.05
+    upper_leg: 0.18       # sideways reach of the sprawling upper leg
+    foot_radius: 0.02
+    mass: 1.4             # kg
+    motor_torque: 1.5     # N m
+    motor_speed: 8.0      # rad/s
+    foot_friction: 1.0
+    gait:                 # fixed open-loop forward gait, one leg after the other
+      frequency: 1.0      # steps of each leg per second
+      duty: 0.75
+      hip_swing: 0.8
+      lift: 0.5
+      knee_tuck: 0.6
+      spine_swing: 0.4
+      tail_swing: 0.2
 
 simulation:
   timestep: 0.004       # 250 Hz physics
@@ -54,7 +57,7 @@ threshold_calibration:  # thesis 4.5: walk into the highest bump for 20 s, up th
 
 dataset:
   dt: 2.0               # advancement window (s)
-  threshold: 0.20       # traversable when advancement > threshold (m)
+  threshold: 0.20       # traversable when advancement > threshold (m): the Krock-like kind's; see README for the others
   drop_first: 1.0       # spawn lag (s)
   border: 0.44          # a run ends when the footprint comes this close to the edge (m)
   val_fraction: 0.1     # share of the training runs held out for validation (whole runs)

@@ -12,6 +12,7 @@ from traversability.config import (
     validate_config,
 )
 from traversability.errors import ConfigError
+from traversability.robots import resolve_urdf, robot_view, threshold_view
 from traversability.study import study_config
 
 try:
@@ -33,7 +34,13 @@ wildcard_constraints:
     baseline=r"majority|hog_rf",
 
 
-ROBOT = config["robot"]["name"]
+# name -> description (validate_config reads the old single robot: as one robot); the first
+# robot's results fill the report's single-robot sections, every robot gets a card
+ROBOTS = config["robots"]
+ROBOT_NAMES = list(ROBOTS)
+PRIMARY = ROBOT_NAMES[0]
+# every robot's own files sit under <results>/{robot}/; maps, textures and spawns are shared
+OWN = "<results>/{robot}"
 TUPLES = simulation_tuples(config)
 TRAINING = canonical({k: v for k, v in config["training"].items() if k not in ("architecture", "task", "seed")})
 SELECTION = config["selection"]
@@ -63,18 +70,33 @@ def zipped(rows):
 
 # the wildcards of every job of a per-row rule, per-model rule and per-map rule
 TUPLE_ROWS = [dict(map=m, texture=t, spawn=s) for m, t, s in TUPLES]
+ROBOT_ROWS = [dict(robot=r) for r in ROBOT_NAMES]
 TEXTURE_ROWS = [dict(map=m, texture=t) for m, t in dict.fromkeys((m, t) for m, t, _ in TUPLES)]
 MAP_ROWS = [dict(map=m) for m in config["maps"]]
 
 
-def per_tuple(pattern):
-    """``pattern`` (a path with {map}, {texture} and {spawn}) for every simulation row, in config order."""
-    return expand(pattern, zip, **zipped(TUPLE_ROWS))
+def per_tuple(pattern, robot=None):
+    """``pattern`` (a path with {map}, {texture} and {spawn}) for every simulation row, in config
+    order; a {robot} in it is left for the rule's own wildcard, or filled with ``robot``."""
+    paths = expand(pattern, zip, **zipped(TUPLE_ROWS), allow_missing=True)
+    return paths if robot is None else expand(paths, robot=robot)
 
 
-def per_model(pattern, rows=MODEL_ROWS):
-    """``pattern`` (a path with {stage}, {arch}, {task} and {seed}) for every model of ``rows``."""
-    return expand(pattern, zip, **zipped(rows))
+def per_model(pattern, rows=MODEL_ROWS, robot=None):
+    """``pattern`` (a path with {stage}, {arch}, {task} and {seed}) for every model of ``rows``;
+    {robot} as in :func:`per_tuple`."""
+    paths = expand(pattern, zip, **zipped(rows), allow_missing=True)
+    return paths if robot is None else expand(paths, robot=robot)
+
+
+def primary(path):
+    """``path`` (with a {robot}) of the first robot, whose results the single-robot sections show."""
+    return path.format(robot=PRIMARY)
+
+
+def per_robot(rows):
+    """``rows`` of wildcards once for every robot (the jobs of a rule with a {robot} wildcard)."""
+    return [dict(robot=r, **row) for r in ROBOT_NAMES for row in rows]
 
 
 def training_settings(wildcards):
@@ -126,12 +148,22 @@ def spawn_spec(wildcards):
     )
 
 
-def robot_body(config):
-    return canonical({k: v for k, v in config["robot"].items() if k != "gait"})
+def robot_spec(wildcards):
+    """Robot {robot}'s body and controller, as robots.robot_from_view reads them (no threshold)."""
+    return canonical(robot_view(wildcards.robot, ROBOTS[wildcards.robot]))
 
 
-def gait():
-    return canonical(config["robot"].get("gait", {}))
+def threshold_spec(wildcards):
+    """What robot {robot}'s label threshold is made of (robots.label_threshold adds its calibration)."""
+    return canonical(threshold_view(wildcards.robot, ROBOTS[wildcards.robot], config["dataset"]["threshold"]))
+
+
+def robot_file(wildcards):
+    """The user's URDF of a robot of kind urdf: an input, so that editing it reruns the robot."""
+    spec = ROBOTS[wildcards.robot]
+    if spec.get("kind") != "urdf":
+        return []
+    return [resolve_urdf(spec["urdf"], f"robots.{wildcards.robot}.urdf")]
 
 
 def physics():
@@ -148,6 +180,15 @@ def rule_log(name, pattern=""):
 
 def rule_benchmark(name, pattern=""):
     return f"<benchmarks>/{name}/{pattern or name}.tsv"
+
+
+def robot_log(name, pattern=""):
+    """The log of a job of a per-robot rule: one folder per robot."""
+    return rule_log(name, f"{{robot}}/{pattern or name}")
+
+
+def robot_benchmark(name, pattern=""):
+    return rule_benchmark(name, f"{{robot}}/{pattern or name}")
 
 
 def example_tuple():

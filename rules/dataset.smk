@@ -1,4 +1,4 @@
-# Dataset: parse trajectories (with advancement), crop patches, label, merge the splits.
+# Dataset: parse trajectories (with advancement), crop patches, label, merge the splits; per robot.
 
 
 rule parse:
@@ -6,12 +6,13 @@ rule parse:
         trajectories=rules.simulate.output.trajectories,
         runs=rules.simulate.output.runs,
         heightmap=rules.texture.output.heightmap,
+        calibration=rules.calibrate.output.calibration,
     output:
-        parsed=f"<results>/parsed/{TUPLE}.parquet",
+        parsed=f"{OWN}/parsed/{TUPLE}.parquet",
     log:
-        rule_log("parse", TUPLE),
+        robot_log("parse", TUPLE),
     benchmark:
-        rule_benchmark("parse", TUPLE)
+        robot_benchmark("parse", TUPLE)
     conda:
         "../envs/traversability.yaml"
     threads: 1
@@ -22,7 +23,6 @@ rule parse:
         dt=config["dataset"]["dt"],
         drop_first=config["dataset"]["drop_first"],
         border=config["dataset"]["border"],
-        body=robot_body(config),
     script:
         "../scripts/parse.py"
 
@@ -31,13 +31,13 @@ rule crop:
     input:
         parsed=rules.parse.output.parsed,
         heightmap=rules.texture.output.heightmap,
-        calibration=CALIBRATION,
+        calibration=rules.calibrate.output.calibration,
     output:
-        patches=f"<results>/patches/{TUPLE}.npy",
+        patches=f"{OWN}/patches/{TUPLE}.npy",
     log:
-        rule_log("crop", TUPLE),
+        robot_log("crop", TUPLE),
     benchmark:
-        rule_benchmark("crop", TUPLE)
+        robot_benchmark("crop", TUPLE)
     conda:
         "../envs/traversability.yaml"
     threads: 1
@@ -56,12 +56,13 @@ rule label:
     input:
         parsed=rules.parse.output.parsed,
         patches=rules.crop.output.patches,
+        calibration=rules.calibrate.output.calibration,
     output:
-        labels=f"<results>/labels/{TUPLE}.parquet",
+        labels=f"{OWN}/labels/{TUPLE}.parquet",
     log:
-        rule_log("label", TUPLE),
+        robot_log("label", TUPLE),
     benchmark:
-        rule_benchmark("label", TUPLE)
+        robot_benchmark("label", TUPLE)
     conda:
         "../envs/traversability.yaml"
     threads: 1
@@ -69,7 +70,7 @@ rule label:
         mem_mb=500,
         runtime=5,
     params:
-        threshold=config["dataset"]["threshold"],
+        threshold=threshold_spec,
     script:
         "../scripts/label.py"
 
@@ -79,15 +80,15 @@ rule merge:
         labels=per_tuple(rules.label.output.labels),
         patches=PATCHES,
     output:
-        train="<results>/dataset/train.parquet",
-        val="<results>/dataset/val.parquet",
-        test="<results>/dataset/test.parquet",
-        evaluation="<results>/dataset/evaluation.parquet",
-        summary="<results>/dataset/summary.json",
+        train=f"{OWN}/dataset/train.parquet",
+        val=f"{OWN}/dataset/val.parquet",
+        test=f"{OWN}/dataset/test.parquet",
+        evaluation=f"{OWN}/dataset/evaluation.parquet",
+        summary=f"{OWN}/dataset/summary.json",
     log:
-        rule_log("merge"),
+        robot_log("merge"),
     benchmark:
-        rule_benchmark("merge")
+        robot_benchmark("merge")
     conda:
         "../envs/traversability.yaml"
     threads: 1

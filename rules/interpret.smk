@@ -8,11 +8,11 @@ rule interpret:
         test=rules.merge.output.test,
         patches=PATCHES,
     output:
-        figures="<results>/interpret/figures.json",
+        figures=f"{OWN}/interpret/figures.json",
     log:
-        rule_log("interpret"),
+        robot_log("interpret"),
     benchmark:
-        rule_benchmark("interpret")
+        robot_benchmark("interpret")
     conda:
         "../envs/traversability.yaml"
     threads: 2

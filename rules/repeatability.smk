@@ -7,13 +7,13 @@ rule repeatability:
         parsed=per_tuple(rules.parse.output.parsed),
         runs=per_tuple(rules.simulate.output.runs),
         maps=sorted(expand(rules.texture.output.heightmap, zip, **zipped(TEXTURE_ROWS))),
-        urdf=URDF,
+        urdf=rules.robot.output.urdf,
     output:
-        repeats="<results>/repeatability/repeats.parquet",
+        repeats=f"{OWN}/repeatability/repeats.parquet",
     log:
-        rule_log("repeatability"),
+        robot_log("repeatability"),
     benchmark:
-        rule_benchmark("repeatability")
+        robot_benchmark("repeatability")
     conda:
         "../envs/traversability.yaml"
     threads: 2
@@ -27,7 +27,7 @@ rule repeatability:
         repeats=config["repeatability"]["repeats"],
         jitter=config["repeatability"]["jitter"],
         yaw_jitter=config["repeatability"]["yaw_jitter"],
-        robot=canonical({**config["robot"], "gait": config["robot"].get("gait", {})}),
+        robot=robot_spec,
         physics=physics(),
         dt=config["dataset"]["dt"],
         drop_first=config["dataset"]["drop_first"],

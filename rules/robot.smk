@@ -1,14 +1,17 @@
 # Robot: the URDF model, its flat-ground calibration (patch geometry) and the label threshold's check
-# against a bump and a slope.
+# against a bump and a slope, one of each per robot.
 
 
 rule robot:
+    input:
+        # a user's URDF file is an input: editing it reruns that robot onward
+        user_urdf=robot_file,
     output:
-        urdf="<results>/robot/{robot}.urdf",
+        urdf=f"{OWN}/robot.urdf",
     log:
-        rule_log("robot", "{robot}"),
+        robot_log("robot"),
     benchmark:
-        rule_benchmark("robot", "{robot}")
+        robot_benchmark("robot")
     conda:
         "../envs/traversability.yaml"
     threads: 1
@@ -16,23 +19,20 @@ rule robot:
         mem_mb=500,
         runtime=5,
     params:
-        body=robot_body(config),
+        robot=robot_spec,
     script:
         "../scripts/robot.py"
-
-
-URDF = rules.robot.output.urdf.format(robot=ROBOT)
 
 
 rule calibrate:
     input:
         urdf=rules.robot.output.urdf,
     output:
-        calibration="<results>/calibration/{robot}.json",
+        calibration=f"{OWN}/calibration.json",
     log:
-        rule_log("calibrate", "{robot}"),
+        robot_log("calibrate"),
     benchmark:
-        rule_benchmark("calibrate", "{robot}")
+        robot_benchmark("calibrate")
     conda:
         "../envs/traversability.yaml"
     threads: 1
@@ -40,8 +40,7 @@ rule calibrate:
         mem_mb=1000,
         runtime=30,
     params:
-        body=robot_body(config),
-        gait=gait(),
+        robot=robot_spec,
         physics=physics(),
         calibration=canonical(config["calibration"]),
         dt=config["dataset"]["dt"],
@@ -51,21 +50,19 @@ rule calibrate:
         "../scripts/calibrate.py"
 
 
-CALIBRATION = rules.calibrate.output.calibration.format(robot=ROBOT)
-
-
 rule threshold:
     input:
         obstacle=HEIGHTMAPS[config["threshold_calibration"]["obstacle"]],
         slope=HEIGHTMAPS[config["threshold_calibration"]["slope"]],
-        urdf=URDF,
+        urdf=rules.robot.output.urdf,
+        calibration=rules.calibrate.output.calibration,
     output:
-        result="<results>/threshold/threshold.json",
-        figures="<results>/threshold/figures.json",
+        result=f"{OWN}/threshold/threshold.json",
+        figures=f"{OWN}/threshold/figures.json",
     log:
-        rule_log("threshold"),
+        robot_log("threshold"),
     benchmark:
-        rule_benchmark("threshold")
+        robot_benchmark("threshold")
     conda:
         "../envs/traversability.yaml"
     threads: 1
@@ -73,11 +70,10 @@ rule threshold:
         mem_mb=1000,
         runtime=10,
     params:
-        body=robot_body(config),
-        gait=gait(),
+        robot=robot_spec,
         physics=physics(),
         dt=config["dataset"]["dt"],
-        threshold=config["dataset"]["threshold"],
+        threshold=threshold_spec,
         settings=canonical(config["threshold_calibration"]),
     script:
         "../scripts/threshold.py"

@@ -4,14 +4,14 @@
 rule robustness:
     input:
         model=rules.select.output.model,
-        urdf=URDF,
+        urdf=rules.robot.output.urdf,
     output:
-        figures="<results>/robustness/figures.json",
-        summary="<results>/robustness/summary.json",
+        figures=f"{OWN}/robustness/figures.json",
+        summary=f"{OWN}/robustness/summary.json",
     log:
-        rule_log("robustness"),
+        robot_log("robustness"),
     benchmark:
-        rule_benchmark("robustness")
+        robot_benchmark("robustness")
     conda:
         "../envs/traversability.yaml"
     threads: 1
@@ -19,8 +19,7 @@ rule robustness:
         mem_mb=2000,
         runtime=30,
     params:
-        body=robot_body(config),
-        gait=gait(),
+        robot=robot_spec,
         physics=physics(),
         dt=config["dataset"]["dt"],
         # the whole study, defaults included: a new default reruns it as a config change does

@@ -1,4 +1,5 @@
-# Simulation: spawn poses, then one job per (map, texture, spawn) running every run of the row.
+# Simulation: spawn poses (shared by the robots), then one job per (robot, map, texture, spawn)
+# running every run of the row.
 
 
 rule spawns:
@@ -26,14 +27,14 @@ rule simulate:
     input:
         heightmap=rules.texture.output.heightmap,
         spawns=rules.spawns.output.spawns,
-        urdf=URDF,
+        urdf=rules.robot.output.urdf,
     output:
-        trajectories=f"<results>/runs/{TUPLE}.parquet",
-        runs=f"<results>/runs/{TUPLE}.runs.parquet",
+        trajectories=f"{OWN}/runs/{TUPLE}.parquet",
+        runs=f"{OWN}/runs/{TUPLE}.runs.parquet",
     log:
-        rule_log("simulate", TUPLE),
+        robot_log("simulate", TUPLE),
     benchmark:
-        rule_benchmark("simulate", TUPLE)
+        robot_benchmark("simulate", TUPLE)
     conda:
         "../envs/traversability.yaml"
     threads: 1
@@ -41,8 +42,7 @@ rule simulate:
         mem_mb=2000,
         runtime=120,
     params:
-        body=robot_body(config),
-        gait=gait(),
+        robot=robot_spec,
         physics=physics(),
         max_time=lookup(dpath="maps/{map}/max_time", within=config),
         seed=lambda wc: derive_seed(config["seed"], "simulate", wc.map, wc.texture, wc.spawn),

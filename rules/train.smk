@@ -5,15 +5,15 @@ rule train:
     input:
         train=rules.merge.output.train,
         val=rules.merge.output.val,
-        calibration=CALIBRATION,
+        calibration=rules.calibrate.output.calibration,
         patches=PATCHES,
     output:
-        model=f"<results>/models/{MODEL}.pt",
-        history=f"<results>/models/{MODEL}.history.csv",
+        model=f"{OWN}/models/{MODEL}.pt",
+        history=f"{OWN}/models/{MODEL}.history.csv",
     log:
-        rule_log("train", MODEL),
+        robot_log("train", MODEL),
     benchmark:
-        rule_benchmark("train", MODEL)
+        robot_benchmark("train", MODEL)
     conda:
         "../envs/traversability.yaml"
     threads: 2
@@ -22,7 +22,7 @@ rule train:
         runtime=240,
     params:
         training=training_settings,
-        threshold=config["dataset"]["threshold"],
+        threshold=threshold_spec,
     script:
         "../scripts/train.py"
 
@@ -35,12 +35,12 @@ rule evaluate:
         evaluation=rules.merge.output.evaluation,
         patches=PATCHES,
     output:
-        metrics=f"<results>/metrics/{MODEL}.json",
-        predictions=f"<results>/metrics/{MODEL}.predictions.parquet",
+        metrics=f"{OWN}/metrics/{MODEL}.json",
+        predictions=f"{OWN}/metrics/{MODEL}.predictions.parquet",
     log:
-        rule_log("evaluate", MODEL),
+        robot_log("evaluate", MODEL),
     benchmark:
-        rule_benchmark("evaluate", MODEL)
+        robot_benchmark("evaluate", MODEL)
     conda:
         "../envs/traversability.yaml"
     threads: 2
@@ -59,11 +59,11 @@ rule baseline:
         evaluation=rules.merge.output.evaluation,
         patches=PATCHES,
     output:
-        metrics="<results>/baselines/{baseline}.json",
+        metrics=f"{OWN}/baselines/{{baseline}}.json",
     log:
-        rule_log("baseline", "{baseline}"),
+        robot_log("baseline", "{baseline}"),
     benchmark:
-        rule_benchmark("baseline", "{baseline}")
+        robot_benchmark("baseline", "{baseline}")
     conda:
         "../envs/traversability.yaml"
     threads: 2
@@ -82,12 +82,12 @@ rule select:
         metrics=per_model(rules.evaluate.output.metrics, CLASSIFIER_ROWS),
         models=per_model(rules.train.output.model, CLASSIFIER_ROWS),
     output:
-        model="<results>/models/best.pt",
-        selection="<results>/models/best.json",
+        model=f"{OWN}/models/best.pt",
+        selection=f"{OWN}/models/best.json",
     log:
-        rule_log("select"),
+        robot_log("select"),
     benchmark:
-        rule_benchmark("select")
+        robot_benchmark("select")
     conda:
         "../envs/traversability.yaml"
     threads: 1

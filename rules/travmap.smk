@@ -6,12 +6,12 @@ rule travmap:
         model=rules.select.output.model,
         heightmap=rules.terrain.output.heightmap,
     output:
-        travmap="<results>/travmaps/{map}.npz",
-        figure="<results>/travmaps/{map}.png",
+        travmap=f"{OWN}/travmaps/{{map}}.npz",
+        figure=f"{OWN}/travmaps/{{map}}.png",
     log:
-        rule_log("travmap", "{map}"),
+        robot_log("travmap", "{map}"),
     benchmark:
-        rule_benchmark("travmap", "{map}")
+        robot_benchmark("travmap", "{map}")
     conda:
         "../envs/traversability.yaml"
     threads: 2

@@ -1,7 +1,7 @@
 $schema: "https://json-schema.org/draft/2020-12/schema"
 description: Configuration of the traversability pipeline (units - metres, seconds, radians)
 type: object
-required: [seed, terrain, robot, simulation, calibration, dataset, training, selection, travmap, maps, threshold_calibration]
+required: [seed, terrain, simulation, calibration, dataset, training, selection, travmap, maps, threshold_calibration]
 additionalProperties: false
 properties:
   seed: {type: integer, minimum: 0, description: base seed; every job derives its own from it}
@@ -23,8 +23,19 @@ properties:
       properties:
         height: {type: number, minimum: 0, description: rock height peak to peak (m)}
         feature_sizes: {type: array, items: {type: number, exclusiveMinimum: 0}, minItems: 1}
+  robots:
+    type: object
+    minProperties: 1
+    description: "name -> robot description; each kind's keys are checked by traversability.robots.parse_robot"
+    propertyNames: {pattern: "^[A-Za-z0-9_]+$"}
+    additionalProperties:
+      type: object
+      properties:
+        kind: {default: generated_legged, description: traversability.robots.KINDS}
+        threshold: {type: number, exclusiveMinimum: 0, description: "label threshold (m); default by kind, see README"}
   robot:
     type: object
+    description: the old single robot, read as robots.NAME of kind generated_legged
     required: [name]
     additionalProperties: false
     properties:

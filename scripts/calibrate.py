@@ -2,16 +2,17 @@
 
 from traversability.calibration import calibrate
 from traversability.io import write_json
-from traversability.robot import gait_spec, robot_spec
+from traversability.robots import robot_from_view
 from traversability.simulation import physics_spec
 from traversability.workflow import run_script
 
 
 def main(snakemake):
     p = snakemake.params
+    robot = robot_from_view(p.robot)
     result = calibrate(
-        robot_spec(p.body),
-        gait_spec(p.gait),
+        robot.body,
+        robot.controller,
         physics_spec(p.physics),
         p.calibration["runs"],
         p.calibration["max_time"],

@@ -1,7 +1,6 @@
 """Snakemake entry point of rule parse: clean trajectories, add euler angles, pixels, advancement."""
 
-from traversability.io import load_heightmap, read_parquet, write_parquet
-from traversability.robot import robot_spec
+from traversability.io import load_heightmap, read_json, read_parquet, write_parquet
 from traversability.trajectory import parse_trajectories
 from traversability.workflow import run_script
 
@@ -9,7 +8,7 @@ from traversability.workflow import run_script
 def main(snakemake):
     p = snakemake.params
     heights, resolution = load_heightmap(snakemake.input.heightmap)
-    robot = robot_spec(p.body)
+    footprint = read_json(snakemake.input.calibration)["footprint"]
     parsed = parse_trajectories(
         read_parquet(snakemake.input.trajectories),
         read_parquet(snakemake.input.runs),
@@ -18,8 +17,8 @@ def main(snakemake):
         p.dt,
         p.drop_first,
         p.border,
-        robot.footprint_behind,
-        robot.sensor_to_head,
+        footprint["behind"],
+        footprint["ahead"],
         source=snakemake.input.trajectories,
     )
     write_parquet(parsed, snakemake.output.parsed)

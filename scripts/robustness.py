@@ -4,7 +4,7 @@ from traversability.inference import load_checkpoint
 from traversability.io import write_json
 from traversability.plots import write_figures
 from traversability.plots.robustness import robustness_figures
-from traversability.robot import gait_spec, robot_spec
+from traversability.robots import robot_from_view
 from traversability.robustness import robustness_study
 from traversability.simulation import physics_spec
 from traversability.workflow import run_script
@@ -13,11 +13,12 @@ from traversability.workflow import run_script
 def main(snakemake):
     p = snakemake.params
     model, meta = load_checkpoint(snakemake.input.model)
+    robot = robot_from_view(p.robot)
     results = robustness_study(
         model,
         meta,
-        robot_spec(p.body),
-        gait_spec(p.gait),
+        robot.body,
+        robot.controller,
         physics_spec(p.physics),
         dt=p.dt,
         config=p.study,

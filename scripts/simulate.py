@@ -1,7 +1,7 @@
 """Snakemake entry point of rule simulate: every run of one (map, texture, spawn) row."""
 
 from traversability.io import load_heightmap, read_parquet, write_parquet
-from traversability.robot import gait_spec, robot_spec
+from traversability.robots import robot_from_view
 from traversability.simulation import physics_spec, simulate_runs
 from traversability.workflow import run_script
 
@@ -10,12 +10,13 @@ def main(snakemake):
     p = snakemake.params
     heights, resolution = load_heightmap(snakemake.input.heightmap)
     spawns = read_parquet(snakemake.input.spawns)
+    robot = robot_from_view(p.robot)
     # the rule owns the seed of the retries (derived from the config seed and the wildcards)
     poses, runs = simulate_runs(
         heights,
         resolution,
-        robot_spec(p.body),
-        gait_spec(p.gait),
+        robot.body,
+        robot.controller,
         spawns,
         p.max_time,
         physics_spec(p.physics),

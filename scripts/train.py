@@ -5,13 +5,14 @@ model, see traversability.training.resume_path)."""
 
 from traversability.dataset import PatchStore
 from traversability.io import atomic_path, read_json, read_parquet
+from traversability.robots import label_threshold
 from traversability.training import train_model
 from traversability.workflow import run_script
 
 
 def main(snakemake):
-    patch = read_json(snakemake.input.calibration)["patch"]
-    patch = {**patch, "threshold": snakemake.params.threshold}
+    calibration = read_json(snakemake.input.calibration)
+    patch = {**calibration["patch"], "threshold": label_threshold(snakemake.params.threshold, calibration)}
     store = PatchStore(snakemake.input.patches)
     history = train_model(
         read_parquet(snakemake.input.train),

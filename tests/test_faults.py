@@ -200,9 +200,9 @@ def test_an_unreadable_resume_file_is_ignored(patches, tmp_path, caplog):
 # -- the workflow, SIGKILLed and restarted ------------------------------------------------
 
 CONFIG = "configs/tiny.yaml"
-DATASET = "results/dataset/summary.json"
+DATASET = "results/krock/dataset/summary.json"
 FINAL = "final/microresnet-7x7-se-classification-0"  # configs/tiny.yaml's final model
-METRICS = f"results/metrics/{FINAL}.json"
+METRICS = f"results/krock/metrics/{FINAL}.json"
 
 
 def group_alive(group: int) -> list[int]:
@@ -271,10 +271,10 @@ def assert_same_files(first: Path, second: Path, folders) -> int:
     """Byte-identical files (their names and contents) in ``folders`` of two workdirs."""
     compared = 0
     for folder in folders:
-        names = sorted(p.name for p in (first / "results" / folder).iterdir())
-        assert names == sorted(p.name for p in (second / "results" / folder).iterdir()), folder
+        names = sorted(p.name for p in (first / "results" / "krock" / folder).iterdir())
+        assert names == sorted(p.name for p in (second / "results" / "krock" / folder).iterdir()), folder
         for name in names:
-            a, b = first / "results" / folder / name, second / "results" / folder / name
+            a, b = first / "results" / "krock" / folder / name, second / "results" / "krock" / folder / name
             assert a.read_bytes() == b.read_bytes(), f"{folder}/{name}"
             compared += 1
     return compared
@@ -293,20 +293,21 @@ def killed_in_simulation(tmp_path_factory):
     """(workdir, tuples): a workflow copy SIGKILLed while the tuples' simulations were half-way
     (one run done, the outputs not written), then restarted to the dataset."""
     workdir = copy_workflow(tmp_path_factory.mktemp("killed"))
-    logs = workdir / "results" / "logs" / "simulate"
+    logs = workdir / "results" / "logs" / "simulate" / "krock"
 
     def half_way():
         return [
             log.stem
             for log in logs.glob("*.log")
-            if "run 1/" in log.read_text() and not (workdir / "results" / "runs" / f"{log.stem}.runs.parquet").exists()
+            if "run 1/" in log.read_text()
+            and not (workdir / "results" / "krock" / "runs" / f"{log.stem}.runs.parquet").exists()
         ]
 
     run_and_kill(workdir, ["-j2", DATASET, "--configfile", CONFIG], half_way)
     interrupted = half_way()
     assert interrupted, "no simulation was killed half-way"
     for name in interrupted:  # atomic writes: nothing under an output's name yet
-        assert not (workdir / "results" / "runs" / f"{name}.parquet").exists()
+        assert not (workdir / "results" / "krock" / "runs" / f"{name}.parquet").exists()
     restart(workdir, DATASET)
     return workdir, interrupted
 
@@ -315,7 +316,7 @@ def killed_in_simulation(tmp_path_factory):
 def test_a_workflow_killed_in_simulation_ends_with_the_same_dataset(straight, killed_in_simulation):
     workdir, interrupted = killed_in_simulation
     for name in interrupted:  # the killed jobs ran again, from the start
-        assert "run 1/" in (workdir / "results" / "logs" / "simulate" / f"{name}.log").read_text()
+        assert "run 1/" in (workdir / "results" / "logs" / "simulate" / "krock" / f"{name}.log").read_text()
     compared = assert_same_files(straight, workdir, ("runs", "parsed", "patches", "labels", "dataset"))
     assert compared >= 4 * 5 + 5
 
@@ -323,22 +324,24 @@ def test_a_workflow_killed_in_simulation_ends_with_the_same_dataset(straight, ki
 @pytest.mark.slow
 def test_a_workflow_killed_in_training_resumes_to_the_same_model(straight, killed_in_simulation):
     workdir, _ = killed_in_simulation
-    model = workdir / "results" / "models" / f"{FINAL}.pt"
+    model = workdir / "results" / "krock" / "models" / f"{FINAL}.pt"
     run_and_kill(workdir, ["-j2", METRICS, "--configfile", CONFIG], resume_path(model).exists)
-    assert model.exists() and not (workdir / "results" / "models" / f"{FINAL}.history.csv").exists()
+    assert model.exists() and not (workdir / "results" / "krock" / "models" / f"{FINAL}.history.csv").exists()
     assert restart(workdir, METRICS)  # the model file was on disk: Snakemake asks
-    log = (workdir / "results" / "logs" / "train" / f"{FINAL}.log").read_text()
+    log = (workdir / "results" / "logs" / "train" / "krock" / f"{FINAL}.log").read_text()
     epochs = yaml.safe_load((workdir / CONFIG).read_text())["training"]["epochs"]
     resumed = re.search(r"resumed from epoch (\d+) of (\d+)", log)
     assert resumed and 1 <= int(resumed[1]) < epochs == int(resumed[2]), log
     assert not resume_path(model).exists()
 
     snakemake(straight, "-j2", METRICS, "--configfile", CONFIG)
-    assert "resumed" not in (straight / "results" / "logs" / "train" / f"{FINAL}.log").read_text()
+    assert "resumed" not in (straight / "results" / "logs" / "train" / "krock" / f"{FINAL}.log").read_text()
     assert (straight / METRICS).read_bytes() == (workdir / METRICS).read_bytes()
-    predictions = f"results/metrics/{FINAL}.predictions.parquet"
+    predictions = f"results/krock/metrics/{FINAL}.predictions.parquet"
     assert (straight / predictions).read_bytes() == (workdir / predictions).read_bytes()
-    assert_same_checkpoint(straight / "results" / "models" / f"{FINAL}.pt", model)
-    histories = [pd.read_csv(root / "results" / "models" / f"{FINAL}.history.csv") for root in (straight, workdir)]
+    assert_same_checkpoint(straight / "results" / "krock" / "models" / f"{FINAL}.pt", model)
+    histories = [
+        pd.read_csv(root / "results" / "krock" / "models" / f"{FINAL}.history.csv") for root in (straight, workdir)
+    ]
     pd.testing.assert_frame_equal(*map(without_timings, histories))
     assert json.loads((workdir / METRICS).read_text())

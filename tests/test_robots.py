@@ -196,3 +196,25 @@ def test_a_robot_that_does_not_move_fails_calibration_in_one_line():
     robot = robots.parse_robot("stuck", {"kind": "generated_wheeled", "speed": 0.0})
     with pytest.raises(ConfigError, match=r"^robot stuck: does not move forward on flat ground in calibration \("):
         calibrate(robot.body, robot.controller, Physics(), 1, 3.5, 2.0, RES, 4.0)
+
+
+def test_config_validation_reads_both_keys_and_names_a_bad_robot():
+    from pathlib import Path
+
+    from traversability.config import load_yaml, validate_config
+
+    root = Path(__file__).resolve().parents[1]
+    schema = root / "schemas" / "config.schema.yaml"
+    tiny = load_yaml(root / "configs" / "tiny.yaml")  # the old single robot: key
+    assert list(validate_config(tiny, schema)["robots"]) == ["krock"]
+    default = validate_config(load_yaml(root / "config.yaml"), schema)
+    assert default["robots"]["krock"]["kind"] == "generated_legged"
+    two = {**load_yaml(root / "configs" / "tiny.yaml"), "robots": {"krock": {}, "p3at": {"kind": "generated_wheeled"}}}
+    del two["robot"]
+    assert list(validate_config(two, schema)["robots"]) == ["krock", "p3at"]
+    bad = {**two, "robots": {"p3at": {"kind": "generated_wheeled", "wheel_diameter": "big"}}}
+    with pytest.raises(ConfigError, match=r"^config key robots.p3at.wheel_diameter: 'big' is not a number$"):
+        validate_config(bad, schema)
+    bad = {**two, "robots": {"p3at": {"kind": "tank"}}}
+    with pytest.raises(ConfigError, match=r"^config key robots.p3at.kind: 'tank' is not one of"):
+        validate_config(bad, schema)

@@ -60,16 +60,16 @@ def test_tiny_run_produces_the_report(finished):
     ):
         assert section in report, section
     assert len(re.findall(r'<img alt="[^"]*" src="data:image/png;base64,', report)) >= 5
-    histories = sorted((finished / "results" / "models").glob("*/*.history.csv"))
+    histories = sorted((finished / "results" / "krock" / "models").glob("*/*.history.csv"))
     assert len(histories) == 4  # the final model and the tiny selection matrix
     for path in histories:
         history = pd.read_csv(path)
         epochs = 2 if path.parent.name == "final" else 1
         assert len(history) == epochs and history["train_loss"].notna().all(), path
-    assert (finished / "results" / "models" / "best.pt").is_file()
+    assert (finished / "results" / "krock" / "models" / "best.pt").is_file()
     for baseline in ("majority", "hog_rf"):
-        assert (finished / "results" / "baselines" / f"{baseline}.json").is_file()
-    runs = pd.concat(pd.read_parquet(p) for p in (finished / "results" / "runs").glob("*.runs.parquet"))
+        assert (finished / "results" / "krock" / "baselines" / f"{baseline}.json").is_file()
+    runs = pd.concat(pd.read_parquet(p) for p in (finished / "results" / "krock" / "runs").glob("*.runs.parquet"))
     assert set(runs["status"]) <= {"ok", "failed"}
     for rule in ("terrain", "simulate", "crop", "train", "report"):
         assert list((finished / "results" / "benchmarks" / rule).rglob("*.tsv")), rule
@@ -134,8 +134,8 @@ def test_editing_one_map_reruns_only_that_map_onward(finished):
     name = edited(finished, lambda c: c["maps"]["bars1"]["params"].update(feature_size=1.2))
     jobs, output = plan(finished, name)
     assert jobs.get("terrain") == 1 and jobs.get("simulate") == 1, jobs
-    assert "results/runs/bars1-none-random.parquet" in output
-    assert "results/runs/bumps1-none-random.parquet" not in output
+    assert "results/krock/runs/bars1-none-random.parquet" in output
+    assert "results/krock/runs/bumps1-none-random.parquet" not in output
     for rule in ("merge", "select", "report"):
         assert jobs.get(rule) == 1, (rule, jobs)
     assert jobs.get("train") == 4 and jobs.get("evaluate") == 4 and jobs.get("baseline") == 2, jobs
@@ -176,6 +176,69 @@ def test_the_robustness_rule_sees_the_whole_study_defaults_included(finished):
     assert set(jobs) == {"robustness", "report"}, jobs
 
 
+# -- several robots in one DAG ----------------------------------------------------------------
+
+
+def with_robots(workdir, robots, name):
+    """The tiny config with ``robots`` (the new key) in place of its single robot: key."""
+    return edited(workdir, lambda c: (c.pop("robot"), c.update(robots=robots)), name)
+
+
+TWO = {"krock": {"kind": "generated_legged"}, "pioneer": {"kind": "generated_wheeled"}}
+
+
+def planned_outputs(output: str) -> list[str]:
+    """The output files of every job of a dry run."""
+    return [
+        path.strip()
+        for line in output.splitlines()
+        if line.strip().startswith("output:")
+        for path in line.split("output:", 1)[1].split(",")
+    ]
+
+
+@pytest.fixture(scope="module")
+def two_robots(finished, tmp_path_factory):
+    """(workdir, plan of adding a wheeled robot to the finished tiny run, its jobs' outputs): a
+    copy of the finished run that then ran the two-robot config to the report."""
+    workdir = tmp_path_factory.mktemp("two") / "workflow"
+    shutil.copytree(finished, workdir, symlinks=True)  # copy2: modification times kept
+    name = with_robots(workdir, TWO, "two.yaml")
+    jobs, output = plan(workdir, name)
+    snakemake(workdir, "-j2", TARGET, "--configfile", name)
+    return workdir, jobs, planned_outputs(output)
+
+
+def test_adding_a_robot_plans_only_its_jobs(two_robots):
+    _, jobs, outputs = two_robots
+    # maps, textures and spawns are shared: the new robot drives on the same ones
+    assert not {"terrain", "texture", "spawns"} & set(jobs), jobs
+    assert jobs.get("robot") == 1 and jobs.get("calibrate") == 1 and jobs.get("threshold") == 1, jobs
+    assert jobs.get("simulate") == 4 and jobs.get("label") == 4 and jobs.get("merge") == 1, jobs
+    assert jobs.get("train") == 4 and jobs.get("select") == 1 and jobs.get("report") == 1, jobs
+    assert outputs and not [path for path in outputs if path.startswith("results/krock/")], outputs
+    assert "results/pioneer/runs/bars1-none-random.parquet" in outputs
+
+
+def test_editing_one_robot_reruns_only_its_jobs(two_robots):
+    workdir, _, _ = two_robots
+    faster = {**TWO, "pioneer": {"kind": "generated_wheeled", "speed": 0.2}}
+    jobs, output = plan(workdir, with_robots(workdir, faster, "faster.yaml"))
+    outputs = planned_outputs(output)
+    assert jobs.get("simulate") == 4 and jobs.get("calibrate") == 1 and "terrain" not in jobs, jobs
+    assert not [path for path in outputs if path.startswith("results/krock/")], outputs
+    slower = {**TWO, "krock": {"kind": "generated_legged", "gait": {"frequency": 0.9}}}
+    jobs, output = plan(workdir, with_robots(workdir, slower, "slower.yaml"))
+    outputs = planned_outputs(output)
+    assert jobs.get("simulate") == 4 and jobs.get("calibrate") == 1, jobs
+    assert not [path for path in outputs if path.startswith("results/pioneer/")], outputs
+    # the label threshold of one robot reruns its labels onward, no simulation
+    stricter = {**TWO, "pioneer": {"kind": "generated_wheeled", "threshold": 0.12}}
+    jobs, output = plan(workdir, with_robots(workdir, stricter, "stricter.yaml"))
+    assert "simulate" not in jobs and jobs.get("label") == 4 and jobs.get("merge") == 1, jobs
+    assert not [path for path in planned_outputs(output) if path.startswith("results/krock/")]
+
+
 def test_lint_is_clean(finished):
     result = snakemake(finished, "--lint", "--configfile", "configs/tiny.yaml", check=False)
     assert result.returncode == 0, result.stdout + result.stderr
@@ -192,12 +255,12 @@ def test_profiles_build_the_dag(tmp_path, profile):
 def test_two_runs_from_scratch_give_identical_files(finished, tmp_path):
     """Same config and seed: byte-identical trajectories, patches, labels and fresh walks, same metrics."""
     again = copy_workflow(tmp_path)
-    model = "results/metrics/final/microresnet-7x7-se-classification-0.json"
-    snakemake(again, "-j2", model, "results/repeatability/repeats.parquet", "--configfile", "configs/tiny.yaml")
+    model = "results/krock/metrics/final/microresnet-7x7-se-classification-0.json"
+    snakemake(again, "-j2", model, "results/krock/repeatability/repeats.parquet", "--configfile", "configs/tiny.yaml")
     compared = 0
     for folder in ("runs", "patches", "labels", "dataset", "repeatability"):
-        for first in sorted((finished / "results" / folder).iterdir()):
-            second = again / "results" / folder / first.name
+        for first in sorted((finished / "results" / "krock" / folder).iterdir()):
+            second = again / "results" / "krock" / folder / first.name
             assert second.read_bytes() == first.read_bytes(), first.name
             compared += 1
     assert compared >= 12
@@ -259,7 +322,7 @@ def test_a_new_map_adds_only_its_own_jobs_and_merge_onward(finished):
 
     jobs, output = plan(finished, edited(finished, add))
     assert jobs.get("terrain") == 1 and jobs.get("simulate") == 1, jobs
-    assert "results/runs/steps9-none-random.parquet" in output
+    assert "results/krock/runs/steps9-none-random.parquet" in output
     assert jobs.get("merge") == 1 and jobs.get("report") == 1, jobs
 
 

@@ -36,10 +36,12 @@ def _key(path) -> str:
 
 def catalogues() -> dict[tuple[str, ...], list[str]]:
     """The schema's enums that the package's registries own, by their place in the schema: the
-    map kinds (terrain.RECIPES and the file kinds) and the architectures (models.ARCHITECTURES),
+    map kinds (terrain.RECIPES and the file kinds), the architectures (models.ARCHITECTURES) and
+    the robot kinds (robots.KINDS),
     so that a new recipe or architecture is valid config without an edit of the schema. Both
     registries import no torch (the Snakefile validates at every DAG build)."""
     from .models import ARCHITECTURES
+    from .robots import KINDS as ROBOT_KINDS
     from .terrain import FILE_KINDS, RECIPES
 
     kinds, architectures = [*RECIPES, *FILE_KINDS], list(ARCHITECTURES)
@@ -47,6 +49,7 @@ def catalogues() -> dict[tuple[str, ...], list[str]]:
         ("maps", "additionalProperties", "properties", "kind"): kinds,
         ("training", "properties", "architecture"): architectures,
         ("selection", "properties", "models", "propertyNames"): architectures,
+        ("robots", "additionalProperties", "properties", "kind"): list(ROBOT_KINDS),
     }
 
 
@@ -87,6 +90,12 @@ def validate_config(config: dict, schema_path) -> dict:
             raise ConfigError(f"config key {where}: {error.message} (names may hold letters, digits and _ only)")
         raise ConfigError(f"config key {where}: {error.message}")
 
+    from .robots import parse_robots, robots_config
+
+    if not config.get("robots") and not config.get("robot"):
+        raise ConfigError("config key robots: required but missing (or the old single robot:)")
+    config["robots"] = robots_config(config)
+    parse_robots(config)  # each kind's keys, one line naming the one at fault
     for name, spec in config["maps"].items():
         if not NAME.match(name):
             raise ConfigError(f"config key maps.{name}: map names may hold letters, digits and _ only")

@@ -35,7 +35,7 @@ import pandas as pd
 from .config import texture_id, tuple_id, tuple_of_file
 from .errors import InputError
 from .io import load_heightmap, read_parquet
-from .robot import gait_spec, robot_spec
+from .robots import robot_from_view
 from .simulation import branch_walks, flat_start_offset, physics_spec, simulate_ground_truth
 
 log = logging.getLogger(__name__)
@@ -146,7 +146,8 @@ def _walk_group(job: dict) -> list[dict]:
     (``repeats``), why each NaN one has none (``reasons``), and under way how far the replay
     ended from the recorded pose (``replay_error_m``; NaN for fresh walks)."""
     heights, resolution = load_heightmap(job["heightmap"])
-    robot, gait, physics = robot_spec(job["robot"]), gait_spec(job["gait"]), physics_spec(job["physics"])
+    described = robot_from_view(job["robot"])
+    robot, gait, physics = described.body, described.controller, physics_spec(job["physics"])
     if job["start"] == "under_way":
         return _under_way(job, heights, resolution, robot, gait, physics)
     offset = flat_start_offset(robot, gait, physics, job["drop_first"], resolution, job["urdf"])
@@ -196,8 +197,8 @@ def walk_again(
 
     ``start``: ``"under_way"`` replays each pose's run to the pose and branches from there
     (``poses`` needs SPAWN_COLUMNS: :func:`sample_poses` with ``runs``), ``"fresh"``
-    spawns the robot anew behind the pose (see the module's text). ``robot``: the config's
-    robot section (body and gait); ``physics``: its simulation section; ``maps``: the
+    spawns the robot anew behind the pose (see the module's text). ``robot``: the robot's
+    description with its name (``robots.robot_view``); ``physics``: its simulation section; ``maps``: the
     heightmap files, ``{map}-{texture}.npz``, of every map of ``poses``. ``jitter`` (m) and ``yaw_jitter`` (rad) bound the
     uniform noise: of the spawn, or of the nudge under way. The poses of a map run in chunks
     of ``CHUNK``, each in one process that loads the map (and measures the start offset of
@@ -237,7 +238,6 @@ def walk_again(
             "poses": poses.loc[index, columns].to_dict("records"),
             "start": start,
             "robot": robot,
-            "gait": robot.get("gait", {}),
             "physics": physics,
             "urdf": str(urdf) if urdf else None,
             "dt": float(dt),

@@ -13,6 +13,7 @@ import pandas as pd
 from . import planning, plots, repeatability
 from .config import tuple_of_file
 from .io import atomic_path, load_heightmap, read_json, read_parquet
+from .robots import label_threshold
 
 STYLE = """
 body{font-family:system-ui,-apple-system,Segoe UI,Roboto,sans-serif;max-width:1150px;margin:2em auto;padding:0 1em;color:#222}
@@ -768,8 +769,11 @@ def throughput_section(benchmarks, rules, run_files, label_files, history: pd.Da
 def build_report(inputs: dict, params: dict, output) -> None:
     """The report of the rule's ``inputs`` and ``params`` (see rules/report.smk), written to
     ``output``: its sections in the order of the study."""
-    threshold = params["threshold"]
     calibration = read_json(inputs["calibration"])
+    # the first robot's label threshold: given, or made of its calibration (robots.label_threshold)
+    threshold = params["threshold"]
+    if isinstance(threshold, dict):
+        threshold = label_threshold(threshold, calibration)
     best = read_json(inputs["selection"])["best"]
     # the select rule writes the best model beside its selection file, under the same stem
     checkpoint = Path(inputs["selection"]).with_suffix(".pt")

@@ -293,6 +293,25 @@ def urdf_text(body) -> str | None:
     return None
 
 
+def robot_urdf(body) -> str:
+    """The URDF text the pipeline loads for ``body``: a generated one, or the user's file with
+    every relative mesh ``filename`` made absolute (so that the copy loads from anywhere;
+    ``package://`` names are left as they are)."""
+    text = urdf_text(body)
+    if text is not None:
+        return text
+    folder = Path(body.path).parent
+    original = Path(body.path).read_text()
+
+    def absolute(match):
+        name = match.group(2)
+        if "://" in name or os.path.isabs(name):
+            return match.group(0)
+        return f"{match.group(1)}{(folder / name).resolve()}{match.group(3)}"
+
+    return re.sub(r'(filename\s*=\s*")([^"]+)(")', absolute, original)
+
+
 def friction(body) -> float | None:
     """Lateral friction set on every link after loading (None: leave the file's)."""
     return body.foot_friction if isinstance(body, RobotSpec) else body.friction
@@ -457,6 +476,31 @@ def default_threshold(robot: Robot, advancement: float, krock_threshold: float) 
     if robot.kind == "generated_legged":
         return float(krock_threshold)
     return float(krock_threshold) * float(advancement) / KROCK_ADVANCEMENT
+
+
+def threshold_view(name: str, spec: dict, krock_threshold: float) -> dict:
+    """What a rule needs to know of robot ``name``'s label threshold (:func:`label_threshold`
+    adds the calibration): its kind, its own threshold (None) and ``dataset.threshold``."""
+    return {"kind": spec.get("kind", "generated_legged"), "own": spec.get("threshold"), "dataset": krock_threshold}
+
+
+def label_threshold(view: dict, calibration: dict) -> float:
+    """The label threshold (metres) of a :func:`threshold_view` and the robot's calibration
+    (its ``advancement_mean``): :func:`default_threshold`'s rule."""
+    robot = Robot("", view["kind"], None, None, view["own"])
+    return default_threshold(robot, calibration["advancement_mean"], view["dataset"])
+
+
+def robot_view(name: str, spec: dict) -> dict:
+    """Robot ``name``'s description as the simulating rules' params get it: the config's, with
+    its name, less its label ``threshold`` (which reruns label onward only)."""
+    return {"name": name, **{k: v for k, v in spec.items() if k != "threshold"}}
+
+
+def robot_from_view(view: dict) -> Robot:
+    """The :class:`Robot` of a :func:`robot_view` (the scripts' side of it)."""
+    view = dict(view)
+    return parse_robot(view.pop("name", "robot"), view)
 
 
 def with_footprint(body, measured: Footprint):

@@ -714,3 +714,101 @@ def branch_walks(
         if world is not None:
             world.close()
     return out
+
+
+# -- a robot's card: its picture and how high it climbs -----------------------------------------
+
+
+def render_robot(
+    body, gait, physics: Physics = Physics(), urdf_path: str | None = None, size: int = 320, settle: float = 1.0
+) -> np.ndarray:
+    """An RGB picture (size, size, 3) uint8 of the robot standing on a flat patch after
+    ``settle`` seconds, seen from its front left: pybullet's own software renderer
+    (ER_TINY_RENDERER), which works in DIRECT mode without a display."""
+    footprint = robots.footprint(body) or measure_footprint(body, urdf_path)
+    side = max(2.0, 3 * (footprint.behind + footprint.ahead))
+    pixels = int(round(side / 0.02))
+    with World(np.zeros((pixels, pixels), np.float32), 0.02, body, physics, urdf_path) as world:
+        world._start(0.0, 0.0, 0.0, gait)
+        for _ in range(int(round(settle * physics.rate))):
+            world._command(0.0, settle=True)
+            for _ in range(physics.substeps):
+                world._call(pybullet.stepSimulation)
+        (x, y, z), _ = world.pose()
+        extent = world.footprint.behind + world.footprint.ahead
+        view = world._call(
+            pybullet.computeViewMatrixFromYawPitchRoll,
+            cameraTargetPosition=[x, y, z * 0.6],
+            distance=max(1.2, 1.8 * extent),
+            yaw=50,
+            pitch=-25,
+            roll=0,
+            upAxisIndex=2,
+        )
+        projection = world._call(pybullet.computeProjectionMatrixFOV, fov=45, aspect=1.0, nearVal=0.05, farVal=20.0)
+        _, _, rgba, _, _ = world._call(
+            pybullet.getCameraImage, size, size, view, projection, renderer=pybullet.ER_TINY_RENDERER
+        )
+    return np.reshape(np.asarray(rgba, dtype=np.uint8), (size, size, 4))[:, :, :3]
+
+
+def climb_sweep(
+    body,
+    gait,
+    heights,
+    speed: float,
+    physics: Physics = Physics(),
+    urdf_path: str | None = None,
+    resolution: float = 0.02,
+) -> dict:
+    """Drive the robot at a step up and at a wall 0.2 m thick of each of ``heights`` (metres),
+    heightfield terrain as the data's, its front 0.3 m before the obstacle's near face, for
+    twice the time its flat-ground ``speed`` (m/s) needs to get past (at most 30 s).
+
+    Returns ``steps`` and ``walls``: per height whether the robot got its whole footprint onto
+    the step (``climbed``) and past the wall (``crossed``), from the lowest up to the first
+    it failed (higher ones are not tried); ``highest_step`` (the highest of a
+    run of climbed steps from the lowest, 0 if none), ``lowest_wall`` (the lowest wall not
+    crossed, NaN if it crossed them all), and ``sim_seconds`` / ``cpu_seconds`` of the walks
+    (their ratio the real-time factor on one core)."""
+    import time
+
+    from . import terrain
+
+    footprint = robots.footprint(body) or measure_footprint(body, urdf_path)
+    length = footprint.behind + footprint.ahead
+    start = -(0.3 + footprint.ahead)  # the sensor's x: the robot's front 0.3 m before x = 0
+    # room for a sideways drift of a metre and a run-out of 1.5 m past the obstacle
+    rows, cols = (int(round((2.0 + footprint.width) / resolution)), int(round((2 * length + 3.0) / resolution)))
+    steps, walls, sim_seconds, cpu_seconds = [], [], 0.0, 0.0
+    for kind, table in (("step", steps), ("wall", walls)):
+        for height in sorted(map(float, heights)):
+            if table and not table[-1]["climbed" if kind == "step" else "crossed"]:
+                break  # a step above one it did not climb, a wall above one that stopped it: no need
+            if kind == "step":
+                ground = terrain.step((rows, cols), resolution, 0, height=height, distance=0.0)
+            else:
+                ground = terrain.wall((rows, cols), resolution, 0, height=height, distance=0.0, thickness=0.2)
+            goal = footprint.behind + (0.0 if kind == "step" else 0.2) + 0.05  # whole footprint past the edge
+            with World(ground, resolution, body, physics, urdf_path) as world:
+                began = time.process_time()
+                seconds = min(2 * (goal - start) / max(speed, 1e-3) + 1.0, 30.0)
+                poses, status, reason = world.run(start, 0.0, 0.0, seconds, gait)
+                cpu_seconds += time.process_time() - began
+            sim_seconds += float(poses[-1, 0])
+            past = bool(status == "ok" and np.max(poses[:, 1]) >= goal)
+            table.append({"height": height, "climbed" if kind == "step" else "crossed": past, "reason": reason})
+    highest = 0.0
+    for row in steps:
+        if not row["climbed"]:
+            break
+        highest = row["height"]
+    stopped = [row["height"] for row in walls if not row["crossed"]]
+    return {
+        "steps": steps,
+        "walls": walls,
+        "highest_step": highest,
+        "lowest_wall": min(stopped) if stopped else float("nan"),
+        "sim_seconds": sim_seconds,
+        "cpu_seconds": cpu_seconds,
+    }
