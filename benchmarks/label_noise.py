@@ -30,6 +30,7 @@ Run (after the data stages of a preset; one walk takes about 0.4 s on a core):
 from __future__ import annotations
 
 import argparse
+import json
 import logging
 import os
 import time
@@ -40,6 +41,7 @@ import yaml
 
 from traversability.repeat_walks import sample_poses, walk_again
 from traversability.repeatability import summarize
+from traversability.robots import label_threshold, robot_view, robots_config, threshold_view
 
 
 def main():
@@ -72,14 +74,20 @@ def main():
         help="replay each pose's run and branch there, or spawn anew behind it (default under_way)",
     )
     parser.add_argument("--jobs", type=int, default=os.cpu_count(), help="processes (default: the CPUs)")
+    parser.add_argument("--robot", default=None, help="the robot of robots: to walk (default: the config's first)")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--out", type=Path, default=Path("/tmp/label_noise.parquet"))
     args = parser.parse_args()
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(message)s")
     config = yaml.safe_load(args.config.read_text())
-    results = args.root / "results"
+    described = robots_config(config)
+    robot = args.robot or next(iter(described))
+    results = args.root / "results" / robot
     dataset = config["dataset"]
-    threshold = float(dataset["threshold"])
+    threshold = label_threshold(
+        threshold_view(robot, described[robot], float(dataset["threshold"])),
+        json.loads((results / "calibration.json").read_text()),
+    )
     table = pd.read_parquet(args.predictions if args.predictions else results / "dataset" / f"{args.split}.parquet")
     if "split" in table:  # the evaluate rule's predictions hold every split
         table = table[table["split"] == args.split].drop(columns="split")
@@ -97,10 +105,10 @@ def main():
     start = time.perf_counter()
     walked = walk_again(
         poses,
-        sorted((results / "maps").glob("*.npz")),
-        config["robot"],
+        sorted((args.root / "results" / "maps").glob("*.npz")),
+        robot_view(robot, described[robot]),
         config["simulation"],
-        results / "robot" / f"{config['robot'].get('name', 'krock')}.urdf",
+        results / "robot.urdf",
         dt=float(dataset["dt"]),
         drop_first=float(dataset.get("drop_first", 1.0)),
         repeats=args.repeats,

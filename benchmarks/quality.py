@@ -1,6 +1,6 @@
 """Quality of one training on an existing dataset, per split and per map.
 
-Run (after the data stages of a preset, e.g. ``snakemake -j2 results/dataset/train.parquet
+Run (after the data stages of a preset, e.g. ``snakemake -j2 results/krock/dataset/train.parquet
 --configfile configs/thesis.yaml``):
 
     python benchmarks/quality.py [--root .] [--architecture microresnet-7x7-se] [--epochs 5]
@@ -60,14 +60,15 @@ def main():
     parser.add_argument(
         "--threshold", type=float, default=0.2, help="the dataset's threshold (m), stored with the model"
     )
+    parser.add_argument("--robot", default="krock", help="the robot whose results/{robot}/ to read (default krock)")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--threads", type=int, default=2)
     parser.add_argument("--out", type=Path, default=Path("/tmp/quality"))
     args = parser.parse_args()
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(message)s")
-    results = args.root / "results"
+    results = args.root / "results" / args.robot
     splits = {s: pd.read_parquet(results / "dataset" / f"{s}.parquet") for s in ("train", "val", "test", "evaluation")}
-    calibration = next((results / "calibration").glob("*.json"))
+    calibration = results / "calibration.json"
     patch = {**json.loads(calibration.read_text())["patch"], "threshold": args.threshold}
     store = PatchStore(root=args.root)
     args.out.mkdir(parents=True, exist_ok=True)

@@ -94,6 +94,19 @@ def primary(path):
     return path.format(robot=PRIMARY)
 
 
+def compared(path):
+    """``path`` (with a {robot}) for every robot when the report compares several; else none."""
+    return expand(path, robot=ROBOT_NAMES) if len(ROBOT_NAMES) > 1 else []
+
+
+def compared_map():
+    """The map whose traversability the report draws for each robot side by side: the first
+    travmap map with role test, else the first travmap map."""
+    drawn = config["travmap"]["maps"]
+    tests = [m for m in drawn if config["maps"][m]["role"] == "test"]
+    return (tests or drawn or [None])[0]
+
+
 def per_robot(rows):
     """``rows`` of wildcards once for every robot (the jobs of a rule with a {robot} wildcard)."""
     return [dict(robot=r, **row) for r in ROBOT_NAMES for row in rows]
@@ -200,3 +213,4 @@ def example_tuple():
 
 
 EXAMPLE = example_tuple()
+COMPARED_MAP = compared_map()

@@ -11,6 +11,7 @@ UPSTREAM_JOBS = {
     "robot": ROBOT_ROWS,
     "calibrate": ROBOT_ROWS,
     "threshold": ROBOT_ROWS,
+    "card": ROBOT_ROWS,
     "simulate": per_robot(TUPLE_ROWS),
     "parse": per_robot(TUPLE_ROWS),
     "crop": per_robot(TUPLE_ROWS),
@@ -60,6 +61,12 @@ rule report:
         example_labels=rules.label.output.labels.format(robot=PRIMARY, **EXAMPLE),
         example_spawns=rules.spawns.output.spawns.format(**EXAMPLE),
         example_map=rules.texture.output.heightmap.format(**EXAMPLE),
+        # every robot's card; with several robots, what the comparison of them needs
+        cards=expand(rules.card.output.card, robot=ROBOT_NAMES),
+        robot_summaries=compared(rules.merge.output.summary),
+        robot_metrics=compared(per_model(rules.evaluate.output.metrics, [FINAL])[0]),
+        robot_repeats=compared(rules.repeatability.output.repeats),
+        robot_travmaps=(compared(rules.travmap.output.travmap.replace("{map}", COMPARED_MAP)) if COMPARED_MAP else []),
         benchmarks=[path for path, _ in BENCHMARKS],
     output:
         report="<results>/report.html",
@@ -77,6 +84,8 @@ rule report:
         threshold=threshold_spec(SimpleNamespace(robot=PRIMARY)),
         dt=config["dataset"]["dt"],
         roles=map_roles(),
+        robots=ROBOT_NAMES,
+        compare_map=COMPARED_MAP,
         paths=canonical(config["travmap"]["paths"]),
         # the rule of each benchmark file, in the order of input.benchmarks
         benchmark_rules=[name for _, name in BENCHMARKS],

@@ -77,3 +77,27 @@ rule threshold:
         settings=canonical(config["threshold_calibration"]),
     script:
         "../scripts/threshold.py"
+
+
+rule card:
+    input:
+        urdf=rules.robot.output.urdf,
+        calibration=rules.calibrate.output.calibration,
+    output:
+        card=f"{OWN}/card.json",
+    log:
+        robot_log("card"),
+    benchmark:
+        robot_benchmark("card")
+    conda:
+        "../envs/traversability.yaml"
+    threads: 1
+    resources:
+        mem_mb=1000,
+        runtime=15,
+    params:
+        robot=robot_spec,
+        physics=physics(),
+        threshold=threshold_spec,
+    script:
+        "../scripts/card.py"

@@ -8,7 +8,7 @@ from traversability import robots, terrain
 from traversability.calibration import calibrate
 from traversability.errors import ConfigError
 from traversability.robot import GaitSpec, joint_targets
-from traversability.simulation import FLIPPED, Physics, World, measure_footprint
+from traversability.simulation import FLIPPED, Physics, World, climb_sweep, measure_footprint, render_robot
 
 RES = 0.02
 
@@ -174,7 +174,7 @@ def test_default_threshold_is_krocks_share_of_the_advancement():
     krock = robots.parse_robot("krock", {"kind": "generated_legged"})
     pioneer = robots.parse_robot("pioneer", {"kind": "generated_wheeled"})
     assert robots.default_threshold(krock, 0.9, 0.20) == 0.20
-    assert robots.default_threshold(pioneer, 0.30, 0.20) == pytest.approx(0.30 * 2 / 7)
+    assert robots.default_threshold(pioneer, 0.30, 0.20) == pytest.approx(0.20 * 0.30 / 0.625)
     own = robots.parse_robot("pioneer", {"kind": "generated_wheeled", "threshold": 0.1})
     assert robots.default_threshold(own, 0.30, 0.20) == 0.1
 
@@ -189,7 +189,7 @@ def test_calibration_of_the_wheeled_robot_sets_its_patch_and_threshold():
     assert result["footprint"] == pytest.approx(robot.body.footprint.to_dict())
     assert result["patch"]["behind"] == pytest.approx(0.254)
     assert result["patch"]["ahead"] == pytest.approx(0.254 + result["advancement_mean"])
-    assert robots.default_threshold(robot, result["advancement_mean"], 0.20) == pytest.approx(0.086, abs=0.01)
+    assert robots.default_threshold(robot, result["advancement_mean"], 0.20) == pytest.approx(0.096, abs=0.005)
 
 
 def test_a_robot_that_does_not_move_fails_calibration_in_one_line():
@@ -218,3 +218,15 @@ def test_config_validation_reads_both_keys_and_names_a_bad_robot():
     bad = {**two, "robots": {"p3at": {"kind": "tank"}}}
     with pytest.raises(ConfigError, match=r"^config key robots.p3at.kind: 'tank' is not one of"):
         validate_config(bad, schema)
+
+
+def test_the_wheeled_robots_card_sweep_and_picture():
+    robot = robots.parse_robot("pioneer", {"kind": "generated_wheeled"})
+    sweep = climb_sweep(robot.body, robot.controller, [0.05, 0.15], 0.15)
+    assert sweep["highest_step"] == 0.05 and sweep["lowest_wall"] == 0.15
+    assert [row["climbed"] for row in sweep["steps"]] == [True, False]
+    assert sweep["sim_seconds"] > 10 * sweep["cpu_seconds"] > 0  # primitives simulate fast
+    picture = render_robot(robot.body, robot.controller, size=96)
+    assert picture.shape == (96, 96, 3) and picture.dtype == np.uint8
+    # the robot stands in the middle of the picture: its centre differs from the sky in a corner
+    assert np.abs(picture[48, 48].astype(int) - picture[2, 2].astype(int)).sum() > 30

@@ -220,6 +220,20 @@ def test_adding_a_robot_plans_only_its_jobs(two_robots):
     assert "results/pioneer/runs/bars1-none-random.parquet" in outputs
 
 
+def test_the_report_has_a_card_per_robot_and_compares_them(two_robots):
+    workdir, _, _ = two_robots
+    report = (workdir / TARGET).read_text()
+    for section in ("Robots", "Robots compared", "Summary", "Model selection"):
+        assert f">{section}</h2>" in report, section
+    for name in TWO:
+        assert f'<img alt="robot {name}"' in report
+        card = json.loads((workdir / "results" / name / "card.json").read_text())
+        assert card["speed"] > 0.1 and card["highest_step"] >= 0.02 and card["real_time_factor"] > 1
+    pioneer = json.loads((workdir / "results" / "pioneer" / "card.json").read_text())
+    assert pioneer["highest_step"] == 0.05 and pioneer["threshold"] == pytest.approx(0.096, abs=0.005)
+    assert '<img alt="traversability of bars1 per robot"' in report  # tiny.yaml draws bars1 only
+
+
 def test_editing_one_robot_reruns_only_its_jobs(two_robots):
     workdir, _, _ = two_robots
     faster = {**TWO, "pioneer": {"kind": "generated_wheeled", "speed": 0.2}}

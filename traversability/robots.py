@@ -32,10 +32,11 @@ from .robot import GaitSpec, RobotSpec, _box_inertia, _joint, _link, build_urdf,
 KINDS = ("generated_legged", "generated_wheeled", "urdf")
 CONTROLLERS = ("wheels", "gait")
 SHAPES = ("sine", "stance", "lift")
-# Krock's flat-ground advancement in dt = 2 s with the default spec and gait (results of the
-# default run's calibration): the thesis's 0.20 m threshold is 2/7 of it, and a robot without
-# a threshold of its own gets the same share of its own advancement (default_threshold)
-KROCK_ADVANCEMENT = 0.70
+# Krock's mean flat-ground advancement in dt = 2 s with the default spec, gait and calibration
+# (config.yaml's calibrate job: 0.6251 m over 4 runs of 10 s): the thesis's 0.20 m threshold is
+# 32 % of it, and a robot without a threshold of its own gets the same share of its own
+# advancement (default_threshold)
+KROCK_ADVANCEMENT = 0.625
 
 
 @dataclass(frozen=True)
@@ -470,7 +471,7 @@ def default_threshold(robot: Robot, advancement: float, krock_threshold: float) 
     """The label threshold of ``robot`` (metres): its own ``threshold`` when the config gives
     one; ``krock_threshold`` (``dataset.threshold``, the thesis's 0.20 m) for the Krock-like
     kind, as before; else the same share of its calibrated flat-ground ``advancement`` in dt
-    that ``krock_threshold`` is of :data:`KROCK_ADVANCEMENT` (0.20 / 0.70 = 2/7)."""
+    that ``krock_threshold`` is of :data:`KROCK_ADVANCEMENT` (0.20 / 0.625 = 0.32)."""
     if robot.threshold is not None:
         return robot.threshold
     if robot.kind == "generated_legged":

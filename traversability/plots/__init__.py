@@ -3,7 +3,7 @@
 :mod:`.common` selects matplotlib's Agg backend before pyplot is imported and holds what all
 figures share (``plt``, ``TRAVERSABILITY_CMAP``, ``figure_bytes``, ``save_figure``,
 ``write_figures``); the stages' figures are in :mod:`.maps`, :mod:`.dataset`, :mod:`.models`,
-:mod:`.travmap`, :mod:`.threshold`, :mod:`.robustness` and :mod:`.interpret`. This package
+:mod:`.travmap`, :mod:`.robots`, :mod:`.threshold`, :mod:`.robustness` and :mod:`.interpret`. This package
 re-exports the shared names and every stage's figures. All of it is light: it imports
 matplotlib, numpy and pandas, but neither torch nor pybullet (:mod:`.robustness` scores the
 sweep tables with :func:`traversability.study.accuracy`, not the study's simulation; the
@@ -22,6 +22,7 @@ from .dataset import (
 from .interpret import exemplar_figure, feature_density, feature_scatter, grad_cam_figure
 from .maps import map_gallery, map_gallery_3d, map_render_3d, save_heightmap_preview
 from .models import regression_figure, regression_scatter, reliability_diagram, roc_curves, training_curves
+from .robots import robots_travmap_figure
 from .robustness import accuracy_figure, grid_figure, robustness_figures, sweep_figure
 from .threshold import threshold_figures
 from .travmap import compass, heading_figure, path_figure, save_travmap_figure, travmap_figure, travmap_render_3d
@@ -50,6 +51,7 @@ __all__ = [
     "regression_figure",
     "regression_scatter",
     "reliability_diagram",
+    "robots_travmap_figure",
     "robustness_figures",
     "roc_curves",
     "save_figure",
