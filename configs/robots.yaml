@@ -1,5 +1,6 @@
 # Two robots on the same maps: the Krock-like legged robot of the thesis and a four-wheel
 # skid-steer robot after Chavez-Garcia et al.'s Pioneer 3-AT (driven at a fixed 0.15 m/s).
+# Sized to compare the two, not for the best model of either (about 30 runs per map):
 #   snakemake -j2 results/report.html --configfile configs/robots.yaml
 # Each robot's results sit under results/{robot}/; maps, textures and spawns are shared. The
 # report gives a card per robot and compares them (patches, % traversable, ROC AUC, label
@@ -40,13 +41,13 @@ dataset: {dt: 2.0, threshold: 0.20, drop_first: 1.0, border: 0.44, val_fraction:
 
 training:
   architecture: microresnet-7x7-se
-  epochs: 4
+  epochs: 3
   batch_size: 128
   optimizer: adam
   learning_rate: 0.001
   weight_decay: 0.0001
   pct_start: 0.3
-  samples_per_epoch: 20000
+  samples_per_epoch: 12000
   seed: 0
   augment: {p_dropout: 0.8, p_noise: 0.7, p_mirror: 0.5}
 
@@ -62,7 +63,7 @@ selection:
 
 repeatability:
   starts: [under_way]
-  poses: 8
+  poses: 6
   held_out_poses: 20
   repeats: 3
   jitter: 0.01
@@ -70,24 +71,29 @@ repeatability:
 
 report: {interpret_sample: 500, clusters: 8}
 
-robustness:
-  runs: 2
+robustness:             # a small crafted-terrain study: two values per sweep, one run each
+  runs: 1
+  wall_distance: {values: [0.2, 0.6]}
+  wall_height: {values: [0.04, 0.3]}
+  grid: {heights: [0.04, 0.3], distances: [0.2, 0.6]}
+  corridor: {values: [1.0, 0.3]}
+  ramp: {values: [0.05, 0.4]}
 
 travmap:
   maps: [quarry]
   headings: 4
-  stride: 5
+  stride: 10
   paths:
     quarry: {start: [-4.0, 4.0], goal: [4.0, -4.0]}
 
 # the maps of config.yaml a wheeled robot meets too (fewer runs): both robots drive on them all
 maps:
-  bumps1: {kind: bumps, height: 0.10, role: train, runs: 40, max_time: 10, params: {feature_size: 1.0}}
-  bumps2: {kind: bumps, height: 0.25, role: train, runs: 40, max_time: 10, params: {feature_size: 0.8}}
-  bars2: {kind: bars, height: 0.12, role: train, runs: 40, max_time: 10, params: {feature_size: 3.0, width: 0.2}}
-  steps0: {kind: steps, height: 0.20, role: train, runs: 40, max_time: 10, params: {feature_size: 3.0, levels: 3}}
-  slope1: {kind: slope, height: 1.0, role: train, runs: 40, max_time: 10, textures: [rocks1], params: {feature_size: 4.0}}
-  hills1: {kind: slope, height: 0.5, role: train, runs: 40, max_time: 10, params: {feature_size: 3.0, octaves: 5}}
-  holes1: {kind: holes, height: 0.20, role: train, runs: 40, max_time: 10, params: {feature_size: 0.8, fill: 0.15}}
-  boulders1: {kind: boulders, height: 0.14, role: train, runs: 40, max_time: 10, params: {rock_size: 0.25}}
+  bumps1: {kind: bumps, height: 0.10, role: train, runs: 30, max_time: 10, params: {feature_size: 1.0}}
+  bumps2: {kind: bumps, height: 0.25, role: train, runs: 30, max_time: 10, params: {feature_size: 0.8}}
+  bars2: {kind: bars, height: 0.12, role: train, runs: 30, max_time: 10, params: {feature_size: 3.0, width: 0.2}}
+  steps0: {kind: steps, height: 0.20, role: train, runs: 30, max_time: 10, params: {feature_size: 3.0, levels: 3}}
+  slope1: {kind: slope, height: 1.0, role: train, runs: 30, max_time: 10, textures: [rocks1], params: {feature_size: 4.0}}
+  hills1: {kind: slope, height: 0.5, role: train, runs: 30, max_time: 10, params: {feature_size: 3.0, octaves: 5}}
+  holes1: {kind: holes, height: 0.20, role: train, runs: 30, max_time: 10, params: {feature_size: 0.8, fill: 0.15}}
+  boulders1: {kind: boulders, height: 0.14, role: train, runs: 30, max_time: 10, params: {rock_size: 0.25}}
   quarry: {kind: dem, height: 0.5, role: test, runs: 30, max_time: 10, params: {crop: [100, 250, 100, 250]}}
