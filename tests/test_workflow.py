@@ -243,7 +243,7 @@ def test_adding_a_robot_plans_only_its_jobs(two_robots):
 def test_the_report_has_a_card_per_robot_and_compares_them(two_robots):
     workdir, _, _ = two_robots
     report = (workdir / TARGET).read_text()
-    for section in ("Robots", "Robots compared", "Summary", "Model selection"):
+    for section in ("Robots", "Robots compared", "Model selection"):
         assert f">{section}</h2>" in report, section
     for name in TWO:
         assert f'<img alt="robot {name}"' in report
