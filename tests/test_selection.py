@@ -21,6 +21,17 @@ def _metrics(path, parameters, val, test, evaluation, mse=None):
     return str(path)
 
 
+def _model_files(metric_files, root):
+    """A stand-in model file per metrics file (its bytes: its own name), under root/models."""
+    models = []
+    for f in metric_files:
+        model = root / "models" / f.split("metrics/")[1].replace(".json", ".pt")
+        model.parent.mkdir(parents=True, exist_ok=True)
+        model.write_bytes(model.name.encode())
+        models.append(str(model))
+    return models
+
+
 @pytest.fixture
 def metric_files(tmp_path):
     sel, final = tmp_path / "metrics" / "selection", tmp_path / "metrics" / "final"
@@ -57,12 +68,7 @@ def test_model_table_reads_architecture_task_and_seed_from_the_file_name(metric_
 
 def test_the_best_validation_auc_wins_and_an_undefined_auc_ranks_last(metric_files, tmp_path):
     classifiers = [f for f in metric_files if "classification" in f]
-    models = []
-    for f in classifiers:
-        model = tmp_path / "models" / f.split("metrics/")[1].replace(".json", ".pt")
-        model.parent.mkdir(parents=True, exist_ok=True)
-        model.write_bytes(model.name.encode())
-        models.append(str(model))
+    models = _model_files(classifiers, tmp_path)
     result = select_best(classifiers, models, tmp_path / "best.pt", tmp_path / "best.json")
     assert result["best"] == "final/microresnet-7x7-se-classification-0"  # val AUC 0.95
     assert (tmp_path / "best.pt").read_bytes() == b"microresnet-7x7-se-classification-0.pt"
@@ -146,12 +152,7 @@ def test_an_ensemble_competes_on_validation_and_its_members_and_spread_are_shown
     write_json(data, ensemble)
     files = [metric_files[0], seed1, *metric_files[1:], str(ensemble)]
     classifiers = [f for f in files if "classification" in f]
-    models = []
-    for f in classifiers:
-        model = tmp_path / "models" / f.split("metrics/")[1].replace(".json", ".pt")
-        model.parent.mkdir(parents=True, exist_ok=True)
-        model.write_bytes(model.name.encode())
-        models.append(str(model))
+    models = _model_files(classifiers, tmp_path)
     result = select_best(classifiers, models, tmp_path / "best.pt", tmp_path / "best.json")
     assert result["best"] == "final/ensemble-classification-0" and result["members"] == members
     table = selection_tables(files, [])["5.1"].set_index("model")

@@ -4,13 +4,13 @@ scale (the thesis's "any robot" made visible)."""
 from __future__ import annotations
 
 from .. import frames
-from .common import TRAVERSABILITY_CMAP, plt, shaded
+from .common import plt, shaded
+from .travmap import free_panel
 
 
 def robots_travmap_figure(heights, resolution, results: dict, title: str = ""):
     """One panel per robot (``results``: robot name -> travmap result of the same map): the
     orientation-free minimum over headings over the shaded terrain, all on the scale 0 to 1."""
-    from ..planning import grid_extent
     from ..travmap import free_view
 
     names = list(results)
@@ -19,21 +19,8 @@ def robots_travmap_figure(heights, resolution, results: dict, title: str = ""):
     relief = shaded(heights, resolution)
     image = None
     for ax, name in zip(axes.flat, names):
-        free = free_view(results[name])
         ax.imshow(relief, cmap="gray", extent=extent, origin="upper")
-        image = ax.imshow(
-            free["probability"][0],
-            cmap=TRAVERSABILITY_CMAP,
-            vmin=0,
-            vmax=1,
-            alpha=0.65,
-            extent=grid_extent(free, heights.shape),
-            origin="upper",
-            interpolation="nearest",
-        )
-        ax.set_title(f"{name}: minimum over {free['headings']} headings")
-        ax.set_xlabel("x, east (m)")
-        ax.set_ylabel("y, north (m)")
+        image = free_panel(ax, free_view(results[name]), heights.shape, f"{name}: ")
     fig.colorbar(image, ax=axes, label="probability of traversing (one scale for all)", shrink=0.85)
     fig.suptitle(f"{title}: where each robot can go (green: traversable)")
     return fig

@@ -18,6 +18,28 @@ def save_travmap_figure(path, heights, resolution, result: dict, title: str = ""
     save_figure(travmap_figure(heights, resolution, result, title), path)
 
 
+def free_panel(ax, free: dict, shape, title: str = ""):
+    """Draw the orientation-free minimum over headings (``free``: ``travmap.free_view`` of a
+    result on a map of ``shape`` px) on ``ax``, over what is already there, on the scale 0 to
+    1; returns the image (for a colour bar)."""
+    from ..planning import grid_extent
+
+    image = ax.imshow(
+        free["probability"][0],
+        cmap=TRAVERSABILITY_CMAP,
+        vmin=0,
+        vmax=1,
+        alpha=0.65,
+        extent=grid_extent(free, shape),
+        origin="upper",
+        interpolation="nearest",
+    )
+    ax.set_title(f"{title}minimum over {free['headings']} headings")
+    ax.set_xlabel("x, east (m)")
+    ax.set_ylabel("y, north (m)")
+    return image
+
+
 def travmap_figure(heights, resolution, result: dict, title: str = "", crs: tuple | None = None):
     """Probability of traversing per heading, over the shaded terrain; arrows give the heading.
     ``crs``: (offset, name) to label the axes in a DEM's CRS (see :func:`crs_axes`)."""
@@ -42,19 +64,7 @@ def travmap_figure(heights, resolution, result: dict, title: str = "", crs: tupl
             continue
         ax.imshow(relief, cmap="gray", extent=extent, origin="upper")
         if k == headings:
-            image = ax.imshow(
-                free["probability"][0],
-                cmap=TRAVERSABILITY_CMAP,
-                vmin=0,
-                vmax=1,
-                alpha=0.65,
-                extent=grid_extent(free, heights.shape),
-                origin="upper",
-                interpolation="nearest",
-            )
-            ax.set_title(f"minimum over {free['headings']} headings")
-            ax.set_xlabel("x, east (m)")
-            ax.set_ylabel("y, north (m)")
+            image = free_panel(ax, free, heights.shape)
             continue
         image = ax.imshow(
             probability[k],
