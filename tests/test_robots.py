@@ -1,5 +1,8 @@
 """Robots as data (traversability/robots.py): every kind in pybullet on heightfield terrain."""
 
+import copy
+from pathlib import Path
+
 import numpy as np
 import pytest
 import yaml
@@ -12,28 +15,13 @@ from traversability.simulation import FLIPPED, Physics, World, climb_sweep, meas
 
 RES = 0.02
 
-HUSKY = """
-kind: urdf
-urdf: husky/husky.urdf
-sensor_link: base_link
-controller:
-  type: wheels
-  speed: 0.3
-  force: 30
-  joints: {front_left_wheel: 1, front_right_wheel: 1, rear_left_wheel: 1, rear_right_wheel: 1}
-"""
+ROOT = Path(__file__).resolve().parents[1]
+# pybullet_data's Husky (wheels) and A1 (a trot), as the project's example file gives them
+EXAMPLES = yaml.safe_load((ROOT / "configs" / "pybullet_data_robots.yaml").read_text())["robots"]
 
 
 def a1_trot() -> dict:
-    """Unitree's A1 of pybullet_data trotting: diagonal legs together, the thigh sweeping back
-    in stance (positive pitch moves the foot back), the calf folding in swing."""
-    joints = {}
-    for leg, phase in (("FR", 0.0), ("RL", 0.0), ("FL", 0.5), ("RR", 0.5)):
-        joints[f"{leg}_hip_joint"] = {"offset": 0.0}
-        joints[f"{leg}_upper_joint"] = {"offset": 0.8, "amplitude": -0.3, "phase": phase, "shape": "stance"}
-        joints[f"{leg}_lower_joint"] = {"offset": -1.6, "amplitude": -0.5, "phase": phase, "shape": "lift"}
-    controller = {"type": "gait", "frequency": 2.5, "duty": 0.6, "force": 30, "gain": 0.5, "joints": joints}
-    return {"kind": "urdf", "urdf": "a1/a1.urdf", "sensor_link": "trunk", "controller": controller}
+    return copy.deepcopy(EXAMPLES["a1"])
 
 
 def drive(robot, heights, x, seconds):
@@ -111,7 +99,7 @@ def test_generated_footprints_match_their_spec():
 
 
 def test_husky_with_wheels_loads_through_config_and_drives_forward():
-    robot = robots.parse_robots({"robots": {"husky": yaml.safe_load(HUSKY)}})["husky"]
+    robot = robots.parse_robots({"robots": {"husky": copy.deepcopy(EXAMPLES["husky"])}})["husky"]
     assert robot.body.path.endswith("husky/husky.urdf")
     poses, status, reason = drive(robot, flat(), -1.5, 3.0)
     assert status == "ok", reason

@@ -10,7 +10,7 @@ import pytest
 import torch
 from torch import nn
 
-from traversability import frames, terrain
+from traversability import frames, inference, terrain
 from traversability.inference import compiled_model, predict_poses
 from traversability.models import build_model
 from traversability.patches import Cropper, PatchGeometry
@@ -215,6 +215,28 @@ def test_workers_batches_folding_and_precision_leave_the_answer_and_the_model_al
         assert value.dtype == before[key].dtype and torch.equal(value, before[key]), key
     assert next(model.parameters()).is_contiguous()
     assert len(predict_poses(model, cropper, [], [], [])) == 0
+
+
+def test_eager_batches_come_in_few_shapes_and_padding_changes_no_answer(bumpy, monkeypatch):
+    # every new batch shape makes oneDNN build and cache kernels: a map of many tiles (a ragged
+    # batch each) grew the memory of trav predict with the map's size
+    geometry = PatchGeometry.from_dict(BORDER_META["patch"])
+    torch.manual_seed(0)
+    model = build_model("microresnet-7x7-se", "classification", geometry.size).eval()
+    cropper = Cropper(bumpy, RES, geometry)
+    rng = np.random.default_rng(2)
+    rows, cols, yaws = rng.uniform(40, 60, 300), rng.uniform(40, 80, 300), rng.uniform(0, 2 * np.pi, 300)
+    alone = np.array(
+        [predict_poses(model, cropper, rows[i : i + 1], cols[i : i + 1], yaws[i : i + 1])[0] for i in range(5)]
+    )
+    sizes = []
+    run = inference._run
+    monkeypatch.setattr(inference, "_run", lambda net, patches, *a: sizes.append(len(patches)) or run(net, patches, *a))
+    for count in (1, 33, 70, 300):
+        scores = predict_poses(model, cropper, rows[:count], cols[:count], yaws[:count], batch_size=256, workers=1)
+        assert scores.shape == (count,) and np.isfinite(scores).all()
+        np.testing.assert_allclose(scores[:5], alone[: min(count, 5)], atol=1e-5)
+    assert sizes == [32, 64, 96, 256, 64]  # 300 = 256 + 44, padded to 64
 
 
 def test_the_compiled_model_gives_the_eager_answer_on_a_partial_last_batch(bumpy):

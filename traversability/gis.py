@@ -42,6 +42,17 @@ PREVIEW_PIXELS = 1000  # the figures' longest side: a 60 m map at 2 cm/px is dra
 COSTMAP_OCCUPIED = 0.5  # probability below 0.5: the classifier says it fails, as planning's min_probability
 COSTMAP_FREE = 0.1  # probability above 0.9: free
 COSTMAP_UNKNOWN = 0  # PGM value of pixels without a probability (holes, map edge): lethal, nothing known
+# GDAL's block cache while reading a DEM and writing the GeoTIFF: its default, 5 % of the RAM,
+# would fill with the output's dirty blocks and grow with the map
+GDAL_CACHE_MB = 64
+
+
+def capped_gdal_cache():
+    """A rasterio environment whose GDAL block cache holds :data:`GDAL_CACHE_MB`."""
+    import rasterio
+
+    # in bytes: rasterio hands an integer to GDALSetCacheMax64, so 64 would mean 64 bytes
+    return rasterio.Env(GDAL_CACHEMAX=GDAL_CACHE_MB * 2**20)
 
 
 # -- in ----------------------------------------------------------------------------------
@@ -66,14 +77,10 @@ class ArraySource:
 
 class GeoTiffSource:
     """A GeoTIFF at the model's resolution, read window by window through rasterio. GDAL's
-    block cache is capped (:data:`GDAL_CACHE_MB`) so that it does not grow with the map."""
-
-    GDAL_CACHE_MB = 64
+    block cache is capped (:func:`capped_gdal_cache`) so that it does not grow with the map."""
 
     def __init__(self, dataset, georeference: raster.Georeference, resolution: float, name: str):
-        import rasterio
-
-        self._env = rasterio.Env(GDAL_CACHEMAX=self.GDAL_CACHE_MB)
+        self._env = capped_gdal_cache()
         self._env.__enter__()
         self.dataset = dataset
         self.shape = (dataset.height, dataset.width)
@@ -263,6 +270,7 @@ class MapOutputs:
         stack = self._stack.__enter__()
         try:
             rows, cols = self.shape
+            stack.enter_context(capped_gdal_cache())
             tmp = stack.enter_context(atomic_path(self.paths[0]))
             georeference = self.source.georeference
             self.geotiff = stack.enter_context(

@@ -429,6 +429,9 @@ def predict_table(
     return _predict(model, _table_chunks(table, store, batch_size), len(table), device, precision)
 
 
+BATCH_QUANTUM = 32  # eager batches of predict_poses hold a multiple of this many patches (padded)
+
+
 def predict_poses(
     model: nn.Module,
     cropper: Cropper,
@@ -484,8 +487,12 @@ def predict_poses(
     def crop(start: int) -> np.ndarray:
         stop = min(start + batch_size, len(rows))
         patches = cropper.crop_many(rows[start:stop], cols[start:stop], yaws[start:stop], dtype=np.float32)
-        if compile and len(patches) < batch_size:  # the compiled model takes full batches only
-            patches = np.concatenate([patches, np.zeros((batch_size - len(patches), size, size), np.float32)])
+        # the compiled model takes full batches only; eager, a ragged batch is padded to a
+        # multiple of BATCH_QUANTUM: each new batch shape makes oneDNN build and cache its
+        # kernels, which on a map of many tiles (a ragged batch each) grows the memory
+        full = batch_size if compile else min(batch_size, -(-len(patches) // BATCH_QUANTUM) * BATCH_QUANTUM)
+        if len(patches) < full:
+            patches = np.concatenate([patches, np.zeros((full - len(patches), size, size), np.float32)])
         return patches
 
     def run(start: int) -> None:
