@@ -1,9 +1,10 @@
 """Simulation speed per robot kind, side by side in one run: the real-time factor per core of
 the generated legged robot (Krock, the reference), the generated wheeled robot (Pioneer 3-AT)
-and two mesh URDFs of pybullet_data driven through config (Husky with ``wheels``, Unitree's A1
-with a trot ``gait``: ``configs/pybullet_data_robots.yaml``), on the same terrain.
+and two real robots' URDFs of pybullet_data driven through config (Clearpath's Husky with
+``wheels``, Unitree's A1 with a trot ``gait``: ``configs/pybullet_data_robots.yaml``), and the
+Husky whose wheels collide as spheres (``wheel_collision: sphere``), on the same terrain.
 
-Run: python benchmarks/robots.py [--robots krock pioneer husky a1] [--runs 4] [--max-time 10]
+Run: python benchmarks/robots.py [--robots krock pioneer husky husky_spheres a1] [--runs 4] [--max-time 10]
                                  [--terrain bumps] [--height 0.10] [--rounds 2]
 
 Each robot walks or drives ``--runs`` runs of ``--max-time`` s from spawns spread over a
@@ -39,7 +40,13 @@ SIZE = 10.0  # m
 def descriptions() -> dict:
     """The robots' config entries: the two generated kinds and pybullet_data's examples."""
     examples = yaml.safe_load((ROOT / "configs" / "pybullet_data_robots.yaml").read_text())["robots"]
-    return {"krock": {"kind": "generated_legged"}, "pioneer": {"kind": "generated_wheeled"}, **examples}
+    spheres = {**examples["husky"], "wheel_collision": "sphere"}
+    return {
+        "krock": {"kind": "generated_legged"},
+        "pioneer": {"kind": "generated_wheeled"},
+        **examples,
+        "husky_spheres": spheres,
+    }
 
 
 def spawns(runs: int) -> list[tuple[float, float, float]]:
@@ -70,7 +77,7 @@ def time_robot(robot, heights, physics: Physics, runs: int, max_time: float) -> 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--robots", nargs="+", default=["krock", "pioneer", "husky", "a1"])
+    parser.add_argument("--robots", nargs="+", default=["krock", "pioneer", "husky", "husky_spheres", "a1"])
     parser.add_argument("--runs", type=int, default=4)
     parser.add_argument("--max-time", type=float, default=10.0)
     parser.add_argument("--terrain", default="bumps")

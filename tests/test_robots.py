@@ -1,6 +1,7 @@
 """Robots as data (traversability/robots.py): every kind in pybullet on heightfield terrain."""
 
 import copy
+import xml.etree.ElementTree as ElementTree
 from pathlib import Path
 
 import numpy as np
@@ -108,6 +109,24 @@ def test_husky_with_wheels_loads_through_config_and_drives_forward():
     assert speed == pytest.approx(0.3, abs=0.03)
 
 
+def test_husky_wheels_as_spheres_drive_as_its_cylinders_do():
+    # pybullet's cylinder-heightfield contact is slow: wheel_collision sphere keeps the rolling
+    spec = {**copy.deepcopy(EXAMPLES["husky"]), "wheel_collision": "sphere"}
+    robot = robots.parse_robot("husky", spec)
+    root = ElementTree.fromstring(robots.robot_urdf(robot.body))
+    wheels = [link for link in root.iter("link") if link.get("name").endswith("_wheel_link")]
+    assert len(wheels) == 4
+    for link in wheels:
+        (geometry,) = link.find("collision").iter("geometry")
+        assert [g.tag for g in geometry] == ["sphere"] and float(geometry[0].get("radius")) == 0.17775
+    assert root.find("link[@name='base_link']/collision/geometry/box") is not None  # the rest as it was
+    poses, status, reason = drive(robot, flat(), -1.5, 3.0)
+    assert status == "ok", reason
+    speed, _ = steady_speed(poses)
+    assert speed == pytest.approx(0.3, abs=0.03)
+    assert poses[-1, 3] == pytest.approx(0.24, abs=0.01)  # the base's height on cylinders
+
+
 def test_a1_trots_forward_through_config():
     robot = robots.parse_robot("a1", a1_trot())
     poses, status, reason = drive(robot, flat(), -1.5, 3.0)
@@ -138,6 +157,11 @@ def test_a1_trots_forward_through_config():
             "robots.r.controller.joints.a.shape: 'saw' is not one of",
         ),
         ({"kind": "generated_legged", "threshold": 0}, "config key robots.r.threshold: 0 must be a number > 0"),
+        (
+            {**EXAMPLES["husky"], "wheel_collision": "box"},
+            "config key robots.r.wheel_collision: 'box' is not one of file, sphere",
+        ),
+        ({**EXAMPLES["a1"], "wheel_collision": "sphere"}, "robots.r.wheel_collision: sphere needs a wheels controller"),
     ],
 )
 def test_bad_robot_configs_give_one_line(spec, message):

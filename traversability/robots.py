@@ -31,6 +31,7 @@ from .robot import GaitSpec, RobotSpec, _box_inertia, _joint, _link, build_urdf,
 
 KINDS = ("generated_legged", "generated_wheeled", "urdf")
 CONTROLLERS = ("wheels", "gait")
+WHEEL_COLLISIONS = ("file", "sphere")  # a URDF's wheels collide as the file says, or as spheres
 SHAPES = ("sine", "stance", "lift")
 # Krock's mean flat-ground advancement in dt = 2 s with the default spec, gait and calibration
 # (config.yaml's calibrate job: 0.6251 m over 4 runs of 10 s): the thesis's 0.20 m threshold is
@@ -136,6 +137,10 @@ class UrdfBody:
     sensor_link: str | None = None
     friction: float | None = None
     footprint: Footprint | None = None
+    # joints whose child links' cylinder collision shapes are loaded as spheres of their
+    # radius (``wheel_collision: sphere``): pybullet's cylinder-heightfield contact costs
+    # about 7 times as much (benchmarks/robots.py); () loads the file's shapes as they are
+    sphere_wheels: tuple[str, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -286,11 +291,14 @@ def footprint(body) -> Footprint | None:
 
 
 def urdf_text(body) -> str | None:
-    """URDF of a generated body; None for a :class:`UrdfBody` (its file is loaded as it is)."""
+    """URDF of a generated body, or of a :class:`UrdfBody` whose wheels collide as spheres
+    (:func:`spherical_wheels` of its file); None for a :class:`UrdfBody` loaded as it is."""
     if isinstance(body, RobotSpec):
         return build_urdf(body)
     if isinstance(body, WheeledSpec):
         return build_wheeled_urdf(body)
+    if body.sphere_wheels:
+        return spherical_wheels(_absolute_meshes(body.path), body.sphere_wheels, body)
     return None
 
 
@@ -299,10 +307,12 @@ def robot_urdf(body) -> str:
     every relative mesh ``filename`` made absolute (so that the copy loads from anywhere;
     ``package://`` names are left as they are)."""
     text = urdf_text(body)
-    if text is not None:
-        return text
-    folder = Path(body.path).parent
-    original = Path(body.path).read_text()
+    return _absolute_meshes(body.path) if text is None else text
+
+
+def _absolute_meshes(path: str) -> str:
+    """The URDF file ``path`` with every relative mesh ``filename`` made absolute."""
+    folder = Path(path).parent
 
     def absolute(match):
         name = match.group(2)
@@ -310,7 +320,40 @@ def robot_urdf(body) -> str:
             return match.group(0)
         return f"{match.group(1)}{(folder / name).resolve()}{match.group(3)}"
 
-    return re.sub(r'(filename\s*=\s*")([^"]+)(")', absolute, original)
+    return re.sub(r'(filename\s*=\s*")([^"]+)(")', absolute, Path(path).read_text())
+
+
+def spherical_wheels(text: str, joints, body) -> str:
+    """URDF ``text`` with the cylinder collision shapes of the child links of ``joints`` made
+    spheres of the same radius (their visuals, inertia and the rest unchanged). A sphere rolls
+    as the cylinder does on its tread; it differs at the wheel's side, which meets the ground
+    only when the robot tips over. ConfigErrors name the robot."""
+    import xml.etree.ElementTree as ElementTree
+
+    root = ElementTree.fromstring(text)
+    children = {j.get("name"): j.find("child").get("link") for j in root.iter("joint") if j.find("child") is not None}
+    links = {link.get("name"): link for link in root.iter("link")}
+    for joint in joints:
+        if joint not in children:
+            raise ConfigError(
+                f"robot {body.name}: no wheel joint {joint!r} in {body.path} (joints: {', '.join(children)})"
+            )
+        cylinders = [
+            geometry
+            for collision in links[children[joint]].iter("collision")
+            for geometry in collision.iter("geometry")
+            if geometry.find("cylinder") is not None
+        ]
+        if not cylinders:
+            raise ConfigError(
+                f"robot {body.name}: wheel_collision sphere: the link {children[joint]!r} of joint {joint!r} "
+                f"has no cylinder collision shape in {body.path}"
+            )
+        for geometry in cylinders:
+            cylinder = geometry.find("cylinder")
+            geometry.remove(cylinder)
+            ElementTree.SubElement(geometry, "sphere", radius=cylinder.get("radius"))
+    return ElementTree.tostring(root, encoding="unicode")
 
 
 def friction(body) -> float | None:
@@ -454,11 +497,20 @@ def parse_robot(name: str, spec: dict, threshold_key: bool = True) -> Robot:
         controller = _controller(spec.pop("controller"), f"{key}.controller")
         sensor = spec.pop("sensor_link", None)
         link_friction = spec.pop("friction", None)
+        wheel_collision = spec.pop("wheel_collision", "file")
         if spec:
             raise ConfigError(
-                f"config key {key}.{sorted(spec)[0]}: unknown (known: controller, friction, kind, sensor_link, threshold, urdf)"
+                f"config key {key}.{sorted(spec)[0]}: unknown "
+                "(known: controller, friction, kind, sensor_link, threshold, urdf, wheel_collision)"
             )
-        body = UrdfBody(name, path, None if sensor is None else str(sensor), link_friction)
+        if wheel_collision not in WHEEL_COLLISIONS:
+            raise ConfigError(
+                f"config key {key}.wheel_collision: {wheel_collision!r} is not one of {', '.join(WHEEL_COLLISIONS)}"
+            )
+        if wheel_collision == "sphere" and not isinstance(controller, Wheels):
+            raise ConfigError(f"config key {key}.wheel_collision: sphere needs a wheels controller")
+        spheres = tuple(joint for joint, _ in controller.joints) if wheel_collision == "sphere" else ()
+        body = UrdfBody(name, path, None if sensor is None else str(sensor), link_friction, sphere_wheels=spheres)
     return Robot(name, kind, body, controller, None if threshold is None else float(threshold))
 
 
