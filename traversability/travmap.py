@@ -444,6 +444,8 @@ def tiled_traversability(
             minimum = orientation_free(probability)
         if on_tile is not None:
             on_tile(window, probability, minimum, heights[r0 - w_r0 : r1 - w_r0, c0 - w_c0 : c1 - w_c0])
+        del grid, probability, minimum, heights, values
+        release_freed_memory()
         done_pixels += (r1 - r0) * (c1 - c0)
         now = time.perf_counter()
         if now - last_line >= PROGRESS_SECONDS or number == len(windows):
@@ -460,6 +462,27 @@ def tiled_traversability(
             )
     summary["seconds"] = time.perf_counter() - start
     return summary
+
+
+def release_freed_memory() -> None:
+    """Hand the memory freed since the last call back to the system (glibc's ``malloc_trim``;
+    nothing elsewhere). A tile's arrays and the workers' batches are freed at its end, but
+    glibc keeps the freed pages of its heaps resident: over a few million patches the resident
+    memory crept up by 0.2 GiB before levelling off, so a larger map peaked higher."""
+    global _MALLOC_TRIM
+    if _MALLOC_TRIM is None:
+        import ctypes
+        import ctypes.util
+
+        try:
+            _MALLOC_TRIM = ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6").malloc_trim
+        except (OSError, AttributeError):  # not glibc: its allocator, its own policy
+            _MALLOC_TRIM = False
+    if _MALLOC_TRIM:
+        _MALLOC_TRIM(0)
+
+
+_MALLOC_TRIM = None  # glibc's malloc_trim once looked up; False where there is none
 
 
 def _duration(seconds: float) -> str:
