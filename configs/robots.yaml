@@ -41,13 +41,13 @@ dataset: {dt: 2.0, threshold: 0.20, drop_first: 1.0, border: 0.44, val_fraction:
 
 training:
   architecture: microresnet-7x7-se
-  epochs: 3
+  epochs: 4
   batch_size: 128
   optimizer: adam
   learning_rate: 0.001
   weight_decay: 0.0001
   pct_start: 0.3
-  samples_per_epoch: 12000
+  samples_per_epoch: 24000
   seed: 0
   augment: {p_dropout: 0.8, p_noise: 0.7, p_mirror: 0.5}
 
@@ -80,11 +80,12 @@ robustness:             # a small crafted-terrain study: two values per sweep, o
   ramp: {values: [0.05, 0.4]}
 
 travmap:
-  maps: [quarry]
+  maps: [terraces, quarry]     # the first is drawn for each robot side by side
   headings: 4
   stride: 10
   paths:
     quarry: {start: [-4.0, 4.0], goal: [4.0, -4.0]}
+    terraces: {start: [-4.0, 4.0], goal: [4.0, -4.0]}
 
 # the maps of config.yaml a wheeled robot meets too (fewer runs): both robots drive on them all
 maps:
@@ -97,3 +98,7 @@ maps:
   holes1: {kind: holes, height: 0.20, role: train, runs: 30, max_time: 10, params: {feature_size: 0.8, fill: 0.15}}
   boulders1: {kind: boulders, height: 0.14, role: train, runs: 30, max_time: 10, params: {rock_size: 0.25}}
   quarry: {kind: dem, height: 0.5, role: test, runs: 30, max_time: 10, params: {crop: [100, 250, 100, 250]}}
+  # a held-out map of 8 cm terraces: Krock climbs them, the wheeled robot's chassis stops at
+  # them; the wheeled robot crosses every slope of quarry, so quarry alone gives it no
+  # untraversable test patch (and no test ROC AUC)
+  terraces: {kind: steps, height: 0.16, role: test, runs: 30, max_time: 10, params: {feature_size: 2.0, levels: 3}}

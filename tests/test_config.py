@@ -172,3 +172,17 @@ def test_a_name_of_the_wrong_parts_is_a_clear_error(parse, name, pattern):
 def test_a_file_not_named_by_a_tuple_is_an_input_error():
     with pytest.raises(InputError, match=r"maps/bars1-none\.npz: not a per-tuple file"):
         tuple_of_file("maps/bars1-none.npz")
+
+
+PRESETS = ["config.yaml"] + sorted(f"configs/{p.name}" for p in (ROOT / "configs").glob("*.yaml"))
+
+
+@pytest.mark.parametrize("preset", PRESETS)
+def test_every_preset_is_a_valid_config_with_robots_that_parse(preset):
+    from traversability.robots import parse_robots
+
+    config = load_yaml(ROOT / preset)
+    if "maps" not in config:  # a fragment added after config.yaml (--configfile A B merges B into A)
+        config = {**load_yaml(ROOT / "config.yaml"), **config}
+    validated = validate_config(config, SCHEMA)
+    assert parse_robots(validated)
