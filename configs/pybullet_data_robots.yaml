@@ -1,11 +1,11 @@
-# Real robots of pybullet_data as `robots:` entries: copy one into your config's `robots:`, or
-# add this file after yours (snakemake merges it):
-#   snakemake -j2 results/report.html --configfile configs/robots.yaml configs/pybullet_data_robots.yaml
+# Real robots of pybullet_data as `robots:` entries: copy one into your config's `robots:`.
 # tests/test_robots.py drives both through config and benchmarks/robots.py times them next to
-# the generated robots. Their meshes make them slower to simulate than the generated robots:
-# run benchmarks/robots.py before planning a full dataset with one.
+# the generated robots: run it before planning a full dataset with a robot of your own.
+# The Husky's wheels collide as cylinders, and pybullet's cylinder-heightfield contact is slow
+# (a real-time factor of 1.3 to 2.0, against the Pioneer's 20 to 26): `wheel_collision: sphere`
+# loads them as spheres of their radius, which roll alike and simulate 8 times as fast (15.7).
 robots:
-  # Clearpath's Husky (mesh URDF), its four wheels turned at a fixed speed
+  # Clearpath's Husky (a box and four wheel cylinders; mesh visuals), its wheels turned at a fixed speed
   husky:
     kind: urdf
     urdf: husky/husky.urdf          # absolute, relative to the workdir, or to pybullet_data

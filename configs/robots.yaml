@@ -98,7 +98,7 @@ maps:
   holes1: {kind: holes, height: 0.20, role: train, runs: 30, max_time: 10, params: {feature_size: 0.8, fill: 0.15}}
   boulders1: {kind: boulders, height: 0.14, role: train, runs: 30, max_time: 10, params: {rock_size: 0.25}}
   quarry: {kind: dem, height: 0.5, role: test, runs: 30, max_time: 10, params: {crop: [100, 250, 100, 250]}}
-  # a held-out map of 8 cm terraces: Krock climbs them, the wheeled robot's chassis stops at
-  # them; the wheeled robot crosses every slope of quarry, so quarry alone gives it no
-  # untraversable test patch (and no test ROC AUC)
+  # a held-out map of terraces, 8 cm steps (0.16 m over 3 levels): at the limit of both robots
+  # (Krock climbs 8 cm, the wheeled robot's chassis stops at 8 cm). The wheeled robot crosses
+  # every slope of quarry, so quarry alone gives it no untraversable test patch (no test ROC AUC)
   terraces: {kind: steps, height: 0.16, role: test, runs: 30, max_time: 10, params: {feature_size: 2.0, levels: 3}}

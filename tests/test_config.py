@@ -182,7 +182,7 @@ def test_every_preset_is_a_valid_config_with_robots_that_parse(preset):
     from traversability.robots import parse_robots
 
     config = load_yaml(ROOT / preset)
-    if "maps" not in config:  # a fragment added after config.yaml (--configfile A B merges B into A)
+    if "maps" not in config:  # a fragment of entries to copy: checked inside config.yaml
         config = {**load_yaml(ROOT / "config.yaml"), **config}
     validated = validate_config(config, SCHEMA)
     assert parse_robots(validated)
