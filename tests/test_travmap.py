@@ -217,15 +217,20 @@ def test_workers_batches_folding_and_precision_leave_the_answer_and_the_model_al
     assert len(predict_poses(model, cropper, [], [], [])) == 0
 
 
-def test_eager_batches_come_in_few_shapes_and_padding_changes_no_answer(bumpy, monkeypatch):
-    # every new batch shape makes oneDNN build and cache kernels: a map of many tiles (a ragged
-    # batch each) grew the memory of trav predict with the map's size
+def untrained_model_and_poses(heights, seed: int, count: int):
+    """An untrained MicroResNet-7x7-SE, a cropper of ``heights`` and ``count`` random poses."""
     geometry = PatchGeometry.from_dict(BORDER_META["patch"])
     torch.manual_seed(0)
     model = build_model("microresnet-7x7-se", "classification", geometry.size).eval()
-    cropper = Cropper(bumpy, RES, geometry)
-    rng = np.random.default_rng(2)
-    rows, cols, yaws = rng.uniform(40, 60, 300), rng.uniform(40, 80, 300), rng.uniform(0, 2 * np.pi, 300)
+    rng = np.random.default_rng(seed)
+    poses = rng.uniform(40, 60, count), rng.uniform(40, 80, count), rng.uniform(0, 2 * np.pi, count)
+    return model, Cropper(heights, RES, geometry), poses
+
+
+def test_eager_batches_come_in_few_shapes_and_padding_changes_no_answer(bumpy, monkeypatch):
+    # every new batch shape makes oneDNN build and cache kernels: a map of many tiles (a ragged
+    # batch each) grew the memory of trav predict with the map's size
+    model, cropper, (rows, cols, yaws) = untrained_model_and_poses(bumpy, seed=2, count=300)
     alone = np.array(
         [predict_poses(model, cropper, rows[i : i + 1], cols[i : i + 1], yaws[i : i + 1])[0] for i in range(5)]
     )
@@ -240,18 +245,14 @@ def test_eager_batches_come_in_few_shapes_and_padding_changes_no_answer(bumpy, m
 
 
 def test_the_compiled_model_gives_the_eager_answer_on_a_partial_last_batch(bumpy):
-    geometry = PatchGeometry.from_dict(BORDER_META["patch"])
-    torch.manual_seed(0)
-    model = build_model("microresnet-7x7-se", "classification", geometry.size).eval()
-    cropper = Cropper(bumpy, RES, geometry)
-    rng = np.random.default_rng(1)
-    rows, cols, yaws = rng.uniform(40, 60, 70), rng.uniform(40, 80, 70), rng.uniform(0, 2 * np.pi, 70)
+    model, cropper, (rows, cols, yaws) = untrained_model_and_poses(bumpy, seed=1, count=70)
     eager = predict_poses(model, cropper, rows, cols, yaws, batch_size=32, workers=2)
     compiled = predict_poses(model, cropper, rows, cols, yaws, batch_size=32, workers=2, compile=True)
     assert np.isfinite(compiled).all()  # 70 = 32 + 32 + 6: the last batch was padded
     np.testing.assert_allclose(compiled, eager, atol=1e-4)
-    net = compiled_model(model, torch.device("cpu"), "float32", 32, geometry.size, 1)
-    assert compiled_model(model, torch.device("cpu"), "float32", 32, geometry.size, 1) is net  # kept, not redone
+    size = cropper.geometry.size
+    net = compiled_model(model, torch.device("cpu"), "float32", 32, size, 1)
+    assert compiled_model(model, torch.device("cpu"), "float32", 32, size, 1) is net  # kept, not redone
 
 
 def test_the_orientation_free_map_takes_the_worst_of_32_headings():
