@@ -9,6 +9,24 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 WORKFLOW_FILES = ["Snakefile", "rules", "scripts", "schemas", "configs", "config.yaml", "envs", "profiles"]
+# the small model of the trav predict / plan tests: smaller than the thesis's 78 px patch so
+# that it trains in seconds, 15 px behind the pose sensor and 25 px ahead (40 px at 2 cm/px)
+SMALL_PATCH = {"behind": 0.3, "ahead": 0.5, "resolution": 0.02, "size": 40, "threshold": 0.2}
+SMALL_META = {"architecture": "microresnet-7x7-se", "task": "classification", "patch": SMALL_PATCH}
+
+
+@pytest.fixture(scope="session")
+def untrained_model(tmp_path_factory):
+    """A checkpoint of an untrained MicroResNet-7x7-SE on the SMALL_META patch."""
+    import torch
+
+    from traversability.inference import save_checkpoint
+    from traversability.models import build_model
+
+    torch.manual_seed(0)
+    path = tmp_path_factory.mktemp("model") / "untrained.pt"
+    save_checkpoint(path, build_model(SMALL_META["architecture"], SMALL_META["task"], SMALL_PATCH["size"]), SMALL_META)
+    return path
 
 
 def copy_workflow(target: Path) -> Path:

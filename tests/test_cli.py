@@ -8,6 +8,7 @@ import cv2
 import numpy as np
 import pytest
 import torch
+from conftest import SMALL_META
 
 from traversability import frames, terrain
 from traversability.cli import main
@@ -20,12 +21,8 @@ from traversability.travmap import patch_fits
 RES = 0.02
 # smaller than the thesis's 78 px patch so that the test model trains in seconds: 15 px
 # behind the pose sensor, 25 px ahead (40 px)
-GEOMETRY = PatchGeometry(0.3, 0.5, RES)
-META = {
-    "architecture": "microresnet-7x7-se",
-    "task": "classification",
-    "patch": {**GEOMETRY.to_dict(), "threshold": 0.2},
-}
+GEOMETRY = PatchGeometry.from_dict(SMALL_META["patch"])
+META = SMALL_META
 WALL_HEIGHT = 0.3
 MAP_SHAPE = (150, 150)  # 3 x 3 m
 
@@ -87,14 +84,6 @@ def trained_model(tmp_path_factory):
     assert accuracy > 0.95, f"the test model did not learn (held-out accuracy {accuracy:.2f})"
     path = tmp_path_factory.mktemp("model") / "trained.pt"
     save_checkpoint(path, model, META)
-    return path
-
-
-@pytest.fixture(scope="module")
-def untrained_model(tmp_path_factory):
-    torch.manual_seed(0)
-    path = tmp_path_factory.mktemp("model") / "untrained.pt"
-    save_checkpoint(path, build_model(META["architecture"], META["task"], GEOMETRY.size), META)
     return path
 
 

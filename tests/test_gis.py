@@ -11,13 +11,13 @@ import pytest
 import rasterio
 import torch
 import yaml
+from conftest import SMALL_META
 from rasterio.transform import from_origin
 
 from traversability import frames, raster, spawn, terrain
 from traversability.cli import main
 from traversability.errors import InputError
 from traversability.gis import ArraySource, open_dem
-from traversability.inference import save_checkpoint
 from traversability.io import load_holes, save_heightmap
 from traversability.models import build_model
 from traversability.patches import PatchGeometry
@@ -32,23 +32,11 @@ from traversability.travmap import (
 )
 
 RES = 0.02
-GEOMETRY = PatchGeometry(0.3, 0.5, RES)  # 40 px, as tests/test_cli.py's small model
-META = {
-    "architecture": "microresnet-7x7-se",
-    "task": "classification",
-    "patch": {**GEOMETRY.to_dict(), "threshold": 0.2},
-}
+GEOMETRY = PatchGeometry.from_dict(SMALL_META["patch"])  # 40 px: the small model of conftest
+META = SMALL_META
 EPSG = 32632  # WGS 84 / UTM zone 32N
 WEST, NORTH = 500_123.0, 5_200_456.0  # the DEMs' north-west corner in it
 NODATA = -9999.0
-
-
-@pytest.fixture(scope="module")
-def model_path(tmp_path_factory):
-    torch.manual_seed(0)
-    path = tmp_path_factory.mktemp("model") / "untrained.pt"
-    save_checkpoint(path, build_model(META["architecture"], META["task"], GEOMETRY.size), META)
-    return path
 
 
 @pytest.fixture(scope="module")
@@ -207,7 +195,7 @@ def test_nan_exactly_where_patches_touch_a_hole(model):
         np.testing.assert_array_equal(holed_k[never & fits], clean_k[never & fits])
 
 
-def test_predict_on_a_geotiff_writes_a_georeferenced_geotiff_a_costmap_and_the_arrays(model_path, tmp_path):
+def test_predict_on_a_geotiff_writes_a_georeferenced_geotiff_a_costmap_and_the_arrays(untrained_model, tmp_path):
     heights = usgs((60, 64))  # 5 cm pixels -> 150 x 160 at the model's 2 cm
     heights[30:33, 10:12] = np.nan
     dem = write_dem(tmp_path / "dem.tif", heights, 0.05)
@@ -216,7 +204,7 @@ def test_predict_on_a_geotiff_writes_a_georeferenced_geotiff_a_costmap_and_the_a
         main(
             [
                 "predict",
-                str(model_path),
+                str(untrained_model),
                 str(dem),
                 "--stride",
                 "2",
@@ -253,11 +241,11 @@ def test_predict_on_a_geotiff_writes_a_georeferenced_geotiff_a_costmap_and_the_a
     assert (image[~finite] == 0).all()  # nothing known: lethal
 
 
-def test_plan_writes_a_geojson_path_from_start_to_goal_in_crs_units(model_path, tmp_path):
+def test_plan_writes_a_geojson_path_from_start_to_goal_in_crs_units(untrained_model, tmp_path):
     dem = write_dem(tmp_path / "flat.tif", np.zeros((150, 150), np.float32), RES)
     start, goal = (WEST + 0.9, NORTH - 1.0), (WEST + 2.1, NORTH - 2.0)
     out = tmp_path / "plan"
-    arguments = ["plan", str(model_path), str(dem), "--start", *map(str, start), "--goal", *map(str, goal)]
+    arguments = ["plan", str(untrained_model), str(dem), "--start", *map(str, start), "--goal", *map(str, goal)]
     status = main([*arguments, "--min-probability", "0", "--stride", "5", "--out", str(out)])
     assert status == 0
     collection = json.loads((out / "path.geojson").read_text())
