@@ -134,6 +134,15 @@ properties:
           noise_images: {type: integer, minimum: 1}
           noise_feature_sizes: {type: array, items: {type: number, exclusiveMinimum: 0}, minItems: 2, maxItems: 2}
           p_mirror: {type: number, minimum: 0, maximum: 1, description: "share of patches mirrored left-right about the heading axis (label-preserving for a left-right symmetric robot); 0 by default"}
+          p_map_noise: {type: number, minimum: 0, maximum: 1, description: "share of patches given an elevation map's per-cell noise, made relative to the noisy height under the sensor; 0 by default"}
+          map_noise: {type: array, items: {type: number, minimum: 0}, minItems: 2, maxItems: 2, description: "range of the noise's standard deviation (m)"}
+          map_noise_cell: {type: array, items: {type: integer, minimum: 1}, minItems: 2, maxItems: 2, description: "range of the side of the blocks of equal noise (px; 1: white noise)"}
+          p_map_step: {type: number, minimum: 0, maximum: 1, description: "share of patches given a registration step along a random line; 0 by default"}
+          map_step: {type: array, items: {type: number, minimum: 0}, minItems: 2, maxItems: 2, description: "range of the step's height (m), either sign"}
+          p_map_gap: {type: number, minimum: 0, maximum: 1, description: "share of patches given gaps filled with the smoothed heights around them; 0 by default"}
+          map_gap: {type: array, items: {type: number, minimum: 0, maximum: 1}, minItems: 2, maxItems: 2, description: "range of the share of the patch missing"}
+          map_gap_cell: {type: array, items: {type: integer, minimum: 1}, minItems: 2, maxItems: 2, description: "range of the side of the missing blobs (px)"}
+          map_gap_smoothing: {type: integer, minimum: 1, description: "side of the box filter whose heights fill a gap (px, odd)"}
   selection:
     type: object
     additionalProperties: false

@@ -2,7 +2,18 @@
 a wall ahead must stay ahead). After the thesis: dropout flattens random pixels, coarse dropout
 flattens small regions, and simplex-noise ground is added, gentler on traversable patches than
 on the rest. Past the thesis, optionally: the left-right mirror about the heading axis (the
-patch's rows reversed), which preserves the label of a left-right symmetric robot.
+patch's rows reversed), which preserves the label of a left-right symmetric robot; and the
+errors of the elevation maps that users run the estimator on (drone DEMs, a robot's local map),
+which leave the ground the robot walks, and so the label, as it was:
+
+* **map noise**: every cell off by Gaussian noise of a standard deviation drawn per patch,
+  white or in blocks of a few pixels (a coarser sensor's cells), and the patch made relative
+  to the *noisy* height under the pose sensor, as cropping a noisy map makes it (so the whole
+  patch is offset by the noise there too);
+* **registration steps**: one side of a random line raised or lowered by a few centimetres, as
+  two scans stitched slightly out of register leave it;
+* **filled gaps**: blobs of missing cells filled with the smoothed heights around them, as a
+  map's inpainting fills the shadows behind obstacles.
 
 Everything works on whole batches of tensors on the batch's device, so it costs little next
 to the model on the CPU and on a GPU.
@@ -31,6 +42,16 @@ class AugmentSpec:
     noise_images: int = 200
     noise_feature_sizes: tuple = (0.1, 0.3)  # metres
     p_mirror: float = 0.0  # share of patches mirrored left-right (rows reversed: the lateral axis)
+    # the elevation map's own errors (0 by default: a spec without them augments as before)
+    p_map_noise: float = 0.0  # share of patches given per-cell map noise
+    map_noise: tuple = (0.0, 0.05)  # its standard deviation (m), drawn per patch
+    map_noise_cell: tuple = (1, 3)  # side of the blocks of equal noise (px): 1 is white noise
+    p_map_step: float = 0.0  # share of patches given a registration step
+    map_step: tuple = (0.0, 0.03)  # its height (m), either sign
+    p_map_gap: float = 0.0  # share of patches given filled gaps
+    map_gap: tuple = (0.02, 0.15)  # share of the patch missing
+    map_gap_cell: tuple = (3, 8)  # side of the missing blobs (px)
+    map_gap_smoothing: int = 9  # side of the box filter whose heights fill a gap (px)
 
     @classmethod
     def from_config(cls, config: dict | None):
@@ -41,8 +62,14 @@ class AugmentSpec:
 
 
 class Augmenter:
-    def __init__(self, spec: AugmentSpec, size: int, resolution: float, seed: int = 0, device="cpu"):
+    """``sensor``: the (row, column) of the pose sensor in the patch, fractional
+    (:class:`traversability.patches.PatchGeometry`'s ``sensor_row``, ``sensor_col``): the map
+    errors are made relative to the height there, as the crop makes the map's heights. By
+    default the left-middle of the patch."""
+
+    def __init__(self, spec: AugmentSpec, size: int, resolution: float, seed: int = 0, device="cpu", sensor=None):
         self.spec = spec
+        self.sensor = (size / 2 - 0.5, 0.0) if sensor is None else (float(sensor[0]), float(sensor[1]))
         self.generator = torch.Generator(device="cpu").manual_seed(seed)
         rng = np.random.default_rng(seed)
         # a cache of unit-amplitude noise images: simplex noise is too slow to draw per batch
@@ -86,4 +113,72 @@ class Augmenter:
         if spec.p_mirror > 0:  # (no draw otherwise: a spec without the mirror augments as before)
             pick = (torch.rand(n, generator=self.generator) < spec.p_mirror).to(device)
             x = torch.where(pick[:, None, None, None], x.flip(-2), x)
+        # the map's errors come last: they are what the sensor adds to the ground as it is
+        if spec.p_map_gap > 0:
+            x = self._map_gaps(x)
+        if spec.p_map_step > 0:
+            x = self._map_steps(x)
+        if spec.p_map_noise > 0:
+            x = self._map_noise(x)
         return x
+
+    def _picked(self, n: int, p: float, device) -> torch.Tensor:
+        return (torch.rand(n, generator=self.generator) < p).to(device)
+
+    def _relative(self, error: torch.Tensor) -> torch.Tensor:
+        """``error`` (N, 1, H, W) less its bilinear value at the pose sensor: the crop makes
+        every height relative to the (erroneous) map height under the sensor."""
+        h, w = error.shape[-2:]
+        row, col = self.sensor
+        r0, c0 = min(max(int(row // 1), 0), h - 2), min(max(int(col // 1), 0), w - 2)
+        fr, fc = min(max(row - r0, 0.0), 1.0), min(max(col - c0, 0.0), 1.0)
+        window = error[..., r0 : r0 + 2, c0 : c0 + 2]
+        weights = torch.tensor(
+            [[(1 - fr) * (1 - fc), (1 - fr) * fc], [fr * (1 - fc), fr * fc]], dtype=error.dtype, device=error.device
+        )
+        return error - (window * weights).sum(dim=(-2, -1), keepdim=True)
+
+    def _map_noise(self, x: torch.Tensor) -> torch.Tensor:
+        spec, n, device = self.spec, x.shape[0], x.device
+        h, w = x.shape[-2:]
+        sigma = self._uniform(n, spec.map_noise, device) * self._picked(n, spec.p_map_noise, device)
+        cell = int(torch.randint(spec.map_noise_cell[0], spec.map_noise_cell[1] + 1, (1,), generator=self.generator))
+        # blocks of equal noise (the cells of a coarser map), laid at a random phase
+        extra = int(cell > 1)
+        noise = torch.randn((n, 1, -(-h // cell) + extra, -(-w // cell) + extra), generator=self.generator)
+        noise = F.interpolate(noise.to(device), scale_factor=cell, mode="nearest") if cell > 1 else noise.to(device)
+        top, left = (int(v) for v in torch.randint(cell, (2,), generator=self.generator))
+        noise = noise[..., top : top + h, left : left + w] * sigma[:, None, None, None]
+        return x + self._relative(noise)
+
+    def _map_steps(self, x: torch.Tensor) -> torch.Tensor:
+        spec, n, device = self.spec, x.shape[0], x.device
+        h, w = x.shape[-2:]
+        height = self._uniform(n, spec.map_step, device) * torch.where(
+            torch.rand(n, generator=self.generator) < 0.5, -1.0, 1.0
+        ).to(device)
+        height = height * self._picked(n, spec.p_map_step, device)
+        # a line at a random angle through a random point of the patch
+        angle = (2 * torch.pi * torch.rand(n, generator=self.generator)).to(device)
+        row0 = (h * torch.rand(n, generator=self.generator)).to(device)
+        col0 = (w * torch.rand(n, generator=self.generator)).to(device)
+        rows = torch.arange(h, device=device, dtype=x.dtype)[None, :, None]
+        cols = torch.arange(w, device=device, dtype=x.dtype)[None, None, :]
+        side = (cols - col0[:, None, None]) * torch.cos(angle)[:, None, None] + (
+            rows - row0[:, None, None]
+        ) * torch.sin(angle)[:, None, None]
+        step = ((side > 0).to(x.dtype) * height[:, None, None])[:, None]
+        return x + self._relative(step)
+
+    def _map_gaps(self, x: torch.Tensor) -> torch.Tensor:
+        spec, n, device = self.spec, x.shape[0], x.device
+        h, w = x.shape[-2:]
+        rate = self._uniform(n, spec.map_gap, device)[:, None, None, None]
+        cell = int(torch.randint(spec.map_gap_cell[0], spec.map_gap_cell[1] + 1, (1,), generator=self.generator))
+        missing = torch.rand((n, 1, -(-h // cell), -(-w // cell)), generator=self.generator).to(device) < rate
+        missing = F.interpolate(missing.float(), scale_factor=cell, mode="nearest")[..., :h, :w] > 0.5
+        missing &= self._picked(n, spec.p_map_gap, device)[:, None, None, None]
+        k = spec.map_gap_smoothing
+        smooth = F.avg_pool2d(F.pad(x, (k // 2,) * 4, mode="replicate"), k, stride=1)[..., :h, :w]
+        # where the sensor's own cell is filled, the patch is relative to the filled height
+        return x + self._relative(torch.where(missing, smooth - x, torch.zeros_like(x)))

@@ -36,6 +36,7 @@ from .errors import InputError
 from .inference import as_batch, predict_table, resolve_device, save_checkpoint, torch_write, write_checkpoint
 from .metrics import classification_metrics
 from .models import build_model, count_parameters
+from .patches import PatchGeometry
 
 log = logging.getLogger(__name__)
 
@@ -203,8 +204,22 @@ def train_model(
         val_samples=int(len(val)),
     )
     augment = AugmentSpec.from_config(settings["augment"])
+    # the map errors of augmentation are relative to the height under the pose sensor
+    sensor = None
+    if "behind" in patch:
+        geometry = PatchGeometry.from_dict(patch)
+        sensor = (geometry.sensor_row, geometry.sensor_col)
     augmenter = (
-        Augmenter(augment, int(patch["size"]), float(patch["resolution"]), settings["seed"], dev) if augment else None
+        Augmenter(
+            augment,
+            int(patch["size"]),
+            float(patch["resolution"]),
+            settings["seed"],
+            dev,
+            sensor=sensor,
+        )
+        if augment
+        else None
     )
     forward = compiled_forward(model) if settings["compile"] else model
     history, best_auc, stale, stopped = [], -1.0, 0, False  # best_auc starts below the NaN stand-in
