@@ -24,7 +24,7 @@ except ConfigError as error:
 wildcard_constraints:
     map=r"[A-Za-z0-9_]+",
     texture=r"[A-Za-z0-9_]+",
-    spawn=r"random|flat",
+    spawn=r"random|flat|edges",
     robot=r"[A-Za-z0-9_]+",
     arch=r"[a-z0-9x\-]+",
     stage=r"final|selection",

@@ -237,7 +237,7 @@ properties:
         role: {enum: [train, test, evaluation]}
         runs: {type: integer, minimum: 1, description: simulations per (texture, spawn) row}
         max_time: {type: number, exclusiveMinimum: 0, description: seconds per run}
-        spawns: {type: array, items: {enum: [random, flat]}, minItems: 1, default: [random]}
+        spawns: {type: array, items: {enum: [random, flat, edges]}, minItems: 1, default: [random], description: "random: uniform; flat: flat ground spread by K-Means; edges: a short walk before an obstacle's edge, facing it"}
         textures: {type: array, items: {type: string}, minItems: 1, default: [none]}
         params: {type: object, default: {}, description: the recipe's own parameters (see traversability/terrain.py)}
         path: {type: string, description: "heightmap file for kind 'file': a GeoTIFF DEM (projected CRS in metres, values in metres, nodata = holes; its pixel size from the file) or an 8/16-bit PNG / TIFF scaled by height, or .npy in metres; resampled to terrain.resolution (at most 10x either way)"}

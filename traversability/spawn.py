@@ -3,6 +3,10 @@
 ``random``: uniform position inside a margin, yaw drawn independently (the method it extends
 drew yaw from the same random number as y, a known defect). ``flat``: window centres whose
 footprint-sized neighbourhood is flat, spread over the map by K-Means, one spawn per cluster.
+``edges``: a short walk before an obstacle or an edge (where the height changes by more than a
+few centimetres within a foot's length), facing it from a random side, so that the run spends
+its time where the labels teach rather than on the easy ground between obstacles (past the
+thesis: issue 22's informative data).
 """
 
 from __future__ import annotations
@@ -16,7 +20,7 @@ from . import frames
 from .errors import InputError
 
 SPAWN_COLUMNS = ["x", "y", "yaw"]
-STRATEGIES = ("random", "flat")
+STRATEGIES = ("random", "flat", "edges")
 # no spawn within this many metres of a hole of a DEM (terrain.fill_holes): the robot's
 # footprint reaches 0.71 m behind its pose sensor, whatever its yaw
 HOLE_CLEARANCE = 0.75  # m
@@ -136,6 +140,63 @@ def flat_spawns(
     return pd.DataFrame({"x": x, "y": y, "yaw": yaw})
 
 
+def edge_pixels(heights: np.ndarray, resolution: float, rise: float = 0.03, reach: float = 0.06) -> np.ndarray:
+    """True where the heights within ``reach`` metres (a foot's length) span more than
+    ``rise`` metres: the edges of steps, walls, holes and rocks, and slopes steeper than
+    about atan(rise / reach)."""
+    import cv2
+
+    size = max(3, int(round(reach / resolution)) | 1)
+    kernel = np.ones((size, size), np.uint8)
+    heights = heights.astype(np.float32)
+    return cv2.dilate(heights, kernel) - cv2.erode(heights, kernel) > rise
+
+
+def edge_spawns(
+    heights: np.ndarray,
+    resolution: float,
+    runs: int,
+    margin: float,
+    seed: int,
+    holes=None,
+    rise: float = 0.03,
+    approach=(0.3, 1.2),
+) -> pd.DataFrame:
+    """``runs`` poses ``approach`` metres (uniform) before a pixel drawn uniformly among the
+    :func:`edge_pixels`, facing it at a uniform yaw: every side of every obstacle alike.
+    Poses outside the ``margin`` or near ``holes`` are drawn again, in rounds; a map without
+    edges gets :func:`random_spawns` (logged)."""
+    rng = np.random.default_rng(seed)
+    rows, cols = heights.shape
+    m = margin / resolution
+    if 2 * m >= min(rows, cols) - 1:
+        raise InputError(f"spawn margin {margin} m leaves no room on a {rows}x{cols} px map")
+    edges = np.argwhere(edge_pixels(heights, resolution, rise))
+    if len(edges) == 0:
+        log.info("edge spawns: no edge of more than %g m on the map; random spawns instead", rise)
+        return random_spawns(heights.shape, resolution, runs, margin, seed, holes)
+    clear = None if holes is None or not np.any(holes) else clear_of_holes(holes, resolution)
+    kept = []
+    for _ in range(MAX_DRAW_ROUNDS):
+        target = edges[rng.integers(len(edges), size=runs)].astype(float)
+        yaw = rng.uniform(0.0, 2 * np.pi, runs)
+        distance = rng.uniform(*approach, runs) / resolution
+        # yaw 0 faces east (+column), and north is -row (traversability.frames)
+        row, col = target[:, 0] + distance * np.sin(yaw), target[:, 1] - distance * np.cos(yaw)
+        ok = (row >= m) & (row <= rows - 1 - m) & (col >= m) & (col <= cols - 1 - m)
+        if clear is not None:
+            ok[ok] = clear[np.rint(row[ok]).astype(int), np.rint(col[ok]).astype(int)]
+        kept.append(np.stack([row[ok], col[ok], yaw[ok]], axis=1))
+        if sum(map(len, kept)) >= runs:
+            break
+    poses = np.concatenate(kept)
+    if len(poses) < runs:
+        raise InputError(f"only {len(poses)} edge spawns fit inside the margin and clear of holes")
+    row, col, yaw = poses[:runs].T
+    x, y = frames.pixel_to_world(row, col, heights.shape, resolution)
+    return pd.DataFrame({"x": x, "y": y, "yaw": yaw})
+
+
 def make_spawns(
     strategy: str,
     heights: np.ndarray,
@@ -154,6 +215,8 @@ def make_spawns(
             return random_spawns(heights.shape, resolution, runs, margin, seed, holes)
         if strategy == "flat":
             return flat_spawns(heights, resolution, runs, margin, seed, holes=holes, **options)
+        if strategy == "edges":
+            return edge_spawns(heights, resolution, runs, margin, seed, holes=holes, **options)
     except InputError as error:
         raise InputError(f"{source}: {error}") from None
     raise InputError(f"unknown spawn strategy {strategy!r} (known: {', '.join(STRATEGIES)})")
