@@ -77,6 +77,21 @@ CASES = [
         lambda c: c["travmap"].update(paths={c["travmap"]["maps"][0]: {"start": [0, 0], "goal": [float("nan"), 1]}}),
         "travmap.paths.bars1.goal: [nan, 1] is not a finite point",
     ),
+    (
+        "unknown param of a recipe",
+        lambda c: c["maps"]["bars1"]["params"].update(bogus=1),
+        "config key maps.bars1.params: unknown params ['bogus'] for kind 'bars'",
+    ),
+    (
+        "unknown recipe inside a composite",
+        lambda c: c["maps"]["bars1"].update(kind="composite", params={"recipes": {"lava": {}}}),
+        "config key maps.bars1.params: composite: unknown recipe 'lava'",
+    ),
+    (
+        "unknown param of a composite's recipe",
+        lambda c: c["maps"]["bars1"].update(kind="composite", params={"recipes": {"slope": {"bogus": [1, 2]}}}),
+        "config key maps.bars1.params: composite recipe 'slope': unknown params ['bogus']",
+    ),
 ]
 
 
@@ -95,7 +110,7 @@ def test_the_catalogues_come_from_the_registries(config, monkeypatch):
     assert "enum" not in schema["properties"]["maps"]["additionalProperties"]["properties"]["kind"]
     assert "enum" not in schema["properties"]["training"]["properties"]["architecture"]
     # a new recipe and a new architecture are valid config without an edit of the schema
-    monkeypatch.setitem(terrain.RECIPES, "lava", terrain.flat)
+    monkeypatch.setitem(terrain.RECIPES, "lava", terrain.bars)  # takes bars1's params
     monkeypatch.setitem(models.ARCHITECTURES, "tiny-net", models.ARCHITECTURES["microresnet-3x3"])
     edited = broken(
         config, lambda c: (c["maps"]["bars1"].update(kind="lava"), c["training"].update(architecture="tiny-net"))
@@ -104,6 +119,10 @@ def test_the_catalogues_come_from_the_registries(config, monkeypatch):
     assert validated["maps"]["bars1"]["kind"] == "lava"
     assert validated["training"]["architecture"] == "tiny-net"
     validate_config(broken(config, lambda c: c["maps"]["bars1"].update(kind="dem")), SCHEMA)  # a file kind
+    for kind in ("eroded", "scree", "terraces", "ditches", "kerbs", "stairs"):  # past the thesis
+        validate_config(broken(config, lambda c, kind=kind: c["maps"]["bars1"].update(kind=kind, params={})), SCHEMA)
+    mix = {"recipes": {"slope": {"height": [0.3, 1.2], "feature_size": [3, 6]}, "scree": {}}, "cells": 2}
+    validate_config(broken(config, lambda c: c["maps"]["bars1"].update(kind="composite", params=mix)), SCHEMA)
 
 
 def test_good_config_gets_defaults(config):
