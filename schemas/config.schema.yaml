@@ -230,6 +230,6 @@ properties:
         max_time: {type: number, exclusiveMinimum: 0, description: seconds per run}
         spawns: {type: array, items: {enum: [random, flat]}, minItems: 1, default: [random]}
         textures: {type: array, items: {type: string}, minItems: 1, default: [none]}
-        params: {type: object, default: {}, description: the recipe's own parameters (see traversability/terrain.py)}
+        params: {type: object, default: {}, description: the recipe's own parameters (see traversability/terrain/; composite nests recipes with ranges)}
         path: {type: string, description: "heightmap file for kind 'file': a GeoTIFF DEM (projected CRS in metres, values in metres, nodata = holes; its pixel size from the file) or an 8/16-bit PNG / TIFF scaled by height, or .npy in metres; resampled to terrain.resolution (at most 10x either way)"}
         file_resolution: {type: number, exclusiveMinimum: 0, description: "m/px of a 'file' heightmap without a georeference (PNG, TIFF, .npy; default terrain.resolution); a GeoTIFF gives its own"}

@@ -60,7 +60,7 @@ SWEEP_COLUMNS = [
 
 # -- crafted terrains --------------------------------------------------------------------
 # Laid out around a patch's pose sensor (distances ahead of it, widths across it), unlike the
-# map recipes of terrain.py (wall, corridor, ramp: distances from the map centre): hence
+# map recipes of the terrain package (wall, corridor, ramp: distances from the map centre): hence
 # crafted_wall, crafted_corridor and crafted_ramp.
 
 
