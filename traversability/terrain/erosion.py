@@ -13,8 +13,9 @@ cell in the same step may take a little more than its height difference, which t
 smooths. Thermal erosion is vectorised over the grid: every cell at once sheds part of its
 height above the talus slope to its lower neighbours, conserving material exactly.
 
-Both work on heights in pixel units (metres / resolution), so that slopes are true slopes and the
-result depends on the map's geometry, not on its resolution or height scale.
+Thermal erosion works in metres (the talus is a true angle); the droplets work on heights in
+units of the relief's height (0 to about 1), the regime Beyer's parameters are tuned for, so
+that a taller relief is carved in the same shapes.
 """
 
 from __future__ import annotations
