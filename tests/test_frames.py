@@ -2,7 +2,7 @@ import numpy as np
 import pybullet
 
 from traversability import frames
-from traversability.robot import RobotSpec
+from traversability.krock import RobotSpec
 from traversability.simulation import World
 
 

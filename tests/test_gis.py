@@ -19,9 +19,9 @@ from traversability.cli import main
 from traversability.errors import InputError
 from traversability.gis import ArraySource, open_dem
 from traversability.io import load_holes, save_heightmap
+from traversability.krock import GaitSpec, RobotSpec
 from traversability.models import build_model
 from traversability.patches import PatchGeometry
-from traversability.robot import GaitSpec, RobotSpec
 from traversability.simulation import simulate_runs
 from traversability.travmap import (
     fill_pixels,

@@ -8,8 +8,8 @@ import pytest
 from traversability import repeat_walks, repeatability
 from traversability.errors import InputError
 from traversability.io import save_heightmap, write_parquet
+from traversability.krock import GaitSpec, RobotSpec
 from traversability.patches import PatchGeometry
-from traversability.robot import GaitSpec, RobotSpec
 from traversability.robustness import crafted_wall
 from traversability.simulation import World, flat_start_offset, spawn_pose
 

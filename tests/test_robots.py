@@ -11,7 +11,7 @@ import yaml
 from traversability import robots, terrain
 from traversability.calibration import calibrate
 from traversability.errors import ConfigError
-from traversability.robot import GaitSpec, joint_targets
+from traversability.krock import GaitSpec, joint_targets
 from traversability.simulation import FLIPPED, Physics, World, climb_sweep, measure_footprint, render_robot
 
 RES = 0.02

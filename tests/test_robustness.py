@@ -6,10 +6,10 @@ import pandas as pd
 import pytest
 
 from traversability import robustness, simulation, study
+from traversability.krock import GaitSpec, RobotSpec
 from traversability.models import build_model
 from traversability.patches import PatchGeometry
 from traversability.plots import robustness as robustness_plots
-from traversability.robot import GaitSpec, RobotSpec
 from traversability.simulation import Physics
 
 RES = 0.02

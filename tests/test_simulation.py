@@ -3,7 +3,7 @@ import pandas as pd
 import pybullet
 
 from traversability import terrain
-from traversability.robot import GaitSpec, RobotSpec
+from traversability.krock import GaitSpec, RobotSpec
 from traversability.simulation import (
     FELL_THROUGH,
     FLIPPED,

@@ -1,10 +1,10 @@
 import numpy as np
 
 from traversability import terrain
+from traversability.krock import GaitSpec, RobotSpec
 from traversability.plots import write_figures
 from traversability.plots.threshold import threshold_figures
 from traversability.report import figures_section
-from traversability.robot import GaitSpec, RobotSpec
 from traversability.simulation import Physics
 from traversability.threshold import calibrate_threshold, obstacle_pose, uphill_pose
 

@@ -8,8 +8,8 @@ import pandas as pd
 
 from . import robots
 from .errors import ConfigError
+from .krock import GaitSpec, RobotSpec
 from .patches import patch_geometry
-from .robot import GaitSpec, RobotSpec
 from .simulation import Physics, measure_footprint, simulate_runs
 from .trajectory import parse_trajectories
 

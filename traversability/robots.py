@@ -3,8 +3,8 @@
 Three kinds (:data:`KINDS`), each a *body* (what is loaded into pybullet, and its footprint)
 and a *controller* (what its joints are told at time t):
 
-- ``generated_legged``: the Krock-like robot of :mod:`traversability.robot`, body
-  :class:`~traversability.robot.RobotSpec`, controller :class:`~traversability.robot.GaitSpec`
+- ``generated_legged``: the Krock-like robot of :mod:`traversability.krock`, body
+  :class:`~traversability.krock.RobotSpec`, controller :class:`~traversability.krock.GaitSpec`
   (its gait is also one instance of the general :class:`Gait`, see :func:`krock_gait`);
 - ``generated_wheeled``: a four-wheel skid-steer robot from primitives, :class:`WheeledSpec`
   (Pioneer 3-AT defaults), driven by :class:`Wheels`;
@@ -27,7 +27,7 @@ from pathlib import Path
 import numpy as np
 
 from .errors import ConfigError
-from .robot import GaitSpec, RobotSpec, _box_inertia, _joint, _link, build_urdf, joint_names, joint_targets
+from .krock import GaitSpec, RobotSpec, _box_inertia, _joint, _link, build_urdf, joint_names, joint_targets
 
 KINDS = ("generated_legged", "generated_wheeled", "urdf")
 CONTROLLERS = ("wheels", "gait")
@@ -206,7 +206,7 @@ def gait_targets(t: float, gait: Gait) -> np.ndarray:
 
 
 def krock_gait(gait: GaitSpec, robot: RobotSpec = RobotSpec()) -> Gait:
-    """Krock's gait (:func:`traversability.robot.joint_targets`) as a :class:`Gait`: the same
+    """Krock's gait (:func:`traversability.krock.joint_targets`) as a :class:`Gait`: the same
     targets (to rounding), so the general gait covers it. The dataset runs keep the original
     function, whose rounding the default trajectories were recorded with."""
     waves = [

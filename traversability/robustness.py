@@ -9,7 +9,7 @@ simulator see the same ground by construction. The terrain's pixel grid is laid 
 patch's pixels coincide with the map's (the crop is an exact shift, no interpolation blur).
 
 Distances are measured along the heading from the pose sensor (the origin of the robot frame,
-see :mod:`traversability.robot`), widths across it, heights above the ground under the sensor;
+see :mod:`traversability.krock`), widths across it, heights above the ground under the sensor;
 all in metres. The ground truth of one terrain is the advancement (:func:`trajectory.advancement`)
 from the pose the robot has ``drop_first`` seconds after the gait starts (the same spawn lag the
 dataset drops) to ``dt`` seconds later, averaged over a few runs with a small random jitter of
@@ -34,8 +34,8 @@ import pandas as pd
 
 from . import frames
 from .inference import predict_patches
+from .krock import GaitSpec, RobotSpec
 from .patches import Cropper, PatchGeometry
-from .robot import GaitSpec, RobotSpec
 from .simulation import Physics, StartOffset, flat_start_offset, simulate_ground_truth
 from .study import DEFAULT_STUDY, SWEEPS, accuracy, study_config  # noqa: F401  (DEFAULT_STUDY: part of this module's API)
 

@@ -24,7 +24,7 @@ import pybullet
 
 from . import frames, robots
 from .errors import ConfigError
-from .robot import GaitSpec, RobotSpec
+from .krock import GaitSpec, RobotSpec
 from .terrain import HOLE_REACH, REACHED_HOLE
 from .trajectory import advancement
 from .workflow import reading

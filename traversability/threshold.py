@@ -10,7 +10,7 @@ import math
 import numpy as np
 
 from . import frames, robots
-from .robot import GaitSpec, RobotSpec
+from .krock import GaitSpec, RobotSpec
 from .simulation import Physics, advancement_series, measure_footprint
 
 STUCK_QUANTILE = 0.90  # "upper bound" of the advancement of a stuck robot

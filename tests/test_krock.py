@@ -5,7 +5,7 @@ import pybullet
 import pytest
 
 from traversability import terrain
-from traversability.robot import GaitSpec, RobotSpec, build_urdf, joint_names
+from traversability.krock import GaitSpec, RobotSpec, build_urdf, joint_names
 from traversability.simulation import World
 
 THRESHOLD = 0.20
