@@ -1,4 +1,5 @@
-"""The shape of the package: no import cycles, thin scripts, light modules stay light."""
+"""The shape of the package: no import cycles, pybullet in the simulation package only, thin
+scripts, light modules stay light."""
 
 import ast
 import subprocess
@@ -79,6 +80,24 @@ def test_the_package_has_no_import_cycles():
     graph = import_graph()
     assert "traversability.training" in graph and graph["traversability.cli"], "the graph saw no imports"
     assert cycles(graph) == []
+
+
+def test_only_the_simulation_package_imports_pybullet():
+    """pybullet is the simulation layer's (traversability/simulation/): every other module walks
+    a robot through it (``pybullet_data``, a data package of paths, is not pybullet)."""
+    importers = set()
+    for path in PACKAGE.rglob("*.py"):
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.Import):
+                modules = [alias.name for alias in node.names]
+            elif isinstance(node, ast.ImportFrom) and not node.level:
+                modules = [node.module or ""]
+            else:
+                continue
+            if any(m.split(".")[0] == "pybullet" for m in modules):
+                importers.add(module_name(path))
+    assert "traversability.simulation.world" in importers, "the check saw no pybullet import"
+    assert {m for m in importers if not m.startswith("traversability.simulation.")} == set()
 
 
 @pytest.mark.parametrize("script", sorted((ROOT / "scripts").glob("*.py")), ids=lambda p: p.stem)
