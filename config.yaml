@@ -76,6 +76,12 @@ training:               # the final model, and the settings shared by the select
     p_dropout: 0.8
     p_noise: 0.7
     p_mirror: 0.5       # left-right mirror about the heading: test ROC AUC 0.863 -> 0.877 over 3 seeds (issue 15)
+    # an elevation map's own errors (issue 22): per-cell noise up to 5 cm, registration steps up
+    # to 3 cm and inpainted gaps, each on a share of the patches (see README, Robust to real maps)
+    p_map_noise: 0.3
+    map_noise: [0.0, 0.05]
+    p_map_step: 0.2
+    p_map_gap: 0.2
 
 # The model the user gets: training.architecture trained once on 5 x 90,000 patches and averaged
 # over each patch and its left-right mirror (test-time augmentation); members > 1 averages that
@@ -117,7 +123,7 @@ travmap:
   paths:                # start and goal (x east, y north, m from the map centre) of the report's path;
     quarry: {start: [-4.0, 4.0], goal: [4.0, -4.0]}   # other maps: their largest region's far corners
 
-# name: kind (see traversability/terrain.py), height (m), role (train | test | evaluation),
+# name: kind (see traversability/terrain/), height (m), role (train | test | evaluation),
 #       runs per (texture, spawn) row, max_time (s), spawns, textures, params of the kind
 maps:
   bumps1: {kind: bumps, height: 0.10, role: train, runs: 60, max_time: 10, params: {feature_size: 1.0}}
@@ -137,6 +143,22 @@ maps:
   rails1: {kind: rails, height: 0.15, role: train, runs: 60, max_time: 10, spawns: [flat], params: {feature_size: 3.0, width: 0.1}}
   # past the thesis: arc_rocks' rock field on flat ground, so that the evaluation map's rocks are not unseen
   boulders1: {kind: boulders, height: 0.14, role: train, runs: 60, max_time: 10, params: {rock_size: 0.25}}
+  # past the thesis (issue 22): the terrain the real world has, beside the simplex recipes. Eroded
+  # fractal relief (droplet and thermal erosion: valleys, ridges, scree slopes), rock fields at
+  # three scales, a quarry's benches, ditches, kerbs and stairs at the robot's step limit (it
+  # climbs 8 cm and a 10 cm wall stops it), and a map of four recipes with parameters drawn from
+  # ranges (domain randomisation). The obstacle maps spawn before an edge, facing it.
+  eroded1: {kind: eroded, height: 0.5, role: train, runs: 60, max_time: 10, params: {feature_size: 4.0, octaves: 6}}
+  eroded2: {kind: eroded, height: 0.9, role: train, runs: 40, max_time: 10, params: {feature_size: 6.0, octaves: 6, talus: 0.6}}
+  scree1: {kind: scree, height: 0.3, role: train, runs: 40, max_time: 10, params: {sizes: [0.05, 0.15, 0.4], rock_heights: [0.02, 0.05, 0.12]}}
+  terraces1: {kind: terraces, height: 0.08, role: train, runs: 40, max_time: 10, spawns: [edges], params: {bench: 1.0, face_angle: 1.2, edge_noise: 0.15}}
+  ditches1: {kind: ditches, height: 0.12, role: train, runs: 40, max_time: 10, spawns: [edges], params: {width: 0.4, profile: V, rolling: 0.2}}
+  kerbs1: {kind: kerbs, height: 0.08, role: train, runs: 40, max_time: 10, spawns: [edges], params: {feature_size: 3.0}}
+  stairs1: {kind: stairs, height: 0.06, role: train, runs: 40, max_time: 10, spawns: [edges], params: {tread: 0.3, steps: 4, landing: 1.0}}
+  mix1: {kind: composite, height: 0.3, role: train, runs: 60, max_time: 10, params: {cells: 2, recipes: {slope: {height: [0.3, 1.2], feature_size: [3, 6]}, scree: {height: [0.1, 0.3]}, terraces: {height: [0.04, 0.12], bench: [0.8, 1.5]}, stairs: {height: [0.04, 0.1]}}}}
   # real elevation: 150 x 150 cells (1.5 x 1.5 km) of the USGS Jacksboro fault DEM, as 10 m x 0.5 m
   quarry: {kind: dem, height: 0.5, role: test, runs: 40, max_time: 10, params: {crop: [100, 250, 100, 250]}}
   arc_rocks: {kind: arc_rocks, height: 1.5, role: evaluation, runs: 30, max_time: 10, params: {rock_height: 0.1}}
+  # a synthetic evaluation map whose labels repeat (arc_rocks' do 76 % of the time: the
+  # simulator's chaos on its rocks): eroded relief of another scale and seed than eroded1/2
+  valleys: {kind: eroded, height: 0.7, role: evaluation, runs: 30, max_time: 10, params: {feature_size: 5.0, octaves: 5}}
