@@ -161,6 +161,17 @@ def terrain_view(config: dict, name: str) -> dict:
     return canonical(view)
 
 
+def analysed_maps(maps: dict) -> dict[str, dict]:
+    """The maps that the error analysis (rule error_analysis) describes, from the config's
+    ``maps``: every test map and every evaluation map of kind ``file`` or ``dem`` (real
+    terrain), as {map: {"split": its held-out split, "kind": its kind}}."""
+    return {
+        name: {"split": spec["role"], "kind": spec["kind"]}
+        for name, spec in maps.items()
+        if spec["role"] == "test" or (spec["role"] == "evaluation" and spec["kind"] in ("file", "dem"))
+    }
+
+
 def simulation_tuples(config: dict) -> list[tuple[str, str, str]]:
     """Every (map, texture, spawn) row of the study, in config order."""
     return [

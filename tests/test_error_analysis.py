@@ -1,0 +1,207 @@
+"""The error analysis: descriptors of constructed patches whose answers are known, the binned
+error table on synthetic predictions, the walks against the model, and its report section."""
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from traversability import error_analysis
+from traversability.config import analysed_maps
+from traversability.error_analysis import (
+    error_concentration,
+    error_distributions,
+    error_table,
+    patch_descriptors,
+    walk_poses,
+    walks_against_model,
+)
+
+BEHIND, RESOLUTION, SIZE = 0.71, 0.02, 74  # Krock's patch geometry
+
+
+def plane(slope_deg: float, uphill_deg: float) -> np.ndarray:
+    """A patch of a plane rising ``slope_deg`` towards ``uphill_deg`` from the heading
+    (counter-clockwise: 90 is the robot's left, row 0), zero under the pose sensor."""
+    u = (np.arange(SIZE) + 0.5) * RESOLUTION - BEHIND
+    v = (SIZE / 2 - np.arange(SIZE) - 0.5) * RESOLUTION
+    uu, vv = np.meshgrid(u, v)
+    a = np.radians(uphill_deg)
+    return np.tan(np.radians(slope_deg)) * (np.cos(a) * uu + np.sin(a) * vv)
+
+
+@pytest.mark.parametrize(
+    ("slope", "uphill", "heading"),
+    [(10, 0, 0), (10, 180, 180), (20, 60, 60), (15, -90, 90), (5, -135, 135)],
+)
+def test_a_plane_gives_its_slope_and_the_angle_of_the_heading_against_its_gradient(slope, uphill, heading):
+    d = patch_descriptors(plane(slope, uphill)[None], BEHIND, RESOLUTION).iloc[0]
+    assert d["slope_deg"] == pytest.approx(slope, abs=1e-6)
+    assert d["heading_deg"] == pytest.approx(heading, abs=1e-6)
+    assert d["roughness_m"] == pytest.approx(0, abs=1e-9)
+    # a plane's steepest change across 2 px along the heading
+    expected = 2 * RESOLUTION * np.tan(np.radians(slope)) * abs(np.cos(np.radians(uphill)))
+    assert d["step_m"] == pytest.approx(expected, abs=1e-9)
+
+
+def test_a_step_of_10_cm_is_a_largest_step_of_10_cm():
+    patch = np.zeros((SIZE, SIZE))
+    patch[:, 45:] = 0.10
+    d = patch_descriptors(patch, BEHIND, RESOLUTION).iloc[0]
+    assert d["step_m"] == pytest.approx(0.10)
+    ahead = patch_descriptors(patch, BEHIND, RESOLUTION, region="ahead").iloc[0]
+    assert ahead["step_m"] == pytest.approx(0.10)
+
+
+def test_flat_noise_gives_its_roughness_and_no_heading():
+    rng = np.random.default_rng(0)
+    patches = rng.normal(0, 0.01, (3, SIZE, SIZE))
+    d = patch_descriptors(patches, BEHIND, RESOLUTION)
+    assert d["roughness_m"].to_numpy() == pytest.approx(0.01, rel=0.03)
+    assert (d["slope_deg"] < error_analysis.FLAT_SLOPE_DEG).all()
+    assert d["heading_deg"].isna().all()  # a flat patch's uphill direction is noise
+
+
+def test_the_ground_ahead_only_sees_the_slope_past_the_pose_sensor():
+    patch = np.maximum(plane(20, 0), 0)  # flat behind the sensor, a 20° ramp from it on
+    whole = patch_descriptors(patch, BEHIND, RESOLUTION).iloc[0]
+    ahead = patch_descriptors(patch, BEHIND, RESOLUTION, region="ahead").iloc[0]
+    assert ahead["slope_deg"] == pytest.approx(20, abs=0.5) and whole["slope_deg"] < 18
+    assert ahead["roughness_m"] < whole["roughness_m"]
+    with pytest.raises(ValueError, match="region"):
+        patch_descriptors(patch, BEHIND, RESOLUTION, region="behind")
+
+
+def test_a_patch_with_a_hole_has_no_descriptors():
+    patch = plane(10, 0)
+    patch[3, 3] = np.nan
+    d = patch_descriptors(np.stack([patch, plane(10, 0)]), BEHIND, RESOLUTION)
+    assert d.iloc[0].isna().all() and d.iloc[1].notna().all()
+
+
+def synthetic() -> pd.DataFrame:
+    """40 patches: gentle ones (slope 2°) all right, steep ones (slope 22°) half wrong."""
+    gentle = pd.DataFrame({"slope_deg": 2.0, "label": [1] * 10 + [0] * 10, "probability": [0.9] * 10 + [0.1] * 10})
+    steep = pd.DataFrame(
+        {
+            "slope_deg": 22.0,
+            "label": [1] * 10 + [0] * 10,
+            # 5 false negatives, 5 false positives
+            "probability": [0.8] * 5 + [0.3] * 5 + [0.2] * 5 + [0.7] * 5,
+        }
+    )
+    table = pd.concat([gentle, steep], ignore_index=True)
+    for descriptor in ("roughness_m", "step_m", "heading_deg"):
+        table[descriptor] = 0.001
+    return table
+
+
+def test_the_error_table_bins_the_errors_by_a_descriptor():
+    table = error_table(synthetic(), "slope_deg")
+    assert table["bin"].tolist() == ["0–5 °", "20–25 °"]  # empty bins are left out
+    gentle, steep = table.iloc[0], table.iloc[1]
+    assert gentle["patches"] == 20 and gentle["error_rate"] == 0 and gentle["roc_auc"] == 1.0
+    assert steep["patches"] == 20 and steep["traversable"] == 0.5 and steep["error_rate"] == 0.5
+    assert steep["false_positive"] == 0.25 and steep["false_negative"] == 0.25
+    assert steep["share_of_errors"] == 1.0
+    assert steep["roc_auc"] == 0.75  # of the 100 (positive, negative) pairs only (0.3, 0.7) is out of order
+    one_class = error_table(synthetic().query("label == 1"), "slope_deg")
+    assert one_class["roc_auc"].isna().all()
+    assert error_table(synthetic(), "step_m")["bin"].tolist() == ["0–2 cm"]  # metres binned, named in cm
+
+
+def test_the_misclassified_patches_lie_on_the_steep_side():
+    table = synthetic()
+    distributions = error_distributions(table).set_index(["descriptor", "outcome"])
+    assert distributions.loc[("slope_deg", "false positive"), "median"] == 22.0
+    assert distributions.loc[("slope_deg", "correct"), "patches"] == 30
+    bins = error_table(table, "slope_deg")
+    concentration = error_concentration(table, bins, least=10).set_index("descriptor")
+    slope = concentration.loc["slope_deg"]
+    assert slope["error_auc"] > 0.8 and slope["worst_bin"] == "20–25 °" and slope["worst_bin_error_rate"] == 0.5
+    assert concentration.loc["roughness_m", "error_auc"] == 0.5  # a constant descriptor tells nothing
+
+
+def test_the_walks_tell_model_errors_from_label_noise():
+    keys = {"split": "test", "map": "quarry", "texture": "none", "spawn": "random", "run": 0}
+    walked = pd.DataFrame(
+        [
+            {**keys, "t": 1.0, "label": 1, "repeats": [0.5, 0.6, 0.4]},  # agree traversable, model right
+            {**keys, "t": 2.0, "label": 1, "repeats": [0.5, 0.6, 0.7]},  # agree traversable, model wrong
+            {**keys, "t": 3.0, "label": 1, "repeats": [0.0, 0.1, 0.05]},  # agree not: the label is noise
+            {**keys, "t": 4.0, "label": 0, "repeats": [0.0, 0.5, np.nan]},  # disagree
+            {**keys, "t": 5.0, "label": 0, "repeats": [0.0, np.nan, np.nan]},  # one walk only
+        ]
+    ).assign(start="under_way")
+    predictions = pd.DataFrame(
+        {**keys, "t": [1.0, 2.0, 3.0, 4.0, 5.0], "label": [1, 1, 1, 0, 0], "probability": [0.9, 0.2, 0.1, 0.6, 0.3]}
+    )
+    poses = walk_poses(walked, predictions, 0.2)
+    assert poses["walks_mean"].tolist() == [1.0, 1.0, 0.0, 0.5, 0.0]
+    assert poses["group"].tolist() == [
+        "walks agree: traversable",
+        "walks agree: traversable",
+        "walks agree: not traversable",
+        "walks disagree",
+        "fewer than 2 walks",
+    ]
+    table = walks_against_model(poses).set_index("group")
+    agree = table.loc["walks agree: traversable"]
+    assert agree["poses"] == 2 and agree["model_wrong"] == 0.5 and agree["model_wrong_against_walks"] == 0.5
+    noisy = table.loc["walks agree: not traversable"]
+    assert noisy["label_against_walks"] == 1.0 and noisy["model_wrong"] == 1.0
+    assert noisy["model_wrong_against_walks"] == 0.0  # the model sides with the walks, not the label
+    assert np.isnan(table.loc["walks disagree", "model_wrong_against_walks"])
+
+
+def test_the_analysed_maps_are_the_test_maps_and_the_real_evaluation_maps():
+    maps = {
+        "bars1": {"role": "train", "kind": "bars"},
+        "quarry": {"role": "test", "kind": "dem"},
+        "hills": {"role": "test", "kind": "hills"},
+        "arc": {"role": "evaluation", "kind": "arc_rocks"},
+        "mine": {"role": "evaluation", "kind": "file"},
+    }
+    assert analysed_maps(maps) == {
+        "quarry": {"split": "test", "kind": "dem"},
+        "hills": {"split": "test", "kind": "hills"},
+        "mine": {"split": "evaluation", "kind": "file"},
+    }
+
+
+class Store:
+    """A PatchStore of two in-memory patch files."""
+
+    def __init__(self, files):
+        self.files = files
+
+    def gather(self, files, indices):
+        return np.stack([self.files[f][i] for f, i in zip(files, indices)])
+
+
+def test_the_analysis_reads_each_patch_through_the_split_tables(monkeypatch):
+    monkeypatch.setattr(error_analysis, "CHUNK", 3)  # several chunks
+    keys = {"map": "quarry", "texture": "none", "spawn": "random", "run": 0}
+    steep = [plane(25, 0) for _ in range(4)]
+    gentle = [plane(3, 90) for _ in range(4)]
+    store = Store({"q.npy": np.stack(steep + gentle)})
+    split = pd.DataFrame({**keys, "t": np.arange(8.0), "patch_file": "q.npy", "patch_index": np.arange(8)})
+    predictions = pd.concat(
+        [
+            split.drop(columns="patch_file").assign(
+                split="test", label=[0, 0, 1, 1, 1, 1, 0, 0], probability=[0.9, 0.8, 0.7, 0.6, 0.9, 0.8, 0.1, 0.2]
+            ),
+            pd.DataFrame({"map": ["bars1"], "split": ["val"], "label": [1], "probability": [0.5]}),  # not analysed
+        ],
+        ignore_index=True,
+    )
+    rows = error_analysis.rows_to_describe(predictions, {"test": split}, {"quarry": "test"})
+    assert len(rows) == 8 and (rows["patch_file"] == "q.npy").all()
+    described = error_analysis.describe(rows, store, BEHIND, RESOLUTION)
+    assert described["slope_deg"].round(6).tolist() == [25.0] * 4 + [3.0] * 4
+    result = error_analysis.analyse(described, {"quarry": "dem"})
+    (summary,) = result["summary"]["maps"]
+    assert summary["map"] == "quarry" and summary["patches"] == 8 and summary["error_rate"] == 0.25
+    assert summary["false_positive"] == 0.25 and summary["false_negative"] == 0
+    slope = next(c for c in summary["concentration"] if c["descriptor"] == "slope_deg")
+    assert slope["error_auc"] > 0.5  # both errors on the steep patches
+    assert set(result["bins"]["descriptor"]) == set(error_analysis.DESCRIPTORS)
