@@ -30,6 +30,7 @@ include: "rules/travmap.smk"
 include: "rules/interpret.smk"
 include: "rules/robustness.smk"
 include: "rules/repeatability.smk"
+include: "rules/errors.smk"
 include: "rules/report.smk"
 
 

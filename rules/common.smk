@@ -5,6 +5,7 @@ from types import SimpleNamespace
 from traversability.config import (
     TEXTURED,
     TUPLE,
+    analysed_maps,
     canonical,
     derive_seed,
     simulation_tuples,

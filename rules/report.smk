@@ -26,6 +26,7 @@ UPSTREAM_JOBS = {
     "interpret": ROBOT_ROWS,
     "robustness": ROBOT_ROWS,
     "repeatability": ROBOT_ROWS,
+    "error_analysis": ROBOT_ROWS,
 }
 _benchmarked = {r.name for r in workflow.rules if r.benchmark} - {"report"}
 if set(UPSTREAM_JOBS) != _benchmarked:
@@ -58,6 +59,8 @@ rule report:
         robustness=primary(rules.robustness.output.figures),
         robustness_summary=primary(rules.robustness.output.summary),
         repeatability=primary(rules.repeatability.output.repeats),
+        errors=primary(rules.error_analysis.output.summary),
+        error_figures=primary(rules.error_analysis.output.figures),
         example_parsed=rules.parse.output.parsed.format(robot=PRIMARY, **EXAMPLE),
         example_labels=rules.label.output.labels.format(robot=PRIMARY, **EXAMPLE),
         example_spawns=rules.spawns.output.spawns.format(**EXAMPLE),

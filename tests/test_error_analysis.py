@@ -205,3 +205,78 @@ def test_the_analysis_reads_each_patch_through_the_split_tables(monkeypatch):
     slope = next(c for c in summary["concentration"] if c["descriptor"] == "slope_deg")
     assert slope["error_auc"] > 0.5  # both errors on the steep patches
     assert set(result["bins"]["descriptor"]) == set(error_analysis.DESCRIPTORS)
+
+
+def test_the_report_shows_where_the_estimator_is_wrong(tmp_path):
+    from traversability.io import write_json
+    from traversability.plots import error_figures, write_figures
+    from traversability.report import errors_section
+
+    rng = np.random.default_rng(1)
+    n = 400
+    keys = {"split": "test", "map": "quarry", "texture": "none", "spawn": "random", "run": 0}
+    slope = rng.uniform(0, 30, n)
+    label = (rng.uniform(size=n) > slope / 30).astype(int)
+    probability = np.clip(label * 0.8 + 0.1 + rng.normal(0, 0.1 + slope / 60, n), 0, 1)  # worse when steep
+    described = pd.DataFrame(
+        {
+            **keys,
+            "t": np.arange(n, dtype=float),
+            "label": label,
+            "probability": probability,
+            "slope_deg": slope,
+            "roughness_m": rng.uniform(0, 0.03, n),
+            "step_m": rng.uniform(0, 0.2, n),
+            "heading_deg": rng.uniform(0, 180, n),
+        }
+    )
+    walked = described.head(6)[["split", "map", "texture", "spawn", "run", "t", "label"]].assign(
+        start="under_way", repeats=[[0.5, 0.6]] * 3 + [[0.0, 0.3]] * 3
+    )
+    result = error_analysis.analyse(described, {"quarry": "dem"}, walked, described, label_threshold=0.2)
+    result["patches"] = described.assign(outcome=error_analysis.outcomes(described))
+    figures = error_figures(result)
+    assert list(figures) == [
+        "quarry: error rate and ROC AUC per bin of each descriptor",
+        "quarry: misclassified patches in slope × heading",
+        "quarry: model probability against the walks' mean label",
+    ]
+    write_json(result["summary"], tmp_path / "summary.json")
+    write_figures(figures, tmp_path / "figures.json")
+    html = "\n".join(errors_section(tmp_path / "summary.json", tmp_path / "figures.json"))
+    assert "Where the estimator is wrong" in html and "<h3>quarry (real test, kind dem)</h3>" in html
+    assert "The errors gather most along <b>slope (°)</b>, at high values" in html
+    assert html.count('<img alt="quarry: ') == 3
+    assert "walks agree: traversable" in html
+    assert errors_section(None, None) == []
+
+
+def test_every_held_out_map_is_set_against_its_ceiling():
+    from traversability.report import ceilings_table
+
+    predictions = pd.DataFrame(
+        {
+            "split": ["test"] * 4 + ["val"] * 4,
+            "map": ["quarry"] * 4 + ["bars1"] * 4,
+            "texture": "none",
+            "label": [1, 0, 1, 0] * 2,
+            "probability": [0.9, 0.1, 0.4, 0.6, 0.9, 0.1, 0.8, 0.2],
+        }
+    )
+    summary = {
+        "maps": [
+            {"start": "under_way", "split": "test", "map": "quarry", "texture": "none", "poses": 20}
+            | {"agreement": 0.98, "ceiling_auc": 0.99, "label_auc": 0.97},
+            {"start": "under_way", "split": "val", "map": "bars1", "texture": "none", "poses": 20}
+            | {"agreement": 0.9, "ceiling_auc": 0.95, "label_auc": 0.9},
+        ]
+    }
+    table = ceilings_table(predictions, summary)
+    assert table["map"].tolist() == ["bars1", "quarry"]  # validation first, then test
+    quarry = table.iloc[1]
+    assert quarry["model ROC AUC"] == 0.75 and quarry["ceiling ROC AUC (under way)"] == 0.99
+    assert quarry["gap to the ceiling"] == pytest.approx(0.24) and quarry["limited by"] == "the model"
+    bars = table.iloc[0]
+    assert bars["gap to the ceiling"] == pytest.approx(-0.05) and bars["limited by"].startswith("the simulator")
+    no_walks = ceilings_table(predictions, None)
+    assert no_walks["gap to the ceiling"].isna().all() and "ceiling ROC AUC (under way)" not in no_walks

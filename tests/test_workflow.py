@@ -56,6 +56,9 @@ def test_tiny_run_produces_the_report(finished):
         "Metrics of the best model",
         "Traversability maps",
         "How repeatable are the labels?",
+        "Every held-out map against its ceiling",
+        "Where the estimator is wrong",
+        "<h3>quarry (real test, kind dem)</h3>",
         "Throughput",
         "Time and memory per rule",
     ):
@@ -84,6 +87,14 @@ def test_tiny_run_produces_the_report(finished):
     assert set(runs["status"]) <= {"ok", "failed"}
     for rule in ("terrain", "simulate", "crop", "train", "report"):
         assert list((finished / "results" / "benchmarks" / rule).rglob("*.tsv")), rule
+    errors = read_json(finished / "results" / "krock" / "errors" / "summary.json")
+    assert [(m["map"], m["split"]) for m in errors["maps"]] == [("quarry", "test")]  # tiny.yaml's one test map
+    assert {c["descriptor"] for c in errors["maps"][0]["concentration"]} == {
+        "slope_deg",
+        "roughness_m",
+        "step_m",
+        "heading_deg",
+    }
 
 
 def undeclared_reads(record: dict) -> list[str]:
@@ -123,6 +134,7 @@ def test_every_file_a_job_opens_is_an_input_of_its_rule(finished):
         "baseline",
         "interpret",
         "repeatability",
+        "error_analysis",
         "report",
     } <= rules, rules
     failures = {f"{r['rule']} {r['wildcards']}": bad for r in records if (bad := undeclared_reads(r))}
@@ -169,9 +181,17 @@ def test_changing_a_training_setting_reruns_training_onward(finished):
     name = edited(finished, lambda c: c["training"].update(learning_rate=0.002))
     jobs, _ = plan(finished, name)
     # the fresh walks of rule repeatability do not depend on the model: the report joins its scores
-    assert set(jobs) == {"train", "ensemble", "evaluate", "select", "travmap", "interpret", "robustness", "report"}, (
-        jobs
-    )
+    assert set(jobs) == {
+        "train",
+        "ensemble",
+        "evaluate",
+        "select",
+        "travmap",
+        "interpret",
+        "robustness",
+        "error_analysis",
+        "report",
+    }, jobs
 
 
 def test_changing_the_ensemble_reruns_it_and_no_training(finished):

@@ -350,7 +350,7 @@ def analyse(
     threshold: float = THRESHOLD,
 ) -> dict:
     """The error analysis of ``described`` (:func:`describe`'s table) per map: ``summary``
-    (a JSON-ready dict, per map its scores, concentration, distributions and the walks' table),
+    (a JSON-ready dict, per map its scores, concentration, bins, distributions and the walks' table),
     ``bins`` (:func:`error_table` of every descriptor, with map and split columns) and
     ``poses`` (:func:`walk_poses` on the analysed maps). ``kinds``: map -> its kind;
     ``walked`` and ``predictions``: the repeatability walks and the model's predictions
@@ -378,6 +378,7 @@ def analyse(
                 "false_negative": float((outcome == "false negative").mean()),
                 "roc_auc": _auc(table["label"], table["probability"]),
                 "concentration": _records(error_concentration(table, binned, threshold)),
+                "bins": _records(binned),
                 "distributions": _records(error_distributions(table, threshold)),
                 "walks": _records(walks[(walks["split"] == split) & (walks["map"] == name)]),
             }

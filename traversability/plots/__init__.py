@@ -3,7 +3,8 @@
 :mod:`.common` selects matplotlib's Agg backend before pyplot is imported and holds what all
 figures share (``plt``, ``TRAVERSABILITY_CMAP``, ``figure_bytes``, ``save_figure``,
 ``write_figures``); the stages' figures are in :mod:`.maps`, :mod:`.dataset`, :mod:`.models`,
-:mod:`.travmap`, :mod:`.robots`, :mod:`.threshold`, :mod:`.robustness` and :mod:`.interpret`. This package
+:mod:`.travmap`, :mod:`.robots`, :mod:`.threshold`, :mod:`.robustness`, :mod:`.interpret` and
+:mod:`.errors` (the error analysis). This package
 re-exports the shared names and every stage's figures. All of it is light: it imports
 matplotlib, numpy and pandas, but neither torch nor pybullet (:mod:`.robustness` scores the
 sweep tables with :func:`traversability.study.accuracy`, not the study's simulation; the
@@ -19,6 +20,7 @@ from .dataset import (
     spawns_figure,
     trajectory_figure,
 )
+from .errors import error_bins_figure, error_figures, error_scatter_figure, walks_figure
 from .interpret import exemplar_figure, feature_density, feature_scatter, grad_cam_figure
 from .maps import map_gallery, map_gallery_3d, map_render_3d, save_heightmap_preview
 from .models import regression_figure, regression_scatter, reliability_diagram, roc_curves, training_curves
@@ -34,6 +36,9 @@ __all__ = [
     "compass",
     "crs_axes",
     "draw_heightmap",
+    "error_bins_figure",
+    "error_figures",
+    "error_scatter_figure",
     "exemplar_figure",
     "feature_density",
     "feature_scatter",
@@ -66,5 +71,6 @@ __all__ = [
     "trajectory_figure",
     "travmap_figure",
     "travmap_render_3d",
+    "walks_figure",
     "write_figures",
 ]

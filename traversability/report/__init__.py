@@ -17,9 +17,10 @@ import pandas as pd
 from ..io import atomic_path, load_heightmap, read_json, read_parquet
 from ..raster import load_georeference
 from ..robots import label_threshold
-from .ceilings import repeatability_section
+from .ceilings import ceilings_section, ceilings_table, repeatability_section
 from .costs import throughput_section
 from .dataset import calibration_section, dataset_section, per_map_section, terrains_section, threshold_section
+from .error_analysis import errors_section
 from .html import SELF_CHECK, SPLIT_NAMES, START_NAMES, STYLE, _as_list, _named, figures_section
 from .maps import travmaps_section
 from .models import budget_sentence, metrics_section, regression_figure, selection_section, training_section
@@ -42,7 +43,10 @@ __all__ = [
     "budget_sentence",
     "build_report",
     "calibration_section",
+    "ceilings_section",
+    "ceilings_table",
     "dataset_section",
+    "errors_section",
     "figures_section",
     "interpret_section",
     "metrics_section",
@@ -125,10 +129,12 @@ def build_report(inputs: dict, params: dict, output) -> None:
             params.get("budgets"),
         ),
         *metrics_section(metrics, predictions),
+        *ceilings_section(predictions, repeats),
         *travmaps_section(inputs["travmaps"], maps, params.get("paths"), georeferences),
         *interpret_section(inputs.get("interpret")),
         *robustness_section(inputs.get("robustness"), inputs.get("robustness_summary")),
         *(repeatability_section(repeats) if repeats is not None else []),
+        *errors_section(inputs.get("errors"), inputs.get("error_figures")),
         *throughput_section(*benchmarks, inputs["runs"], inputs["labels"], history),
         f"<p class='note'>Generated {_dt.datetime.now(_dt.UTC):%Y-%m-%d %H:%M} UTC.</p>",
         SELF_CHECK,

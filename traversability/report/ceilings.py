@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 import numpy as np
+import pandas as pd
+from sklearn.metrics import roc_auc_score
 
-from .html import _table
+from .html import SPLIT_NAMES, START_NAMES, _percent, _table
 from .tables import repeatability_table
 
 
@@ -53,4 +55,83 @@ def repeatability_section(summary: dict) -> list[str]:
         "could do on these labels.</p>",
         _table(splits, "{:.3f}"),
         "<details><summary>Per map</summary>" + _table(maps, "{:.3f}") + "</details>",
+    ]
+
+
+STARTS = ("under_way", "fresh")  # the order of the ceiling columns
+# a gap to the ceiling up to this is within what a few walks per pose can tell apart
+AT_THE_CEILING = 0.02
+
+
+def _auc(labels, scores) -> float:
+    labels, scores = np.asarray(labels), np.asarray(scores, dtype=float)
+    fine = np.isfinite(scores)
+    if len(np.unique(labels[fine])) < 2:
+        return float("nan")
+    return float(roc_auc_score(labels[fine], scores[fine]))
+
+
+def limited_by(ceiling: float, model: float) -> str:
+    """Which of the labels (the simulator's repeatability) and the model holds a map's score back."""
+    if not (ceiling == ceiling and model == model):
+        return "–"
+    if ceiling - model <= AT_THE_CEILING:
+        return "the simulator: the model is at the ceiling"
+    return "both: low ceiling, and the model below it" if ceiling < 0.9 else "the model"
+
+
+def ceilings_table(predictions: pd.DataFrame | None, summary: dict | None) -> pd.DataFrame:
+    """Per held-out map (validation, test, evaluation; and texture): the best model's ROC AUC
+    on every patch of it (``predictions``) beside the map's repeatability ceiling
+    (``summary``: :func:`~traversability.report.tables.repeat_summary`'s ``maps`` records, per
+    start: walked poses, walks' agreement, ceiling ROC AUC, and under way the exact-state ROC
+    AUC), the gap from the model to the ceiling (under way where walked, else fresh) and which
+    of the two holds the map back."""
+    if predictions is None or not len(predictions):
+        return pd.DataFrame()
+    walked = {(r.get("start", "fresh"), r["split"], r["map"], r["texture"]): r for r in (summary or {}).get("maps", [])}
+    starts = [s for s in STARTS if any(key[0] == s for key in walked)]
+    rows = []
+    order = {"val": 0, "test": 1, "evaluation": 2}
+    groups = predictions.groupby(["split", "map", "texture"], sort=False)
+    for (split, name, texture), group in sorted(groups, key=lambda item: (order.get(item[0][0], 3), item[0][1:])):
+        model = _auc(group["label"], group["probability"])
+        row = {
+            "set": SPLIT_NAMES.get(split, split),
+            "map": name,
+            "texture": texture,
+            "patches": len(group),
+            "model ROC AUC": model,
+        }
+        ceiling = float("nan")
+        for start in starts:
+            r = walked.get((start, split, name, texture), {})
+            label = START_NAMES.get(start, start)
+            row[f"walked poses ({label})"] = r.get("poses", 0)
+            row[f"walks agree (%, {label})"] = _percent(r.get("agreement", float("nan")))
+            row[f"ceiling ROC AUC ({label})"] = r.get("ceiling_auc", float("nan"))
+            if start == "under_way":
+                row["exact-state ROC AUC (under way)"] = r.get("label_auc", float("nan"))
+            if ceiling != ceiling:
+                ceiling = r.get("ceiling_auc", float("nan"))
+        row["gap to the ceiling"] = ceiling - model
+        row["limited by"] = limited_by(ceiling, model)
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def ceilings_section(predictions: pd.DataFrame | None, summary: dict | None) -> list[str]:
+    """Every held-out map's score against its ceiling (:func:`ceilings_table`)."""
+    table = ceilings_table(predictions, summary)
+    if not len(table):
+        return []
+    return [
+        "<h3 id='ceilings'>Every held-out map against its ceiling</h3>",
+        "<p>The best model's ROC AUC on every patch of each held-out map beside the ceiling that the "
+        "simulator's own spread puts on it (<a href='#repeatability'>repeatability</a> walks from a few of the "
+        "map's poses: the ROC AUC of predicting one walk's label by the other walks' mean). The <b>gap</b> is "
+        "the ceiling (of the walks under way where there are some, else fresh) less the model's score: a map "
+        f"within {AT_THE_CEILING:g} of its ceiling is limited by the simulator, one far below it by the model "
+        "(see <a href='#errors'>where the estimator is wrong</a>). A ceiling from few poses is coarse.</p>",
+        _table(table, "{:.3f}"),
     ]
