@@ -30,10 +30,9 @@ def error_bins_figure(bins: pd.DataFrame, map_name: str):
         fp, fn = 100 * rows["false_positive"].to_numpy(), 100 * rows["false_negative"].to_numpy()
         ax.bar(x, fp, color=_COLOURS["false positive"], label="false positives")
         ax.bar(x, fn, bottom=fp, color=_COLOURS["false negative"], label="false negatives")
-        for k, (top, count) in enumerate(zip(fp + fn, rows["patches"])):
-            ax.annotate(f"{count:,}", (k, top), ha="center", va="bottom", fontsize=7, color="#444")
-        ax.set_xticks(x, rows["bin"], rotation=30, ha="right", fontsize=8)
-        ax.set_xlabel(_axis_label(descriptor))
+        names = [f"{b}\n{count:,}" for b, count in zip(rows["bin"], rows["patches"])]
+        ax.set_xticks(x, names, fontsize=7)
+        ax.set_xlabel(f"{_axis_label(descriptor)}; patches per bin")
         ax.set_ylabel("patches misclassified (%)")
         ax.set_ylim(0, max(5.0, float((fp + fn).max()) * 1.25 if len(rows) else 5.0))
         auc = ax.twinx()
@@ -42,11 +41,11 @@ def error_bins_figure(bins: pd.DataFrame, map_name: str):
         auc.set_ylabel("ROC AUC within the bin")
         if descriptor == "slope_deg":
             handles = ax.get_legend_handles_labels()[0] + auc.get_legend_handles_labels()[0]
-            ax.legend(handles, [h.get_label() for h in handles], fontsize=7, loc="upper left")
     fig.suptitle(
-        f"{map_name}: where the model errs — error rate (bars, patches above them) and ROC AUC per bin of each descriptor"
+        f"{map_name}: where the model errs — the share misclassified (bars) and ROC AUC per bin of each descriptor"
     )
-    fig.tight_layout()
+    fig.tight_layout(rect=(0, 0.04, 1, 1))
+    fig.legend(handles, [h.get_label() for h in handles], loc="lower center", ncol=3, fontsize=8)
     return fig
 
 
@@ -101,9 +100,9 @@ def walks_figure(poses: pd.DataFrame, map_name: str, bins: int = 5):
         ax.set_xlabel("model's probability of traversing")
         ax.set_ylabel("share of the walks that traversed")
         ax.set_title(f"{start.replace('_', ' ')} walks ({len(group)} poses; dot colour: dataset label)", fontsize=9)
-        ax.legend(fontsize=7, loc="upper left")
+        ax.legend(fontsize=7, loc="center right")
     fig.suptitle(
-        f"{map_name}: the model against walks repeated from the same poses — far from the diagonal = model error"
+        f"{map_name}: the model against walks repeated from the same poses\n(far from the diagonal: the model errs)"
     )
     fig.tight_layout()
     return fig
