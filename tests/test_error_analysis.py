@@ -280,3 +280,14 @@ def test_every_held_out_map_is_set_against_its_ceiling():
     assert bars["gap to the ceiling"] == pytest.approx(-0.05) and bars["limited by"].startswith("the simulator")
     no_walks = ceilings_table(predictions, None)
     assert no_walks["gap to the ceiling"].isna().all() and "ceiling ROC AUC (under way)" not in no_walks
+
+
+def test_a_config_without_a_map_to_analyse_gives_an_empty_analysis():
+    predictions = pd.DataFrame(
+        {"split": "val", "map": "bars1", "texture": "none", "spawn": "random", "run": 0, "t": [1.0]}
+        | {"label": [1], "probability": [0.7], "patch_index": [0]}
+    )
+    rows = error_analysis.rows_to_describe(predictions, {"test": pd.DataFrame()}, {})
+    described = error_analysis.describe(rows, Store({}), BEHIND, RESOLUTION)
+    result = error_analysis.analyse(described, {}, None, predictions)
+    assert result["summary"]["maps"] == [] and not len(result["bins"]) and not len(result["poses"])

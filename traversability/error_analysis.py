@@ -115,11 +115,12 @@ def rows_to_describe(predictions: pd.DataFrame, splits: Mapping[str, pd.DataFram
     each from the split tables ``splits`` ({split: its merge table}): the predictions leave
     out the file."""
     chosen = predictions[[maps.get(m) == s for m, s in zip(predictions["map"], predictions["split"])]]
-    files = pd.concat(
-        [t.assign(split=s)[KEYS + ["patch_file", "patch_index"]] for s, t in splits.items() if s in set(maps.values())],
-        ignore_index=True,
-    )
+    columns = KEYS + ["patch_file", "patch_index"]
+    tables = [t.assign(split=s)[columns] for s, t in splits.items() if s in set(maps.values()) and len(t)]
     chosen = chosen.drop(columns=["patch_file", "patch_index"], errors="ignore")
+    if not tables:
+        return chosen.head(0).assign(patch_file=pd.Series(dtype=object), patch_index=pd.Series(dtype="int64"))
+    files = pd.concat(tables, ignore_index=True)
     return chosen.merge(files.drop_duplicates(KEYS), on=KEYS, how="inner").reset_index(drop=True)
 
 
