@@ -102,6 +102,8 @@ def test_scripts_only_unpack_snakemake_and_call_the_package(script):
     [
         ("traversability.report", "pybullet"),  # the report reads results; it walks no robot
         ("traversability.metrics", "torch"),  # scores are numpy and scikit-learn
+        ("traversability.error_analysis", "torch"),  # the errors of a model's predictions: numpy, pandas, sklearn
+        ("traversability.error_analysis", "pybullet"),
         ("traversability.planning", "matplotlib"),  # paths are computation; plots draws them
         ("traversability.study", "torch"),  # the Snakefile imports it at every DAG build
         ("traversability.robots", "pybullet"),  # and robots, to read the robots: mapping
