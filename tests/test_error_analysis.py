@@ -97,7 +97,7 @@ def synthetic() -> pd.DataFrame:
 
 def test_the_error_table_bins_the_errors_by_a_descriptor():
     table = error_table(synthetic(), "slope_deg")
-    assert table["bin"].tolist() == ["0–5 °", "20–25 °"]  # empty bins are left out
+    assert table["bin"].tolist() == ["0–2 °", "20–25 °"]  # empty bins are left out (a bin holds its top edge)
     gentle, steep = table.iloc[0], table.iloc[1]
     assert gentle["patches"] == 20 and gentle["error_rate"] == 0 and gentle["roc_auc"] == 1.0
     assert steep["patches"] == 20 and steep["traversable"] == 0.5 and steep["error_rate"] == 0.5
@@ -106,7 +106,7 @@ def test_the_error_table_bins_the_errors_by_a_descriptor():
     assert steep["roc_auc"] == 0.75  # of the 100 (positive, negative) pairs only (0.3, 0.7) is out of order
     one_class = error_table(synthetic().query("label == 1"), "slope_deg")
     assert one_class["roc_auc"].isna().all()
-    assert error_table(synthetic(), "step_m")["bin"].tolist() == ["0–2 cm"]  # metres binned, named in cm
+    assert error_table(synthetic(), "step_m")["bin"].tolist() == ["0–1 cm"]  # metres binned, named in cm
 
 
 def test_the_misclassified_patches_lie_on_the_steep_side():

@@ -46,11 +46,12 @@ DESCRIPTORS = {
     "step_m": ("largest step along the heading", "m"),
     "heading_deg": ("heading against the uphill direction", "°"),
 }
-# bin edges of each descriptor: physical values, so that maps and runs compare
+# bin edges of each descriptor: physical values, so that maps and runs compare; fine where
+# real terrain lies (the quarry DEM's patches: slopes 0-13°, roughness 1-7 cm, steps 1-3 cm)
 BINS = {
-    "slope_deg": [0, 5, 10, 15, 20, 25, 30, 90],
-    "roughness_m": [0, 0.005, 0.01, 0.02, 0.04, 0.08, np.inf],
-    "step_m": [0, 0.02, 0.05, 0.10, 0.15, 0.20, 0.30, np.inf],
+    "slope_deg": [0, 2, 4, 6, 8, 10, 12.5, 15, 20, 25, 30, 90],
+    "roughness_m": [0, 0.005, 0.01, 0.02, 0.03, 0.04, 0.05, 0.06, 0.08, 0.12, np.inf],
+    "step_m": [0, 0.01, 0.02, 0.025, 0.03, 0.04, 0.05, 0.075, 0.10, 0.15, 0.20, 0.30, np.inf],
     "heading_deg": [0, 30, 60, 90, 120, 150, 180],
 }
 FLAT_SLOPE_DEG = 1.0  # below this the plane's uphill direction is not defined by the ground
