@@ -23,15 +23,16 @@ def error_bins_figure(bins: pd.DataFrame, map_name: str):
     """Four panels, one per descriptor: per bin of :func:`error_analysis.error_table` the
     false positive and false negative shares stacked (their sum the error rate), the ROC AUC
     within the bin on a second axis, and the bin's patches written over its bar."""
-    fig, axes = plt.subplots(2, 2, figsize=(11, 7.2))
+    fig, axes = plt.subplots(2, 2, figsize=(12, 7.6))
     for ax, descriptor in zip(axes.ravel(), DESCRIPTORS):
         rows = bins[bins["descriptor"] == descriptor]
         x = np.arange(len(rows))
         fp, fn = 100 * rows["false_positive"].to_numpy(), 100 * rows["false_negative"].to_numpy()
         ax.bar(x, fp, color=_COLOURS["false positive"], label="false positives")
         ax.bar(x, fn, bottom=fp, color=_COLOURS["false negative"], label="false negatives")
-        names = [f"{b}\n{count:,}" for b, count in zip(rows["bin"], rows["patches"])]
-        ax.set_xticks(x, names, fontsize=7)
+        # the unit is the axis's; the patches of each bin under its range
+        names = [f"{b.rsplit(' ', 1)[0]}\n{count:,}" for b, count in zip(rows["bin"], rows["patches"])]
+        ax.set_xticks(x, names, fontsize=7, rotation=45 if len(rows) > 7 else 0)
         ax.set_xlabel(f"{_axis_label(descriptor)}; patches per bin")
         ax.set_ylabel("patches misclassified (%)")
         ax.set_ylim(0, max(5.0, float((fp + fn).max()) * 1.25 if len(rows) else 5.0))
