@@ -119,6 +119,7 @@ def test_the_misclassified_patches_lie_on_the_steep_side():
     slope = concentration.loc["slope_deg"]
     assert slope["error_auc"] > 0.8 and slope["worst_bin"] == "20–25 °" and slope["worst_bin_error_rate"] == 0.5
     assert concentration.loc["roughness_m", "error_auc"] == 0.5  # a constant descriptor tells nothing
+    assert slope["median_false_positive"] == slope["median_false_negative"] == 22.0
 
 
 def test_the_walks_tell_model_errors_from_label_noise():

@@ -236,13 +236,19 @@ def error_distributions(table: pd.DataFrame, threshold: float = THRESHOLD) -> pd
     return pd.DataFrame(rows)
 
 
+def _median(values: np.ndarray) -> float:
+    return float(np.median(values)) if len(values) else float("nan")
+
+
 def error_concentration(table: pd.DataFrame, bins: pd.DataFrame, threshold: float = THRESHOLD, least: int = 20):
     """Per descriptor, how strongly the errors gather along it: ``error_auc``, the ROC AUC of
     the descriptor at telling the misclassified patches from the correct ones (0.5: spread
-    evenly; above: errors at high values; below: at low values), the medians of both groups,
+    evenly; above: errors at high values; below: at low values), the medians of both groups
+    and of the false positives and false negatives apart,
     and the bin of ``bins`` (:func:`error_table`'s rows) with the highest error rate among
     those with at least ``least`` patches."""
-    wrong = (outcomes(table, threshold) != "correct").to_numpy()
+    outcome = outcomes(table, threshold).to_numpy()
+    wrong = outcome != "correct"
     rows = []
     for descriptor in DESCRIPTORS:
         values = table[descriptor].to_numpy(dtype=float)
@@ -253,8 +259,11 @@ def error_concentration(table: pd.DataFrame, bins: pd.DataFrame, threshold: floa
             {
                 "descriptor": descriptor,
                 "error_auc": _auc(wrong, values),
-                "median_correct": float(np.median(values[fine & ~wrong])) if (fine & ~wrong).any() else float("nan"),
-                "median_wrong": float(np.median(values[fine & wrong])) if (fine & wrong).any() else float("nan"),
+                "median_correct": _median(values[fine & ~wrong]),
+                "median_wrong": _median(values[fine & wrong]),
+                # the two kinds of error may lie on opposite sides of the correct patches
+                "median_false_positive": _median(values[fine & (outcome == "false positive")]),
+                "median_false_negative": _median(values[fine & (outcome == "false negative")]),
                 "worst_bin": worst["bin"] if worst is not None else "",
                 "worst_bin_error_rate": float(worst["error_rate"]) if worst is not None else float("nan"),
                 "worst_bin_patches": int(worst["patches"]) if worst is not None else 0,

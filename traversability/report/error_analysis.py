@@ -33,6 +33,8 @@ def concentration_table(records: list[dict]) -> pd.DataFrame:
                 "errors told by it, ROC AUC": r["error_auc"] if r["error_auc"] is not None else float("nan"),
                 "median, correct": _value(r["descriptor"], r["median_correct"]),
                 "median, misclassified": _value(r["descriptor"], r["median_wrong"]),
+                "median, false positives": _value(r["descriptor"], r.get("median_false_positive")),
+                "median, false negatives": _value(r["descriptor"], r.get("median_false_negative")),
                 "worst bin": r["worst_bin"] or "–",
                 "its error rate (%)": _percent(r["worst_bin_error_rate"]),
                 "its patches": r["worst_bin_patches"],
