@@ -253,7 +253,7 @@ def test_the_report_shows_where_the_estimator_is_wrong(tmp_path):
 
 
 def test_every_held_out_map_is_set_against_its_ceiling():
-    from traversability.report import ceilings_table
+    from traversability.report import ceilings_section, ceilings_table, gap_sentence
 
     predictions = pd.DataFrame(
         {
@@ -279,7 +279,11 @@ def test_every_held_out_map_is_set_against_its_ceiling():
     assert quarry["gap to the ceiling"] == pytest.approx(0.24) and quarry["limited by"] == "the model"
     bars = table.iloc[0]
     assert bars["gap to the ceiling"] == pytest.approx(-0.05) and bars["limited by"].startswith("the simulator")
+    html = "\n".join(ceilings_section(table))
+    assert "Every held-out map against its ceiling" in html and "<td>the model</td>" in html
+    assert "quarry: ROC AUC 0.75 against a ceiling of 0.99, limited by model" in gap_sentence(table)
     no_walks = ceilings_table(predictions, None)
+    assert gap_sentence(no_walks) == "" and gap_sentence(pd.DataFrame()) == ""
     assert no_walks["gap to the ceiling"].isna().all() and "ceiling ROC AUC (under way)" not in no_walks
 
 

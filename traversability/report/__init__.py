@@ -17,7 +17,7 @@ import pandas as pd
 from ..io import atomic_path, load_heightmap, read_json, read_parquet
 from ..raster import load_georeference
 from ..robots import label_threshold
-from .ceilings import ceilings_section, ceilings_table, repeatability_section
+from .ceilings import ceilings_section, ceilings_table, gap_sentence, repeatability_section
 from .costs import throughput_section
 from .dataset import calibration_section, dataset_section, per_map_section, terrains_section, threshold_section
 from .error_analysis import errors_section
@@ -48,6 +48,7 @@ __all__ = [
     "dataset_section",
     "errors_section",
     "figures_section",
+    "gap_sentence",
     "interpret_section",
     "metrics_section",
     "per_map_section",
@@ -95,6 +96,7 @@ def build_report(inputs: dict, params: dict, output) -> None:
     per_map = per_map_table(inputs["runs"], inputs["labels"], params.get("roles"))
     all_labels = pd.concat([read_parquet(f) for f in inputs["labels"]], ignore_index=True)
     repeats = repeat_summary(inputs.get("repeatability"), predictions, threshold)
+    ceilings = ceilings_table(predictions, repeats)
     benchmarks = (_as_list(inputs.get("benchmarks", [])), _as_list(params.get("benchmark_rules", [])))
 
     parts = [
@@ -109,7 +111,7 @@ def build_report(inputs: dict, params: dict, output) -> None:
             threshold,
             params["dt"],
             metrics,
-            _ceiling_sentence(repeats),
+            _ceiling_sentence(repeats) + gap_sentence(ceilings),
         ),
         *terrains_section(maps),
         *per_map_section(per_map, read_json(inputs["summary"]), all_labels, threshold),
@@ -129,7 +131,7 @@ def build_report(inputs: dict, params: dict, output) -> None:
             params.get("budgets"),
         ),
         *metrics_section(metrics, predictions),
-        *ceilings_section(predictions, repeats),
+        *ceilings_section(ceilings),
         *travmaps_section(inputs["travmaps"], maps, params.get("paths"), georeferences),
         *interpret_section(inputs.get("interpret")),
         *robustness_section(inputs.get("robustness"), inputs.get("robustness_summary")),

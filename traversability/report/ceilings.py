@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import html
+
 import numpy as np
 import pandas as pd
 from sklearn.metrics import roc_auc_score
@@ -120,9 +122,8 @@ def ceilings_table(predictions: pd.DataFrame | None, summary: dict | None) -> pd
     return pd.DataFrame(rows)
 
 
-def ceilings_section(predictions: pd.DataFrame | None, summary: dict | None) -> list[str]:
-    """Every held-out map's score against its ceiling (:func:`ceilings_table`)."""
-    table = ceilings_table(predictions, summary)
+def ceilings_section(table: pd.DataFrame) -> list[str]:
+    """Every held-out map's score against its ceiling (``table``: :func:`ceilings_table`)."""
     if not len(table):
         return []
     return [
@@ -135,3 +136,23 @@ def ceilings_section(predictions: pd.DataFrame | None, summary: dict | None) -> 
         "(see <a href='#errors'>where the estimator is wrong</a>). A ceiling from few poses is coarse.</p>",
         _table(table, "{:.3f}"),
     ]
+
+
+def gap_sentence(table: pd.DataFrame) -> str:
+    """The summary's sentence on the test maps against their ceilings (:func:`ceilings_table`'s
+    rows of the real test set that have a ceiling); "" without any."""
+    rows = table[(table["set"] == SPLIT_NAMES["test"]) & table["gap to the ceiling"].notna()] if len(table) else table
+    if not len(rows):
+        return ""
+    parts = [
+        f"{html.escape(r['map'])}{'' if r['texture'] == 'none' else ' (' + html.escape(r['texture']) + ')'}: "
+        f"ROC AUC {r['model ROC AUC']:.2f} against a ceiling of {r['model ROC AUC'] + r['gap to the ceiling']:.2f}, "
+        f"limited by {r['limited by'].split(':')[0].removeprefix('the ')}"
+        for _, r in rows.iterrows()
+    ]
+    return (
+        " On the test terrain, each map against what its labels allow — "
+        + "; ".join(parts)
+        + " (see <a href='#ceilings'>every held-out map against its ceiling</a> and "
+        "<a href='#errors'>where the estimator is wrong</a>)."
+    )
