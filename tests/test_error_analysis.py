@@ -282,6 +282,8 @@ def test_every_held_out_map_is_set_against_its_ceiling():
     html = "\n".join(ceilings_section(table))
     assert "Every held-out map against its ceiling" in html and "<td>the model</td>" in html
     assert "quarry: ROC AUC 0.75 against a ceiling of 0.99, limited by model" in gap_sentence(table)
+    few = dict(summary, maps=[dict(r, poses=8) for r in summary["maps"]])
+    assert ceilings_table(predictions, few)["limited by"].tolist() == ["too few walked poses to tell (8)"] * 2
     no_walks = ceilings_table(predictions, None)
     assert gap_sentence(no_walks) == "" and gap_sentence(pd.DataFrame()) == ""
     assert no_walks["gap to the ceiling"].isna().all() and "ceiling ROC AUC (under way)" not in no_walks

@@ -63,6 +63,9 @@ def repeatability_section(summary: dict) -> list[str]:
 STARTS = ("under_way", "fresh")  # the order of the ceiling columns
 # a gap to the ceiling up to this is within what a few walks per pose can tell apart
 AT_THE_CEILING = 0.02
+# a ceiling from fewer walked poses is too coarse to call a map limited by either (the default
+# run walks 8 poses per validation map: ceilings from 0.46 to 1.0)
+MIN_POSES = 20
 
 
 def _auc(labels, scores) -> float:
@@ -73,10 +76,13 @@ def _auc(labels, scores) -> float:
     return float(roc_auc_score(labels[fine], scores[fine]))
 
 
-def limited_by(ceiling: float, model: float) -> str:
-    """Which of the labels (the simulator's repeatability) and the model holds a map's score back."""
+def limited_by(ceiling: float, model: float, poses: int = MIN_POSES) -> str:
+    """Which of the labels (the simulator's repeatability) and the model holds a map's score
+    back, from a ceiling measured on ``poses`` walked poses (fewer than ``MIN_POSES``: too few)."""
     if not (ceiling == ceiling and model == model):
         return "–"
+    if poses < MIN_POSES:
+        return f"too few walked poses to tell ({poses})"
     if ceiling - model <= AT_THE_CEILING:
         return "the simulator: the model is at the ceiling"
     return "both: low ceiling, and the model below it" if ceiling < 0.9 else "the model"
@@ -105,7 +111,7 @@ def ceilings_table(predictions: pd.DataFrame | None, summary: dict | None) -> pd
             "patches": len(group),
             "model ROC AUC": model,
         }
-        ceiling = float("nan")
+        ceiling, poses = float("nan"), 0
         for start in starts:
             r = walked.get((start, split, name, texture), {})
             label = START_NAMES.get(start, start)
@@ -115,9 +121,9 @@ def ceilings_table(predictions: pd.DataFrame | None, summary: dict | None) -> pd
             if start == "under_way":
                 row["exact-state ROC AUC (under way)"] = r.get("label_auc", float("nan"))
             if ceiling != ceiling:
-                ceiling = r.get("ceiling_auc", float("nan"))
+                ceiling, poses = r.get("ceiling_auc", float("nan")), r.get("poses", 0)
         row["gap to the ceiling"] = ceiling - model
-        row["limited by"] = limited_by(ceiling, model)
+        row["limited by"] = limited_by(ceiling, model, poses)
         rows.append(row)
     return pd.DataFrame(rows)
 
@@ -133,7 +139,8 @@ def ceilings_section(table: pd.DataFrame) -> list[str]:
         "map's poses: the ROC AUC of predicting one walk's label by the other walks' mean). The <b>gap</b> is "
         "the ceiling (of the walks under way where there are some, else fresh) less the model's score: a map "
         f"within {AT_THE_CEILING:g} of its ceiling is limited by the simulator, one far below it by the model "
-        "(see <a href='#errors'>where the estimator is wrong</a>). A ceiling from few poses is coarse.</p>",
+        "(see <a href='#errors'>where the estimator is wrong</a>). A ceiling from few poses is coarse: "
+        f"with fewer than {MIN_POSES} walked poses the table does not tell.</p>",
         _table(table, "{:.3f}"),
     ]
 
