@@ -1,0 +1,165 @@
+"""How repeatable the labels are (the repeatability walks) and every map's score against its ceiling."""
+
+from __future__ import annotations
+
+import html
+
+import numpy as np
+import pandas as pd
+from sklearn.metrics import roc_auc_score
+
+from .html import SPLIT_NAMES, START_NAMES, _percent, _table
+from .tables import repeatability_table
+
+
+def repeatability_section(summary: dict) -> list[str]:
+    """How repeatable the labels are: walks again from the same poses, against each other and
+    against the dataset's labels."""
+    splits_present = list(dict.fromkeys(r["split"] for r in summary["splits"]))
+    present = [{"val": "validation"}.get(s, s) for s in splits_present] or ["held-out"]
+    which = " and ".join(filter(None, [", ".join(present[:-1]), present[-1]]))
+    starts = {r.get("start", "fresh") for r in summary["splits"]}
+    splits = repeatability_table(summary["splits"], ["start", "split"])
+    maps = repeatability_table(summary["maps"], ["start", "split", "map", "texture"])
+    jitter = f"{100 * summary.get('jitter', 0.01):g} cm and {summary.get('yaw_jitter', 0.02):g} rad"
+    how = []
+    errors = [r["replay_error_max_m"] for r in summary["splits"] if np.isfinite(r.get("replay_error_max_m", np.nan))]
+    replayed = " exactly" if errors and max(errors) == 0 else f" within {max(errors) * 1e6:.2g} µm" if errors else ""
+    if "under_way" in starts:
+        how.append(
+            "<b>Under way</b>: the pose's own run was replayed in the simulator up to the pose, which it "
+            f"reaches{replayed}, and from there the robot walked on after a nudge of its body of up to "
+            f"{jitter}, its joints, speed and gait phase kept. These walks share all the dataset's walk had at "
+            "the pose but a centimetre, so their mean label estimates what a predictor that knew the robot's "
+            "exact state and the terrain would say: a model that sees only the patch knows less, and its ROC "
+            "AUC against the dataset's labels has that column, <b>dataset labels by the walks</b>, above it "
+            "(up to the few walks' coarse mean: an estimate, not a bound)."
+        )
+    if "fresh" in starts:
+        how.append(
+            f"<b>Fresh</b>: the robot was spawned anew behind the pose, with up to {jitter} of spawn noise, so "
+            "that its flat-ground walk reaches the pose; it arrives with another speed and gait phase than "
+            "the dataset's walk, so these walks show how repeatable a label is for a robot starting there, "
+            "and a model can beat their ceiling where a running start matters (steps, slopes)."
+        )
+    return [
+        "<h2 id='repeatability'>How repeatable are the labels?</h2>",
+        "<p>A label comes from one walk. Here the robot walked again, "
+        f"{summary.get('repeats', 'several')} times, from sampled poses of the {which} "
+        "runs, and each walk was labelled by the same threshold. <b>Walks agree</b>: the share of "
+        "pairs of walks from one pose with the same label. "
+        "<b>Ceiling ROC AUC</b>: that of predicting one walk's label by the others' mean. Where both are low, "
+        "the simulator itself does not repeat. "
+        + " ".join(how)
+        + " The model's columns score it against the dataset's labels on the same "
+        "few poses (a small sample, for comparison only) and on every patch of the split or map: the "
+        "distance from the last column to the ceiling and to the exact-state estimate is how much better a model "
+        "could do on these labels.</p>",
+        _table(splits, "{:.3f}"),
+        "<details><summary>Per map</summary>" + _table(maps, "{:.3f}") + "</details>",
+    ]
+
+
+STARTS = ("under_way", "fresh")  # the order of the ceiling columns
+# a gap to the ceiling up to this is within what a few walks per pose can tell apart
+AT_THE_CEILING = 0.02
+# a ceiling from fewer walked poses is too coarse to call a map limited by either (the default
+# run walks 8 poses per validation map: ceilings from 0.46 to 1.0)
+MIN_POSES = 20
+
+
+def _auc(labels, scores) -> float:
+    labels, scores = np.asarray(labels), np.asarray(scores, dtype=float)
+    fine = np.isfinite(scores)
+    if len(np.unique(labels[fine])) < 2:
+        return float("nan")
+    return float(roc_auc_score(labels[fine], scores[fine]))
+
+
+def limited_by(ceiling: float, model: float, poses: int = MIN_POSES) -> str:
+    """Which of the labels (the simulator's repeatability) and the model holds a map's score
+    back, from a ceiling measured on ``poses`` walked poses (fewer than ``MIN_POSES``: too few)."""
+    if not (ceiling == ceiling and model == model):
+        return "–"
+    if poses < MIN_POSES:
+        return f"too few walked poses to tell ({poses})"
+    if ceiling - model <= AT_THE_CEILING:
+        return "the simulator: the model is at the ceiling"
+    return "both: low ceiling, and the model below it" if ceiling < 0.9 else "the model"
+
+
+def ceilings_table(predictions: pd.DataFrame | None, summary: dict | None) -> pd.DataFrame:
+    """Per held-out map (validation, test, evaluation; and texture): the best model's ROC AUC
+    on every patch of it (``predictions``) beside the map's repeatability ceiling
+    (``summary``: :func:`~traversability.report.tables.repeat_summary`'s ``maps`` records, per
+    start: walked poses, walks' agreement, ceiling ROC AUC, and under way the exact-state ROC
+    AUC), the gap from the model to the ceiling (under way where walked, else fresh) and which
+    of the two holds the map back."""
+    if predictions is None or not len(predictions):
+        return pd.DataFrame()
+    walked = {(r.get("start", "fresh"), r["split"], r["map"], r["texture"]): r for r in (summary or {}).get("maps", [])}
+    starts = [s for s in STARTS if any(key[0] == s for key in walked)]
+    rows = []
+    order = {"val": 0, "test": 1, "evaluation": 2}
+    groups = predictions.groupby(["split", "map", "texture"], sort=False)
+    for (split, name, texture), group in sorted(groups, key=lambda item: (order.get(item[0][0], 3), item[0][1:])):
+        model = _auc(group["label"], group["probability"])
+        row = {
+            "set": SPLIT_NAMES.get(split, split),
+            "map": name,
+            "texture": texture,
+            "patches": len(group),
+            "model ROC AUC": model,
+        }
+        ceiling, poses = float("nan"), 0
+        for start in starts:
+            r = walked.get((start, split, name, texture), {})
+            label = START_NAMES.get(start, start)
+            row[f"walked poses ({label})"] = r.get("poses", 0)
+            row[f"walks agree (%, {label})"] = _percent(r.get("agreement", float("nan")))
+            row[f"ceiling ROC AUC ({label})"] = r.get("ceiling_auc", float("nan"))
+            if start == "under_way":
+                row["exact-state ROC AUC (under way)"] = r.get("label_auc", float("nan"))
+            if ceiling != ceiling:
+                ceiling, poses = r.get("ceiling_auc", float("nan")), r.get("poses", 0)
+        row["gap to the ceiling"] = ceiling - model
+        row["limited by"] = limited_by(ceiling, model, poses)
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def ceilings_section(table: pd.DataFrame) -> list[str]:
+    """Every held-out map's score against its ceiling (``table``: :func:`ceilings_table`)."""
+    if not len(table):
+        return []
+    return [
+        "<h3 id='ceilings'>Every held-out map against its ceiling</h3>",
+        "<p>The best model's ROC AUC on every patch of each held-out map beside the ceiling that the "
+        "simulator's own spread puts on it (<a href='#repeatability'>repeatability</a> walks from a few of the "
+        "map's poses: the ROC AUC of predicting one walk's label by the other walks' mean). The <b>gap</b> is "
+        "the ceiling (of the walks under way where there are some, else fresh) less the model's score: a map "
+        f"within {AT_THE_CEILING:g} of its ceiling is limited by the simulator, one far below it by the model "
+        "(see <a href='#errors'>where the estimator is wrong</a>). A ceiling from few poses is coarse: "
+        f"with fewer than {MIN_POSES} walked poses the table does not tell.</p>",
+        _table(table, "{:.3f}"),
+    ]
+
+
+def gap_sentence(table: pd.DataFrame) -> str:
+    """The summary's sentence on the test maps against their ceilings (:func:`ceilings_table`'s
+    rows of the real test set that have a ceiling); "" without any."""
+    rows = table[(table["set"] == SPLIT_NAMES["test"]) & table["gap to the ceiling"].notna()] if len(table) else table
+    if not len(rows):
+        return ""
+    parts = [
+        f"{html.escape(r['map'])}{'' if r['texture'] == 'none' else ' (' + html.escape(r['texture']) + ')'}: "
+        f"ROC AUC {r['model ROC AUC']:.2f} against a ceiling of {r['model ROC AUC'] + r['gap to the ceiling']:.2f}, "
+        f"limited by {r['limited by'].split(':')[0].removeprefix('the ')}"
+        for _, r in rows.iterrows()
+    ]
+    return (
+        " On the test terrain, each map against what its labels allow — "
+        + "; ".join(parts)
+        + " (see <a href='#ceilings'>every held-out map against its ceiling</a> and "
+        "<a href='#errors'>where the estimator is wrong</a>)."
+    )
