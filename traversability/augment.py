@@ -177,8 +177,15 @@ class Augmenter:
         cell = int(torch.randint(spec.map_gap_cell[0], spec.map_gap_cell[1] + 1, (1,), generator=self.generator))
         missing = torch.rand((n, 1, -(-h // cell), -(-w // cell)), generator=self.generator).to(device) < rate
         missing = F.interpolate(missing.float(), scale_factor=cell, mode="nearest")[..., :h, :w] > 0.5
-        missing &= self._picked(n, spec.p_map_gap, device)[:, None, None, None]
-        k = spec.map_gap_smoothing
-        smooth = F.avg_pool2d(F.pad(x, (k // 2,) * 4, mode="replicate"), k, stride=1)[..., :h, :w]
+        picked = self._picked(n, spec.p_map_gap, device)
+        index = picked.nonzero().squeeze(1)
+        if len(index) == 0:
+            return x
+        # the box filter only over the picked patches: over the whole batch it cost 40 % of a
+        # training step on a 2-core CPU
+        k, part = spec.map_gap_smoothing, x[index]
+        smooth = F.avg_pool2d(F.pad(part, (k // 2,) * 4, mode="replicate"), k, stride=1)[..., :h, :w]
+        error = torch.zeros_like(x)
+        error[index] = torch.where(missing[index], smooth - part, torch.zeros_like(part))
         # where the sensor's own cell is filled, the patch is relative to the filled height
-        return x + self._relative(torch.where(missing, smooth - x, torch.zeros_like(x)))
+        return x + self._relative(error)
