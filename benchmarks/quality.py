@@ -6,12 +6,14 @@ Run (after the data stages of a preset, e.g. ``snakemake -j2 results/krock/datas
     python benchmarks/quality.py [--root .] [--architecture microresnet-7x7-se] [--epochs 5]
                                  [--samples-per-epoch 150000] [--learning-rate 1e-3]
                                  [--weight-decay 1e-4] [--label-smoothing 0]
-                                 [--no-augment] [--mirror 0.5] [--seed 0]
+                                 [--no-augment] [--mirror 0.5] [--map-errors] [--seed 0]
                                  [--out /tmp/quality]
 
 ``--mirror P`` mirrors a share P of the training patches left-right about the heading axis
 (augment.AugmentSpec.p_mirror); every split is also scored with the test-time mirror average
 (the mean probability of a patch and of its mirror), printed as "mirror-averaged".
+``--map-errors`` adds the default config's elevation-map errors (per-cell noise on 30 % of the
+patches, registration steps and inpainted gaps on 20 % each: augment.AugmentSpec's p_map_*).
 
 Trains with the project's ``train_model`` (the best epoch by validation ROC AUC is kept),
 then prints ROC AUC and accuracy on validation, test and evaluation, and ROC AUC per map and
@@ -57,6 +59,7 @@ def main():
     parser.add_argument("--label-smoothing", type=float, default=0.0)
     parser.add_argument("--no-augment", action="store_true", help="train without augmentation")
     parser.add_argument("--mirror", type=float, default=0.0, help="share of training patches mirrored left-right")
+    parser.add_argument("--map-errors", action="store_true", help="add the default config's elevation-map errors")
     parser.add_argument(
         "--threshold", type=float, default=0.2, help="the dataset's threshold (m), stored with the model"
     )
@@ -65,6 +68,7 @@ def main():
     parser.add_argument("--threads", type=int, default=2)
     parser.add_argument("--out", type=Path, default=Path("/tmp/quality"))
     args = parser.parse_args()
+    errors = dict(p_map_noise=0.3, map_noise=[0.0, 0.05], p_map_step=0.2, p_map_gap=0.2) if args.map_errors else {}
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(message)s")
     results = args.root / "results" / args.robot
     splits = {s: pd.read_parquet(results / "dataset" / f"{s}.parquet") for s in ("train", "val", "test", "evaluation")}
@@ -83,7 +87,7 @@ def main():
         "weight_decay": args.weight_decay,
         "label_smoothing": args.label_smoothing,
         "seed": args.seed,
-        "augment": None if args.no_augment else {"p_dropout": 0.8, "p_noise": 0.7, "p_mirror": args.mirror},
+        "augment": None if args.no_augment else {"p_dropout": 0.8, "p_noise": 0.7, "p_mirror": args.mirror, **errors},
     }
     start = time.perf_counter()
     history = train_model(
