@@ -181,8 +181,8 @@ class Augmenter:
         index = picked.nonzero().squeeze(1)
         if len(index) == 0:
             return x
-        # the box filter only over the picked patches: over the whole batch it cost 40 % of a
-        # training step on a 2-core CPU
+        # the box filter only over the picked patches: over the whole batch it made one batch's
+        # augmentation 157 ms instead of 58 (128 patches of 74 px, one thread)
         k, part = spec.map_gap_smoothing, x[index]
         smooth = F.avg_pool2d(F.pad(part, (k // 2,) * 4, mode="replicate"), k, stride=1)[..., :h, :w]
         error = torch.zeros_like(x)
