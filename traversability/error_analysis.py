@@ -34,9 +34,9 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
-from sklearn.metrics import roc_auc_score
 
 from .io import read_json, read_parquet
+from .metrics import finite_roc_auc
 from .repeatability import KEYS, repeat_labels, with_predictions
 
 # name -> (what it is, unit), in the order of the tables and panels
@@ -146,14 +146,6 @@ def outcomes(table: pd.DataFrame, threshold: float = THRESHOLD) -> pd.Series:
     )
 
 
-def _auc(labels, scores) -> float:
-    labels, scores = np.asarray(labels), np.asarray(scores, dtype=float)
-    fine = np.isfinite(scores)
-    if len(np.unique(labels[fine])) < 2:
-        return float("nan")
-    return float(roc_auc_score(labels[fine], scores[fine]))
-
-
 def _bin_name(low: float, high: float, unit: str) -> str:
     scale, unit = (100, "cm") if unit == "m" else (1, unit)
     text = lambda v: f"{v * scale:g}"  # noqa: E731
@@ -192,7 +184,7 @@ def error_table(table: pd.DataFrame, descriptor: str, edges=None, threshold: flo
                 "false_positive": float((outcome[inside] == "false positive").mean()),
                 "false_negative": float((outcome[inside] == "false negative").mean()),
                 "share_of_errors": float(wrong[inside].sum() / total_errors) if total_errors else float("nan"),
-                "roc_auc": _auc(group["label"], group["probability"]),
+                "roc_auc": finite_roc_auc(group["label"], group["probability"]),
             }
         )
     return pd.DataFrame(
@@ -258,7 +250,7 @@ def error_concentration(table: pd.DataFrame, bins: pd.DataFrame, threshold: floa
         rows.append(
             {
                 "descriptor": descriptor,
-                "error_auc": _auc(wrong, values),
+                "error_auc": finite_roc_auc(wrong, values),
                 "median_correct": _median(values[fine & ~wrong]),
                 "median_wrong": _median(values[fine & wrong]),
                 # the two kinds of error may lie on opposite sides of the correct patches
@@ -387,7 +379,7 @@ def analyse(
                 "error_rate": float((outcome != "correct").mean()),
                 "false_positive": float((outcome == "false positive").mean()),
                 "false_negative": float((outcome == "false negative").mean()),
-                "roc_auc": _auc(table["label"], table["probability"]),
+                "roc_auc": finite_roc_auc(table["label"], table["probability"]),
                 "concentration": _records(error_concentration(table, binned, threshold)),
                 "bins": _records(binned),
                 "distributions": _records(error_distributions(table, threshold)),

@@ -20,6 +20,16 @@ def classification_metrics(labels, probability, threshold: float = 0.5) -> dict:
     }
 
 
+def finite_roc_auc(labels, scores) -> float:
+    """ROC AUC of ``scores`` against 0/1 ``labels`` over the pairs where both are finite (a
+    pose without a score, a walk that failed); NaN when those hold one class only."""
+    labels, scores = np.asarray(labels, dtype=float), np.asarray(scores, dtype=float)
+    fine = np.isfinite(labels) & np.isfinite(scores)
+    if len(np.unique(labels[fine])) < 2:
+        return float("nan")
+    return float(roc_auc_score(labels[fine], scores[fine]))
+
+
 def reliability(labels, probability, bins: int = 10) -> dict:
     """Reliability diagram data and the expected calibration error (ECE): per equal-width
     probability bin, the mean predicted probability, the observed traversable share and the

@@ -22,10 +22,9 @@ import warnings
 
 import numpy as np
 import pandas as pd
-from sklearn.metrics import roc_auc_score
 
 from .dataset import label
-from .metrics import repeat_agreement, repeat_ceiling_auc
+from .metrics import finite_roc_auc, repeat_agreement, repeat_ceiling_auc
 
 KEYS = ["split", "map", "texture", "spawn", "run", "t"]  # a pose of the dataset
 
@@ -43,14 +42,6 @@ def with_predictions(walked: pd.DataFrame, predictions: pd.DataFrame) -> pd.Data
     the model has none."""
     scores = predictions[KEYS + ["probability"]].drop_duplicates(KEYS)
     return walked.drop(columns="probability", errors="ignore").merge(scores, on=KEYS, how="left")
-
-
-def _auc(labels, scores) -> float:
-    labels, scores = np.asarray(labels), np.asarray(scores)
-    fine = np.isfinite(labels) & np.isfinite(scores)
-    if len(np.unique(labels[fine])) < 2:
-        return float("nan")
-    return float(roc_auc_score(labels[fine], scores[fine]))
 
 
 def _scores(group: pd.DataFrame, threshold: float) -> dict:
@@ -75,9 +66,9 @@ def _group_scores(group: pd.DataFrame, threshold: float) -> dict:
     if np.isfinite(errors).any():  # under way: how closely the replays retraced the recorded runs
         row["replay_error_max_m"] = float(np.nanmax(errors))
     if "label" in group:  # the dataset's own label, predicted by the walks' mean label
-        row["label_auc"] = _auc(group["label"], np.nanmean(labels, axis=1))
+        row["label_auc"] = finite_roc_auc(group["label"], np.nanmean(labels, axis=1))
     if "probability" in group:
-        row["model_auc"] = _auc(group["label"], group["probability"])
+        row["model_auc"] = finite_roc_auc(group["label"], group["probability"])
     return row
 
 
@@ -116,9 +107,9 @@ def with_model_scores(summary: dict, predictions: pd.DataFrame) -> dict:
     only on the few walked poses, from ``predictions`` (a split, map, texture, label and
     probability per patch). That is the number to hold against the record's ceiling and
     exact-state estimate: how far the model is from what the labels allow."""
-    whole = {s: _auc(g["label"], g["probability"]) for s, g in predictions.groupby("split", sort=False)}
+    whole = {s: finite_roc_auc(g["label"], g["probability"]) for s, g in predictions.groupby("split", sort=False)}
     per_map = {
-        key: _auc(g["label"], g["probability"])
+        key: finite_roc_auc(g["label"], g["probability"])
         for key, g in predictions.groupby(["split", "map", "texture"], sort=False)
     }
     return {

@@ -6,8 +6,8 @@ import html
 
 import numpy as np
 import pandas as pd
-from sklearn.metrics import roc_auc_score
 
+from ..metrics import finite_roc_auc
 from .html import SPLIT_NAMES, START_NAMES, _percent, _table
 from .tables import repeatability_table
 
@@ -68,14 +68,6 @@ AT_THE_CEILING = 0.02
 MIN_POSES = 20
 
 
-def _auc(labels, scores) -> float:
-    labels, scores = np.asarray(labels), np.asarray(scores, dtype=float)
-    fine = np.isfinite(scores)
-    if len(np.unique(labels[fine])) < 2:
-        return float("nan")
-    return float(roc_auc_score(labels[fine], scores[fine]))
-
-
 def limited_by(ceiling: float, model: float, poses: int = MIN_POSES) -> str:
     """Which of the labels (the simulator's repeatability) and the model holds a map's score
     back, from a ceiling measured on ``poses`` walked poses (fewer than ``MIN_POSES``: too few)."""
@@ -103,7 +95,7 @@ def ceilings_table(predictions: pd.DataFrame | None, summary: dict | None) -> pd
     order = {"val": 0, "test": 1, "evaluation": 2}
     groups = predictions.groupby(["split", "map", "texture"], sort=False)
     for (split, name, texture), group in sorted(groups, key=lambda item: (order.get(item[0][0], 3), item[0][1:])):
-        model = _auc(group["label"], group["probability"])
+        model = finite_roc_auc(group["label"], group["probability"])
         row = {
             "set": SPLIT_NAMES.get(split, split),
             "map": name,
