@@ -24,6 +24,7 @@ UPSTREAM_JOBS = {
     "select": ROBOT_ROWS,
     "travmap": per_robot([dict(map=m) for m in config["travmap"]["maps"]]),
     "interpret": ROBOT_ROWS,
+    "robustness_walks": ROBOT_ROWS,
     "robustness": ROBOT_ROWS,
     "repeatability": ROBOT_ROWS,
     "error_analysis": ROBOT_ROWS,

@@ -22,3 +22,6 @@ def test_hog_features_and_baselines_on_separable_patches(tmp_path):
     assert majority["test"]["roc_auc"] == 0.5
     forest = run_baseline("hog_rf", train, {"test": test}, store)
     assert forest["test"]["roc_auc"] > 0.9
+    # the threaded features are the same features: the forest (seeded) scores the same
+    threaded = run_baseline("hog_rf", train, {"test": test}, store, threads=2)
+    assert threaded["test"] == forest["test"]

@@ -46,6 +46,8 @@ STATE_DICT_LAYOUT = {
     "microresnet-7x7": "24f11fc67d421803",
     "microresnet-3x3-se": "91ef47f1a282ab0b",
     "microresnet-3x3": "fc187a833943a916",
+    "microresnet-7x7-se-w12": "b45ae5c0131a4d6d",
+    "microresnet-7x7-se-w8": "c7311faedd2946e4",
     "original": "03969673d800c198",
 }
 

@@ -225,6 +225,23 @@ def test_study_runs_every_sweep_and_scores_it(stub):
         plt.close(figure)
 
 
+def test_walked_once_and_saved_the_study_scores_the_same(stub, tmp_path):
+    model, meta = stub
+    config = {"runs": 1, **{kind: None for kind in robustness.SWEEPS}, "wall_height": {"values": [0.04, 0.3]}}
+    geometry = PatchGeometry.from_dict(meta["patch"])
+    walks = robustness.robustness_walks(geometry, RobotSpec(), GaitSpec(), Physics(), 2.0, config)
+    robustness.write_walks(walks, tmp_path / "walks.npz")
+    saved = robustness.read_walks(tmp_path / "walks.npz")
+    scored = robustness.robustness_study(model, meta, walks=saved)
+    direct = robustness.robustness_study(model, meta, RobotSpec(), GaitSpec(), Physics(), 2.0, config)
+    pd.testing.assert_frame_equal(scored["tables"]["wall_height"], direct["tables"]["wall_height"])
+    assert scored["offset"] == direct["offset"] and scored["config"] == direct["config"]
+    # a model of other patches refuses the walks instead of scoring crops it was not made for
+    other = {**meta, "patch": {**PatchGeometry(0.70, 0.84, RES).to_dict(), "threshold": THRESHOLD}}
+    with pytest.raises(ValueError, match="walked with patches"):
+        robustness.robustness_study(model, other, walks=saved)
+
+
 # -- scoring and figures -------------------------------------------------------------------
 
 

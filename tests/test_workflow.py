@@ -213,7 +213,7 @@ def test_the_robustness_rule_sees_the_whole_study_defaults_included(finished):
         finished, lambda c: c["robustness"].update(drop_first=DEFAULT_STUDY["drop_first"] + 0.5), "other_study.yaml"
     )
     jobs, _ = plan(finished, other)
-    assert set(jobs) == {"robustness", "report"}, jobs
+    assert set(jobs) == {"robustness_walks", "robustness", "report"}, jobs
 
 
 # -- several robots in one DAG ----------------------------------------------------------------

@@ -5,6 +5,7 @@ the feature-based classifier of Chavez-Garcia et al. (2018): HOG features (6 ori
 from __future__ import annotations
 
 import logging
+from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 import pandas as pd
@@ -26,8 +27,19 @@ def hog_features(patches: np.ndarray) -> np.ndarray:
     ).astype(np.float32)
 
 
-def _features(table: pd.DataFrame, store: PatchStore) -> np.ndarray:
-    parts = [hog_features(patches) for patches, *_ in batches(table, store, 2048, shuffle=False)]
+def _slices(patches: np.ndarray, count: int) -> list[np.ndarray]:
+    return [part for part in np.array_split(patches, count) if len(part)]
+
+
+def _features(table: pd.DataFrame, store: PatchStore, threads: int = 1) -> np.ndarray:
+    """HOG features of every patch of ``table``, in order. skimage's HOG works one patch at a
+    time in Python and Cython that releases the GIL for part of the work: ``threads`` threads
+    over slices of each batch give the same features about 1.5 times as fast on two cores."""
+    with ThreadPoolExecutor(max(1, threads)) as pool:
+        parts = [
+            np.concatenate(list(pool.map(hog_features, _slices(patches, 4 * max(1, threads)))))
+            for patches, *_ in batches(table, store, 2048, shuffle=False)
+        ]
     return np.concatenate(parts) if parts else np.empty((0, 0), np.float32)
 
 
@@ -55,8 +67,8 @@ def run_baseline(
         fit_on = sample(train, train_samples, seed)
         log.info("HOG features of %d training patches", len(fit_on))
         forest = RandomForestClassifier(n_estimators=10, random_state=seed, n_jobs=threads)
-        forest.fit(_features(fit_on, store), fit_on["label"].to_numpy())
-        predict = lambda table: forest.predict_proba(_features(table, store))[:, 1]  # noqa: E731
+        forest.fit(_features(fit_on, store, threads), fit_on["label"].to_numpy())
+        predict = lambda table: forest.predict_proba(_features(table, store, threads))[:, 1]  # noqa: E731
         fitted = {"train_samples": int(len(fit_on)), "trees": 10}
     else:
         raise ValueError(f"unknown baseline {name!r} (known: {', '.join(BASELINES)})")

@@ -25,6 +25,7 @@ heights x distances, corridors of decreasing width and ramps of increasing maxim
 from __future__ import annotations
 
 import inspect
+import json
 import logging
 import math
 import time
@@ -34,6 +35,7 @@ import pandas as pd
 
 from . import frames
 from .inference import predict_patches
+from .io import atomic_path
 from .krock import GaitSpec, RobotSpec
 from .patches import Cropper, PatchGeometry
 from .simulation import Physics, StartOffset, flat_start_offset, simulate_ground_truth
@@ -234,11 +236,14 @@ def sweep_terrains(kind: str, values, geometry: PatchGeometry, params: dict | No
     return terrains, patches
 
 
-def sweep(
+# the simulator's columns of a sweep's table: what walking the crafted terrains gives, before any model
+WALK_COLUMNS = SWEEP_COLUMNS[2:7]
+
+
+def walk_sweep(
     kind: str,
     values,
-    model,
-    meta: dict,
+    geometry: PatchGeometry,
     robot: RobotSpec,
     gait: GaitSpec,
     physics: Physics = Physics(),
@@ -250,34 +255,18 @@ def sweep(
     offset: StartOffset | None = None,
     position_jitter: float = 0.02,
     yaw_jitter: float = 0.05,
-    threshold: float | None = None,
     urdf_path: str | None = None,
-    return_patches: bool = False,
 ):
-    """Model and simulator on every crafted terrain of sweep ``kind`` (see ``SWEEPS``).
-
-    ``values`` are numbers (metres), or (height, distance) pairs for ``grid``; ``params`` the
-    kind's fixed parameters (see ``DEFAULT_STUDY``). ``threshold`` (metres) defaults to the
-    model's ``meta["patch"]["threshold"]``. Every terrain is simulated with ``seed``: the same
-    jittered spawns on each (see the module docstring).
-
-    Returns a DataFrame, one row per value: the kind's parameter columns (``SWEEPS[kind]``),
-    then ``SWEEP_COLUMNS``: probability (classification models) or predicted_advancement
-    (regression, metres), advancement_mean and advancement_std (metres, over completed runs),
-    runs, failed, start_shift (mean metres the actual start lay ahead of the patch's pose),
-    label (simulator: mean advancement > threshold; <NA> if no run completed),
-    predicted_label (probability > 0.5, or predicted advancement > threshold) and correct
-    (<NA> without a label). With ``return_patches`` also the patches (N, size, size).
-    """
+    """The simulator on every crafted terrain of sweep ``kind``: (table, patches), the table
+    one row per value with the kind's parameter columns (``SWEEPS[kind]``) then
+    ``WALK_COLUMNS``, the patches (N, size, size) float32 that the dataset's crop cuts from
+    each terrain. No model: a sweep is walked once and scored by any model
+    (:func:`score_sweep`)."""
     check_params(kind, params)
     values = [tuple(v) for v in values] if kind == "grid" else [float(v) for v in values]
-    geometry = PatchGeometry.from_dict(meta["patch"])
-    if threshold is None:
-        threshold = float(meta["patch"]["threshold"])
     if offset is None:
         offset = flat_start_offset(robot, gait, physics, drop_first, geometry.resolution, urdf_path)
     terrains, patches = sweep_terrains(kind, values, geometry, params)
-    probability, predicted = model_outputs(model, meta, patches)
     rows = []
     for (heights, resolution, pose), value in zip(terrains, values):
         truth = simulate_ground_truth(
@@ -310,7 +299,17 @@ def sweep(
         log.info(
             "%s %s: advancement %.3f +- %.3f m (%d failed)", kind, value, truth["mean"], truth["std"], truth["failed"]
         )
-    table = pd.DataFrame(rows, columns=[*SWEEPS[kind], *SWEEP_COLUMNS[2:7]])
+    return pd.DataFrame(rows, columns=[*SWEEPS[kind], *WALK_COLUMNS]), patches
+
+
+def score_sweep(walks: pd.DataFrame, kind: str, patches: np.ndarray, model, meta: dict, threshold: float | None = None):
+    """A walked sweep (:func:`walk_sweep`'s table and patches) scored by ``model``: the table
+    of :func:`sweep`. ``threshold`` (metres) defaults to the model's
+    ``meta["patch"]["threshold"]``."""
+    if threshold is None:
+        threshold = float(meta["patch"]["threshold"])
+    probability, predicted = model_outputs(model, meta, patches)
+    table = walks.reset_index(drop=True).copy()
     table.insert(len(SWEEPS[kind]), "probability", probability)
     table.insert(len(SWEEPS[kind]) + 1, "predicted_advancement", predicted)
     mean = table["advancement_mean"]
@@ -318,13 +317,80 @@ def sweep(
     is_classifier = meta.get("task", "classification") == "classification"
     table["predicted_label"] = ((probability > 0.5) if is_classifier else (predicted > threshold)).astype(np.int8)
     table["correct"] = (table["label"] == table["predicted_label"]).astype("Int8")
-    table = table[[*SWEEPS[kind], *SWEEP_COLUMNS]]
+    return table[[*SWEEPS[kind], *SWEEP_COLUMNS]]
+
+
+def sweep(
+    kind: str,
+    values,
+    model,
+    meta: dict,
+    robot: RobotSpec,
+    gait: GaitSpec,
+    physics: Physics = Physics(),
+    dt: float = 2.0,
+    runs: int = 3,
+    seed: int = 0,
+    params: dict | None = None,
+    drop_first: float = 1.0,
+    offset: StartOffset | None = None,
+    position_jitter: float = 0.02,
+    yaw_jitter: float = 0.05,
+    threshold: float | None = None,
+    urdf_path: str | None = None,
+    return_patches: bool = False,
+):
+    """Model and simulator on every crafted terrain of sweep ``kind`` (see ``SWEEPS``):
+    :func:`walk_sweep` then :func:`score_sweep`.
+
+    ``values`` are numbers (metres), or (height, distance) pairs for ``grid``; ``params`` the
+    kind's fixed parameters (see ``DEFAULT_STUDY``). ``threshold`` (metres) defaults to the
+    model's ``meta["patch"]["threshold"]``. Every terrain is simulated with ``seed``: the same
+    jittered spawns on each (see the module docstring).
+
+    Returns a DataFrame, one row per value: the kind's parameter columns (``SWEEPS[kind]``),
+    then ``SWEEP_COLUMNS``: probability (classification models) or predicted_advancement
+    (regression, metres), advancement_mean and advancement_std (metres, over completed runs),
+    runs, failed, start_shift (mean metres the actual start lay ahead of the patch's pose),
+    label (simulator: mean advancement > threshold; <NA> if no run completed),
+    predicted_label (probability > 0.5, or predicted advancement > threshold) and correct
+    (<NA> without a label). With ``return_patches`` also the patches (N, size, size).
+    """
+    geometry = PatchGeometry.from_dict(meta["patch"])
+    walks, patches = walk_sweep(
+        kind,
+        values,
+        geometry,
+        robot,
+        gait,
+        physics,
+        dt,
+        runs,
+        seed,
+        params,
+        drop_first,
+        offset,
+        position_jitter,
+        yaw_jitter,
+        urdf_path,
+    )
+    table = score_sweep(walks, kind, patches, model, meta, threshold)
     return (table, patches) if return_patches else table
 
 
-def robustness_study(
-    model,
-    meta: dict,
+def _sweep_values(kind: str, spec: dict):
+    """(values, fixed params) of one sweep's config entry."""
+    spec = dict(spec)
+    values = spec.pop("values", None)
+    if kind == "grid":
+        heights, distances = spec.pop("heights", ()), spec.pop("distances", ())
+        if values is None:
+            values = [(h, d) for h in heights for d in distances]
+    return values, spec
+
+
+def robustness_walks(
+    geometry: PatchGeometry,
     robot: RobotSpec,
     gait: GaitSpec,
     physics: Physics = Physics(),
@@ -332,67 +398,125 @@ def robustness_study(
     config: dict | None = None,
     urdf_path: str | None = None,
 ) -> dict:
-    """Every sweep of the study, from ``config`` (see :func:`study_config`, ``DEFAULT_STUDY``).
-
-    Returns a dict: ``tables`` {kind: DataFrame of :func:`sweep`}, ``patches`` {kind: (N, size,
-    size) float32 metres}, ``accuracy`` {kind: float, "all": over every row}, ``threshold``,
-    ``dt``, ``resolution`` (m/px of the patches), ``sensor`` (metres from a patch's left edge to
-    the pose sensor), ``offset`` (the measured :class:`StartOffset` as a dict), ``config`` (the merged
-    config) and ``seconds`` (wall time per sweep).
-    """
+    """Every sweep of the study (``config``, see :func:`study_config`) walked in the
+    simulator, no model: ``tables`` {kind: :func:`walk_sweep` table}, ``patches`` {kind:
+    (N, size, size) float32}, ``offset`` (the measured :class:`StartOffset` as a dict),
+    ``seconds`` (wall time per sweep), ``geometry`` (the patches' ``PatchGeometry.to_dict``),
+    ``dt`` and ``config`` (the merged config). :func:`robustness_study` scores it; saved by
+    :func:`write_walks`, so that a new model does not walk the study again."""
     config = study_config(config)
-    geometry = PatchGeometry.from_dict(meta["patch"])
-    threshold = float(meta["patch"]["threshold"])
     drop_first = float(config["drop_first"])
     jitter = config.get("jitter") or {}
     offset = flat_start_offset(robot, gait, physics, drop_first, geometry.resolution, urdf_path)
     tables, patches, seconds = {}, {}, {}
     for kind in SWEEPS:
-        spec = config.get(kind)
-        if not spec:
+        if not config.get(kind):
             continue
-        spec = dict(spec)
-        values = spec.pop("values", None)
-        if kind == "grid":
-            heights, distances = spec.pop("heights", ()), spec.pop("distances", ())
-            if values is None:
-                values = [(h, d) for h in heights for d in distances]
+        values, params = _sweep_values(kind, config[kind])
         started = time.perf_counter()
-        tables[kind], patches[kind] = sweep(
+        tables[kind], patches[kind] = walk_sweep(
             kind,
             values,
-            model,
-            meta,
+            geometry,
             robot,
             gait,
             physics,
             dt,
             int(config["runs"]),
             seed=int(config["seed"]),
-            params=spec,
+            params=params,
             drop_first=drop_first,
             offset=offset,
             position_jitter=float(jitter.get("position", 0.02)),
             yaw_jitter=float(jitter.get("yaw", 0.05)),
-            threshold=threshold,
             urdf_path=urdf_path,
-            return_patches=True,
         )
         seconds[kind] = time.perf_counter() - started
-        log.info(
-            "sweep %s: %d terrains in %.1f s, accuracy %.2f", kind, len(values), seconds[kind], accuracy(tables[kind])
+        log.info("sweep %s: %d terrains walked in %.1f s", kind, len(values), seconds[kind])
+    return {
+        "tables": tables,
+        "patches": patches,
+        "offset": {"forward": offset.forward, "left": offset.left, "yaw": offset.yaw},
+        "seconds": seconds,
+        "geometry": geometry.to_dict(),
+        "dt": dt,
+        "config": config,
+    }
+
+
+def write_walks(walks: dict, path) -> None:
+    """:func:`robustness_walks`' result as one ``.npz`` (atomically): each sweep's table as
+    columns, its patches, and the rest as JSON."""
+    arrays = {}
+    for kind, table in walks["tables"].items():
+        for column in table.columns:
+            arrays[f"{kind}/{column}"] = table[column].to_numpy()
+        arrays[f"{kind}/patches"] = walks["patches"][kind]
+    rest = {key: walks[key] for key in ("offset", "seconds", "geometry", "dt", "config")}
+    rest["sweeps"] = {kind: list(table.columns) for kind, table in walks["tables"].items()}
+    with atomic_path(path) as tmp:
+        with open(tmp, "wb") as handle:
+            np.savez(handle, meta=np.array(json.dumps(rest)), **arrays)
+
+
+def read_walks(path) -> dict:
+    """The walks :func:`write_walks` saved at ``path``."""
+    with np.load(path, allow_pickle=False) as data:
+        walks = json.loads(str(data["meta"]))
+        walks["tables"] = {
+            kind: pd.DataFrame({column: data[f"{kind}/{column}"] for column in columns})
+            for kind, columns in walks.pop("sweeps").items()
+        }
+        walks["patches"] = {kind: data[f"{kind}/patches"] for kind in walks["tables"]}
+    return walks
+
+
+def robustness_study(
+    model,
+    meta: dict,
+    robot: RobotSpec | None = None,
+    gait: GaitSpec | None = None,
+    physics: Physics = Physics(),
+    dt: float = 2.0,
+    config: dict | None = None,
+    urdf_path: str | None = None,
+    walks: dict | None = None,
+) -> dict:
+    """Every sweep of the study scored by ``model``: the ``walks`` of
+    :func:`robustness_walks` (walked here from ``config`` with ``robot`` and ``gait`` when
+    None), each scored by :func:`score_sweep`.
+
+    Returns a dict: ``tables`` {kind: DataFrame of :func:`sweep`}, ``patches`` {kind: (N, size,
+    size) float32 metres}, ``accuracy`` {kind: float, "all": over every row}, ``threshold``,
+    ``dt``, ``resolution`` (m/px of the patches), ``sensor`` (metres from a patch's left edge to
+    the pose sensor), ``offset`` (the measured :class:`StartOffset` as a dict), ``config`` (the merged
+    config) and ``seconds`` (wall time of walking each sweep).
+    """
+    geometry = PatchGeometry.from_dict(meta["patch"])
+    if walks is None:
+        walks = robustness_walks(geometry, robot, gait, physics, dt, config, urdf_path)
+    elif PatchGeometry.from_dict(walks["geometry"]) != geometry:
+        raise ValueError(
+            f"the study was walked with patches of {walks['geometry']}, the model takes {geometry.to_dict()}"
         )
+    threshold = float(meta["patch"]["threshold"])
+    tables = {
+        kind: score_sweep(table, kind, walks["patches"][kind], model, meta, threshold)
+        for kind, table in walks["tables"].items()
+    }
+    for kind, table in tables.items():
+        log.info("sweep %s: accuracy %.2f", kind, accuracy(table))
     scores = {kind: accuracy(table) for kind, table in tables.items()}
     scores["all"] = accuracy(pd.concat(tables.values(), ignore_index=True)) if tables else float("nan")
     return {
         "tables": tables,
-        "patches": patches,
+        "patches": walks["patches"],
         "accuracy": scores,
         "threshold": threshold,
-        "dt": dt,
+        "dt": walks["dt"],
         "resolution": geometry.resolution,
         "sensor": geometry.behind,
-        "offset": {"forward": offset.forward, "left": offset.left, "yaw": offset.yaw},
-        "config": config,
-        "seconds": seconds,
+        "offset": walks["offset"],
+        "config": walks["config"],
+        "seconds": walks["seconds"],
     }
