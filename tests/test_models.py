@@ -47,6 +47,7 @@ STATE_DICT_LAYOUT = {
     "microresnet-3x3-se": "91ef47f1a282ab0b",
     "microresnet-3x3": "fc187a833943a916",
     "original": "03969673d800c198",
+    "dense-microresnet": "6be398b885e02bdb",
 }
 
 

@@ -49,6 +49,7 @@ import pandas as pd
 import torch
 import torch.fx
 from torch import nn
+from torch.nn.utils import parametrize
 from torch.nn.utils.fusion import fuse_conv_bn_eval
 
 from .dataset import PatchStore, batches
@@ -295,12 +296,31 @@ def inference_copy(model: nn.Module) -> nn.Module:
     that directly follows a convolution is folded into its weights (torch.fx), the others
     become one multiply-add (together ~25 % of a MicroResNet's CPU time, outputs within
     1e-7). A model that torch.fx cannot trace keeps its convolutions and batch norms apart."""
-    net = copy.deepcopy(model).eval()
+    net = baked(copy.deepcopy(model).eval())
     try:
         net = _fold_conv_batch_norms(net)
     except Exception:  # tracing fails in many ways (data-dependent control flow, ...); folding is optional
-        net = copy.deepcopy(model).eval()
+        net = baked(copy.deepcopy(model).eval())
     return _replace_batch_norms(net)
+
+
+def baked(model: nn.Module) -> nn.Module:
+    """``model`` with every parametrization (``torch.nn.utils.parametrize``, e.g. the dense
+    networks' zero-sum first layer) replaced by the plain weight it computes, in place: the
+    same function, which tracing, folding and export can then read. (Not
+    ``remove_parametrizations``: it deletes the property from the parametrized class, which a
+    deep copy shares with the model it was copied from.)"""
+    for module in list(model.modules()):
+        names = list(getattr(module, "parametrizations", None) or {})
+        if not names or not parametrize.is_parametrized(module):
+            continue
+        with torch.no_grad():
+            values = {name: getattr(module, name).detach().clone() for name in names}
+        module.__class__ = module.__class__.__bases__[0]  # parametrize subclasses the module's class
+        del module._modules["parametrizations"]
+        for name, value in values.items():
+            module.register_parameter(name, nn.Parameter(value))
+    return model
 
 
 def prepared_model(model: nn.Module, device, precision: str = "float32") -> nn.Module:

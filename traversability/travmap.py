@@ -12,9 +12,12 @@ Conventions (see :mod:`traversability.frames` and :mod:`traversability.patches`)
 pixel ``(rows[i], cols[j])``); :func:`fill_pixels` spreads it to every pixel of the map, and
 :func:`orientation_free` takes the minimum over headings.
 
-Inference is the cost (convolutions at over 100 GFLOP/s a core); it runs in
-:func:`traversability.inference.predict_poses`. This module holds the map's geometry: which
-poses fit, the grids, the filling, the orientation-free minimum and the saved file.
+Inference is the cost (convolutions at over 100 GFLOP/s a core); it runs in one of two
+engines, picked by ``engine``: :func:`traversability.dense.dense_poses` (a heading's whole map
+in one pass) for a network made for it (:func:`traversability.dense.dense_capable`), else
+:func:`traversability.inference.predict_poses` (a patch per pose). This module holds the map's
+geometry: which poses fit, the grids, the filling, the orientation-free minimum and the saved
+file.
 """
 
 from __future__ import annotations
@@ -25,6 +28,7 @@ import time
 
 import numpy as np
 
+from .dense import dense_capable, dense_poses
 from .errors import InputError
 from .inference import predict_poses, target_device
 from .io import atomic_path
@@ -118,6 +122,21 @@ def fits_somewhere(geometry: PatchGeometry, shape, yaw: float) -> bool:
     return r0 <= r1 and c0 <= c1
 
 
+ENGINES = ("auto", "dense", "patches")
+
+
+def pick_engine(model, engine: str = "auto") -> str:
+    """``dense`` or ``patches``: the engine that runs ``model`` over a map. ``auto``: the dense
+    engine where the model has a dense evaluation (a dense network, or an ensemble of them),
+    else a patch per pose; ``dense`` for a model without one is a ValueError."""
+    if engine not in ENGINES:
+        raise ValueError(f"engine must be one of {', '.join(ENGINES)}, got {engine!r}")
+    capable = dense_capable(model)
+    if engine == "dense" and not capable:
+        raise ValueError(f"{type(model).__name__} has no dense evaluation; use the per-patch engine")
+    return "dense" if engine == "dense" or (engine == "auto" and capable) else "patches"
+
+
 def traversability_map(
     model,
     meta: dict,
@@ -131,6 +150,7 @@ def traversability_map(
     precision: str = "float32",
     compile: bool = False,
     source: str = "heightmap",
+    engine: str = "auto",
 ) -> dict:
     """Probabilities on the strided grid of poses of one map, for every heading.
 
@@ -144,8 +164,10 @@ def traversability_map(
     * ``yaws``: radians of each heading; ``resolution``: m/px; ``stride``: px.
 
     Raises InputError naming ``source`` for a resolution that differs from the model's or a
-    map smaller than one patch. See :func:`traversability.inference.predict_poses` for the
-    other arguments (``device``: default where the model's parameters are).
+    map smaller than one patch. ``engine``: see :func:`pick_engine` (the dense engine takes no
+    ``batch_size``, ``workers`` or ``compile``; it gives NaN for a pose whose patch reads a NaN
+    height, a hole). See :func:`traversability.inference.predict_poses` for the other
+    arguments (``device``: default where the model's parameters are).
     """
     if meta.get("task", "classification") != "classification":
         raise ValueError(f"traversability_map needs a classification model, not a {meta['task']} one")
@@ -159,29 +181,43 @@ def traversability_map(
     heading = np.concatenate([np.full(len(w), k) for k, w in enumerate(where)]).astype(int)
     cells = np.concatenate(where).reshape(-1, 2)
     where = target_device(model, device)
+    engine = pick_engine(model, engine)
     log.info(
-        "%s: %d patches (%d headings, stride %d px) on %s in %s%s",
+        "%s: %d patches (%d headings, stride %d px) on %s in %s%s, %s engine",
         source,
         len(cells),
         headings,
         stride,
         where,
         resolve_precision(precision, where),
-        ", compiled" if compile else "",
+        ", compiled" if compile and engine == "patches" else "",
+        engine,
     )
     start = time.perf_counter()
-    values = predict_poses(
-        model,
-        cropper,
-        grid_rows[cells[:, 0]],
-        grid_cols[cells[:, 1]],
-        yaws[heading],
-        batch_size=batch_size,
-        device=device,
-        workers=workers,
-        precision=precision,
-        compile=compile,
-    )
+    if engine == "dense":
+        values = dense_poses(
+            model,
+            geometry,
+            heights,
+            grid_rows[cells[:, 0]],
+            grid_cols[cells[:, 1]],
+            yaws[heading],
+            device=device,
+            precision=precision,
+        )
+    else:
+        values = predict_poses(
+            model,
+            cropper,
+            grid_rows[cells[:, 0]],
+            grid_cols[cells[:, 1]],
+            yaws[heading],
+            batch_size=batch_size,
+            device=device,
+            workers=workers,
+            precision=precision,
+            compile=compile,
+        )
     seconds = time.perf_counter() - start
     log.info("%s: done in %.1f s (%.0f patches/s)", source, seconds, len(cells) / max(seconds, 1e-9))
     probability = np.full((headings, len(grid_rows), len(grid_cols)), np.nan, dtype=np.float32)
@@ -339,6 +375,8 @@ def tiled_traversability(
     workers: int | None = None,
     precision: str = "float32",
     compile: bool = False,
+    engine: str = "auto",
+    progress=None,
 ) -> dict:
     """Traversability of a map of any size, tile by tile, in memory that does not grow with it.
 
@@ -360,7 +398,9 @@ def tiled_traversability(
     Returns a summary: ``patches`` (evaluated grid poses, each counted once however many tiles
     evaluated it), ``hole_patches`` (grid poses left out for touching a hole), ``holes``
     (hole pixels), ``tiles``, ``seconds``, ``yaws``, ``free_yaws``. Progress lines with the
-    share done and an ETA are logged at INFO. Other arguments: see :func:`traversability_map`.
+    share done and an ETA are logged at INFO; ``progress(pixels)``, when given, is called after
+    each tile with the pixels it covered (a progress bar's update). Other arguments (``engine``
+    among them): see :func:`traversability_map`.
     """
     if meta.get("task", "classification") != "classification":
         raise ValueError(f"tiled_traversability needs a classification model, not a {meta['task']} one")
@@ -376,9 +416,10 @@ def tiled_traversability(
     grid_rows, grid_cols = evaluation_grid(shape, stride)
     reach = crop_reach(geometry)
     where = target_device(model, device)
+    engine = pick_engine(model, engine)
     windows = list(tile_windows(shape, tile))
     log.info(
-        "%s: %dx%d px in %d tiles of up to %d px, %d headings%s, stride %d px, on %s in %s%s",
+        "%s: %dx%d px in %d tiles of up to %d px, %d headings%s, stride %d px, on %s in %s%s, %s engine",
         source.name,
         *shape,
         len(windows),
@@ -388,7 +429,8 @@ def tiled_traversability(
         stride,
         where,
         resolve_precision(precision, where),
-        ", compiled" if compile else "",
+        ", compiled" if compile and engine == "patches" else "",
+        engine,
     )
     summary = {"patches": 0, "hole_patches": 0, "holes": 0, "tiles": len(windows), "yaws": yaws, "free_yaws": free_yaws}
     start = last_line = time.perf_counter()
@@ -411,7 +453,19 @@ def tiled_traversability(
         keep = np.ones(len(cells), dtype=bool)
         values = np.full(len(cells), np.nan, dtype=np.float32)
         # a tile without a fitting pose (at the map's edge) may have a window smaller than a patch
-        if len(cells):
+        if len(cells) and engine == "dense":
+            values = dense_poses(
+                model,
+                geometry,
+                heights,
+                pose_rows - w_r0,
+                pose_cols - w_c0,
+                every_yaw[heading],
+                device=device,
+                precision=precision,
+            )
+            keep = np.isfinite(values)  # NaN: the patch reads a hole
+        elif len(cells):
             if holes.any():
                 hole_cropper = Cropper(holes.astype(np.float32), geometry.resolution, geometry, source=source.name)
                 keep = ~hole_touched(hole_cropper, pose_rows - w_r0, pose_cols - w_c0, every_yaw[heading])
@@ -447,6 +501,8 @@ def tiled_traversability(
         del grid, probability, minimum, heights, values
         release_freed_memory()
         done_pixels += (r1 - r0) * (c1 - c0)
+        if progress is not None:
+            progress((r1 - r0) * (c1 - c0))
         now = time.perf_counter()
         if now - last_line >= PROGRESS_SECONDS or number == len(windows):
             last_line, share = now, done_pixels / (shape[0] * shape[1])

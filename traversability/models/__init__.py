@@ -1,5 +1,6 @@
 """Traversability estimators: MicroResNet variants (the thesis) and the CNN of
-Chavez-Garcia et al. (2018), built by name with :func:`build_model` from the registry
+Chavez-Garcia et al. (2018), and the dense family (``dense-...``, networks whose patch answers
+also come out of one pass over a whole map), built by name with :func:`build_model` from the registry
 :data:`ARCHITECTURES` (name -> builder).
 
 MicroResNet: a gate convolution (7x7 stride 2, or 3x3 stride 1) to 16 channels, then one
@@ -63,12 +64,27 @@ def original(task: str = "classification", input_size: int = 78):
     return OriginalCNN(input_size, _outputs(task))
 
 
+def _dense_microresnet(task: str, input_size: int, **widths):
+    from .networks import DenseMicroResNet
+
+    return DenseMicroResNet(outputs=_outputs(task), size=input_size, **widths)
+
+
+def dense_microresnet(task: str = "classification", input_size: int = 78):
+    """A MicroResNet for dense evaluation (issue 23): valid convolutions, a zero-sum first
+    layer (blind to a constant height offset), one stride of 5 px; slid over a whole map it
+    gives every pose of a 5 px grid its patch answer in one pass (:mod:`traversability.dense`).
+    238,482 parameters at 78 px (MicroResNet-7x7-SE: 314,282)."""
+    return _dense_microresnet(task, input_size)
+
+
 ARCHITECTURES = {
     "microresnet-7x7-se": microresnet_7x7_se,
     "microresnet-7x7": microresnet_7x7,
     "microresnet-3x3-se": microresnet_3x3_se,
     "microresnet-3x3": microresnet_3x3,
     "original": original,
+    "dense-microresnet": dense_microresnet,
 }
 
 

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import torch
 from torch import nn
+from torch.nn.utils import parametrize
 
 
 class SqueezeExcitation(nn.Module):
@@ -128,3 +129,167 @@ class Ensemble(nn.Module):
             probability = torch.stack([out.softmax(1) for out in outs]).mean(0)
             return probability.clamp_min(1e-12).log()
         return torch.stack(outs).mean(0)
+
+
+# -- networks made for dense evaluation: one pass over a whole map gives every pose's answer
+
+
+class ZeroSum(nn.Module):
+    """A parametrization (``torch.nn.utils.parametrize``) that makes every output channel's
+    kernel sum to zero: the convolution then ignores a constant added to its input, exactly
+    (up to float rounding), however it was trained."""
+
+    def forward(self, weight):
+        return weight - weight.mean(dim=(1, 2, 3), keepdim=True)
+
+
+class ValidBlock(nn.Module):
+    """BN - LeakyReLU - conv3x3 - BN - LeakyReLU - conv3x3, both without padding, plus the
+    input cropped by 2 px a side (through a 1x1 conv + BN where the channels change): a
+    pre-activated basic block whose every output depends on its 5x5 input window only, so
+    that it slides over a map as it runs on a patch."""
+
+    def __init__(self, in_channels: int, out_channels: int):
+        super().__init__()
+        self.bn1 = nn.BatchNorm2d(in_channels)
+        self.conv1 = nn.Conv2d(in_channels, out_channels, 3, bias=False)
+        self.bn2 = nn.BatchNorm2d(out_channels)
+        self.conv2 = nn.Conv2d(out_channels, out_channels, 3, bias=False)
+        self.act = nn.LeakyReLU(0.1, inplace=True)
+        if in_channels == out_channels:
+            self.shortcut = nn.Identity()
+        else:
+            self.shortcut = nn.Sequential(
+                nn.Conv2d(in_channels, out_channels, 1, bias=False), nn.BatchNorm2d(out_channels)
+            )
+
+    def forward(self, x):
+        out = self.conv1(self.act(self.bn1(x)))
+        out = self.conv2(self.act(self.bn2(out)))
+        return out + self.shortcut(x[:, :, 2:-2, 2:-2])
+
+
+class DenseMicroResNet(nn.Module):
+    """A MicroResNet made for dense evaluation (issue 23): its answer for a patch is a
+    function of the patch alone that also slides over a whole map.
+
+    * no zero padding anywhere (valid convolutions), so an output reads nothing outside its
+      window;
+    * the first convolution's kernels sum to zero (:class:`ZeroSum`), so the network ignores a
+      constant height offset: heights relative to the robot's ground need no per-pose
+      subtraction;
+    * one stride, 5 px, in the second layer (10 cm at 2 cm/px): slid over a map, it gives one
+      output every 5 px in rows and columns, the poses of a 10 cm grid;
+    * the head is an average pool (stride 1) and a linear layer applied per position (1x1).
+
+    Layers: conv3x3 (1 -> stem[0], zero-sum) - BN - LeakyReLU - conv5x5 stride 5 (-> stem[1]) -
+    BN, then one :class:`ValidBlock` per entry of ``channels`` (each -4 cells of the 5 px grid),
+    LeakyReLU, average pool over the cells left, linear. For patches of ``size`` px the network
+    reads their first :attr:`window` rows and columns, ``2 + 5 * ((size - 2) // 5)`` px (77 of
+    the 78 px patch: 15 -> 11 -> 7 -> 3 cells, pooled to 1).
+
+    ``dense(x)``: (N, 1, H, W) heights -> (N, outputs, (H - window) // 5 + 1, (W - window) // 5 + 1),
+    the output at (a, b) the network's answer for the window ``x[..., 5a : 5a + window, 5b :
+    5b + window]``; ``forward(x)`` on (N, 1, size, size) patches is the same computation on
+    their one window.
+    """
+
+    stride = 5
+
+    def __init__(
+        self,
+        outputs: int = 2,
+        size: int = 78,
+        stem: tuple[int, int] = (16, 48),
+        channels: tuple[int, ...] = (48, 64, 80),
+    ):
+        super().__init__()
+        cells = (size - 2) // self.stride
+        self.pool_cells = cells - 4 * len(channels)
+        if self.pool_cells < 1:
+            raise ValueError(
+                f"a DenseMicroResNet of {len(channels)} blocks needs patches of at least "
+                f"{2 + self.stride * (4 * len(channels) + 1)} px, not {size}"
+            )
+        self.window = 2 + self.stride * cells
+        self.gate = nn.Conv2d(1, stem[0], 3, bias=False)
+        parametrize.register_parametrization(self.gate, "weight", ZeroSum())
+        self.gate_bn = nn.BatchNorm2d(stem[0])
+        self.act = nn.LeakyReLU(0.1, inplace=True)
+        self.stem = nn.Conv2d(stem[0], stem[1], self.stride, self.stride, bias=False)
+        self.stem_bn = nn.BatchNorm2d(stem[1])
+        widths = (stem[1], *channels)
+        self.layers = nn.Sequential(*[ValidBlock(a, b) for a, b in zip(widths[:-1], widths[1:])])
+        self.pool = nn.AvgPool2d(self.pool_cells, stride=1)
+        self.fc = nn.Linear(widths[-1], outputs)
+
+    def features(self, x):
+        """Last convolutional feature maps (N, channels[-1], cells, cells) of patches (N, 1, size,
+        size) (Grad-CAM hooks here)."""
+        x = x[:, :, : self.window, : self.window]
+        return self.layers(self.stem_bn(self.stem(self.act(self.gate_bn(self.gate(x))))))
+
+    def dense(self, x):
+        """The logits of every window of ``x`` at a step of 5 px (see the class)."""
+        maps = self.layers(self.stem_bn(self.stem(self.act(self.gate_bn(self.gate(x))))))
+        pooled = self.pool(self.act(maps))
+        return self.fc(pooled.permute(0, 2, 3, 1)).permute(0, 3, 1, 2)
+
+    def embed(self, x):
+        """The pooled features fed to the head."""
+        return torch.flatten(self.pool(self.act(self.features(x))), 1)
+
+    def forward(self, x):
+        return self.fc(self.embed(x))
+
+
+class DenseLogits(nn.Module):
+    """A dense-capable network (or an :class:`Ensemble` of them) as a module whose forward is
+    its dense evaluation: (N, 1, H, W) heights -> (N, outputs, (H - size) // stride + 1,
+    (W - size) // stride + 1), the output at (a, b) the answer for the patch of ``size`` px
+    whose top-left pixel is (stride a, stride b) (the rows and columns past the last whole
+    patch are not read).
+
+    An ensemble's output is, as its forward's, the log of the mean probability over its
+    members (and, with ``mirror``, over the patches mirrored left-right: the map's rows
+    reversed, which lines up with the patches because the input is cut to whole patches)."""
+
+    def __init__(self, model: nn.Module, size: int):
+        super().__init__()
+        self.model = model
+        self.size = int(size)
+        self.stride, self.window = dense_grid(model)
+
+    def forward(self, x):
+        model, size, stride = self.model, self.size, self.stride
+        rows = size + stride * ((x.shape[-2] - size) // stride)
+        cols = size + stride * ((x.shape[-1] - size) // stride)
+        x = x[:, :, :rows, :cols]
+        if not isinstance(model, Ensemble):
+            return model.dense(x)
+        outs = []
+        for member in model.members:
+            outs.append(member.dense(x))
+            if model.mirror:
+                # the mirrored patch reads the last window rows of its patch, which the
+                # reversed map's windows are, at the same step (size - window < stride)
+                outs.append(member.dense(x.flip(-2)).flip(-2))
+        if model.outputs == 2:
+            probability = torch.stack([out.softmax(1) for out in outs]).mean(0)
+            return probability.clamp_min(1e-12).log()
+        return torch.stack(outs).mean(0)
+
+
+def dense_capable(model: nn.Module) -> bool:
+    """True for a network with a dense evaluation (``dense``, ``stride``, ``window``), and for
+    an :class:`Ensemble` whose members all have one, with one stride and window."""
+    if isinstance(model, Ensemble):
+        members = list(model.members)
+        return all(dense_capable(m) for m in members) and len({(m.stride, m.window) for m in members}) == 1
+    return callable(getattr(model, "dense", None)) and hasattr(model, "stride") and hasattr(model, "window")
+
+
+def dense_grid(model: nn.Module) -> tuple[int, int]:
+    """(stride, window) in px of a :func:`dense_capable` model."""
+    net = model.members[0] if isinstance(model, Ensemble) else model
+    return int(net.stride), int(net.window)
