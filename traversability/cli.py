@@ -21,6 +21,15 @@ Commands (one sub-parser each, added by an ``add_*`` function):
     (:func:`traversability.planning.plan_path`) as ``path.geojson`` (a LineString in the DEM's
     CRS units, or file pixels without a georeference) and ``path.png``.
 
+``export MODEL --out model.onnx``
+    The dense network of a dense-capable classifier (``dense-microresnet``, or an ensemble of
+    them) as ONNX (:func:`traversability.onboard.export_onnx`): input ``heights`` (N, 1, H, W)
+    metres in the heading's frame, output ``probability`` on the network's 5 px grid; the
+    layout is printed and stored in the file's metadata.
+
+A progress bar (tqdm, on standard error) follows the tiles of ``predict`` and ``plan`` where
+standard error is a terminal; the progress lines stay for logs.
+
 Errors the user can fix (a missing or unreadable file, a geographic CRS, a rotated transform,
 a pixel size more than 10 times the model's either way, a map smaller than one patch) print
 one line naming the file and exit with status 2. The package's progress lines (what is
@@ -74,6 +83,7 @@ def build_parser() -> argparse.ArgumentParser:
     commands = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     add_predict(commands)
     add_plan(commands)
+    add_export(commands)
     return parser
 
 
@@ -139,6 +149,13 @@ def add_map_options(command, headings: int, stride: int) -> None:
         "AVX512-BF16) or GPU has it, else float32; float32 for the exact values",
     )
     command.add_argument(
+        "--engine",
+        choices=("auto", "dense", "patches"),
+        default="auto",
+        help="auto (the default): a heading's whole map in one pass for a dense network "
+        "(dense-microresnet), a patch per pose for the others; patches forces the per-patch engine",
+    )
+    command.add_argument(
         "--compile",
         action="store_true",
         help="run the model compiled by torch.compile: 5-40 s to compile, then 1.5 to 1.7 times as "
@@ -157,6 +174,32 @@ def add_predict(commands) -> None:
     )
     add_map_options(predict, headings=4, stride=1)
     predict.set_defaults(run=run_predict)
+
+
+def add_export(commands) -> None:
+    export = commands.add_parser(
+        "export",
+        help="write a dense network as ONNX",
+        description="Write the dense network of MODEL (a dense-microresnet classifier, or an ensemble "
+        "of them) as ONNX for a runtime without Python: input heights (N, 1, H, W) float32 metres "
+        "with the heading to +column, output the probability of traversable (N, 1, h, w) on the "
+        "network's grid (see the README for the layout).",
+    )
+    export.add_argument("model", type=Path, metavar="MODEL", help="trained model file (.pt)")
+    export.add_argument("--out", type=Path, required=True, help="the ONNX file to write")
+    export.set_defaults(run=run_export)
+
+
+def run_export(args) -> int:
+    from .onboard import export_checkpoint
+
+    layout = export_checkpoint(args.model, args.out)
+    print(
+        f"wrote {args.out}: input heights (N, 1, H, W) float32 m, heading to +column; output probability "
+        f"(N, 1, h, w), (a, b) the pose at input pixel ({layout['stride']} a + {layout['row0']}, "
+        f"{layout['stride']} b + {layout['col0']}); patch {layout['size']} px at {layout['resolution']:g} m/px"
+    )
+    return 0
 
 
 def point(text: str) -> float:
@@ -283,7 +326,7 @@ def predict_map(args, grid: bool = False):
     from .inference import resolve_device
     from .patches import PatchGeometry
     from .precision import resolve
-    from .travmap import DEFAULT_TILE, evaluation_grid, heading_yaws, tiled_traversability
+    from .travmap import DEFAULT_TILE, evaluation_grid, heading_yaws, pick_engine, tiled_traversability
 
     try:
         device = resolve_device(args.device)
@@ -292,6 +335,10 @@ def predict_map(args, grid: bool = False):
     if args.out.exists() and not args.out.is_dir():
         raise UsageError(f"--out {args.out}: exists and is not a folder")
     model, meta = load_classifier(args.model)
+    try:
+        pick_engine(model, args.engine)
+    except ValueError as error:
+        raise UsageError(f"--engine {args.engine}: {args.model}: {one_line(error)}") from None
     geometry = PatchGeometry.from_dict(meta["patch"])
     source = open_dem(args.heightmap, geometry.resolution, args.resolution, args.height_scale)
     with contextlib.closing(source):
@@ -308,11 +355,17 @@ def predict_map(args, grid: bool = False):
             workers=args.threads or (available_cpus() if device.type == "cpu" else None),
             precision=args.precision,
             compile=args.compile,
+            engine=args.engine,
         )
         try:
             the_grid = evaluation_grid(source.shape, args.stride) if grid else None
-            with MapOutputs(args.out, source, yaws, args.free_headings, grid=the_grid) as outputs:
-                summary = tiled_traversability(model, meta, source, args.headings, on_tile=outputs.write, **options)
+            with (
+                MapOutputs(args.out, source, yaws, args.free_headings, grid=the_grid) as outputs,
+                progress_bar(source.shape[0] * source.shape[1], args.heightmap.name) as bar,
+            ):
+                summary = tiled_traversability(
+                    model, meta, source, args.headings, on_tile=outputs.write, progress=bar.update, **options
+                )
             paths = outputs.paths + write_figures(outputs, source, args.heightmap.name, args.free_headings)
         except OSError as error:
             culprit = error.filename or args.out
@@ -407,6 +460,21 @@ def run_plan(args) -> int:
     print(f"wrote {args.out / 'path.geojson'}")
     print(plan["message"])
     return 0
+
+
+@contextlib.contextmanager
+def progress_bar(total: int, name: str):
+    """A tqdm bar over ``total`` map pixels on standard error, shown only where standard error
+    is a terminal (tqdm's ``disable=None``); the log lines are routed around it meanwhile."""
+    from tqdm import tqdm
+    from tqdm.contrib.logging import logging_redirect_tqdm
+
+    with tqdm(total=total, desc=name, unit="px", unit_scale=True, disable=None, leave=False) as bar:
+        if bar.disable:
+            yield bar
+            return
+        with logging_redirect_tqdm([logging.getLogger("traversability")]):
+            yield bar
 
 
 @contextlib.contextmanager
