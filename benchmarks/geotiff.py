@@ -3,6 +3,11 @@ and the tiled engine's throughput side by side with today's full-map engine.
 
 Run: python benchmarks/geotiff.py [--sizes 3000 6000] [--headings 4] [--stride 5] [--crop 1000]
                                   [--rounds 2] [--compile] [--skip-ab] [--keep DIR]
+                                  [--architecture NAME] [--engine auto|dense|patches]
+
+With a dense network (``--architecture dense-microresnet``) the side-by-side part also times
+the tiled engine's dense engine against its per-patch one on the same crop and model (their
+ratio), and ``trav predict`` runs with ``--engine`` (default auto: dense for it).
 
 1. Side by side in this process, on a --crop x --crop px piece of the DEM held in memory: the
    full-map engine of ``benchmarks/travmap.py`` (``traversability_map`` + ``fill_pixels``) and
@@ -69,6 +74,11 @@ def write_dem(path: Path, size: int) -> None:
 
 
 def side_by_side(model, size: int, headings: int, stride: int, rounds: int, compile: bool) -> None:
+    from traversability.dense import dense_capable
+
+    if dense_capable(model):
+        engines_side_by_side(model, size, headings, stride, rounds)
+        return
     heights = dem(size)
     geometry = PatchGeometry.from_dict(META["patch"])
     options = dict(precision="auto", compile=compile)
@@ -97,9 +107,30 @@ def side_by_side(model, size: int, headings: int, stride: int, rounds: int, comp
     print(f"  tiled / full-map: {tiled_rate / full_rate:.3f}")
 
 
-def predict(model_path: Path, dem_path: Path, out: Path, headings: int, stride: int, compile: bool) -> None:
+def engines_side_by_side(model, size: int, headings: int, stride: int, rounds: int) -> None:
+    """The tiled engine (tiles of 1024 px) with the dense engine and with the per-patch one, on
+    the same crop and dense model, float32, best of ``rounds`` taken in turns."""
+    heights = dem(size)
+    best = {"dense": 0.0, "patches": 0.0}
+    for _ in range(rounds):
+        for engine in best:
+            source = ArraySource(heights, RESOLUTION, None, "crop")
+            start = time.perf_counter()
+            patches = tiled_traversability(model, META, source, headings, stride, precision="float32", engine=engine)[
+                "patches"
+            ]
+            best[engine] = max(best[engine], patches / (time.perf_counter() - start))
+    print(f"\nengines side by side on {size} x {size} px, {headings} headings, stride {stride} px, best of {rounds}:")
+    for name, rate in best.items():
+        print(f"  {name:10s} {rate:10,.0f} patches/s")
+    print(f"  dense / per-patch: {best['dense'] / best['patches']:.1f}")
+
+
+def predict(
+    model_path: Path, dem_path: Path, out: Path, headings: int, stride: int, compile: bool, engine: str = "auto"
+) -> None:
     command = [sys.executable, "-m", "traversability", "predict", str(model_path), str(dem_path)]
-    command += ["--headings", str(headings), "--stride", str(stride), "--out", str(out)]
+    command += ["--headings", str(headings), "--stride", str(stride), "--out", str(out), "--engine", engine]
     command += ["--compile"] if compile else []
     start = time.perf_counter()
     child = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
@@ -126,7 +157,10 @@ def main() -> None:
     parser.add_argument("--compile", action="store_true")
     parser.add_argument("--skip-ab", action="store_true", help="only the trav predict runs")
     parser.add_argument("--keep", type=Path, default=None, help="keep the DEMs and outputs in this folder")
+    parser.add_argument("--architecture", default=META["architecture"], help="network to time")
+    parser.add_argument("--engine", default="auto", choices=("auto", "dense", "patches"), help="trav predict's")
     args = parser.parse_args()
+    META["architecture"] = args.architecture
     torch.manual_seed(0)
     model = build_model(META["architecture"], META["task"], META["patch"]["size"]).eval()
     print(f"torch {torch.__version__}, {torch.get_num_threads()} threads, {os.cpu_count()} CPUs")
@@ -140,7 +174,7 @@ def main() -> None:
     for size in args.sizes:
         path = folder / f"dem-{size}.tif"
         write_dem(path, size)
-        predict(model_path, path, folder / f"out-{size}", args.headings, args.stride, args.compile)
+        predict(model_path, path, folder / f"out-{size}", args.headings, args.stride, args.compile, args.engine)
 
 
 if __name__ == "__main__":

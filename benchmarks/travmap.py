@@ -18,6 +18,15 @@ compilation, 5 to 40 s, is timed apart: it is paid once per process and model). 
 is an untrained network (``--architecture``, default microresnet-7x7-se) on the thesis's
 78 px patch: its speed, not its answers, is measured.
 
+``--engines`` instead times the two engines of ``traversability_map`` side by side on the same
+map and model, a dense network (``--architecture``, default dense-microresnet, or a trained
+``--model``): the dense engine (a heading's whole map in one pass, ``traversability.dense``)
+against the per-patch one, in float32, on a 10 x 10 m map (``--engine-size`` px) at 4 headings
+every 10 cm and for the orientation-free map over 32 headings every 20 cm (the travmap rule's
+``free_stride``), with the ratios and the largest difference; then
+``traversability.onboard.local_map`` on an 8 x 8 m local map (4 headings and the minimum) as
+a robot would call it, best of ``--rounds``.
+
 Two more rows bound what any exact per-pose engine can reach: the compiled bfloat16 network
 alone on patches cropped beforehand (no engine that gives every pose its own patch runs the
 network faster), and ``crop_many`` alone. Their ratio to the reference is printed as the
@@ -143,6 +152,65 @@ def with_threads(count: int, run):
     return wrapped
 
 
+def engines_side_by_side(args) -> None:
+    from traversability.inference import load_checkpoint
+    from traversability.onboard import local_map
+
+    if args.model:
+        model, meta = load_checkpoint(args.model)
+    else:
+        torch.manual_seed(0)
+        architecture = args.architecture or "dense-microresnet"
+        model = build_model(architecture, "classification", 78).eval()
+        meta = {**META, "architecture": architecture}
+    size = args.engine_size
+    # real relief: the USGS DEM resampled to the map, 1 m from its lowest point to its highest
+    heights = cv2.resize(terrain.usgs_dem(), (size, size), interpolation=cv2.INTER_CUBIC)
+    heights = ((heights - heights.min()) / (heights.max() - heights.min())).astype(np.float32)
+    print(
+        f"engines side by side: {meta['architecture']}, {size} x {size} px, float32, {torch.get_num_threads()} threads"
+    )
+    for headings, stride, label in ((4, 5, "4 headings every 10 cm"), (32, 10, "32 headings every 20 cm")):
+        times, maps = {}, {}
+        for engine in ("dense", "patches"):
+            best = math.inf
+            for _ in range(args.rounds if engine == "dense" else 1):
+                start = time.perf_counter()
+                maps[engine] = traversability_map(
+                    model, meta, heights, RESOLUTION, headings=headings, stride=stride, engine=engine
+                )["probability"]
+                best = min(best, time.perf_counter() - start)
+            times[engine] = best
+        poses = int(np.isfinite(maps["patches"]).sum())
+        right = [k for k in range(headings) if (4 * k) % headings == 0]
+        oblique = [k for k in range(headings) if k not in right]
+        exact = np.nanmax(np.abs(maps["dense"][right] - maps["patches"][right]))
+        print(
+            f"  {label}: {poses:,} poses; per-patch {times['patches']:.2f} s ({poses / times['patches']:,.0f}/s), "
+            f"dense {times['dense']:.3f} s ({poses / times['dense']:,.0f}/s): {times['patches'] / times['dense']:.1f}x; "
+            f"right-angle headings differ by at most {exact:.1e}"
+        )
+        if oblique:
+            diff = np.abs(maps["dense"][oblique] - maps["patches"][oblique])
+            free = np.abs(maps["dense"].min(axis=0) - maps["patches"].min(axis=0))
+            print(
+                f"    other headings: mean |difference| {np.nanmean(diff):.4f}, 99th percentile "
+                f"{np.nanpercentile(diff, 99):.3f}; orientation-free minimum: mean {np.nanmean(free):.4f}, "
+                f"99th percentile {np.nanpercentile(free, 99):.3f}"
+            )
+    local = heights[:400, :400].copy()
+    local[:20, :] = np.nan  # a strip the sensors did not see
+    best = math.inf
+    for _ in range(max(args.rounds, 3)):
+        start = time.perf_counter()
+        result = local_map(model, meta, local, RESOLUTION, headings=4)
+        best = min(best, time.perf_counter() - start)
+    print(
+        f"  local_map, 8 x 8 m at 2 cm, 4 headings + minimum: {1000 * best:.0f} ms "
+        f"({np.isfinite(result['probability']).sum():,} poses)"
+    )
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--size", type=int, default=250, help="side of the density map, px at 2 cm (default 250)")
@@ -156,12 +224,21 @@ def main():
     parser.add_argument("--rounds", type=int, default=3, help="rounds, best of which counts (default 3)")
     parser.add_argument("--skip-large", action="store_true", help="skip the 10 x 10 m map")
     parser.add_argument(
+        "--engines", action="store_true", help="only the dense engine against the per-patch one (see above)"
+    )
+    parser.add_argument("--model", default=None, help="with --engines: a trained dense checkpoint")
+    parser.add_argument("--engine-size", type=int, default=500, help="with --engines: map side, px (default 500)")
+    parser.add_argument(
         "--architecture",
-        default=META["architecture"],
+        default=None,
         choices=sorted(ARCHITECTURES),
-        help=f"network to time (default {META['architecture']})",
+        help=f"network to time (default {META['architecture']}; with --engines dense-microresnet)",
     )
     args = parser.parse_args()
+    if args.engines:
+        engines_side_by_side(args)
+        return
+    args.architecture = args.architecture or META["architecture"]
     META["architecture"] = args.architecture
 
     torch.manual_seed(0)

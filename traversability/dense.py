@@ -33,7 +33,9 @@ a window that overlaps its neighbours by one patch less one step.
 
 from __future__ import annotations
 
+import itertools
 import math
+import weakref
 
 import cv2
 import numpy as np
@@ -112,7 +114,7 @@ class _Runner:
         self.device = target_device(model, device)
         precision = resolve_precision(precision, self.device)
         self.dtype = PRECISIONS[precision]
-        self.net = prepared_model(DenseLogits(model, size), self.device, precision)
+        self.net = _prepared(model, int(size), self.device, precision)
         self.size = int(size)
         self.stride, self.window = dense_grid(model)
         self.block = max(1, int(block))
@@ -169,6 +171,20 @@ class _Runner:
                 values = np.where(touched, np.float32(np.nan), values)
             out[pick] = values
         return out
+
+
+# prepared dense networks by model, for the settings and weights they were prepared for: a
+# robot's loop calls the engine at 10 Hz, and preparing (a copy, tracing, folding) costs ~0.2 s
+_PREPARED: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
+def _prepared(model, size: int, device, precision: str):
+    version = tuple(t._version for t in itertools.chain(model.parameters(), model.buffers()))
+    key = (size, str(device), precision)
+    cache = _PREPARED.setdefault(model, {})
+    if key not in cache or cache[key][0] != version:
+        cache[key] = (version, prepared_model(DenseLogits(model, size), device, precision))
+    return cache[key][1]
 
 
 def _prepare(heights: np.ndarray) -> tuple[np.ndarray, np.ndarray | None]:
