@@ -49,6 +49,7 @@ STATE_DICT_LAYOUT = {
     "microresnet-7x7-se-w12": "b45ae5c0131a4d6d",
     "microresnet-7x7-se-w8": "c7311faedd2946e4",
     "original": "03969673d800c198",
+    "dense-microresnet": "6be398b885e02bdb",
 }
 
 
