@@ -50,12 +50,13 @@ def assert_labelled_figure(fig):
     assert any(labelled(ax) for ax in fig.axes)
 
 
-@pytest.mark.parametrize("name", ["microresnet-7x7-se", "microresnet-3x3", "original"])
+@pytest.mark.parametrize("name", ["microresnet-7x7-se", "microresnet-3x3", "original", "dense-microresnet-w8"])
 def test_logits_from_features_reproduce_the_forward_pass(name):
     # Grad-CAM differentiates the rest of the network from the maps: it must be that network
     torch.manual_seed(0)
-    net = build_model(name, input_size=SIZE).eval()
-    x = torch.randn(4, 1, SIZE, SIZE)
+    size = 78 if name.startswith("dense") else SIZE  # three valid blocks at 5 px need 67 px or more
+    net = build_model(name, input_size=size).eval()
+    x = torch.randn(4, 1, size, size)
     with torch.no_grad():
         assert torch.allclose(interpret.logits_from_features(net, net.features(x)), net(x), atol=1e-5)
 

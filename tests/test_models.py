@@ -50,6 +50,7 @@ STATE_DICT_LAYOUT = {
     "microresnet-7x7-se-w8": "c7311faedd2946e4",
     "original": "03969673d800c198",
     "dense-microresnet": "6be398b885e02bdb",
+    "dense-microresnet-w8": "4d63a446aa7e1acb",
 }
 
 
