@@ -63,14 +63,19 @@ dataset:
   val_fraction: 0.1     # share of the training runs held out for validation (whole runs)
 
 training:               # the final model, and the settings shared by the selection below
-  architecture: microresnet-7x7-se
+  # the dense network at half its width (issue 23: valid convolutions, blind to a constant
+  # height offset, one 5 px stride: a whole map per heading in one pass). On this default's
+  # former data (issue 22, benchmarks/quality.py, 5 x 90,000 patches, one seed each): validation
+  # ROC AUC 0.907 against 0.889 for microresnet-7x7-se and 0.883-0.886 for it at half width
+  # (microresnet-7x7-se-w8), at 2.5 to 4 times microresnet-7x7-se's samples a second
+  architecture: dense-microresnet-w8
   epochs: 5
   batch_size: 128
   optimizer: adam
   learning_rate: 0.001
   weight_decay: 0.0001
   pct_start: 0.3
-  samples_per_epoch: 90000   # 450,000 patches in all, 2.6 passes over the training set
+  samples_per_epoch: 60000   # 300,000 patches in all (the budget of issue 22: 30 minutes on a plain CPU)
   seed: 0
   augment:              # label-preserving augmentation (traversability/augment.py); null for none
     p_dropout: 0.8
@@ -110,7 +115,7 @@ selection:
 # (traversability/repeatability.py), the ceiling that the simulator's spread puts on ROC AUC
 repeatability:
   starts: [under_way]   # under_way: replay the pose's run to it, then branch; fresh: spawn anew behind it
-  poses: 8              # per validation map and texture
+  poses: 6              # per validation map and texture
   held_out_poses: 30    # per test and evaluation map and texture
   repeats: 3            # walks from each pose
   jitter: 0.01          # noise in x and y (m): of the nudge under way, of the spawn when fresh
@@ -126,36 +131,36 @@ travmap:
 # name: kind (see traversability/terrain/), height (m), role (train | test | evaluation),
 #       runs per (texture, spawn) row, max_time (s), spawns, textures, params of the kind
 maps:
-  bumps1: {kind: bumps, height: 0.10, role: train, runs: 60, max_time: 10, params: {feature_size: 1.0}}
-  bumps2: {kind: bumps, height: 0.25, role: train, runs: 60, max_time: 10, textures: [none, rocks1], params: {feature_size: 0.8}}
-  bumps3: {kind: bumps, height: 0.18, role: train, runs: 60, max_time: 10, params: {feature_size: 1.5}}
-  bars1: {kind: bars, height: 0.20, role: train, runs: 60, max_time: 10, spawns: [flat], params: {feature_size: 3.5, width: 0.1}}
-  bars2: {kind: bars, height: 0.12, role: train, runs: 60, max_time: 10, params: {feature_size: 3.0, width: 0.2}}
-  steps0: {kind: steps, height: 0.20, role: train, runs: 60, max_time: 10, params: {feature_size: 3.0, levels: 3}}
-  steps1: {kind: steps, height: 0.30, role: train, runs: 60, max_time: 10, params: {feature_size: 2.0, levels: 4}}
-  slope1: {kind: slope, height: 1.0, role: train, runs: 60, max_time: 10, textures: [rocks1], params: {feature_size: 4.0}}
+  bumps1: {kind: bumps, height: 0.10, role: train, runs: 50, max_time: 10, params: {feature_size: 1.0}}
+  bumps2: {kind: bumps, height: 0.25, role: train, runs: 50, max_time: 10, textures: [none, rocks1], params: {feature_size: 0.8}}
+  bumps3: {kind: bumps, height: 0.18, role: train, runs: 50, max_time: 10, params: {feature_size: 1.5}}
+  bars1: {kind: bars, height: 0.20, role: train, runs: 50, max_time: 10, spawns: [flat], params: {feature_size: 3.5, width: 0.1}}
+  bars2: {kind: bars, height: 0.12, role: train, runs: 50, max_time: 10, params: {feature_size: 3.0, width: 0.2}}
+  steps0: {kind: steps, height: 0.20, role: train, runs: 50, max_time: 10, params: {feature_size: 3.0, levels: 3}}
+  steps1: {kind: steps, height: 0.30, role: train, runs: 50, max_time: 10, params: {feature_size: 2.0, levels: 4}}
+  slope1: {kind: slope, height: 1.0, role: train, runs: 50, max_time: 10, textures: [rocks1], params: {feature_size: 4.0}}
   # gentle steps, smooth long slopes and fractal hills: what the real DEM looks like. Its nearest
   # neighbours in the features of a model trained on the thesis preset are steps (25 %) and ramps
   # (20 %); 5-octave hills of 0.5 m have its slopes (median 15 deg, 90th percentile 21-24 deg at 10 cm)
-  ramp1: {kind: slope, height: 1.2, role: train, runs: 60, max_time: 10, params: {feature_size: 5.0}}
-  hills1: {kind: slope, height: 0.5, role: train, runs: 60, max_time: 10, params: {feature_size: 3.0, octaves: 5}}
-  holes1: {kind: holes, height: 0.20, role: train, runs: 60, max_time: 10, params: {feature_size: 0.8, fill: 0.15}}
-  rails1: {kind: rails, height: 0.15, role: train, runs: 60, max_time: 10, spawns: [flat], params: {feature_size: 3.0, width: 0.1}}
+  ramp1: {kind: slope, height: 1.2, role: train, runs: 50, max_time: 10, params: {feature_size: 5.0}}
+  hills1: {kind: slope, height: 0.5, role: train, runs: 50, max_time: 10, params: {feature_size: 3.0, octaves: 5}}
+  holes1: {kind: holes, height: 0.20, role: train, runs: 50, max_time: 10, params: {feature_size: 0.8, fill: 0.15}}
+  rails1: {kind: rails, height: 0.15, role: train, runs: 50, max_time: 10, spawns: [flat], params: {feature_size: 3.0, width: 0.1}}
   # past the thesis: arc_rocks' rock field on flat ground, so that the evaluation map's rocks are not unseen
-  boulders1: {kind: boulders, height: 0.14, role: train, runs: 60, max_time: 10, params: {rock_size: 0.25}}
+  boulders1: {kind: boulders, height: 0.14, role: train, runs: 50, max_time: 10, params: {rock_size: 0.25}}
   # past the thesis (issue 22): the terrain the real world has, beside the simplex recipes. Eroded
   # fractal relief (droplet and thermal erosion: valleys, ridges, scree slopes), rock fields at
   # three scales, a quarry's benches, ditches, kerbs and stairs at the robot's step limit (it
   # climbs 8 cm and a 10 cm wall stops it), and a map of four recipes with parameters drawn from
   # ranges (domain randomisation). The obstacle maps spawn before an edge, facing it.
-  eroded1: {kind: eroded, height: 0.5, role: train, runs: 60, max_time: 10, params: {feature_size: 4.0, octaves: 6}}
+  eroded1: {kind: eroded, height: 0.5, role: train, runs: 50, max_time: 10, params: {feature_size: 4.0, octaves: 6}}
   eroded2: {kind: eroded, height: 0.9, role: train, runs: 40, max_time: 10, params: {feature_size: 6.0, octaves: 6, talus: 0.6}}
   scree1: {kind: scree, height: 0.3, role: train, runs: 40, max_time: 10, params: {sizes: [0.05, 0.15, 0.4], rock_heights: [0.02, 0.05, 0.12]}}
   terraces1: {kind: terraces, height: 0.08, role: train, runs: 40, max_time: 10, spawns: [edges], params: {bench: 1.0, face_angle: 1.2, edge_noise: 0.15}}
   ditches1: {kind: ditches, height: 0.12, role: train, runs: 40, max_time: 10, spawns: [edges], params: {width: 0.4, profile: V, rolling: 0.2}}
   kerbs1: {kind: kerbs, height: 0.08, role: train, runs: 40, max_time: 10, spawns: [edges], params: {feature_size: 3.0}}
   stairs1: {kind: stairs, height: 0.06, role: train, runs: 40, max_time: 10, spawns: [edges], params: {tread: 0.3, steps: 4, landing: 1.0}}
-  mix1: {kind: composite, height: 0.3, role: train, runs: 60, max_time: 10, params: {cells: 2, recipes: {slope: {height: [0.3, 1.2], feature_size: [3, 6]}, scree: {height: [0.1, 0.3]}, terraces: {height: [0.04, 0.12], bench: [0.8, 1.5]}, stairs: {height: [0.04, 0.1]}}}}
+  mix1: {kind: composite, height: 0.3, role: train, runs: 50, max_time: 10, params: {cells: 2, recipes: {slope: {height: [0.3, 1.2], feature_size: [3, 6]}, scree: {height: [0.1, 0.3]}, terraces: {height: [0.04, 0.12], bench: [0.8, 1.5]}, stairs: {height: [0.04, 0.1]}}}}
   # real elevation: 150 x 150 cells (1.5 x 1.5 km) of the USGS Jacksboro fault DEM, as 10 m x 0.5 m
   quarry: {kind: dem, height: 0.5, role: test, runs: 40, max_time: 10, params: {crop: [100, 250, 100, 250]}}
   arc_rocks: {kind: arc_rocks, height: 1.5, role: evaluation, runs: 30, max_time: 10, params: {rock_height: 0.1}}
