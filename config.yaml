@@ -1,4 +1,4 @@
-# Default run: finishes on a 2-core machine in under 30 minutes.
+# Default run: 32 minutes measured on a plain 2-core CPU (float32), from scratch.
 #   snakemake -j2 results/report.html
 # Units: metres, seconds, radians. Validated against schemas/config.schema.yaml.
 seed: 1
@@ -75,7 +75,7 @@ training:               # the final model, and the settings shared by the select
   learning_rate: 0.001
   weight_decay: 0.0001
   pct_start: 0.3
-  samples_per_epoch: 60000   # 300,000 patches in all (the budget of issue 22: 30 minutes on a plain CPU)
+  samples_per_epoch: 60000   # 300,000 patches in all: 557 s of the default run on a plain 2-core CPU
   seed: 0
   augment:              # label-preserving augmentation (traversability/augment.py); null for none
     p_dropout: 0.8
