@@ -33,7 +33,6 @@ a window that overlaps its neighbours by one patch less one step.
 
 from __future__ import annotations
 
-import itertools
 import math
 import weakref
 
@@ -41,7 +40,7 @@ import cv2
 import numpy as np
 import torch
 
-from .inference import prepared_model, target_device, torch_threads
+from .inference import _weights_version, prepared_model, target_device, torch_threads
 from .models.networks import DenseLogits, dense_capable, dense_grid
 from .patches import PatchGeometry
 from .precision import PRECISIONS
@@ -179,7 +178,7 @@ _PREPARED: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
 
 def _prepared(model, size: int, device, precision: str):
-    version = tuple(t._version for t in itertools.chain(model.parameters(), model.buffers()))
+    version = _weights_version(model)
     key = (size, str(device), precision)
     cache = _PREPARED.setdefault(model, {})
     if key not in cache or cache[key][0] != version:
