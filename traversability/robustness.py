@@ -494,6 +494,8 @@ def robustness_study(
     """
     geometry = PatchGeometry.from_dict(meta["patch"])
     if walks is None:
+        if robot is None or gait is None:
+            raise ValueError("robustness_study needs the study's walks, or a robot and a gait to walk it")
         walks = robustness_walks(geometry, robot, gait, physics, dt, config, urdf_path)
     elif PatchGeometry.from_dict(walks["geometry"]) != geometry:
         raise ValueError(
