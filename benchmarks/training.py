@@ -2,10 +2,13 @@
 channels-last, batch augmentation, patches read from disk a batch at a time) against a plain eager PyTorch loop
 of the same model and batch size on in-memory tensors, in one run.
 
-Run: python benchmarks/training.py [--samples N] [--threads T] [--skip-compile]
+Run: python benchmarks/training.py [--architecture NAME] [--samples N] [--threads T] [--skip-compile]
+                                   [--memory-formats]
 Prints samples per second of the plain loop and of the project loop in float32, in bfloat16
 autocast (where the CPU has it natively, as ``precision: auto`` picks) and compiled, the
-ratios, the share of time spent waiting on data and the first epoch's warm-up.
+ratios, the share of time spent waiting on data and the first epoch's warm-up. With
+``--memory-formats``, the project loop in float32 also runs with its tensors channels-last and
+contiguous (``training.memory_format``; ``auto`` picks per architecture).
 """
 
 from __future__ import annotations
@@ -72,6 +75,9 @@ def main():
     parser.add_argument("--architecture", default="microresnet-7x7-se")
     parser.add_argument("--batch-size", type=int, default=128)
     parser.add_argument("--skip-compile", action="store_true", help="leave out the torch.compile run")
+    parser.add_argument(
+        "--memory-formats", action="store_true", help="the float32 project loop channels-last and contiguous too"
+    )
     args = parser.parse_args()
     torch.set_num_threads(args.threads)
     rng = np.random.default_rng(0)
@@ -79,6 +85,9 @@ def main():
     patches = rng.normal(0, 0.05, (args.samples, size, size)).astype(np.float16)
     labels = rng.integers(0, 2, args.samples)
     runs = {"project loop, float32": dict(precision="float32")}
+    if args.memory_formats:
+        for layout in ("channels_last", "contiguous"):
+            runs[f"project loop, float32, {layout}"] = dict(precision="float32", memory_format=layout)
     if precision.native_bfloat16("cpu"):
         runs["project loop, bfloat16 autocast (auto here)"] = dict(precision="auto")
     if not args.skip_compile:

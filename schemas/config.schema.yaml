@@ -118,6 +118,7 @@ properties:
       seed: {type: integer, minimum: 0, default: 0}
       precision: {enum: [auto, float32, bfloat16], default: auto, description: "bfloat16 mixed precision; auto - where the CPU (AMX, AVX512-BF16) or GPU has it natively"}
       compile: {type: boolean, default: false, description: "torch.compile the model (needs a C++ compiler on the CPU; tens of seconds per job, then ~1.25x faster)"}
+      memory_format: {enum: [auto, channels_last, contiguous], default: auto, description: "the layout of the tensors in training; auto - channels-last in bfloat16 and on a GPU, in float32 on a CPU the architecture's faster one (traversability.training.memory_format)"}
       augment:
         type: [object, "null"]
         default: null

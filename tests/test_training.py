@@ -10,7 +10,8 @@ import torch
 from traversability import precision
 from traversability.dataset import PatchStore
 from traversability.inference import load_checkpoint
-from traversability.training import train_model
+from traversability.models import build_model
+from traversability.training import memory_format, train_model
 
 SIZE = 24
 PATCH = {"size": SIZE, "resolution": 0.02, "ahead": 0.5, "threshold": 0.2, "behind": 0.2}
@@ -43,6 +44,26 @@ def test_auto_precision_is_bfloat16_exactly_where_the_hardware_has_it():
     assert precision.resolve("float32", "cpu") == "float32"
     with pytest.raises(ValueError, match="unknown precision 'half'"):
         precision.resolve("half", "cpu")
+
+
+def test_auto_memory_format_is_the_architectures_in_float32_on_a_cpu_and_channels_last_elsewhere():
+    dense, micro = build_model("dense-microresnet-w8"), build_model("microresnet-7x7-se")
+    assert memory_format("auto", dense, "float32", "cpu") == torch.contiguous_format
+    assert memory_format("auto", micro, "float32", "cpu") == torch.channels_last
+    assert memory_format("auto", dense, "bfloat16", "cpu") == torch.channels_last
+    assert memory_format("auto", dense, "float32", "cuda") == torch.channels_last
+    assert memory_format("channels_last", dense, "float32", "cpu") == torch.channels_last
+    assert memory_format("contiguous", micro, "float32", "cpu") == torch.contiguous_format
+    with pytest.raises(ValueError, match="unknown memory_format 'nhwc'"):
+        memory_format("nhwc", micro, "float32", "cpu")
+
+
+@pytest.mark.parametrize("layout", ["channels_last", "contiguous"])
+def test_either_memory_format_learns_the_same_task(data, tmp_path, layout):
+    train, val, store = data
+    settings = {**SETTINGS, "architecture": "original", "epochs": 3, "learning_rate": 3e-3}
+    history = train_model(train, val, store, {**settings, "memory_format": layout}, PATCH, tmp_path / "m.pt")
+    assert history["val_roc_auc"].max() > 0.9
 
 
 @pytest.mark.parametrize("name", ["float32", "bfloat16"])

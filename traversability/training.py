@@ -57,11 +57,33 @@ DEFAULTS = dict(
     augment=None,
     precision="auto",
     compile=False,
+    memory_format="auto",
 )
 
 
 RESUME_FORMAT = 1
 TIMING_COLUMNS = ("samples_per_second", "data_wait_share")  # history columns that vary run to run
+
+
+MEMORY_FORMATS = ("auto", "channels_last", "contiguous")
+
+
+def memory_format(setting: str, model: nn.Module, precision: str, device) -> torch.memory_format:
+    """The memory layout that ``model`` trains in: ``setting`` (one of :data:`MEMORY_FORMATS`);
+    ``auto`` is channels-last in bfloat16 and on a GPU (what oneDNN's AMX kernels and cuDNN
+    want) and, in float32 on a CPU, the layout that the architecture trains fastest in (its
+    class's ``channels_last_training``). Measured side by side with ``python
+    benchmarks/training.py --memory-formats``: on a plain 2-core CPU, channels-last halves the
+    dense MicroResNet's training speed (its backward pass; its forward pass gains from it, so
+    inference stays channels-last) and gains MicroResNet 10-40 %."""
+    if setting not in MEMORY_FORMATS:
+        raise ValueError(f"unknown memory_format {setting!r} (known: {', '.join(MEMORY_FORMATS)})")
+    if setting == "auto":
+        cpu_float32 = torch.device(device).type == "cpu" and precision == "float32"
+        last = not cpu_float32 or getattr(model, "channels_last_training", True)
+    else:
+        last = setting == "channels_last"
+    return torch.channels_last if last else torch.contiguous_format
 
 
 def resume_path(checkpoint_path) -> Path:
@@ -161,7 +183,8 @@ def train_model(
     # a CPU with AMX, the same AUC (see traversability.precision)
     precision = precisions.resolve(settings["precision"], dev)
     model = build_model(settings["architecture"], settings["task"], int(patch["size"])).to(dev)
-    model = model.to(memory_format=torch.channels_last)
+    layout = memory_format(settings["memory_format"], model, precision, dev)
+    model = model.to(memory_format=layout)
     params = [p for p in model.parameters()]
     if settings["optimizer"] == "sgd":
         optimizer = torch.optim.SGD(
@@ -270,7 +293,8 @@ def train_model(
             x = as_batch(patches, dev)
             y = torch.from_numpy(labels).to(dev)
             if augmenter is not None:
-                x = augmenter(x, y).contiguous(memory_format=torch.channels_last)
+                x = augmenter(x, y)
+            x = x.contiguous(memory_format=layout)
             optimizer.zero_grad(set_to_none=True)
             with precisions.autocast(dev, precision):
                 output = forward(x).float()

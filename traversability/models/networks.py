@@ -47,6 +47,10 @@ class PreActBlock(nn.Module):
 
 
 class MicroResNet(nn.Module):
+    # trains faster in channels-last memory in float32 (see
+    # traversability.training.memory_format): 600-800 samples/s against 520-555 contiguous
+    channels_last_training = True
+
     def __init__(self, gate: int = 7, se: bool = True, outputs: int = 2, channels: tuple[int, ...] = (16, 32, 64, 128)):
         super().__init__()
         stride = 2 if gate == 7 else 1
@@ -77,6 +81,10 @@ class OriginalCNN(nn.Module):
     each has one): exactly the 974,351 parameters the thesis gives at 78 x 78 (495 in the
     convolutions, 30 in the batch norms, 5 x 39 x 39 x 128 + 128 in FC 128, 258 in the head).
     """
+
+    # its backward pass is slower in channels-last memory in float32 (see
+    # traversability.training.memory_format): 571 samples/s contiguous, 331 channels-last
+    channels_last_training = False
 
     def __init__(self, input_size: int = 78, outputs: int = 2):
         super().__init__()
@@ -195,6 +203,9 @@ class DenseMicroResNet(nn.Module):
     """
 
     stride = 5
+    # trains at about half the speed in channels-last memory in float32 (see
+    # traversability.training.memory_format): 1,100-1,350 samples/s contiguous, 650 channels-last
+    channels_last_training = False
 
     def __init__(
         self,
