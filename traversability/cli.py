@@ -293,10 +293,11 @@ def check_fits(source, geometry, yaws, stride: int, path: Path) -> None:
 def write_figures(outputs, source, name: str, free_headings: int | None) -> list[Path]:
     """``heading-KK.png`` and ``minimum.png`` from the previews of ``outputs`` (a MapOutputs)."""
     from .gis import figure_crs
-    from .plots import heading_figure, save_figure
+    from .plots import heading_figure, save_figure, shaded
 
     resolution = source.resolution * outputs.preview_step
     crs = figure_crs(source.georeference, source.shape)
+    relief = shaded(outputs.preview_heights, resolution)
     paths = []
     yaws = outputs.yaws
     for k, yaw in enumerate(yaws):
@@ -305,7 +306,9 @@ def write_figures(outputs, source, name: str, free_headings: int | None) -> list
             f"{name}: probability of traversing when facing {np.degrees(yaw):.0f}° (arrow)\n"
             f"heading {k} of {len(yaws)}, counter-clockwise from east; green: traversable"
         )
-        figure = heading_figure(outputs.preview_heights, resolution, outputs.preview_probability[k], title, yaw, crs)
+        figure = heading_figure(
+            outputs.preview_heights, resolution, outputs.preview_probability[k], title, yaw, crs, relief=relief
+        )
         save_figure(figure, path)
         paths.append(path)
     path = outputs.out / "minimum.png"
@@ -313,7 +316,8 @@ def write_figures(outputs, source, name: str, free_headings: int | None) -> list
         f"{name}: probability of traversing whatever the heading\n"
         f"(minimum over {free_headings or len(yaws)} headings); green: traversable in every heading"
     )
-    save_figure(heading_figure(outputs.preview_heights, resolution, outputs.preview_minimum, title, crs=crs), path)
+    figure = heading_figure(outputs.preview_heights, resolution, outputs.preview_minimum, title, crs=crs, relief=relief)
+    save_figure(figure, path)
     paths.append(path)
     return paths
 

@@ -129,8 +129,11 @@ class _Runner:
         if needed is None:
             blocks = [(a0, b0) for a0 in range(0, count[0], step) for b0 in range(0, count[1], step)]
         else:
-            keys = np.unique(np.stack([needed[0] // step, needed[1] // step]), axis=1)
-            blocks = [(int(i) * step, int(j) * step) for i, j in keys.T]
+            # the blocks that hold a needed output, marked on the grid of blocks (np.unique over
+            # index pairs sorts them, 1.4 s of a 60 m map's 8 s)
+            held = np.zeros([-(-n // step) for n in count], dtype=bool)
+            held[needed[0] // step, needed[1] // step] = True
+            blocks = [(int(i) * step, int(j) * step) for i, j in np.argwhere(held)]
         with torch.inference_mode():
             for a0, b0 in blocks:
                 a1, b1 = min(a0 + step, count[0]), min(b0 + step, count[1])
@@ -251,8 +254,10 @@ def _oblique(runner, geometry, heights, holes, rows, cols, yaw: float, step: int
     corners = [(0, 0), (0, 1), (1, 0), (1, 1)]
     tops = np.concatenate([(a0 + da) * step for da, _ in corners])
     lefts = np.concatenate([(b0 + db) * step for _, db in corners])
-    unique, inverse = np.unique(np.stack([tops, lefts]), axis=1, return_inverse=True)
-    values = runner.at_windows(image, mask, unique[0], unique[1])[inverse.reshape(-1)].reshape(4, -1)
+    # one evaluation per distinct corner: unique over one integer key (lefts < cols_out), not
+    # over index pairs (np.unique with an axis sorts rows as bytes, several times slower)
+    unique, inverse = np.unique(tops * cols_out + lefts, return_inverse=True)
+    values = runner.at_windows(image, mask, unique // cols_out, unique % cols_out)[inverse].reshape(4, -1)
     weights = np.stack([(1 - fa) * (1 - fb), (1 - fa) * fb, fa * (1 - fb), fa * fb])
     return (values * weights).sum(axis=0).astype(np.float32)
 

@@ -36,7 +36,9 @@ from .io import atomic_path
 
 log = logging.getLogger(__name__)
 
-PREVIEW_PIXELS = 1000  # the figures' longest side: a 60 m map at 2 cm/px is drawn every 6 cm
+# the figures' longest side: a 60 m map at 2 cm/px is drawn every 10 cm; the figure's axes are
+# about 450 px, and drawing from 1,000 px took 0.1 s more per figure for nothing seen
+PREVIEW_PIXELS = 700
 # ROS map_server "scale" mode: occupancy = (255 - value) / 255 = 1 - probability; above
 # OCCUPIED the cell is lethal, below FREE it is free, costs in between scale linearly
 COSTMAP_OCCUPIED = 0.5  # probability below 0.5: the classifier says it fails, as planning's min_probability

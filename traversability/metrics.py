@@ -3,7 +3,14 @@
 from __future__ import annotations
 
 import numpy as np
-from sklearn.metrics import roc_auc_score
+
+
+def roc_auc_score(labels, scores) -> float:
+    """scikit-learn's ROC AUC, imported when first needed: importing sklearn takes 1.3 s, which
+    ``trav predict`` and ``trav export`` (which load this module through inference) never need."""
+    from sklearn.metrics import roc_auc_score as score
+
+    return score(labels, scores)
 
 
 def classification_metrics(labels, probability, threshold: float = 0.5) -> dict:

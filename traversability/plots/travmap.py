@@ -272,14 +272,17 @@ def heading_figure(
     title: str,
     yaw: float | None = None,
     crs: tuple | None = None,
+    relief: np.ndarray | None = None,
 ):
     """Probability (rows, cols; NaN uncoloured) over the hill-shaded terrain, axes in metres
     east and north of the map centre, or in a DEM's CRS with ``crs`` = (offset, name) (see
     :func:`~traversability.plots.common.crs_axes`); an arrow shows the heading ``yaw``
-    (radians) if given."""
+    (radians) if given. ``relief``: ``shaded(heights, resolution)`` when the caller has it
+    (one per map, not one per figure)."""
     fig, ax = plt.subplots(figsize=(6.4, 5.4))
     extent = frames.map_extent(heights.shape, resolution)
-    ax.imshow(shaded(heights, resolution), cmap="gray", extent=extent, origin="upper")
+    relief = shaded(heights, resolution) if relief is None else relief
+    ax.imshow(relief, cmap="gray", extent=extent, origin="upper")
     image = ax.imshow(
         probability,
         cmap=TRAVERSABILITY_CMAP,
