@@ -11,7 +11,7 @@ from traversability.dense import dense_capable, dense_poses, quarter_turns
 from traversability.inference import load_checkpoint, predict_poses, save_checkpoint
 from traversability.models import build_model, count_parameters
 from traversability.models.networks import DenseLogits, Ensemble
-from traversability.patches import Cropper, PatchGeometry
+from traversability.patches import Cropper, PatchGeometry, hole_touched
 from traversability.travmap import heading_yaws, patch_fits, pick_engine, tiled_traversability, traversability_map
 
 GEOMETRY = PatchGeometry(0.71, 0.84, 0.02)  # Krock's: 78 px, sensor at row 38.5, column 35
@@ -183,3 +183,27 @@ def test_dense_at_other_headings_within_the_stated_tolerance(step):
         assert np.isfinite(got).all() and want.std() > 0.05
         assert np.abs(got - want).mean() < OBLIQUE_TOLERANCE[step][0]
         assert np.corrcoef(got, want)[0, 1] > OBLIQUE_TOLERANCE[step][1]
+
+
+def test_at_other_headings_a_pose_is_nan_exactly_where_its_patch_reads_a_hole():
+    """Near a hole the lattice poses around a pose may read it while the pose's own patch does
+    not: the pose is then interpolated from those that do not, as the per-patch engine
+    evaluates it."""
+    model = spread_model()
+    heights = terrain(141, 139, seed=5)
+    heights[40:43, 44:46] = np.nan
+    holes = np.isnan(heights)
+    yaw = float(heading_yaws(32)[3])
+    rows, cols = fitting_poses(heights.shape, yaw)
+    touched = hole_touched(Cropper(holes.astype(np.float32), 0.02, GEOMETRY), rows, cols, np.full(len(rows), yaw))
+    assert 0 < touched.sum() < len(rows)
+    got = dense_poses(model, GEOMETRY, heights, rows, cols, np.full(len(rows), yaw))
+    np.testing.assert_array_equal(np.isnan(got), touched)
+    want = predict_poses(
+        model,
+        Cropper(np.where(holes, 0, heights), 0.02, GEOMETRY),
+        rows[~touched],
+        cols[~touched],
+        np.full(int((~touched).sum()), yaw),
+    )
+    assert np.abs(got[~touched] - want).mean() < OBLIQUE_TOLERANCE[5][0]

@@ -42,7 +42,7 @@ import torch
 
 from .inference import _weights_version, prepared_model, target_device, torch_threads
 from .models.networks import DenseLogits, dense_capable, dense_grid
-from .patches import PatchGeometry
+from .patches import Cropper, PatchGeometry, hole_touched
 from .precision import PRECISIONS
 from .precision import resolve as resolve_precision
 
@@ -259,7 +259,20 @@ def _oblique(runner, geometry, heights, holes, rows, cols, yaw: float, step: int
     unique, inverse = np.unique(tops * cols_out + lefts, return_inverse=True)
     values = runner.at_windows(image, mask, unique // cols_out, unique % cols_out)[inverse].reshape(4, -1)
     weights = np.stack([(1 - fa) * (1 - fb), (1 - fa) * fb, fa * (1 - fb), fa * fb])
-    return (values * weights).sum(axis=0).astype(np.float32)
+    finite = np.isfinite(values)
+    out = np.where(finite.all(axis=0), (np.where(finite, values, 0) * weights).sum(axis=0), np.nan)
+    near = np.flatnonzero(~finite.all(axis=0))
+    if holes is not None and len(near):
+        # near a hole: NaN exactly for the poses whose own patch reads one (the per-patch
+        # engine's test); the others take the lattice poses around them that read none,
+        # their weights renormalised (NaN when those weigh nothing)
+        cropper = Cropper(holes.astype(np.float32), geometry.resolution, geometry)
+        near = near[~hole_touched(cropper, rows[near], cols[near], np.full(len(near), yaw))]
+        kept = np.where(finite[:, near], weights[:, near], 0)
+        total = kept.sum(axis=0)
+        blend = (np.where(finite[:, near], values[:, near], 0) * kept).sum(axis=0)
+        out[near] = np.where(total > 0, blend / np.where(total > 0, total, 1), np.nan)
+    return out.astype(np.float32)
 
 
 def dense_poses(
@@ -281,9 +294,10 @@ def dense_poses(
     :func:`traversability.inference.predict_poses` gives on the map's patches, computed by
     sliding the network over the map turned once per yaw (see the module).
 
-    NaN for a pose whose patch reads a hole (right-angle yaws: exactly the poses
-    :func:`traversability.travmap.hole_touched` finds; other yaws: also where one of the four
-    lattice poses it is interpolated from does). ``oblique_step``: the lattice of the other
+    NaN exactly for the poses whose patch reads a hole, those that
+    :func:`traversability.patches.hole_touched` finds (other yaws: also where all the lattice
+    poses it is interpolated from read one; it is interpolated from those that read none).
+    ``oblique_step``: the lattice of the other
     yaws, px, a divisor of the network's stride (default: the stride, 5 px; 1 px costs 25
     passes). ``threads``: torch threads (default: the current count). ``block``: outputs a side
     per pass (memory)."""

@@ -150,3 +150,15 @@ class Cropper:
             else:
                 target[...] = block
         return out
+
+
+def hole_touched(cropper_of_holes: Cropper, rows, cols, yaws, chunk: int = 1024) -> np.ndarray:
+    """True for each pose whose patch reads a hole: its crop of the hole mask (1 on holes) by
+    the same bilinear warp as the heights' is non-zero somewhere (warpAffine's weights are
+    tabulated in 1/32 px, so a pixel the warp does not read weighs exactly 0)."""
+    touched = np.zeros(len(rows), dtype=bool)
+    for first in range(0, len(rows), chunk):
+        part = slice(first, first + chunk)
+        patches = cropper_of_holes.crop_many(rows[part], cols[part], yaws[part], dtype=np.float32, relative=False)
+        touched[part] = patches.reshape(len(patches), -1).max(axis=1) > 0
+    return touched

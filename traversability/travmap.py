@@ -32,7 +32,7 @@ from .dense import dense_capable, dense_poses
 from .errors import InputError
 from .inference import predict_poses, target_device
 from .io import atomic_path
-from .patches import Cropper, PatchGeometry
+from .patches import Cropper, PatchGeometry, hole_touched
 from .precision import resolve as resolve_precision
 
 # tolerance in pixels on the fit test: a patch edge that touches the map edge up to float
@@ -347,18 +347,6 @@ def crop_reach(geometry: PatchGeometry) -> int:
     """Pixels around a pose that a crop of its patch may read (:class:`Cropper`'s window)."""
     reach = math.hypot(max(geometry.behind, geometry.ahead) / geometry.resolution, geometry.size / 2)
     return int(math.ceil(reach)) + 2
-
-
-def hole_touched(cropper_of_holes: Cropper, rows, cols, yaws, chunk: int = 1024) -> np.ndarray:
-    """True for each pose whose patch reads a hole: its crop of the hole mask (1 on holes) by
-    the same bilinear warp as the heights' is non-zero somewhere (warpAffine's weights are
-    tabulated in 1/32 px, so a pixel the warp does not read weighs exactly 0)."""
-    touched = np.zeros(len(rows), dtype=bool)
-    for first in range(0, len(rows), chunk):
-        part = slice(first, first + chunk)
-        patches = cropper_of_holes.crop_many(rows[part], cols[part], yaws[part], dtype=np.float32, relative=False)
-        touched[part] = patches.reshape(len(patches), -1).max(axis=1) > 0
-    return touched
 
 
 def tiled_traversability(
