@@ -1,0 +1,293 @@
+"""Recorded runs of a real (or another simulator's) robot: read, checked, labelled.
+
+A robot's reference runs are poses in a map's world frame (:mod:`traversability.frames`: x
+east, y north, metres from the map's centre; yaw counter-clockwise from +x), one table of
+:data:`COLUMNS` per map: ``run``, ``t`` (s), ``x``, ``y``, ``z`` (m), ``roll``, ``pitch``,
+``yaw`` (rad). :func:`read_poses` reads them from CSV, Parquet, or a ROS 1 (``.bag``) or ROS 2
+(a bag folder, ``.db3`` or ``.mcap``) bag's odometry or pose topic (``rosbags``, pure Python);
+:func:`check_poses` rejects what no later stage can use with one line naming the file and
+the row (unknown columns, missing values, times going back, poses off the map).
+
+The label is Chavez-Garcia et al.'s (:class:`LabelRule`): for each row the displacement to
+the row ``window_rows`` rows later (or ``window_seconds`` later), projected on the heading at
+the row; rows with ``t`` in [t_min, t_max] and |roll|, |pitch| <= max_tilt are kept, and
+traversable when the advancement exceeds ``threshold``. :func:`map_summary` gives a map's
+traversable share and its failures: the share of runs that stall (move less than
+``stall_distance`` over their last ``stall_window`` seconds) and that flip (tilt past
+``flip_tilt``).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, fields
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from .errors import ConfigError, InputError
+
+COLUMNS = ("run", "t", "x", "y", "z", "roll", "pitch", "yaw")
+REQUIRED = ("t", "x", "y", "yaw")  # run (0), z (0), roll and pitch (0) may be left out
+TABLES = (".csv", ".parquet")
+BAGS = (".bag", ".db3", ".mcap")
+# message types whose pose a bag's topic may hold (ROS 1 and ROS 2 names)
+POSE_TYPES = {
+    "nav_msgs/msg/Odometry": ("pose", "pose"),
+    "geometry_msgs/msg/PoseStamped": ("pose",),
+    "geometry_msgs/msg/PoseWithCovarianceStamped": ("pose", "pose"),
+}
+
+
+@dataclass(frozen=True)
+class LabelRule:
+    """Chavez-Garcia et al.'s label of a row (``dataset_generation_training.py``), and the
+    failures of a run. ``window_seconds`` (when set) replaces ``window_rows``."""
+
+    window_rows: int = 75
+    window_seconds: float | None = None
+    t_min: float = 2.0
+    t_max: float = 18.0
+    max_tilt: float = 2.0  # rad: rows tilted further are not labelled
+    threshold: float = 0.10  # m of advancement over the window: traversable above it
+    flip_tilt: float = 1.0  # rad: a run whose |roll| or |pitch| passes it flipped (or nearly)
+    stall_window: float = 4.0  # s at the end of a run ...
+    stall_distance: float = 0.05  # m ... over which a run that moves less stalled
+
+
+def label_rule(spec: dict | None, key: str = "label") -> LabelRule:
+    """The :class:`LabelRule` of a config mapping; one ConfigError naming the key at fault."""
+    spec = dict(spec or {})
+    known = {f.name for f in fields(LabelRule)}
+    for name, value in spec.items():
+        if name not in known:
+            raise ConfigError(f"config key {key}.{name}: unknown (known: {', '.join(sorted(known))})")
+        if value is None and name == "window_seconds":
+            continue
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or value < 0:
+            raise ConfigError(f"config key {key}.{name}: {value!r} must be a finite number >= 0")
+    rule = LabelRule(**spec)
+    if rule.window_seconds is None and (int(rule.window_rows) != rule.window_rows or rule.window_rows < 1):
+        raise ConfigError(f"config key {key}.window_rows: {rule.window_rows!r} must be a whole number >= 1")
+    return rule
+
+
+# -- reading --------------------------------------------------------------------------------
+
+
+def read_poses(path, topic: str | None = None) -> pd.DataFrame:
+    """The poses of one file as a table of :data:`COLUMNS` (not yet checked against a map:
+    :func:`check_poses`), in the file's row order. CSV and Parquet hold the columns by name
+    (``run``, ``z``, ``roll``, ``pitch`` may be left out); a bag is one run (``run`` 0), its
+    ``topic``'s poses (nav_msgs/Odometry, geometry_msgs/PoseStamped or
+    PoseWithCovarianceStamped; the only such topic when None), ``t`` from the messages' header
+    stamps, relative to the first. InputErrors name the file (and the row)."""
+    path = Path(path)
+    if not path.exists():
+        raise InputError(f"{path}: poses file not found")
+    suffix = path.suffix.lower()
+    if path.is_dir() or suffix in BAGS:
+        return _read_bag(path, topic)
+    if suffix not in TABLES:
+        raise InputError(
+            f"{path}: unsupported poses format {suffix!r} (use .csv, .parquet, a ROS 1 .bag or a ROS 2 bag)"
+        )
+    try:
+        if suffix == ".csv":
+            frame = pd.read_csv(path)
+        else:
+            with open(path, "rb") as handle:
+                frame = pd.read_parquet(handle)
+    except Exception as error:  # pandas and pyarrow raise several types for unreadable files
+        raise InputError(f"{path}: not a readable {suffix[1:]} file ({type(error).__name__}: {error})") from None
+    unknown = [c for c in frame.columns if c not in COLUMNS]
+    if unknown:
+        raise InputError(f"{path}: unknown column {unknown[0]!r} (known: {', '.join(COLUMNS)})")
+    missing = [c for c in REQUIRED if c not in frame.columns]
+    if missing:
+        raise InputError(f"{path}: column {missing[0]!r} missing (required: {', '.join(REQUIRED)})")
+    for column in ("run", "z", "roll", "pitch"):
+        if column not in frame.columns:
+            frame[column] = 0
+    # a CSV's row i is on line i + 2 (after the header); a Parquet file's rows count from 0
+    frame["row"] = np.arange(len(frame)) + (2 if suffix == ".csv" else 0)
+    frame.attrs["row_name"] = "line" if suffix == ".csv" else "row"
+    return _numeric(frame, path)
+
+
+def _numeric(frame: pd.DataFrame, path) -> pd.DataFrame:
+    """``frame``'s columns as numbers: an InputError naming the first row that holds none."""
+    row_name = frame.attrs.get("row_name", "row")
+    for column in COLUMNS:
+        values = pd.to_numeric(frame[column], errors="coerce")
+        bad = ~np.isfinite(values.to_numpy(dtype=float))
+        if bad.any():
+            i = int(np.argmax(bad))
+            raise InputError(
+                f"{path}: {row_name} {int(frame['row'].iloc[i])}: {column} = {frame[column].iloc[i]!r} is not a finite number"
+            )
+        frame[column] = values.astype(float)
+    if (frame["run"] != frame["run"].round()).any():
+        i = int(np.argmax((frame["run"] != frame["run"].round()).to_numpy()))
+        raise InputError(
+            f"{path}: {row_name} {int(frame['row'].iloc[i])}: run = {frame['run'].iloc[i]} is not a whole number"
+        )
+    frame["run"] = frame["run"].astype(int)
+    checked = frame[[*COLUMNS, "row"]].reset_index(drop=True)
+    checked.attrs.update(frame.attrs)
+    return checked
+
+
+def _read_bag(path: Path, topic: str | None) -> pd.DataFrame:
+    from rosbags.highlevel import AnyReader
+
+    try:
+        reader = AnyReader([path])
+        reader.open()
+    except Exception as error:  # rosbags raises its own types per format
+        raise InputError(f"{path}: not a readable ROS bag ({type(error).__name__}: {error})") from None
+    try:
+        poses = {c.topic: c.msgtype for c in reader.connections if c.msgtype in POSE_TYPES}
+        if topic is None:
+            if len(poses) != 1:
+                raise InputError(
+                    f"{path}: {len(poses)} pose topics ({', '.join(sorted(poses)) or 'none'}): name one with topic"
+                )
+            topic = next(iter(poses))
+        if topic not in poses:
+            known = {c.topic: c.msgtype for c in reader.connections}
+            what = f"of type {known[topic]}, not a pose" if topic in known else "not in the bag"
+            raise InputError(f"{path}: topic {topic!r} {what} (pose topics: {', '.join(sorted(poses)) or 'none'})")
+        rows = []
+        connections = [c for c in reader.connections if c.topic == topic]
+        for connection, _, raw in reader.messages(connections=connections):
+            message = reader.deserialize(raw, connection.msgtype)
+            pose = message
+            for attribute in POSE_TYPES[connection.msgtype]:
+                pose = getattr(pose, attribute)
+            stamp = message.header.stamp
+            p, q = pose.position, pose.orientation
+            rows.append((stamp.sec + stamp.nanosec * 1e-9, p.x, p.y, p.z, q.x, q.y, q.z, q.w))
+    finally:
+        reader.close()
+    if not rows:
+        raise InputError(f"{path}: topic {topic!r} holds no message")
+    values = np.asarray(rows, dtype=float)
+    roll, pitch, yaw = _euler(values[:, 4:8])
+    frame = pd.DataFrame(
+        {
+            "run": 0,
+            "t": values[:, 0] - values[0, 0],
+            "x": values[:, 1],
+            "y": values[:, 2],
+            "z": values[:, 3],
+            "roll": roll,
+            "pitch": pitch,
+            "yaw": yaw,
+            "row": np.arange(len(values)),
+        }
+    )
+    frame.attrs["row_name"] = f"message of {topic}"
+    return _numeric(frame, path)
+
+
+def _euler(quaternions: np.ndarray):
+    """(roll, pitch, yaw) of (x, y, z, w) quaternions, pybullet's convention (extrinsic x-y-z)."""
+    x, y, z, w = quaternions.T
+    roll = np.arctan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y))
+    pitch = np.arcsin(np.clip(2 * (w * y - z * x), -1.0, 1.0))
+    yaw = np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
+    return roll, pitch, yaw
+
+
+def check_poses(frame: pd.DataFrame, path, extent: tuple[float, float, float, float] | None) -> pd.DataFrame:
+    """``frame`` of :func:`read_poses` checked: times that go back within a run (equal times,
+    as a logger stamps them, pass), and poses off the map of ``extent`` (west, east, south,
+    north, metres; None: not checked). One InputError naming the file and the row."""
+    row_name = frame.attrs.get("row_name", "row")
+    if frame.empty:
+        raise InputError(f"{path}: no poses")
+    back = frame.groupby("run", sort=False)["t"].diff() < 0
+    if back.any():
+        i = int(np.argmax(back.to_numpy()))
+        raise InputError(
+            f"{path}: {row_name} {int(frame['row'].iloc[i])}: t = {frame['t'].iloc[i]:g} s goes back in time "
+            f"(run {int(frame['run'].iloc[i])}; times must not decrease within a run)"
+        )
+    if extent is not None:
+        west, east, south, north = extent
+        off = ~(frame["x"].between(west, east) & frame["y"].between(south, north))
+        if off.any():
+            i = int(np.argmax(off.to_numpy()))
+            raise InputError(
+                f"{path}: {row_name} {int(frame['row'].iloc[i])}: pose ({frame['x'].iloc[i]:g}, {frame['y'].iloc[i]:g}) m "
+                f"is off the map (x in [{west:g}, {east:g}], y in [{south:g}, {north:g}])"
+            )
+    return frame
+
+
+def read_runs(paths, extent, topic: str | None = None) -> pd.DataFrame:
+    """The checked poses of one map's files (``paths``, one or several), as one table of
+    :data:`COLUMNS` whose runs are numbered 0, 1, ... in file order, then run order."""
+    frames, offset = [], 0
+    for path in [paths] if isinstance(paths, (str, Path)) else paths:
+        frame = check_poses(read_poses(path, topic), path, extent)
+        runs = {run: offset + i for i, run in enumerate(dict.fromkeys(frame["run"]))}
+        offset += len(runs)
+        frames.append(frame.assign(run=frame["run"].map(runs))[list(COLUMNS)])
+    return pd.concat(frames, ignore_index=True)
+
+
+# -- labels -----------------------------------------------------------------------------------
+
+
+def advancements(frame: pd.DataFrame, rule: LabelRule = LabelRule()) -> pd.DataFrame:
+    """The labelled rows of ``frame`` (poses of :data:`COLUMNS`): columns run, t, advancement
+    (m) and traversable (bool), by :class:`LabelRule` ``rule``."""
+    parts = []
+    for run, poses in frame.groupby("run", sort=False):
+        t = poses["t"].to_numpy()
+        x, y, yaw = (poses[c].to_numpy() for c in ("x", "y", "yaw"))
+        tilt = np.maximum(np.abs(poses["roll"].to_numpy()), np.abs(poses["pitch"].to_numpy()))
+        if rule.window_seconds is None:
+            later = np.arange(len(t)) + int(rule.window_rows)
+        else:
+            later = np.searchsorted(t, t + rule.window_seconds, side="left")
+        valid = later < len(t)
+        i, j = np.nonzero(valid)[0], later[valid]
+        advancement = (x[j] - x[i]) * np.cos(yaw[i]) + (y[j] - y[i]) * np.sin(yaw[i])
+        keep = (t[i] >= rule.t_min) & (t[i] <= rule.t_max) & (tilt[i] <= rule.max_tilt)
+        parts.append(pd.DataFrame({"run": run, "t": t[i][keep], "advancement": advancement[keep]}))
+    labelled = pd.concat(parts, ignore_index=True) if parts else pd.DataFrame(columns=["run", "t", "advancement"])
+    labelled["traversable"] = labelled["advancement"] > rule.threshold
+    return labelled
+
+
+def run_failures(frame: pd.DataFrame, rule: LabelRule = LabelRule()) -> pd.DataFrame:
+    """Per run of ``frame``: whether it ``stalled`` (moved less than ``stall_distance`` over
+    its last ``stall_window`` seconds) and ``flipped`` (tilted past ``flip_tilt``)."""
+    rows = []
+    for run, poses in frame.groupby("run", sort=False):
+        t = poses["t"].to_numpy()
+        end = poses[t >= t[-1] - rule.stall_window]
+        moved = math.hypot(end["x"].iloc[-1] - end["x"].iloc[0], end["y"].iloc[-1] - end["y"].iloc[0])
+        tilt = np.maximum(np.abs(poses["roll"].to_numpy()), np.abs(poses["pitch"].to_numpy())).max()
+        rows.append({"run": run, "stalled": moved < rule.stall_distance, "flipped": bool(tilt > rule.flip_tilt)})
+    return pd.DataFrame(rows, columns=["run", "stalled", "flipped"])
+
+
+def map_summary(frame: pd.DataFrame, rule: LabelRule = LabelRule()) -> dict:
+    """A map's runs in numbers: runs, labelled rows, traversable share, stall and flip rates,
+    and the advancement's quartiles (m)."""
+    labelled = advancements(frame, rule)
+    failures = run_failures(frame, rule)
+    quartiles = np.quantile(labelled["advancement"], [0.25, 0.5, 0.75]) if len(labelled) else [math.nan] * 3
+    return {
+        "runs": int(frame["run"].nunique()),
+        "rows": int(len(labelled)),
+        "share": float(labelled["traversable"].mean()) if len(labelled) else math.nan,
+        "stall_rate": float(failures["stalled"].mean()),
+        "flip_rate": float(failures["flipped"].mean()),
+        "advancement_quartiles": [float(q) for q in quartiles],
+    }
