@@ -1,0 +1,113 @@
+"""The fit's parts on tiny cases (seconds): parameters and their scales, CMA-ES rounds that
+are deterministic and resumable from their files, a candidate driving recorded runs again,
+the score, the agreement measures and the fitted robot's entry."""
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from traversability import fit
+from traversability import reference_runs as rr
+from traversability.errors import ConfigError
+from traversability.robots import parse_robot
+from traversability.simulation import Physics
+
+SPACE = [fit.Parameter("speed", 0.04, 0.2), fit.Parameter("wheel_force", 2.0, 30.0, log=True)]
+SETTINGS = {"sigma": 0.3, "population": 6, "seed": 3}
+
+
+def test_parameters_scale_and_config_errors():
+    speed, force = SPACE
+    assert speed.value(speed.unit(0.1)) == pytest.approx(0.1)
+    assert force.value(0.5) == pytest.approx(np.sqrt(2.0 * 30.0))  # the geometric middle
+    assert force.value(2.0) == pytest.approx(30.0)  # clipped to the range
+    space = fit.parameters({"friction": {"range": [0.2, 2.0], "log": True}}, "generated_wheeled", "fit.parameters")
+    assert space == [fit.Parameter("friction", 0.2, 2.0, True)]
+    with pytest.raises(ConfigError, match="config key fit.parameters.grip: not a parameter of kind generated_wheeled"):
+        fit.parameters({"grip": {"range": [0, 1]}}, "generated_wheeled", "fit.parameters")
+    with pytest.raises(ConfigError, match=r"fit.parameters.mass.range: \[5, 1\] must rise"):
+        fit.parameters({"mass": {"range": [5, 1]}}, "generated_wheeled", "fit.parameters")
+
+
+def test_values_go_into_the_entry_and_the_entry_parses():
+    entry = {"kind": "urdf", "urdf": "husky/husky.urdf", "controller": {"type": "wheels", "joints": {"a": 1}}}
+    fitted = fit.fitted_entry(entry, {"controller.force": 12.345678, "friction": 0.7})
+    assert fitted["controller"] == {"type": "wheels", "joints": {"a": 1}, "force": 12.35}
+    assert fitted["friction"] == 0.7 and "force" not in entry["controller"]  # a copy
+    wheeled = fit.fitted_entry({"kind": "generated_wheeled"}, {"speed": 0.0812345, "wheel_force": 4.0})
+    robot = parse_robot("fitted", wheeled)
+    assert robot.controller.speed == pytest.approx(0.08123) and robot.controller.force == 4.0
+    start = fit.initial_unit({"kind": "generated_wheeled", "speed": 0.12}, SPACE)
+    assert start == pytest.approx([0.5, SPACE[1].unit(10.0)])  # wheel_force: the kind's default 10
+
+
+def rounds(count, objective, start=(0.9, 0.9)):
+    """``count`` CMA-ES rounds on ``objective`` (of the values), every state through a pickle."""
+    state, history = None, []
+    scores = None
+    for _ in range(count):
+        state, candidates = fit.propose(state, scores, SPACE, SETTINGS, start)
+        state = pickle_round_trip(state)
+        scores = [objective(c["values"]) for c in candidates]
+        history.append([dict(c, score=s) for c, s in zip(candidates, scores)])
+    return state, history
+
+
+def pickle_round_trip(state):
+    import pickle
+
+    return pickle.loads(pickle.dumps(state))
+
+
+def test_cma_rounds_are_deterministic_resumable_and_find_the_minimum():
+    def objective(values):  # minimum at speed 0.08 m/s, wheel force 6 N m
+        return (values["speed"] - 0.08) ** 2 / 0.01 + np.log(values["wheel_force"] / 6.0) ** 2
+
+    state, history = rounds(12, objective)
+    _, again = rounds(12, objective)
+    assert history == again  # the same seed, the same rounds
+    for r, round_ in enumerate(history):
+        for c in round_:
+            c["round"] = r
+    result = fit.finish(state, history, SPACE)
+    assert result["best"]["values"]["speed"] == pytest.approx(0.08, abs=0.01)
+    assert result["best"]["values"]["wheel_force"] == pytest.approx(6.0, rel=0.2)
+    assert np.mean(history[-1][0]["score"]) < np.mean([c["score"] for c in history[0]])
+    assert all(u["cma_std"] > 0 and u["top"] == 5 for u in result["uncertainty"].values())
+    # resuming from round 5's file gives round 6 as the uninterrupted search did
+    state5, _ = rounds(5, objective)
+    scores5 = [c["score"] for c in history[4]]
+    _, round6 = fit.propose(state5, scores5, SPACE, SETTINGS, None)
+    assert [c["values"] for c in round6] == [c["values"] for c in history[5]]
+
+
+def test_agreement_measures():
+    recorded = {"a": 0.5, "b": 0.6, "c": 0.7}
+    measures = fit.agreement(recorded, {"a": 0.55, "b": 0.65, "c": 0.8}, "abc")
+    assert measures["maps"] == ["a", "b", "c"] and measures["spearman"] == pytest.approx(1.0)
+    assert measures["mean_abs_difference"] == pytest.approx(0.2 / 3)
+    assert fit.agreement(recorded, {"a": 0.8, "b": 0.6, "c": 0.5}, "abc")["spearman"] == -1.0
+    assert np.isnan(fit.agreement(recorded, recorded, ["a"])["spearman"])
+
+
+def test_a_candidate_drives_the_recorded_runs_again_and_scores_them():
+    """A straight recorded run at 0.08 m/s on flat ground: driven again at 0.08 m/s it scores
+    far better than at 0.15 m/s, poses read at the recorded times."""
+    rate, seconds = 50.0, 4.0
+    t = np.arange(int(seconds * rate)) / rate + 0.02
+    recorded = pd.DataFrame(
+        {"run": 0, "t": t, "x": -0.5 + 0.08 * t, "y": 0.0, "z": 0.0, "roll": 0.0, "pitch": 0.0, "yaw": 0.0}
+    )
+    flat = (np.zeros((100, 100), np.float32), 0.02, None)
+    rule = rr.LabelRule(t_min=0.5, t_max=3.0, threshold=0.10)
+    scores = {}
+    for speed in (0.08, 0.15):
+        entry = {"kind": "generated_wheeled", "speed": speed}
+        driven = fit.drive_maps(entry, "p", {"flat": flat}, {"flat": recorded}, Physics())
+        cut, simulated = driven["flat"]
+        assert list(simulated.columns) == list(rr.COLUMNS)
+        np.testing.assert_allclose(simulated["t"], recorded["t"][: len(simulated)])
+        scores[speed] = fit.score({"flat": fit.compare(cut, simulated, rule)})
+        advanced = rr.advancements(simulated, rule)["advancement"].median()
+        assert advanced == pytest.approx(speed * 1.5, rel=0.25)  # 75 rows at 50 Hz: 1.5 s
+    assert scores[0.08] < 0.5 < scores[0.15]

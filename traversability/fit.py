@@ -1,0 +1,318 @@
+"""The simulated robot fitted to recorded runs: a CMA-ES search of its physical parameters.
+
+A fit frees some numbers of a robot's ``robots:`` entry (:class:`Parameter`: a key of the
+entry, dotted for a nested one such as ``controller.force``, its range, linear or log scale)
+and searches them for the values whose simulated runs match the robot's recorded ones
+(:mod:`traversability.reference_runs`) on the same maps:
+
+- each candidate drives, on every fit map, some of the recorded runs again from their own
+  first pose (x, y, yaw) for as long as they lasted (at most ``max_time``), and its poses are
+  read at the recorded run's own times (:func:`simulate_runs_like`), so that both go through
+  the same label rule row for row;
+- its score (:func:`score`, lower is better) is, averaged over the maps, the Wasserstein
+  distance between the recorded and simulated advancements (over the rule's threshold) plus
+  the differences of the traversable shares and of the stall and flip rates;
+- the optimiser is CMA-ES (``cmaes``, CyberAgent's, the one optuna uses) on the parameters
+  scaled to [0, 1]; a round's state (the optimiser and what it asked) is a pickle, the next
+  round's proposal reads it and the round's scores (:func:`propose`), so the files are the
+  state and the same seed gives the same rounds;
+- the result (:func:`finish`) is the best candidate scored, each parameter's uncertainty
+  (CMA-ES's final standard deviation, and the spread of the best candidates), and a
+  ``robots:`` entry of the fitted robot (:func:`fitted_entry`).
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+import pickle
+from dataclasses import dataclass
+
+import numpy as np
+import pandas as pd
+
+from . import reference_runs as rr
+from .errors import ConfigError, InputError
+
+# the robot entry's keys a fit may free, by kind (dotted: a key of a nested mapping)
+FREE = {
+    "generated_wheeled": ("friction", "mass", "speed", "wheel_force", "wheel_share"),
+    "generated_legged": ("foot_friction", "mass", "motor_torque", "motor_speed", "gait.frequency"),
+    "urdf": ("friction", "controller.speed", "controller.force", "controller.frequency"),
+}
+# defaults of the keys an entry may leave out (robots.parse_robot's)
+DEFAULTS = {
+    "generated_wheeled": {"friction": 1.0, "mass": 12.0, "speed": 0.15, "wheel_force": 10.0, "wheel_share": 0.25},
+    "generated_legged": {"foot_friction": 1.0},
+    "urdf": {"controller.force": 10.0, "controller.speed": 0.15},
+}
+
+
+@dataclass(frozen=True)
+class Parameter:
+    """One freed key of the robot's entry: its range [low, high] and scale."""
+
+    name: str
+    low: float
+    high: float
+    log: bool = False
+
+    def value(self, u: float) -> float:
+        """The value at ``u`` in [0, 1] of the range."""
+        u = min(max(float(u), 0.0), 1.0)
+        if self.log:
+            return math.exp(math.log(self.low) + u * (math.log(self.high) - math.log(self.low)))
+        return self.low + u * (self.high - self.low)
+
+    def unit(self, value: float) -> float:
+        """``value``'s place in [0, 1] of the range (clipped)."""
+        if self.log:
+            u = (math.log(value) - math.log(self.low)) / (math.log(self.high) - math.log(self.low))
+        else:
+            u = (value - self.low) / (self.high - self.low)
+        return min(max(u, 0.0), 1.0)
+
+    def scale(self, value: float) -> float:
+        """d value / d u at ``value``: turns a spread in [0, 1] into the parameter's units."""
+        return value * (math.log(self.high) - math.log(self.low)) if self.log else self.high - self.low
+
+
+def parameters(spec: dict, kind: str, key: str) -> list[Parameter]:
+    """The :class:`Parameter` list of a fit's ``parameters`` mapping (name -> {range: [low,
+    high], log: bool}) for a robot of ``kind``; one ConfigError naming the key at fault."""
+    if not spec:
+        raise ConfigError(f"config key {key}: at least one parameter to free required")
+    out = []
+    for name, values in spec.items():
+        where = f"{key}.{name}"
+        if name not in FREE[kind]:
+            raise ConfigError(f"config key {where}: not a parameter of kind {kind} (known: {', '.join(FREE[kind])})")
+        low, high = values["range"]
+        log = bool(values.get("log", False))
+        if not 0 <= low < high or (log and low <= 0):
+            raise ConfigError(f"config key {where}.range: [{low}, {high}] must rise from >= 0 (> 0 on a log scale)")
+        out.append(Parameter(name, float(low), float(high), log))
+    return out
+
+
+def _get(entry: dict, name: str, kind: str):
+    node = entry
+    for part in name.split("."):
+        if not isinstance(node, dict) or part not in node:
+            return DEFAULTS.get(kind, {}).get(name)
+        node = node[part]
+    return node
+
+
+def with_values(entry: dict, values: dict) -> dict:
+    """A copy of the robot ``entry`` with ``values`` (name -> number, dotted names nested)."""
+    entry = copy.deepcopy(entry)
+    for name, value in values.items():
+        node = entry
+        *parents, last = name.split(".")
+        for part in parents:
+            node = node.setdefault(part, {})
+        node[last] = float(value)
+    return entry
+
+
+def initial_unit(entry: dict, space: list[Parameter]) -> np.ndarray:
+    """The robot's own values in [0, 1] (the middle of a range where the entry has none)."""
+    kind = entry.get("kind", "generated_legged")
+    own = [_get(entry, p.name, kind) for p in space]
+    return np.asarray([0.5 if v is None else p.unit(float(v)) for p, v in zip(space, own)])
+
+
+# -- simulating a candidate ------------------------------------------------------------------
+
+
+def chosen_runs(frame: pd.DataFrame, count: int | None, seed: int) -> list[int]:
+    """``count`` of the recorded runs of ``frame`` (all when None or more), drawn by ``seed``:
+    every candidate of a fit drives the same runs (common random numbers)."""
+    runs = sorted(frame["run"].unique())
+    if count is None or count >= len(runs):
+        return runs
+    return sorted(np.random.default_rng(seed).choice(runs, size=count, replace=False).tolist())
+
+
+def simulate_runs_like(world, controller, recorded: pd.DataFrame, max_time: float | None = None) -> pd.DataFrame:
+    """Each recorded run of ``recorded`` driven again in ``world`` from its first pose, for
+    as long as it lasted (at most ``max_time`` s), the simulated poses read at its own times
+    (relative to its first row; linear interpolation, yaw unwrapped): a table of
+    :data:`reference_runs.COLUMNS` with the recorded runs' numbers and times, ending where
+    the simulated run ended (flipped over, left the map)."""
+    parts = []
+    for run, poses in recorded.groupby("run", sort=False):
+        t = poses["t"].to_numpy()
+        elapsed = t - t[0]
+        duration = float(elapsed[-1] if max_time is None else min(elapsed[-1], max_time))
+        first = poses.iloc[0]
+        simulated, _, _ = world.run(float(first["x"]), float(first["y"]), float(first["yaw"]), duration, controller)
+        roll, pitch, yaw = rr._euler(simulated[:, 4:8])
+        keep = elapsed <= min(duration, simulated[-1, 0]) + 1e-9
+        at = elapsed[keep]
+        columns = {"run": run, "t": t[keep]}
+        for name, values in (("x", simulated[:, 1]), ("y", simulated[:, 2]), ("z", simulated[:, 3])):
+            columns[name] = np.interp(at, simulated[:, 0], values)
+        for name, values in (("roll", roll), ("pitch", pitch), ("yaw", np.unwrap(yaw))):
+            columns[name] = np.interp(at, simulated[:, 0], values)
+        parts.append(pd.DataFrame(columns))
+    return pd.concat(parts, ignore_index=True)[list(rr.COLUMNS)]
+
+
+def truncated_like(recorded: pd.DataFrame, simulated: pd.DataFrame, max_time: float | None) -> pd.DataFrame:
+    """The recorded runs of ``simulated`` cut to the ``max_time`` seconds the fit drove."""
+    recorded = recorded[recorded["run"].isin(simulated["run"].unique())]
+    if max_time is None:
+        return recorded
+    start = recorded.groupby("run")["t"].transform("first")
+    return recorded[recorded["t"] - start <= max_time + 1e-9]
+
+
+def compare(recorded: pd.DataFrame, simulated: pd.DataFrame, rule: rr.LabelRule) -> dict:
+    """Recorded against simulated runs of one map: each's summary (:func:`reference_runs.map_summary`)
+    and the distance of :func:`score`'s terms."""
+    from scipy.stats import wasserstein_distance
+
+    summaries = {"recorded": rr.map_summary(recorded, rule), "simulated": rr.map_summary(simulated, rule)}
+    a, b = rr.advancements(recorded, rule)["advancement"], rr.advancements(simulated, rule)["advancement"]
+    w1 = float(wasserstein_distance(a, b)) / rule.threshold if len(a) and len(b) else 1.0
+    terms = {"advancement": w1}
+    for name in ("share", "stall_rate", "flip_rate"):
+        r, s = summaries["recorded"][name], summaries["simulated"][name]
+        terms[name] = abs(r - s) if math.isfinite(r) and math.isfinite(s) else 1.0
+    return {**summaries, "terms": terms, "distance": float(sum(terms.values()))}
+
+
+def score(comparisons: dict) -> float:
+    """A candidate's score: the mean over maps of :func:`compare`'s distance (lower is better)."""
+    return float(np.mean([c["distance"] for c in comparisons.values()]))
+
+
+# -- the optimiser ---------------------------------------------------------------------------
+
+
+def propose(previous: dict | None, scores: list[float] | None, space: list[Parameter], settings: dict, start):
+    """One round of CMA-ES: the optimiser's state after the previous round (None: the first
+    round, from ``start`` in [0, 1] with ``settings``' sigma, population and seed) told that
+    round's ``scores``, and asked the next candidates. Returns (state, candidates): the state
+    to pickle (:func:`save_state`), and per candidate its place in [0, 1] and its values."""
+    import cmaes
+
+    if previous is None:
+        optimizer = cmaes.CMA(
+            mean=np.asarray(start, dtype=float),
+            sigma=float(settings["sigma"]),
+            bounds=np.asarray([[0.0, 1.0]] * len(space)),
+            seed=int(settings["seed"]),
+            population_size=int(settings["population"]),
+        )
+    else:
+        optimizer = previous["optimizer"]
+        asked = previous["asked"]
+        if scores is None or len(scores) != len(asked):
+            raise InputError(
+                f"the round's scores ({0 if scores is None else len(scores)}) are not its {len(asked)} candidates"
+            )
+        optimizer.tell([(np.asarray(u), float(s)) for u, s in zip(asked, scores)])
+    # cmaes leaves its random generator out of a pickle (an unpickled one draws from a fresh,
+    # unseeded one): every round reseeds it from the seed and the round, so that the rounds are
+    # the same whether they ran in one process or each from the files of the last
+    optimizer.reseed_rng(int(settings["seed"]) * 1000 + int(optimizer.generation))
+    asked = [optimizer.ask() for _ in range(optimizer.population_size)]
+    candidates = [
+        {"candidate": i, "unit": [float(v) for v in u], "values": {p.name: p.value(v) for p, v in zip(space, u)}}
+        for i, u in enumerate(asked)
+    ]
+    return {"optimizer": optimizer, "asked": [u.tolist() for u in asked]}, candidates
+
+
+def save_state(state: dict, path) -> None:
+    from .io import atomic_path
+
+    with atomic_path(path) as tmp, open(tmp, "wb") as stream:
+        pickle.dump(state, stream, protocol=4)
+
+
+def load_state(path) -> dict:
+    try:
+        with open(path, "rb") as stream:
+            return pickle.load(stream)
+    except (OSError, pickle.UnpicklingError, EOFError) as error:
+        raise InputError(f"{path}: not an optimiser state of the fit ({error})") from None
+
+
+def uncertainty(state: dict, space: list[Parameter], best: dict, candidates: list[dict], top: int = 5) -> dict:
+    """Per parameter, in its units: CMA-ES's final standard deviation (sigma times the root of
+    the covariance's diagonal, in [0, 1], scaled at the best value) and the standard deviation
+    of the ``top`` best-scored candidates' values."""
+    optimizer = state["optimizer"]
+    spread_unit = float(optimizer._sigma) * np.sqrt(np.diag(optimizer._C))  # cmaes keeps them so
+    ranked = sorted(candidates, key=lambda c: c["score"])[:top]
+    out = {}
+    for i, p in enumerate(space):
+        value = best["values"][p.name]
+        out[p.name] = {
+            "cma_std": float(spread_unit[i] * p.scale(value)),
+            "top_std": float(np.std([c["values"][p.name] for c in ranked])),
+            "top": int(len(ranked)),
+        }
+    return out
+
+
+def finish(state: dict, rounds: list[list[dict]], space: list[Parameter]) -> dict:
+    """The fit's result from every round's scored candidates (dicts with round, candidate,
+    values and score): the best, its values, their uncertainty and the scores by round."""
+    everyone = [c for round_ in rounds for c in round_]
+    best = min(everyone, key=lambda c: (c["score"], c["round"], c["candidate"]))
+    return {
+        "best": {k: best[k] for k in ("round", "candidate", "score", "values")},
+        "uncertainty": uncertainty(state, space, best, everyone),
+        "scores": [[float(c["score"]) for c in round_] for round_ in rounds],
+        "parameters": [{"name": p.name, "low": p.low, "high": p.high, "log": p.log} for p in space],
+    }
+
+
+def fitted_entry(entry: dict, values: dict, digits: int = 4) -> dict:
+    """The ``robots:`` entry of the fitted robot: ``entry`` with ``values`` to ``digits``
+    significant digits (a label threshold of the entry is kept)."""
+    rounded = {name: float(f"{value:.{digits}g}") for name, value in values.items()}
+    return with_values(entry, rounded)
+
+
+def agreement(recorded: dict, simulated: dict, maps) -> dict:
+    """The agreement of the traversable shares of ``maps`` (name -> share, recorded and
+    simulated): Spearman's rank correlation (NaN under 2 maps or for constant shares) and the
+    mean absolute difference."""
+    from scipy.stats import spearmanr
+
+    maps = [m for m in maps if m in recorded and m in simulated]
+    a = np.asarray([recorded[m] for m in maps])
+    b = np.asarray([simulated[m] for m in maps])
+    rho = math.nan
+    if len(maps) >= 2 and np.ptp(a) > 0 and np.ptp(b) > 0:
+        rho = float(spearmanr(a, b).statistic)
+    return {
+        "maps": list(maps),
+        "spearman": rho,
+        "mean_abs_difference": float(np.mean(np.abs(a - b))) if maps else math.nan,
+    }
+
+
+def drive_maps(entry: dict, name: str, maps: dict, recorded: dict, physics, max_time=None, runs=None, seed: int = 0):
+    """The robot of ``entry`` (a ``robots:`` entry named ``name``) driving, on each map of
+    ``maps`` (map -> (heights, resolution, holes)), ``runs`` of its recorded runs (map ->
+    frame; None: all) again (:func:`simulate_runs_like`). Returns map -> (recorded runs cut
+    as driven, simulated runs)."""
+    from .robots import parse_robot
+    from .simulation import World
+
+    robot = parse_robot(name, dict(entry))
+    out = {}
+    for map_name, (heights, resolution, holes) in maps.items():
+        frame = recorded[map_name]
+        chosen = frame[frame["run"].isin(chosen_runs(frame, runs, seed))]
+        with World(heights, resolution, robot.body, physics, holes=holes) as world:
+            simulated = simulate_runs_like(world, robot.controller, chosen, max_time)
+        out[map_name] = (truncated_like(chosen, simulated, max_time), simulated)
+    return out
