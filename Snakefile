@@ -23,6 +23,7 @@ if not workflow.overwrite_configfiles:
 include: "rules/common.smk"
 include: "rules/terrain.smk"
 include: "rules/robot.smk"
+include: "rules/fit.smk"
 include: "rules/simulate.smk"
 include: "rules/dataset.smk"
 include: "rules/train.smk"

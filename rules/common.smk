@@ -12,7 +12,9 @@ from traversability.config import (
     terrain_view,
     validate_config,
 )
+from traversability import fit as fitting
 from traversability.errors import ConfigError
+from traversability.reference_runs import label_rule
 from traversability.robots import resolve_urdf, robot_view, threshold_view
 from traversability.study import study_config
 
@@ -226,3 +228,55 @@ def example_tuple():
 
 EXAMPLE = example_tuple()
 COMPARED_MAP = compared_map()
+
+
+# -- the fit of reference_runs: (rules/fit.smk) ----------------------------------------
+REFERENCE = config["reference_runs"]
+FITS = "<results>/fit/{robot}"
+
+
+def reference_spec(robot):
+    return REFERENCE[robot]
+
+
+def fit_spec(robot):
+    return REFERENCE[robot]["fit"]
+
+
+def poses_files(wildcards):
+    poses = REFERENCE[wildcards.robot]["runs"][wildcards.map]["poses"]
+    return [poses] if isinstance(poses, str) else poses
+
+
+def label_spec(wildcards):
+    """The label rule's fields (reference_runs.LabelRule), checked at DAG build."""
+    return canonical(dict(vars(label_rule(REFERENCE[wildcards.robot].get("label")))))
+
+
+def round_inputs(wildcards):
+    """Round r's proposal reads round r-1's state and every one of its scored candidates."""
+    r = int(wildcards.round)
+    if r == 0:
+        return {}
+    previous = dict(robot=wildcards.robot, round=r - 1)
+    return {
+        "state": rules.fit_propose.output.state.format(**previous),
+        "candidates": [
+            rules.fit_candidate.output.score.format(candidate=c, **previous)
+            for c in range(fit_spec(wildcards.robot)["population"])
+        ],
+    }
+
+
+def fit_maps_of(pattern):
+    """``pattern`` for every fit map, in the order of fit.maps (the scripts zip them with it)."""
+    return lambda wildcards: [pattern.format(robot=wildcards.robot, map=m) for m in fit_spec(wildcards.robot)["maps"]]
+
+
+def last_round(robot):
+    return fit_spec(robot)["rounds"] - 1
+
+
+def per_reference_map(pattern, **fixed):
+    """``pattern`` for every map of the runs, in their config order (params.maps)."""
+    return lambda wc: [pattern.format(robot=wc.robot, map=m, **fixed) for m in REFERENCE[wc.robot]["runs"]]

@@ -28,6 +28,13 @@ UPSTREAM_JOBS = {
     "robustness": ROBOT_ROWS,
     "repeatability": ROBOT_ROWS,
     "error_analysis": ROBOT_ROWS,
+    # the fits of reference_runs: (none by default)
+    "fit_reference": FIT_REFERENCE_ROWS,
+    "fit_propose": FIT_ROUND_ROWS,
+    "fit_candidate": FIT_CANDIDATE_ROWS,
+    "fit_finish": [dict(robot=r) for r in FITTED],
+    "fit_evaluate": FIT_EVALUATE_ROWS,
+    "fit_summary": [dict(robot=r) for r in FITTED],
 }
 _benchmarked = {r.name for r in workflow.rules if r.benchmark} - {"report"}
 if set(UPSTREAM_JOBS) != _benchmarked:

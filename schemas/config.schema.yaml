@@ -174,6 +174,55 @@ properties:
     type: [object, "null"]
     default: null
     description: overrides of the crafted-patch study (traversability/robustness.py DEFAULT_STUDY); a sweep set to null is skipped
+  reference_runs:
+    type: object
+    default: {}
+    description: "recorded runs of robots of robots: (name -> its runs and their fit; traversability/reference_runs.py, traversability/fit.py); empty - no fit"
+    propertyNames: {pattern: "^[A-Za-z0-9_]+$"}
+    additionalProperties:
+      type: object
+      additionalProperties: false
+      required: [runs, fit]
+      properties:
+        runs:
+          type: object
+          minProperties: 1
+          description: "map of maps: -> its recorded poses (t, x, y, z, roll, pitch, yaw in the map's world frame)"
+          additionalProperties:
+            type: object
+            additionalProperties: false
+            required: [poses]
+            properties:
+              poses:
+                description: "CSV or Parquet (columns run, t, x, y, z, roll, pitch, yaw), a ROS 1 .bag or a ROS 2 bag (one run each); a path or a list"
+                oneOf: [{type: string}, {type: array, items: {type: string}, minItems: 1}]
+              topic: {type: string, description: "a bag's odometry or pose topic (default - its only one)"}
+        label: {type: object, default: {}, description: "reference_runs.LabelRule's fields (Chavez-Garcia et al.'s rule by default: 75 rows, t in [2, 18] s, 0.10 m)"}
+        fit:
+          type: object
+          additionalProperties: false
+          required: [maps, parameters]
+          properties:
+            name: {type: string, pattern: "^[A-Za-z0-9_]+$", description: "the fitted robot's name (default - the robot's, _fitted)"}
+            maps: {type: array, items: {type: string}, minItems: 1, uniqueItems: true, description: maps of runs the fit uses; the others are held out}
+            parameters:
+              type: object
+              minProperties: 1
+              description: "keys of the robot's entry to free (fit.FREE by kind) -> range and scale"
+              additionalProperties:
+                type: object
+                additionalProperties: false
+                required: [range]
+                properties:
+                  range: {type: array, items: {type: number}, minItems: 2, maxItems: 2}
+                  log: {type: boolean, default: false}
+            rounds: {type: integer, minimum: 1, default: 8, description: CMA-ES generations}
+            population: {type: integer, minimum: 2, default: 8, description: candidates per round (parallel jobs)}
+            sigma: {type: number, exclusiveMinimum: 0, default: 0.25, description: "CMA-ES's first step, on the parameters scaled to [0, 1]"}
+            seed: {type: integer, minimum: 0, default: 0}
+            runs_per_map: {type: [integer, "null"], minimum: 1, default: 8, description: "recorded runs each candidate drives again per fit map (null - all)"}
+            max_time: {type: [number, "null"], exclusiveMinimum: 0, default: 10.0, description: "seconds of each run a candidate drives (null - as recorded)"}
+            evaluation_runs: {type: [integer, "null"], minimum: 1, default: null, description: "recorded runs per map driven before and after the fit, in full (null - all)"}
   repeatability:
     type: object
     default: {}

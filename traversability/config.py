@@ -128,6 +128,9 @@ def validate_config(config: dict, schema_path) -> dict:
                 raise ConfigError(f"config key travmap.paths.{name}.{end}: {ends[end]} is not a finite point")
     if not any("classification" in tasks for tasks in config["selection"]["models"].values()):
         raise ConfigError("config key selection.models: no classification model to select the best from")
+    from .fit import check_reference_runs
+
+    check_reference_runs(config)
     roles = [spec["role"] for spec in config["maps"].values()]
     if "train" not in roles:
         raise ConfigError("config key maps: no map has role 'train'")

@@ -316,3 +316,154 @@ def drive_maps(entry: dict, name: str, maps: dict, recorded: dict, physics, max_
             simulated = simulate_runs_like(world, robot.controller, chosen, max_time)
         out[map_name] = (truncated_like(chosen, simulated, max_time), simulated)
     return out
+
+
+# -- the config -----------------------------------------------------------------------------
+
+
+def fitted_name(robot: str, spec: dict) -> str:
+    """The fitted robot's name: ``fit.name``, else ``{robot}_fitted``."""
+    return spec["fit"].get("name") or f"{robot}_fitted"
+
+
+def check_reference_runs(config: dict) -> None:
+    """The cross-references of ``reference_runs`` (after the schema): robots and maps that
+    exist, fit maps among the runs' maps, parameters of the robot's kind, the label rule, and
+    a fitted name that is no robot's already. One ConfigError naming the key."""
+    for robot, spec in (config.get("reference_runs") or {}).items():
+        key = f"reference_runs.{robot}"
+        if robot not in config["robots"]:
+            raise ConfigError(f"config key {key}: not a robot of robots ({', '.join(config['robots'])})")
+        for name in spec["runs"]:
+            if name not in config["maps"]:
+                raise ConfigError(f"config key {key}.runs.{name}: not a map of maps")
+        for name in spec["fit"]["maps"]:
+            if name not in spec["runs"]:
+                raise ConfigError(f"config key {key}.fit.maps: {name!r} has no recorded runs in {key}.runs")
+        kind = config["robots"][robot].get("kind", "generated_legged")
+        parameters(spec["fit"]["parameters"], kind, f"{key}.fit.parameters")
+        rr.label_rule(spec.get("label"), f"{key}.label")
+
+
+def fit_settings(spec: dict) -> dict:
+    """What the proposal rule needs of a fit: the optimiser's settings."""
+    return {k: spec["fit"][k] for k in ("rounds", "population", "sigma", "seed")}
+
+
+# -- the jobs of rules/fit.smk (scripts/fit_*.py unpack snakemake and call these) ----------
+
+
+def _map(path):
+    from .io import load_heightmap, load_holes
+
+    heights, resolution = load_heightmap(path)
+    return heights, resolution, load_holes(path)
+
+
+def reference_job(poses, topic, heightmap, output) -> None:
+    """Rule fit_reference: one map's recorded runs read and checked against its extent."""
+    from . import frames
+    from .io import write_parquet
+
+    heights, resolution, _ = _map(heightmap)
+    write_parquet(rr.read_runs(poses, frames.map_extent(heights.shape, resolution), topic), output)
+
+
+def propose_job(state_path, candidate_paths, space_spec, settings, entry, state_out, candidates_out) -> None:
+    """Rule fit_propose: round r's candidates from round r-1's state and scores (none: round 0)."""
+    from .io import read_json, write_json
+
+    kind = entry.get("kind", "generated_legged")
+    space = parameters(space_spec, kind, "fit.parameters")
+    previous = load_state(state_path) if state_path else None
+    scores = [read_json(path)["score"] for path in candidate_paths] if state_path else None
+    state, candidates = propose(previous, scores, space, settings, initial_unit(entry, space))
+    save_state(state, state_out)
+    write_json(candidates, candidates_out)
+
+
+def candidate_job(candidates, index, entry, name, heightmaps, references, physics, rule, runs, max_time, seed, output):
+    """Rule fit_candidate: one candidate's recorded runs driven again on the fit maps, scored."""
+    from .io import read_json, read_parquet, write_json
+
+    candidate = read_json(candidates)[int(index)]
+    maps = {m: _map(path) for m, path in heightmaps.items()}
+    recorded = {m: read_parquet(path) for m, path in references.items()}
+    driven = drive_maps(with_values(entry, candidate["values"]), name, maps, recorded, physics, max_time, runs, seed)
+    comparisons = {m: compare(r, s, rule) for m, (r, s) in driven.items()}
+    write_json({**candidate, "score": score(comparisons), "maps": comparisons}, output)
+
+
+def finish_job(state_path, round_paths, space_spec, entry, name, output, robot_out) -> None:
+    """Rule fit_finish: the best candidate of every round, its uncertainty, the fitted robot."""
+    import yaml
+
+    from .io import atomic_path, read_json, write_json
+
+    space = parameters(space_spec, entry.get("kind", "generated_legged"), "fit.parameters")
+    rounds = [[{**read_json(p), "round": r} for p in paths] for r, paths in enumerate(round_paths)]
+    state = load_state(state_path)
+    state["optimizer"].tell([(np.asarray(c["unit"]), float(c["score"])) for c in rounds[-1]])
+    result = finish(state, rounds, space)
+    fitted = fitted_entry(entry, result["best"]["values"])
+    write_json({**result, "name": name, "entry": fitted}, output)
+    with atomic_path(robot_out) as tmp, open(tmp, "w") as stream:
+        stream.write(f"# the robot fitted to recorded runs (rule fit_finish): add with --configfile {robot_out}\n")
+        yaml.safe_dump({"robots": {name: fitted}}, stream, sort_keys=True)
+
+
+def evaluate_job(entry, name, heightmap, reference, physics, rule, runs, seed, output, summary) -> None:
+    """Rule fit_evaluate: every recorded run (or ``runs`` of them) of one map driven again in
+    full by the robot before or after the fit; the simulated poses and the comparison."""
+    from .io import read_parquet, write_json, write_parquet
+
+    recorded = read_parquet(reference)
+    cut, simulated = drive_maps(entry, name, {"map": _map(heightmap)}, {"map": recorded}, physics, None, runs, seed)[
+        "map"
+    ]
+    write_parquet(simulated, output)
+    write_json(compare(cut, simulated, rule), summary)
+
+
+def fitted_robot(path) -> dict:
+    """The entry of a fitted robot file (fit_finish's robot.yaml)."""
+    import yaml
+
+    with open(path) as stream:
+        robots = yaml.safe_load(stream)["robots"]
+    return next(iter(robots.values()))
+
+
+HISTOGRAM_BINS = np.linspace(-0.05, 0.20, 51)  # m of advancement
+
+
+def summary_job(fit_path, references, before, after, fit_maps, rule, output) -> None:
+    """Rule fit_summary: per map the recorded, before and after shares, failures and
+    advancement histograms; the agreement measures on the fit and held-out maps."""
+    from .io import read_json, read_parquet, write_json
+
+    result = read_json(fit_path)
+    maps = {}
+    for m in references:
+        recorded = read_parquet(references[m])
+        entry = {"fit": m in fit_maps}
+        for label, frame in (("recorded", recorded),) + tuple(
+            (k, read_parquet(v[m])) for k, v in (("before", before), ("after", after))
+        ):
+            values = rr.advancements(frame, rule)["advancement"].clip(HISTOGRAM_BINS[0], HISTOGRAM_BINS[-1])
+            entry[label] = {
+                **rr.map_summary(frame, rule),
+                "histogram": np.histogram(values, HISTOGRAM_BINS)[0].tolist(),
+            }
+        maps[m] = entry
+    held_out = [m for m in maps if not maps[m]["fit"]]
+    fitted = [m for m in maps if maps[m]["fit"]]
+    recorded = {m: maps[m]["recorded"]["share"] for m in maps}
+    agreement_ = {
+        when: {
+            group: agreement(recorded, {m: maps[m][when]["share"] for m in maps}, names)
+            for group, names in (("fit", fitted), ("held_out", held_out), ("all", list(maps)))
+        }
+        for when in ("before", "after")
+    }
+    write_json({**result, "maps": maps, "agreement": agreement_, "bins": HISTOGRAM_BINS.tolist()}, output)

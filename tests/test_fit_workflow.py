@@ -1,0 +1,95 @@
+"""The fit's rules: opt-in (the default DAG has no fit job), the round x candidate DAG, and a
+tiny real fit on a synthetic map and log (slow) that resumes from its files and ends a bad log
+with one line naming the file and the row."""
+
+import numpy as np
+import pandas as pd
+import pytest
+import yaml
+from conftest import copy_workflow, planned_jobs, snakemake
+
+from traversability.io import read_json
+
+TARGET = "results/fit/pioneer/summary.json"
+
+
+def synthetic_fit(workdir, rounds=2, population=2):
+    """configs/pioneer_fit.yaml on two small synthetic maps (a .npy of gentle bumps) with two
+    recorded runs each, driving straight at 0.08 m/s: fit on one map, the other held out."""
+    config = yaml.safe_load((workdir / "configs" / "pioneer_fit.yaml").read_text())
+    rng = np.random.default_rng(0)
+    np.save(workdir / "bumps.npy", (0.03 * rng.random((150, 150))).astype(np.float32))
+    t = np.arange(150) / 50.0
+    runs = []
+    for run, (y, yaw) in enumerate([(-0.8, 0.0), (0.8, np.pi)]):
+        x0 = -1.0 if yaw == 0 else 1.0
+        x = x0 + 0.08 * t * np.cos(yaw)
+        runs.append(pd.DataFrame({"run": run, "t": t, "x": x, "y": y, "z": 0.0, "roll": 0, "pitch": 0, "yaw": yaw}))
+    pd.concat(runs).to_csv(workdir / "runs.csv", index=False)
+    base = {"kind": "file", "path": "bumps.npy", "height": 1.0, "runs": 2, "max_time": 3.0, "size": 3.0}
+    config["maps"] = {"a": {**base, "role": "train"}, "b": {**base, "role": "test"}}
+    config["threshold_calibration"] = {"obstacle": "a", "slope": "b"}
+    config["travmap"] = {"maps": ["b"]}
+    reference = config["reference_runs"]["pioneer"]
+    reference["runs"] = {"a": {"poses": "runs.csv"}, "b": {"poses": "runs.csv"}}
+    reference["label"] = {"t_min": 0.2, "t_max": 1.5}
+    reference["fit"].update(
+        maps=["a"], rounds=rounds, population=population, runs_per_map=1, max_time=3.0, evaluation_runs=None
+    )
+    (workdir / "fit.yaml").write_text(yaml.safe_dump(config))
+    return "fit.yaml"
+
+
+def test_the_default_run_has_no_fit_job(tmp_path):
+    workdir = copy_workflow(tmp_path)
+    jobs = planned_jobs(snakemake(workdir, "-n", "results/report.html", "--configfile", "configs/tiny.yaml").stdout)
+    assert jobs and not [rule for rule in jobs if rule.startswith("fit_")]
+
+
+def test_the_fit_dag_is_rounds_of_parallel_candidates(tmp_path):
+    workdir = copy_workflow(tmp_path)
+    configfile = synthetic_fit(workdir, rounds=3, population=4)
+    jobs = planned_jobs(snakemake(workdir, "-n", TARGET, "--configfile", configfile).stdout)
+    assert jobs == {
+        "terrain": 2,
+        "fit_reference": 2,
+        "fit_propose": 3,
+        "fit_candidate": 12,
+        "fit_finish": 1,
+        "fit_evaluate": 4,
+        "fit_summary": 1,
+    }
+    # round 1's proposal waits for every candidate of round 0, and no more
+    dag = snakemake(workdir, "-n", "-p", "results/fit/pioneer/round1/state.pkl", "--configfile", configfile).stdout
+    assert planned_jobs(dag)["fit_candidate"] == 4
+
+
+@pytest.mark.slow
+def test_a_tiny_fit_runs_resumes_and_rejects_a_bad_log(tmp_path):
+    workdir = copy_workflow(tmp_path)
+    configfile = synthetic_fit(workdir)
+    snakemake(workdir, "-j2", TARGET, "--configfile", configfile)
+    summary = read_json(workdir / TARGET)
+    assert set(summary["agreement"]["after"]) == {"fit", "held_out", "all"}
+    assert summary["maps"]["a"]["fit"] and not summary["maps"]["b"]["fit"]
+    assert set(summary["best"]["values"]) == {"friction", "wheel_force", "speed", "mass"}
+    fitted = yaml.safe_load((workdir / "results/fit/pioneer/robot.yaml").read_text())["robots"]["pioneer_fitted"]
+    assert fitted["kind"] == "generated_wheeled" and fitted["speed"] == pytest.approx(
+        summary["best"]["values"]["speed"], rel=1e-3
+    )
+    # resumable: a lost candidate of the last round is the only simulation run again, and the
+    # same seed gives the same file
+    lost = workdir / "results/fit/pioneer/round1/candidate1.json"
+    before = lost.read_text()
+    lost.unlink()
+    jobs = planned_jobs(snakemake(workdir, "-n", TARGET, "--configfile", configfile).stdout)
+    assert jobs["fit_candidate"] == 1 and "fit_propose" not in jobs
+    snakemake(workdir, "-j2", str(lost.relative_to(workdir)), "--configfile", configfile)
+    assert lost.read_text() == before
+    # a log whose time goes back: the job ends with one line naming the file and the row
+    frame = pd.read_csv(workdir / "runs.csv")
+    frame.loc[30, "t"] = 0.0
+    frame.to_csv(workdir / "runs.csv", index=False)
+    result = snakemake(workdir, "-j1", TARGET, "--configfile", configfile, check=False)
+    assert result.returncode != 0
+    assert "runs.csv: line 32: t = 0 s goes back in time (run 0" in result.stdout + result.stderr
