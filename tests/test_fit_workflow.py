@@ -77,15 +77,18 @@ def test_a_tiny_fit_runs_resumes_and_rejects_a_bad_log(tmp_path):
     assert fitted["kind"] == "generated_wheeled" and fitted["speed"] == pytest.approx(
         summary["best"]["values"]["speed"], rel=1e-3
     )
-    # resumable: a lost candidate of the last round is the only simulation run again, and the
-    # same seed gives the same file
-    lost = workdir / "results/fit/pioneer/round1/candidate1.json"
+    # resumable: a fit cut short after a candidate of its last round was lost goes on from
+    # the files (no proposal, no other candidate again), and the same seed gives the same file
+    fits = workdir / "results/fit/pioneer"
+    lost = fits / "round1/candidate1.json"
     before = lost.read_text()
-    lost.unlink()
+    for path in [lost, fits / "fit.json", fits / "robot.yaml", fits / "summary.json", *fits.glob("after/*")]:
+        path.unlink()
     jobs = planned_jobs(snakemake(workdir, "-n", TARGET, "--configfile", configfile).stdout)
-    assert jobs["fit_candidate"] == 1 and "fit_propose" not in jobs
-    snakemake(workdir, "-j2", str(lost.relative_to(workdir)), "--configfile", configfile)
+    assert jobs == {"fit_candidate": 1, "fit_finish": 1, "fit_evaluate": 2, "fit_summary": 1}
+    snakemake(workdir, "-j2", TARGET, "--configfile", configfile)
     assert lost.read_text() == before
+    assert read_json(workdir / TARGET)["best"] == summary["best"]
     # a log whose time goes back: the job ends with one line naming the file and the row
     frame = pd.read_csv(workdir / "runs.csv")
     frame.loc[30, "t"] = 0.0
