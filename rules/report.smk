@@ -75,6 +75,8 @@ rule report:
         example_map=rules.texture.output.heightmap.format(**EXAMPLE),
         # every robot's card; with several robots, what the comparison of them needs
         cards=expand(rules.card.output.card, robot=ROBOT_NAMES),
+        # a section per fit of reference_runs: (none by default)
+        fits=FIT_SUMMARIES,
         robot_summaries=compared(rules.merge.output.summary),
         robot_metrics=compared(per_model(rules.evaluate.output.metrics, ENSEMBLED or [FINAL])[0]),
         robot_repeats=compared(rules.repeatability.output.repeats),

@@ -111,3 +111,36 @@ def test_a_candidate_drives_the_recorded_runs_again_and_scores_them():
         advanced = rr.advancements(simulated, rule)["advancement"].median()
         assert advanced == pytest.approx(speed * 1.5, rel=0.25)  # 75 rows at 50 Hz: 1.5 s
     assert scores[0.08] < 0.5 < scores[0.15]
+
+
+def test_the_report_section_shows_parameters_shares_and_agreement(tmp_path):
+    from traversability.io import write_json
+    from traversability.report.fits import fits_section
+
+    bins = fit.HISTOGRAM_BINS
+    hist = np.histogram(np.full(10, 0.11), bins)[0].tolist()
+
+    def side(share):
+        return {"share": share, "stall_rate": 0.1, "flip_rate": 0.0, "histogram": hist}
+
+    summary = {
+        "name": "pioneer_fitted",
+        "best": {"values": {"speed": 0.0812}},
+        "uncertainty": {"speed": {"cma_std": 0.004, "top_std": 0.003, "top": 5}},
+        "parameters": [{"name": "speed", "low": 0.04, "high": 0.2, "log": False}],
+        "maps": {
+            "a": {"fit": True, "recorded": side(0.56), "before": side(0.8), "after": side(0.6)},
+            "b": {"fit": False, "recorded": side(0.71), "before": side(0.9), "after": side(0.7)},
+        },
+        "agreement": {
+            when: {g: {"spearman": float("nan"), "mean_abs_difference": d} for g in ("fit", "held_out", "all")}
+            for when, d in (("before", 0.2), ("after", 0.03))
+        },
+        "bins": bins.tolist(),
+        "threshold": 0.1,
+    }
+    write_json(summary, tmp_path / "summary.json")
+    text = "".join(fits_section([tmp_path / "summary.json"]))
+    assert "<h3>pioneer_fitted</h3>" in text and "0.0812" in text and "held out" in text
+    assert "<td>0.200</td><td>0.030</td>" in text and "<img" in text
+    assert fits_section([]) == []

@@ -466,4 +466,7 @@ def summary_job(fit_path, references, before, after, fit_maps, rule, output) -> 
         }
         for when in ("before", "after")
     }
-    write_json({**result, "maps": maps, "agreement": agreement_, "bins": HISTOGRAM_BINS.tolist()}, output)
+    write_json(
+        {**result, "maps": maps, "agreement": agreement_, "bins": HISTOGRAM_BINS.tolist(), "threshold": rule.threshold},
+        output,
+    )

@@ -21,6 +21,7 @@ from .ceilings import ceilings_section, ceilings_table, gap_sentence, repeatabil
 from .costs import throughput_section
 from .dataset import calibration_section, dataset_section, per_map_section, terrains_section, threshold_section
 from .error_analysis import errors_section
+from .fits import fits_section
 from .html import SELF_CHECK, SPLIT_NAMES, START_NAMES, STYLE, _as_list, _named, figures_section
 from .maps import travmaps_section
 from .models import budget_sentence, metrics_section, regression_figure, selection_section, training_section
@@ -57,6 +58,7 @@ __all__ = [
     "repeat_summary",
     "repeatability_section",
     "repeatability_table",
+    "fits_section",
     "robot_cards_section",
     "robots_comparison_section",
     "robustness_section",
@@ -120,6 +122,7 @@ def build_report(inputs: dict, params: dict, output) -> None:
         *calibration_section(calibration, threshold),
         *robot_cards_section(inputs.get("cards", [])),
         *robots_comparison_section(inputs, params, maps),
+        *fits_section(inputs.get("fits", [])),
         *training_section(trained, history, selection.get("members")),
         *selection_section(
             metric_files,
