@@ -3,8 +3,7 @@
 # workdir's sibling; see its README). The fit frees the contact friction, the wheels' motor
 # force and speed and the mass, fits on three maps and holds two out:
 #   snakemake -j2 results/fit/pioneer/summary.json --configfile configs/pioneer_fit.yaml
-# The fit of all five:  ... --configfile configs/pioneer_fit.yaml --config 'reference_runs={...}'
-# is configs/pioneer_fit_all.yaml. The fitted robot is results/fit/pioneer/robot.yaml, a robots:
+# The fit of all five is configs/pioneer_fit_all.yaml. The fitted robot is results/fit/pioneer/robot.yaml, a robots:
 # entry: add it as a second config file to build the dataset and the estimator of it, e.g.
 #   snakemake -j2 results/report.html --configfile configs/pioneer_fit.yaml results/fit/pioneer/robot.yaml
 seed: 1

@@ -1,0 +1,71 @@
+# The fit of configs/pioneer_fit.yaml on all five of Chavez-Garcia et al.'s maps (none held out
+# here; the maps kept apart from the project check it), 5 recorded runs a map per candidate:
+#   snakemake -j2 results/fit/pioneer/summary.json --configfile configs/pioneer_fit_all.yaml
+seed: 1
+
+terrain: {size: 10.0, resolution: 0.02}
+
+robots:
+  pioneer:
+    kind: generated_wheeled     # Pioneer 3-AT: 0.508 x 0.497 m, wheels of 0.215 m, 12 kg
+    speed: 0.15                 # m/s, as Chavez-Garcia et al. commanded theirs
+
+reference_runs:
+  pioneer:
+    runs:
+      bumps1: {poses: ../shared/reference-runs/chavez-garcia-pioneer/runs/bumps1.parquet}
+      holes2: {poses: ../shared/reference-runs/chavez-garcia-pioneer/runs/holes2.parquet}
+      rails2: {poses: ../shared/reference-runs/chavez-garcia-pioneer/runs/rails2.parquet}
+      slope_rocks2: {poses: ../shared/reference-runs/chavez-garcia-pioneer/runs/slope_rocks2.parquet}
+      steps2: {poses: ../shared/reference-runs/chavez-garcia-pioneer/runs/steps2.parquet}
+    label: {window_rows: 75, t_min: 2.0, t_max: 18.0, max_tilt: 2.0, threshold: 0.10}   # theirs
+    fit:
+      maps: [bumps1, holes2, rails2, slope_rocks2, steps2]   # all five: none held out
+      parameters:
+        friction: {range: [0.3, 2.0], log: true}
+        wheel_force: {range: [1.0, 40.0], log: true}   # N m per wheel
+        speed: {range: [0.04, 0.20]}                   # m/s at the rim
+        mass: {range: [6.0, 24.0], log: true}          # kg
+      rounds: 8
+      population: 8
+      seed: 0
+      runs_per_map: 5                    # 25 runs a candidate, as the fit on three (24)
+      max_time: 10.0
+
+simulation: {timestep: 0.004, rate: 50, solver_iterations: 30, spawn_margin: 0.44}
+
+calibration: {runs: 4, max_time: 10.0, size: 12.0}
+
+threshold_calibration: {obstacle: bumps1, slope: slope_rocks2, obstacle_time: 20.0, slope_time: 10.0}
+
+dataset: {dt: 2.0, threshold: 0.20, drop_first: 1.0, border: 0.44, val_fraction: 0.15}
+
+training:
+  architecture: microresnet-7x7-se
+  epochs: 4
+  batch_size: 128
+  optimizer: adam
+  learning_rate: 0.001
+  weight_decay: 0.0001
+  pct_start: 0.3
+  samples_per_epoch: 24000
+  seed: 0
+
+selection:
+  seeds: [0]
+  models:
+    microresnet-7x7-se: [classification]
+  baselines: [majority]
+  baseline_samples: 5000
+  epochs: 1
+  samples_per_epoch: 2000
+
+travmap: {maps: [steps2], headings: 4, stride: 10}
+
+# their heightmaps: 513 x 513 px over 10 m, height = grey / 255 x 1.0 m
+maps:
+  bumps1: {kind: file, path: ../shared/reference-runs/chavez-garcia-pioneer/heightmaps/bumps1.png, height: 1.0, file_resolution: 0.019493177, role: train, runs: 30, max_time: 20}
+  holes2: {kind: file, path: ../shared/reference-runs/chavez-garcia-pioneer/heightmaps/holes2.png, height: 1.0, file_resolution: 0.019493177, role: train, runs: 30, max_time: 20}
+  rails2: {kind: file, path: ../shared/reference-runs/chavez-garcia-pioneer/heightmaps/rails2.png, height: 1.0, file_resolution: 0.019493177, role: train, runs: 30, max_time: 20}
+  slope_rocks2: {kind: file, path: ../shared/reference-runs/chavez-garcia-pioneer/heightmaps/slope_rocks2.png, height: 1.0, file_resolution: 0.019493177, role: test, runs: 30, max_time: 20}
+  steps2: {kind: file, path: ../shared/reference-runs/chavez-garcia-pioneer/heightmaps/steps2.png, height: 1.0, file_resolution: 0.019493177, role: test, runs: 30, max_time: 20}
