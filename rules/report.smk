@@ -28,6 +28,13 @@ UPSTREAM_JOBS = {
     "robustness": ROBOT_ROWS,
     "repeatability": ROBOT_ROWS,
     "error_analysis": ROBOT_ROWS,
+    # the fits of reference_runs: (none by default)
+    "fit_reference": FIT_REFERENCE_ROWS,
+    "fit_propose": FIT_ROUND_ROWS,
+    "fit_candidate": FIT_CANDIDATE_ROWS,
+    "fit_finish": [dict(robot=r) for r in FITTED],
+    "fit_evaluate": FIT_EVALUATE_ROWS,
+    "fit_summary": [dict(robot=r) for r in FITTED],
 }
 _benchmarked = {r.name for r in workflow.rules if r.benchmark} - {"report"}
 if set(UPSTREAM_JOBS) != _benchmarked:
@@ -68,6 +75,8 @@ rule report:
         example_map=rules.texture.output.heightmap.format(**EXAMPLE),
         # every robot's card; with several robots, what the comparison of them needs
         cards=expand(rules.card.output.card, robot=ROBOT_NAMES),
+        # a section per fit of reference_runs: (none by default)
+        fits=FIT_SUMMARIES,
         robot_summaries=compared(rules.merge.output.summary),
         robot_metrics=compared(per_model(rules.evaluate.output.metrics, ENSEMBLED or [FINAL])[0]),
         robot_repeats=compared(rules.repeatability.output.repeats),
