@@ -1,17 +1,17 @@
 # The fit of configs/pioneer_fit.yaml on all five of Chavez-Garcia et al.'s maps (none held out
 # here; the maps kept apart from the project check it), 5 recorded runs a map per candidate:
-#   snakemake -j2 results/fit/pioneer/summary.json --configfile configs/pioneer_fit_all.yaml
+#   snakemake -j2 results/fit/pioneer_all/summary.json --configfile configs/pioneer_fit_all.yaml
 seed: 1
 
 terrain: {size: 10.0, resolution: 0.02}
 
 robots:
-  pioneer:
+  pioneer_all:    # its own name: its files under results/fit/pioneer_all/, beside the fit on three
     kind: generated_wheeled     # Pioneer 3-AT: 0.508 x 0.497 m, wheels of 0.215 m, 12 kg
     speed: 0.15                 # m/s, as Chavez-Garcia et al. commanded theirs
 
 reference_runs:
-  pioneer:
+  pioneer_all:
     runs:
       bumps1: {poses: ../shared/reference-runs/chavez-garcia-pioneer/runs/bumps1.parquet}
       holes2: {poses: ../shared/reference-runs/chavez-garcia-pioneer/runs/holes2.parquet}
