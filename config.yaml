@@ -1,4 +1,5 @@
-# Default run: 32 minutes measured on a plain 2-core CPU (float32), from scratch.
+# Default run: 21 minutes measured on a plain 2-core CPU (float32), from scratch (24 before the
+# training's memory layout, on the same machine; 32 on a slower one).
 #   snakemake -j2 results/report.html
 # Units: metres, seconds, radians. Validated against schemas/config.schema.yaml.
 seed: 1
@@ -75,7 +76,8 @@ training:               # the final model, and the settings shared by the select
   learning_rate: 0.001
   weight_decay: 0.0001
   pct_start: 0.3
-  samples_per_epoch: 60000   # 300,000 patches in all: 557 s of the default run on a plain 2-core CPU
+  samples_per_epoch: 60000   # 300,000 patches in all: 295 s of the default run on a plain 2-core CPU; 5 x 90,000
+                             # gave validation 0.862 against 0.864 (issue 22, one seed): not worth its time
   seed: 0
   augment:              # label-preserving augmentation (traversability/augment.py); null for none
     p_dropout: 0.8
