@@ -4,6 +4,13 @@ import torch
 from traversability.augment import Augmenter, AugmentSpec
 
 
+@pytest.fixture(autouse=True)
+def seeded():
+    """The tests' input heights come from torch's global generator: the same draws whatever ran
+    before in the process (an unseeded draw once made the gap test's margin fail)."""
+    torch.manual_seed(0)
+
+
 def test_augmentation_keeps_shape_flattens_pixels_and_is_gentler_on_traversable_patches():
     spec = AugmentSpec(p_dropout=1.0, p_noise=1.0, noise_images=8)
     augment = Augmenter(spec, 40, 0.02, seed=0)
@@ -77,7 +84,9 @@ def test_filled_gaps_smooth_a_share_of_the_patch_and_keep_the_rest():
     assert 0 < int(kept.sum()) < 16
     changed = (y[kept] != x[kept]).float().mean()
     assert 0.1 < float(changed) < 0.3  # about a fifth of the cells
-    assert float(y.std()) < float(x.std())  # filled with smoothed heights
+    filled = y[kept] != x[kept]
+    # filled with smoothed heights: a 9 px box filter of this noise spreads a ninth as much
+    assert float(y[kept][filled].std()) < 0.5 * float(x[kept][filled].std())
 
 
 def test_map_errors_are_off_by_default_and_deterministic_for_a_seed():
