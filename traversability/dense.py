@@ -130,7 +130,7 @@ class _Runner:
             blocks = [(a0, b0) for a0 in range(0, count[0], step) for b0 in range(0, count[1], step)]
         else:
             # the blocks that hold a needed output, marked on the grid of blocks (np.unique over
-            # index pairs sorts them, 1.4 s of a 60 m map's 8 s)
+            # index pairs sorts them as bytes, which is slower)
             held = np.zeros([-(-n // step) for n in count], dtype=bool)
             held[needed[0] // step, needed[1] // step] = True
             blocks = [(int(i) * step, int(j) * step) for i, j in np.argwhere(held)]

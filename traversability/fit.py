@@ -31,6 +31,7 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
+from . import frames
 from . import reference_runs as rr
 from .errors import ConfigError, InputError
 
@@ -148,7 +149,7 @@ def simulate_runs_like(world, controller, recorded: pd.DataFrame, max_time: floa
         duration = float(elapsed[-1] if max_time is None else min(elapsed[-1], max_time))
         first = poses.iloc[0]
         simulated, _, _ = world.run(float(first["x"]), float(first["y"]), float(first["yaw"]), duration, controller)
-        roll, pitch, yaw = rr._euler(simulated[:, 4:8])
+        roll, pitch, yaw = frames.quaternion_to_euler(*simulated[:, 4:8].T)
         keep = elapsed <= min(duration, simulated[-1, 0]) + 1e-9
         at = elapsed[keep]
         columns = {"run": run, "t": t[keep]}

@@ -26,6 +26,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from . import frames
 from .errors import ConfigError, InputError
 
 COLUMNS = ("run", "t", "x", "y", "z", "roll", "pitch", "yaw")
@@ -174,7 +175,7 @@ def _read_bag(path: Path, topic: str | None) -> pd.DataFrame:
     if not rows:
         raise InputError(f"{path}: topic {topic!r} holds no message")
     values = np.asarray(rows, dtype=float)
-    roll, pitch, yaw = _euler(values[:, 4:8])
+    roll, pitch, yaw = frames.quaternion_to_euler(*values[:, 4:8].T)
     frame = pd.DataFrame(
         {
             "run": 0,
@@ -190,15 +191,6 @@ def _read_bag(path: Path, topic: str | None) -> pd.DataFrame:
     )
     frame.attrs["row_name"] = f"message of {topic}"
     return _numeric(frame, path)
-
-
-def _euler(quaternions: np.ndarray):
-    """(roll, pitch, yaw) of (x, y, z, w) quaternions, pybullet's convention (extrinsic x-y-z)."""
-    x, y, z, w = quaternions.T
-    roll = np.arctan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y))
-    pitch = np.arcsin(np.clip(2 * (w * y - z * x), -1.0, 1.0))
-    yaw = np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
-    return roll, pitch, yaw
 
 
 def check_poses(frame: pd.DataFrame, path, extent: tuple[float, float, float, float] | None) -> pd.DataFrame:
