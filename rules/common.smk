@@ -9,6 +9,7 @@ from traversability.config import (
     canonical,
     derive_seed,
     simulation_tuples,
+    spawn_round,
     terrain_view,
     validate_config,
 )
@@ -27,7 +28,8 @@ except ConfigError as error:
 wildcard_constraints:
     map=r"[A-Za-z0-9_]+",
     texture=r"[A-Za-z0-9_]+",
-    spawn=r"random|flat|edges",
+    spawn=r"random|flat|edges|round\d+",
+    round=r"\d+",
     robot=r"[A-Za-z0-9_]+",
     arch=r"[a-z0-9x\-]+",
     stage=r"final|selection",
@@ -86,6 +88,13 @@ def zipped(rows):
 TUPLE_ROWS = [dict(map=m, texture=t, spawn=s) for m, t, s in TUPLES]
 ROBOT_ROWS = [dict(robot=r) for r in ROBOT_NAMES]
 TEXTURE_ROWS = [dict(map=m, texture=t) for m, t in dict.fromkeys((m, t) for m, t, _ in TUPLES)]
+# the rows whose spawns rule spawns draws (the config's strategies), and those of the active
+# rounds (spawn "round{r}": their spawns are a robot's, drawn by rule round_spawns)
+SPAWN_ROWS = [row for row in TUPLE_ROWS if spawn_round(row["spawn"]) == 0]
+ACTIVE = config["active"]
+ROUNDS = list(range(1, ACTIVE["rounds"] + 1))
+ROUND = f"{OWN}/active/round{{round}}"
+ROUND_SPAWNS = f"{ROUND}/spawns/{TEXTURED}.parquet"
 MAP_ROWS = [dict(map=m) for m in config["maps"]]
 
 
@@ -163,6 +172,15 @@ def texture_spec(wildcards):
     )
 
 
+def spawns_file(wildcards):
+    """The spawns of a row: the shared ones of its strategy (rule spawns), or its robot's of
+    an active round (rule round_spawns)."""
+    r = spawn_round(wildcards.spawn)
+    if r == 0:
+        return rules.spawns.output.spawns.format(map=wildcards.map, texture=wildcards.texture, spawn=wildcards.spawn)
+    return ROUND_SPAWNS.format(robot=wildcards.robot, round=r, map=wildcards.map, texture=wildcards.texture)
+
+
 def spawn_spec(wildcards):
     spec = config["maps"][wildcards.map]
     return canonical(
@@ -216,6 +234,38 @@ def robot_log(name, pattern=""):
 
 def robot_benchmark(name, pattern=""):
     return rule_benchmark(name, f"{{robot}}/{pattern or name}")
+
+
+def is_train(map_name):
+    return config["maps"][map_name]["role"] == "train"
+
+
+# -- the active rounds (rules/active.smk) ------------------------------------------------
+def rows_before(wildcards):
+    """The train rows of the rounds before round {round}."""
+    r = int(wildcards.round)
+    return [row for row in TUPLE_ROWS if is_train(row["map"]) and spawn_round(row["spawn"]) < r]
+
+
+def before(pattern):
+    """``pattern`` (with {robot}, {map}, {texture}, {spawn}) for every row of :func:`rows_before`."""
+    return lambda wc: [pattern.format(robot=wc.robot, **row) for row in rows_before(wc)]
+
+
+def round_training():
+    """The round model's settings: the final model's, at the budget of active:."""
+    settings = dict(TRAINING, architecture=FINAL["arch"], task="classification", seed=FINAL["seed"])
+    settings.update(epochs=ACTIVE["epochs"], samples_per_epoch=ACTIVE["samples_per_epoch"])
+    return canonical(settings)
+
+
+def round_spawn_spec(wildcards):
+    spec = {key: ACTIVE[key] for key in ("runs", "headings", "reach", "spacing")}
+    spec.update(
+        margin=config["simulation"]["spawn_margin"],
+        seed=derive_seed(config["seed"], "round", wildcards.round, wildcards.map, wildcards.texture),
+    )
+    return canonical(spec)
 
 
 def example_tuple():

@@ -6,7 +6,7 @@
 UPSTREAM_JOBS = {
     "terrain": MAP_ROWS,
     "texture": TEXTURE_ROWS,
-    "spawns": TUPLE_ROWS,
+    "spawns": SPAWN_ROWS,
     # the rules below run once per robot
     "robot": ROBOT_ROWS,
     "calibrate": ROBOT_ROWS,
@@ -17,6 +17,9 @@ UPSTREAM_JOBS = {
     "crop": per_robot(TUPLE_ROWS),
     "label": per_robot(TUPLE_ROWS),
     "merge": ROBOT_ROWS,
+    "round_dataset": per_robot([dict(round=r) for r in ROUNDS]),
+    "round_model": per_robot([dict(round=r) for r in ROUNDS]),
+    "round_spawns": per_robot([dict(round=r, **row) for r in ROUNDS for row in TEXTURE_ROWS if is_train(row["map"])]),
     "train": per_robot(MODEL_ROWS),
     "ensemble": ROBOT_ROWS if ENSEMBLE else [],
     "evaluate": per_robot(EVALUATED_ROWS),

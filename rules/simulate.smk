@@ -26,7 +26,7 @@ rule spawns:
 rule simulate:
     input:
         heightmap=rules.texture.output.heightmap,
-        spawns=rules.spawns.output.spawns,
+        spawns=spawns_file,
         urdf=rules.robot.output.urdf,
     output:
         trajectories=f"{OWN}/runs/{TUPLE}.parquet",

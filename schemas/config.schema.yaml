@@ -224,6 +224,19 @@ properties:
             runs_per_map: {type: [integer, "null"], minimum: 1, default: 8, description: "recorded runs each candidate drives again per fit map (null - all)"}
             max_time: {type: [number, "null"], exclusiveMinimum: 0, default: 10.0, description: "seconds of each run a candidate drives (null - as recorded)"}
             evaluation_runs: {type: [integer, "null"], minimum: 1, default: null, description: "recorded runs per map driven before and after the fit, in full (null - all)"}
+  active:
+    type: object
+    default: {}
+    additionalProperties: false
+    description: "rounds of informative spawns (traversability/active.py): round r trains a small model on the rows of the rounds before and spawns where it is least certain"
+    properties:
+      rounds: {type: integer, minimum: 0, default: 0, description: rounds after the config's own spawns (0 - none)}
+      runs: {type: integer, minimum: 1, default: 10, description: runs per train map and texture in each round}
+      headings: {type: integer, minimum: 1, default: 8, description: headings at which the round's model is run over each map}
+      reach: {type: number, minimum: 0, default: 1.0, description: a spawn's score is the mean uncertainty of the poses up to this far ahead (m)}
+      spacing: {type: number, minimum: 0, default: 0.5, description: no two spawns of a round closer than this (m) while the map has room}
+      epochs: {type: integer, minimum: 1, default: 3, description: the round model's epochs}
+      samples_per_epoch: {type: integer, minimum: 1, default: 20000, description: the round model's patches per epoch}
   repeatability:
     type: object
     default: {}

@@ -421,3 +421,25 @@ def test_every_job_log_records_its_start_up_and_work(finished):
     jobs = int(re.search(r"(\d+) jobs: start-up", run.stdout).group(1))
     assert jobs >= 0.9 * len(logs)  # nearly every job runs a script; the robot rule may not
     assert re.search(r"overhead \(start-up \+ outside\) \d+\.\d %", run.stdout)
+
+
+def test_an_active_round_simulates_where_a_first_model_is_unsure_and_trains_on_it(finished, tmp_path):
+    """One active round on the finished tiny run: only the round's jobs and its rows' own
+    simulations are planned; its rows reach training, never validation."""
+    workdir = tmp_path / "workflow"
+    shutil.copytree(finished, workdir, symlinks=True)  # copy2: modification times kept
+    name = edited(workdir, lambda c: c.update(active={"rounds": 1, "runs": 2, "epochs": 1, "samples_per_epoch": 256}))
+    jobs, _ = plan(workdir, name)
+    assert "terrain" not in jobs and "spawns" not in jobs, jobs
+    assert jobs.get("round_dataset") == 1 and jobs.get("round_model") == 1, jobs
+    assert jobs.get("round_spawns") == 3 and jobs.get("simulate") == 3, jobs  # bumps1 twice (2 textures), bars1
+    before = pd.read_parquet(workdir / "results/krock/dataset/val.parquet")
+    snakemake(workdir, "-j2", "results/krock/dataset/train.parquet", "--configfile", name)
+    spawns = pd.read_parquet(workdir / "results/krock/active/round1/spawns/bars1-none.parquet")
+    assert len(spawns) == 2 and (spawns[["x", "y"]].abs() < 2.5).all().all()
+    runs = pd.read_parquet(workdir / "results/krock/runs/bars1-none-round1.runs.parquet")
+    assert runs[["spawn_x", "spawn_y"]].to_numpy() == pytest.approx(spawns[["x", "y"]].to_numpy())
+    train = pd.read_parquet(workdir / "results/krock/dataset/train.parquet")
+    val = pd.read_parquet(workdir / "results/krock/dataset/val.parquet")
+    assert "round1" in set(train["spawn"]) and "round1" not in set(val["spawn"])
+    pd.testing.assert_frame_equal(val, before)

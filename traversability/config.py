@@ -182,13 +182,33 @@ def analysed_maps(maps: dict) -> dict[str, dict]:
 
 
 def simulation_tuples(config: dict) -> list[tuple[str, str, str]]:
-    """Every (map, texture, spawn) row of the study, in config order."""
+    """Every (map, texture, spawn) row of the study, in config order: each map's config spawns,
+    then, for a train map, the spawn :func:`round_spawn` of each round of ``active`` (1 to
+    ``active.rounds``; see :mod:`traversability.active`)."""
+    rounds = (config.get("active") or {}).get("rounds", 0)
     return [
         (name, texture, spawn)
         for name, spec in config["maps"].items()
         for texture in spec["textures"]
-        for spawn in spec["spawns"]
+        for spawn in [*spec["spawns"], *(round_spawn(r) for r in range(1, rounds + 1) if spec["role"] == "train")]
     ]
+
+
+# The spawn name of active round r's rows (rounds 1, 2, ...; the config's spawns are round 0):
+# its poses are drawn where the model of the rounds before is least certain (traversability.active)
+ROUND_SPAWN = "round{round}"
+
+
+def round_spawn(round_: int) -> str:
+    """The spawn name of active round ``round_``'s rows, ``round{round}``."""
+    return ROUND_SPAWN.format(round=int(round_))
+
+
+def spawn_round(spawn: str) -> int:
+    """The active round of a row's spawn name: r for ``round{r}``, 0 for a config spawn."""
+    prefix = ROUND_SPAWN.split("{")[0]
+    tail = str(spawn)[len(prefix) :]
+    return int(tail) if str(spawn).startswith(prefix) and tail.isdigit() else 0
 
 
 # The names of a textured map and of one (map, texture, spawn) row in file names, the rules'

@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from .config import spawn_round
 from .errors import InputError
 
 SPLITS = ("train", "val", "test", "evaluation")
@@ -51,7 +52,10 @@ def split_runs(
     tables: list[pd.DataFrame], roles: dict[str, str], val_fraction: float, seed: int
 ) -> dict[str, pd.DataFrame]:
     """Merge labelled tables into the splits. ``roles`` maps each map name to train, test or
-    evaluation. Validation draws ``val_fraction`` of the train maps' runs (at least one)."""
+    evaluation. Validation draws ``val_fraction`` of the train maps' runs of the config's spawns
+    (at least one); the rows of active rounds (:func:`traversability.config.spawn_round` > 0:
+    poses picked for being hard) go to training only, so validation is the same with or
+    without them."""
     empty = pd.DataFrame(
         {
             c: pd.Series(dtype=t)
@@ -70,6 +74,7 @@ def split_runs(
     run_keys = (
         train[["map", "texture", "spawn", "run"]].drop_duplicates().sort_values(["map", "texture", "spawn", "run"])
     )
+    run_keys = run_keys[run_keys["spawn"].map(spawn_round).to_numpy() == 0]
     rng = np.random.default_rng(seed)
     n_val = max(1, int(round(val_fraction * len(run_keys)))) if len(run_keys) > 1 else 0
     chosen = run_keys.iloc[rng.permutation(len(run_keys))[:n_val]]
