@@ -113,6 +113,19 @@ selection:
   epochs: 3                 # the matrix trains on a sample: 3 x 6,000 patches per model
   samples_per_epoch: 6000
 
+# rounds of informative spawns (traversability/active.py): round r trains a small model on the
+# rows of the rounds before it, runs it over every train map and spawns `runs` runs per map and
+# texture where it is least certain (rows "round{r}", training only). Off by default: measured
+# against the config's spawns at the same simulated time in README, Active rounds
+active:
+  rounds: 0
+  runs: 10               # per train map and texture and round
+  headings: 8            # of the round model's whole-map pass
+  reach: 1.0             # a spawn scores the mean uncertainty of its first metre (m)
+  spacing: 0.5           # between a round's spawns on a map (m)
+  epochs: 3              # the round model's budget
+  samples_per_epoch: 20000
+
 # how repeatable the labels are: walks again from sampled validation / test / evaluation poses
 # (traversability/repeatability.py), the ceiling that the simulator's spread puts on ROC AUC
 repeatability:

@@ -7,7 +7,7 @@ Run (after the data stages of a preset, e.g. ``snakemake -j2 results/krock/datas
                                  [--samples-per-epoch 150000] [--learning-rate 1e-3]
                                  [--weight-decay 1e-4] [--label-smoothing 0]
                                  [--no-augment] [--mirror 0.5] [--map-errors] [--seed 0]
-                                 [--out /tmp/quality]
+                                 [--train-table TABLE.parquet] [--out /tmp/quality]
 
 ``--mirror P`` mirrors a share P of the training patches left-right about the heading axis
 (augment.AugmentSpec.p_mirror); every split is also scored with the test-time mirror average
@@ -67,11 +67,16 @@ def main():
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--threads", type=int, default=2)
     parser.add_argument("--out", type=Path, default=Path("/tmp/quality"))
+    parser.add_argument(
+        "--train-table", type=Path, help="train on this table instead of the run's train split (benchmarks/active.py)"
+    )
     args = parser.parse_args()
     errors = dict(p_map_noise=0.3, map_noise=[0.0, 0.05], p_map_step=0.2, p_map_gap=0.2) if args.map_errors else {}
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(message)s")
     results = args.root / "results" / args.robot
     splits = {s: pd.read_parquet(results / "dataset" / f"{s}.parquet") for s in ("train", "val", "test", "evaluation")}
+    if args.train_table is not None:
+        splits["train"] = pd.read_parquet(args.train_table)
     calibration = results / "calibration.json"
     patch = {**json.loads(calibration.read_text())["patch"], "threshold": args.threshold}
     store = PatchStore(root=args.root)

@@ -120,6 +120,7 @@ def test_missing_and_small_heightmaps(tmp_path):
 # the recipes past the thesis: small maps (2 m at 2 cm/px), each test well under 2 s
 NEW = {
     "eroded": (0.3, {"feature_size": 1.0, "octaves": 4}),
+    "drainage": (0.3, {"cell": 0.05}),
     "scree": (0.1, {}),
     "terraces": (0.1, {"bench": 0.4}),
     "ditches": (0.15, {"width": 0.3}),
@@ -216,6 +217,29 @@ def test_hydraulic_erosion_carves_and_lays_about_as_much_as_it_moves():
     assert moved > 0 and abs(float(after.sum() - heights.sum())) < 0.2 * moved
     eroded = terrain.eroded((80, 80), 0.02, 0, height=0.4, feature_size=0.8, octaves=4)
     assert eroded.min() == 0 and eroded.max() <= 0.4 + 1e-6
+
+
+def pits(heights):
+    """The share of interior cells with no lower of their 8 neighbours: where water stands."""
+    h = np.pad(heights, 1, constant_values=np.inf)
+    rows, cols = heights.shape
+    lowest = np.minimum.reduce(
+        [h[1 + dr : 1 + dr + rows, 1 + dc : 1 + dc + cols] for dr in (-1, 0, 1) for dc in (-1, 0, 1) if dr or dc]
+    )
+    return float((lowest >= heights)[1:-1, 1:-1].mean())
+
+
+def test_a_drainage_landscape_drains_every_cell_to_the_edge_through_branching_valleys():
+    noise = np.random.default_rng(0).uniform(0, 1, (60, 60))
+    evolved = terrain.landscape_evolution(60, seed=0)
+    assert pits(noise) > 0.05 and pits(evolved) == 0.0  # rivers: every cell has a way down
+    # the edges stay at their start (under 1 m), the base level that the uplifted interior drains to
+    assert (evolved[[0, -1], :] < 1).all() and np.median(evolved[1:-1, 1:-1]) > 10
+    # valleys: from the highest cells the heights fall most across the flow, a ridge-and-gully relief
+    heights = terrain.drainage((150, 150), 0.02, 1, height=0.4, cell=0.05)
+    assert heights.min() == 0 and heights.max() == pytest.approx(0.4)
+    gy, gx = np.gradient(heights, 0.02)
+    assert np.degrees(np.arctan(np.hypot(gx, gy))).mean() > 5  # hills, not a plain
 
 
 COMPOSITE = {

@@ -9,7 +9,8 @@ north edge (see :mod:`traversability.frames`), the same for the same seed. The f
   steps, slope, ramp, holes;
 - :mod:`.rocks`: rock fields, boulders, the rocky arc, scree, the rock texture;
 - :mod:`.structures`: wall, step, corridor, stairs, kerbs, ditches, terraces;
-- :mod:`.erosion`: eroded hills (hydraulic and thermal erosion of fractal noise);
+- :mod:`.erosion`: eroded hills (hydraulic and thermal erosion of fractal noise) and drainage
+  networks (landscape evolution: river incision against uplift);
 - :mod:`.composite`: several recipes on one map, their parameters drawn from ranges;
 - :mod:`.files`: maps read from files (heightmaps, the USGS DEM) and the holes of DEMs.
 
@@ -26,7 +27,7 @@ import numpy as np
 from ..errors import InputError
 from .classic import bars, bumps, flat, holes, rails, ramp, slope, steps
 from .composite import compose, draw_composite, draw_value
-from .erosion import eroded, hydraulic_erosion, thermal_erosion
+from .erosion import drainage, eroded, hydraulic_erosion, landscape_evolution, thermal_erosion
 from .files import (
     HOLE_DEPTH,
     HOLE_REACH,
@@ -64,6 +65,8 @@ __all__ = [
     "draw_composite",
     "draw_value",
     "eroded",
+    "drainage",
+    "landscape_evolution",
     "fill_holes",
     "flat",
     "fractal",
@@ -136,6 +139,7 @@ RECIPES = {
     "ditches": ditches,
     "terraces": terraces,
     "eroded": eroded,
+    "drainage": drainage,
     "composite": composite,
 }
 GENERATED_KINDS = tuple(RECIPES)

@@ -160,3 +160,68 @@ def eroded(
     heights = hydraulic_erosion(heights, height, seed + 1, droplets, erosion=erosion)
     heights = thermal_erosion(heights, resolution, talus, thermal_iterations)
     return (heights - heights.min()).astype(np.float32)
+
+
+# The landscape evolution of :func:`drainage` runs in the regime of fastscapelib's own mountain
+# example (cells of MODEL_CELL metres, uplift UPLIFT m/yr, steps of STEP years; its erosion
+# coefficient and exponents by default), whose drainage networks are well tested, and the
+# result is then scaled to the map: the shapes depend on the grid and the parameters, not on
+# the units.
+MODEL_CELL = 333.0  # m
+UPLIFT = 1e-3  # m / yr
+STEP = 2e4  # yr
+# the model's grid is this much wider than the map, the map its centre: the map's own edges are
+# not the base level every valley drains to
+MODEL_MARGIN = 0.25
+
+
+def landscape_evolution(
+    cells: int, seed: int, steps: int = 50, erodibility: float = 2e-4, area_exp: float = 0.4, diffusion: float = 0.1
+) -> np.ndarray:
+    """(cells, cells) elevations of a landscape grown by block uplift against river incision
+    and hillslope diffusion, dh/dt = U - K A^m S + D lap(h) (the stream-power law; Braun &
+    Willett 2013's implicit scheme, with depressions routed through by a minimum spanning
+    tree), from a surface of uniform noise, the grid's edges fixed at base level, ``steps``
+    steps: fastscapelib's solvers, the library landscape modellers use (a flow router,
+    depression resolution and implicit eroders that no hand-written numpy matches in speed or
+    care)."""
+    import fastscapelib as fs
+
+    length = cells * MODEL_CELL
+    grid = fs.RasterGrid.from_length([cells, cells], [length, length], fs.NodeStatus.FIXED_VALUE)
+    flow = fs.FlowGraph(grid, [fs.SingleFlowRouter(), fs.MSTSinkResolver()])
+    rivers = fs.SPLEroder(flow, k_coef=erodibility, area_exp=area_exp, slope_exp=1, tolerance=1e-5)
+    hillslopes = fs.DiffusionADIEroder(grid, diffusion)
+    elevation = np.random.default_rng(seed).uniform(0.0, 1.0, grid.shape)
+    uplift = np.full_like(elevation, UPLIFT)
+    uplift[[0, -1], :] = uplift[:, [0, -1]] = 0.0
+    area = np.empty_like(elevation)
+    for _ in range(steps):
+        raised = elevation + STEP * uplift
+        flow.update_routes(raised)
+        flow.accumulate(area, 1.0)
+        incised = raised - rivers.erode(raised, area, STEP)
+        elevation = incised - hillslopes.erode(incised, STEP)
+    return elevation
+
+
+def drainage(shape, resolution, seed, height, cell=0.07, steps=50, area_exp=0.4, diffusion=0.1):
+    """Hills cut by a branching network of valleys, as rivers and creeks carve real relief (a
+    DEM's ridges and gullies, which droplets on noise do not make): :func:`landscape_evolution`
+    on a grid of ``cell``-metre cells (a valley is a few cells wide: the real DEM test map's
+    10 m cells shrunk to 6.7 cm), ``steps`` steps, the stream-power ``area_exp`` and the
+    hillslope ``diffusion`` (more: rounder ridges), its centre resampled to the map (bicubic,
+    as a DEM is) and spanning ``height`` metres, the lowest point at 0."""
+    import cv2
+
+    rows, cols = shape
+    side = max(rows, cols) * resolution
+    inner = max(8, int(round(side / cell)))
+    outer = inner + 2 * int(round(MODEL_MARGIN * inner))
+    elevation = landscape_evolution(outer, seed, steps, area_exp=area_exp, diffusion=diffusion)
+    first = (outer - inner) // 2
+    centre = elevation[first : first + inner, first : first + inner].astype(np.float32)
+    heights = cv2.resize(centre, (max(rows, cols),) * 2, interpolation=cv2.INTER_CUBIC)[:rows, :cols]
+    heights -= heights.min()
+    span = float(heights.max())
+    return (heights / span * height if span > 0 else heights).astype(np.float32)
