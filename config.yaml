@@ -123,6 +123,7 @@ active:
   headings: 8            # of the round model's whole-map pass
   reach: 1.0             # a spawn scores the mean uncertainty of its first metre (m)
   spacing: 0.5           # between a round's spawns on a map (m)
+  focus: 4.0             # drawn in proportion to score ** focus: twice as uncertain, 16 times as likely
   epochs: 3              # the round model's budget
   samples_per_epoch: 20000
 

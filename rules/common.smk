@@ -260,7 +260,7 @@ def round_training():
 
 
 def round_spawn_spec(wildcards):
-    spec = {key: ACTIVE[key] for key in ("runs", "headings", "reach", "spacing")}
+    spec = {key: ACTIVE[key] for key in ("runs", "headings", "reach", "spacing", "focus")}
     spec.update(
         margin=config["simulation"]["spawn_margin"],
         seed=derive_seed(config["seed"], "round", wildcards.round, wildcards.map, wildcards.texture),

@@ -235,6 +235,7 @@ properties:
       headings: {type: integer, minimum: 1, default: 8, description: headings at which the round's model is run over each map}
       reach: {type: number, minimum: 0, default: 1.0, description: a spawn's score is the mean uncertainty of the poses up to this far ahead (m)}
       spacing: {type: number, minimum: 0, default: 0.5, description: no two spawns of a round closer than this (m) while the map has room}
+      focus: {type: number, minimum: 0, default: 4.0, description: "a spawn is drawn in proportion to its score to this power (1 - in proportion, 0 - uniform)"}
       epochs: {type: integer, minimum: 1, default: 3, description: the round model's epochs}
       samples_per_epoch: {type: integer, minimum: 1, default: 20000, description: the round model's patches per epoch}
   repeatability:

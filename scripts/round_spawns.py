@@ -23,6 +23,7 @@ def main(snakemake):
         headings=s["headings"],
         reach=s["reach"],
         spacing=s["spacing"],
+        focus=s["focus"],
         source=snakemake.input.heightmap,
     )
     write_parquet(spawns, snakemake.output.spawns)

@@ -149,3 +149,17 @@ def test_the_rounds_arm_gives_up_config_runs_worth_the_rounds_time():
     assert arms["rounds"].attrs["seconds"] == {"random": 100.0, "rounds": 95.0}
     with pytest.raises(InputError, match="no run record"):
         equal_time_arms(train, runs.iloc[:-1])
+
+
+def test_focus_sends_more_spawns_to_the_more_uncertain_half():
+    shape = (400, 400)
+    rows, cols = grid(shape)
+    yaws = np.array([0.0])
+    scores = np.full((1, len(rows), len(cols)), 0.4)
+    scores[:, :, cols < 200] = 0.8  # the western half twice as uncertain
+
+    def west(focus):
+        spawns = draw_spawns(scores, rows, cols, yaws, shape, RES, 40, 0.2, seed=2, spacing=0.0, focus=focus)
+        return float((frames.world_to_pixel(spawns["x"], spawns["y"], shape, RES)[1] < 200).mean())
+
+    assert 0.35 < west(0.0) < 0.65 and west(4.0) > 0.85  # uniform; 16 to 1

@@ -10,7 +10,8 @@ spent where the labels teach (issue 22, part 3; uncertainty sampling, as active 
 
 A spawn's score is the mean uncertainty ``1 - |2p - 1|`` (1 at p = 0.5, 0 at a sure answer) of
 the poses its run walks first: the pose itself and the poses up to ``reach`` metres ahead on
-its heading. Spawns are drawn one at a time with probability proportional to that score, each
+its heading. Spawns are drawn one at a time with probability proportional to that score raised to
+``focus`` (1: in proportion; 4: a pose twice as uncertain 16 times as likely), each
 clearing the candidates within ``spacing`` metres of it (any heading), so that a round spreads
 over the map's uncertain places instead of piling on the most uncertain one; each lands at a
 uniform offset inside its grid cell and heading sector. The draw is seeded: the same model and
@@ -81,9 +82,10 @@ def draw_spawns(
     seed: int,
     holes=None,
     spacing: float = 0.5,
+    focus: float = 4.0,
 ) -> pd.DataFrame:
     """``runs`` spawns (x, y, yaw) drawn one at a time with probability proportional to
-    ``scores`` (see :func:`spawn_scores`) among the grid poses inside the ``margin`` and clear
+    ``scores`` ** ``focus`` (see :func:`spawn_scores`) among the grid poses inside the ``margin`` and clear
     of ``holes``; each draw removes the candidates within ``spacing`` metres of it. A pose lands
     uniformly inside its grid cell and heading sector. When the spaced candidates run out, the
     rest are drawn again without spacing; a map without ``runs`` candidates is an InputError."""
@@ -98,7 +100,8 @@ def draw_spawns(
     if holes is not None and np.any(holes):
         keep &= clear_of_holes(holes, resolution)[grid_rows[i], grid_cols[j]]
     k, row, col = k[keep], row[keep], col[keep]
-    weight = np.maximum(scores[k, i[keep], j[keep]], 0.0) + 1e-9  # every candidate can be drawn
+    score = np.maximum(scores[k, i[keep], j[keep]], 0.0)
+    weight = score**focus + 1e-12  # every candidate can be drawn
     if len(weight) < runs:
         raise InputError(f"only {len(weight)} candidate poses inside the margin and clear of holes for {runs} runs")
     chosen, open_ = [], np.ones(len(weight), dtype=bool)
@@ -122,8 +125,8 @@ def draw_spawns(
         "uncertain spawns: %d of %d candidate poses, mean score %.3f (all candidates %.3f)",
         runs,
         len(weight),
-        float(weight[chosen].mean()),
-        float(weight.mean()),
+        float(score[chosen].mean()),
+        float(score.mean()),
     )
     return pd.DataFrame({"x": x, "y": y, "yaw": yaw})
 
@@ -141,12 +144,13 @@ def uncertain_spawns(
     stride: int = 5,
     reach: float = 1.0,
     spacing: float = 0.5,
+    focus: float = 4.0,
     source: str = "heightmap",
     precision: str = "float32",
 ) -> pd.DataFrame:
     """``runs`` spawns where ``model`` is least certain on this map (see the module's text):
     its whole-map probabilities at ``headings`` headings every ``stride`` px, scored by
-    :func:`spawn_scores` and drawn by :func:`draw_spawns`. Errors name ``source``."""
+    :func:`spawn_scores` and drawn by :func:`draw_spawns` (``spacing``, ``focus``). Errors name ``source``."""
     from .travmap import traversability_map
 
     result = traversability_map(model, meta, heights, resolution, headings, stride, source=source, precision=precision)
@@ -164,6 +168,7 @@ def uncertain_spawns(
             seed,
             holes=holes,
             spacing=spacing,
+            focus=focus,
         )
     except InputError as error:
         raise InputError(f"{source}: {error}") from None
