@@ -77,6 +77,11 @@ def test_a_tiny_fit_runs_resumes_and_rejects_a_bad_log(tmp_path):
     assert fitted["kind"] == "generated_wheeled" and fitted["speed"] == pytest.approx(
         summary["best"]["values"]["speed"], rel=1e-3
     )
+    # the fitted robot as a second config file: a run of both robots, as the README says
+    plan = snakemake(
+        workdir, "-n", "results/report.html", "--configfile", configfile, "results/fit/pioneer/robot.yaml"
+    ).stdout
+    assert planned_jobs(plan)["calibrate"] == 2 and "results/pioneer_fitted/calibration.json" in plan
     # resumable: a fit cut short after a candidate of its last round was lost goes on from
     # the files (no proposal, no other candidate again), and the same seed gives the same file
     fits = workdir / "results/fit/pioneer"
