@@ -254,7 +254,7 @@ def before(pattern):
 
 def round_training():
     """The round model's settings: the final model's, at the budget of active:."""
-    settings = dict(TRAINING, architecture=FINAL["arch"], task="classification", seed=FINAL["seed"])
+    settings = training_settings(SimpleNamespace(**FINAL))
     settings.update(epochs=ACTIVE["epochs"], samples_per_epoch=ACTIVE["samples_per_epoch"])
     return canonical(settings)
 

@@ -212,7 +212,7 @@ def drainage(shape, resolution, seed, height, cell=0.07, steps=50, area_exp=0.4,
     10 m cells shrunk to 6.7 cm), ``steps`` steps, the stream-power ``area_exp`` and the
     hillslope ``diffusion`` (more: rounder ridges), its centre resampled to the map (bicubic,
     as a DEM is) and spanning ``height`` metres, the lowest point at 0."""
-    import cv2
+    from .files import resample
 
     rows, cols = shape
     side = max(rows, cols) * resolution
@@ -221,7 +221,7 @@ def drainage(shape, resolution, seed, height, cell=0.07, steps=50, area_exp=0.4,
     elevation = landscape_evolution(outer, seed, steps, area_exp=area_exp, diffusion=diffusion)
     first = (outer - inner) // 2
     centre = elevation[first : first + inner, first : first + inner].astype(np.float32)
-    heights = cv2.resize(centre, (max(rows, cols),) * 2, interpolation=cv2.INTER_CUBIC)[:rows, :cols]
+    heights = resample(centre, (max(rows, cols),) * 2)[:rows, :cols]
     heights -= heights.min()
     span = float(heights.max())
     return (heights / span * height if span > 0 else heights).astype(np.float32)
