@@ -26,6 +26,7 @@ rule fit_reference:
         runtime=5,
     params:
         topic=lambda wc: REFERENCE[wc.robot]["runs"][wc.map].get("topic"),
+        crs=lambda wc: REFERENCE[wc.robot]["runs"][wc.map].get("crs"),
     script:
         "../scripts/fit_reference.py"
 

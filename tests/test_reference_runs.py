@@ -164,3 +164,77 @@ def test_the_reference_shares_of_chavez_garcia_et_al():
     for name, share in shares.items():
         poses = rr.read_runs(REFERENCE / "runs" / f"{name}.parquet", EXTENT)
         assert rr.map_summary(poses)["share"] == pytest.approx(share, abs=0.005)
+
+
+# -- poses in a CRS, on a map read from a GeoTIFF -----------------------------------------------
+
+UTM = "EPSG:32632"  # 47 deg N, 2.7 deg east of zone 32's central meridian: 2 deg of grid convergence
+WEST, NORTH, RES = 700_000.0, 5_210_000.0, 0.02
+
+
+def georeferenced_map(path, shape=(250, 250)):
+    """A 5 x 5 m map archive at 2 cm whose grid lies in UTM zone 32 (as a GeoTIFF file map's)."""
+    from rasterio.crs import CRS
+
+    from traversability.io import save_heightmap
+    from traversability.raster import Georeference
+
+    georeference = Georeference((RES, 0.0, WEST, 0.0, -RES, NORTH), CRS.from_user_input(UTM).to_wkt())
+    save_heightmap(path, np.zeros(shape, np.float32), RES, georeference=georeference)
+    return path
+
+
+def test_poses_in_the_maps_crs_or_in_longitude_and_latitude_reach_the_world_frame(tmp_path):
+    import rasterio.warp
+
+    from traversability.fit import reference_job
+
+    heightmap = georeferenced_map(tmp_path / "map.npz")
+    world = straight_run(rows=120, yaw=0.7)
+    centre_x, centre_y = WEST + 2.5, NORTH - 2.5  # the map's centre in UTM
+    utm = world.assign(x=world.x + centre_x, y=world.y + centre_y)
+    utm.to_csv(tmp_path / "utm.csv", index=False)
+    # the same run logged by a GNSS receiver: longitude, latitude and an ENU yaw (from true east)
+    lon, lat = (np.asarray(v) for v in rasterio.warp.transform(UTM, "EPSG:4326", utm.x, utm.y))
+    east = np.diff(lon) * np.cos(np.radians(lat[:-1])) * 6_371_000 * np.pi / 180
+    north = np.diff(lat) * 6_371_000 * np.pi / 180
+    enu_yaw = float(np.median(np.arctan2(north, east)))
+    assert 0.02 < world.yaw.iloc[0] - enu_yaw < 0.05  # the grid convergence the conversion must undo
+    utm.assign(x=lon, y=lat, yaw=enu_yaw).to_csv(tmp_path / "gnss.csv", index=False)
+    for name, crs in (("utm.csv", "map"), ("gnss.csv", "EPSG:4326")):
+        reference_job([tmp_path / name], None, heightmap, tmp_path / f"{name}.parquet", crs)
+        poses = pd.read_parquet(tmp_path / f"{name}.parquet")
+        np.testing.assert_allclose(poses[["x", "y"]], world[["x", "y"]], atol=2e-3)
+        np.testing.assert_allclose(poses["yaw"], world["yaw"], atol=2e-3)
+        np.testing.assert_allclose(poses[["t", "z", "pitch"]], world[["t", "z", "pitch"]])
+    # a pose off the map names the file, the line and the pose as the log holds it
+    utm.assign(x=np.where(utm.index == 30, centre_x + 3.0, utm.x)).to_csv(tmp_path / "off.csv", index=False)
+    with pytest.raises(
+        InputError,
+        match=r"off\.csv: line 32: pose \(700005\.5, 5209998\.\d+\) in the map's CRS, pose \(3, .*\) m on the map, is off the map",
+    ):
+        reference_job([tmp_path / "off.csv"], None, heightmap, tmp_path / "off.parquet", "map")
+    with pytest.raises(InputError, match=r"utm\.csv: crs 'EPSG:99999' is not a CRS"):
+        reference_job([tmp_path / "utm.csv"], None, heightmap, tmp_path / "bad.parquet", "EPSG:99999")
+
+
+def test_poses_in_a_crs_need_a_georeferenced_file_map(tmp_path):
+    from traversability.fit import check_reference_runs, reference_job
+    from traversability.io import save_heightmap
+
+    save_heightmap(tmp_path / "plain.npz", np.zeros((250, 250), np.float32), RES)
+    straight_run().to_csv(tmp_path / "a.csv", index=False)
+    with pytest.raises(InputError, match=r"a\.csv: poses in a CRS \(map\) on a map without a georeference"):
+        reference_job([tmp_path / "a.csv"], None, tmp_path / "plain.npz", tmp_path / "a.parquet", "map")
+    config = {
+        "robots": {"pioneer": {"kind": "generated_wheeled"}},
+        "maps": {"bumps1": {"kind": "bumps"}},
+        "reference_runs": {
+            "pioneer": {
+                "runs": {"bumps1": {"poses": "a.csv", "crs": "map"}},
+                "fit": {"maps": ["bumps1"], "parameters": {"speed": {"range": [0.05, 0.2]}}},
+            }
+        },
+    }
+    with pytest.raises(ConfigError, match="reference_runs.pioneer.runs.bumps1.crs: map bumps1 is of kind 'bumps'"):
+        check_reference_runs(config)

@@ -397,7 +397,7 @@ def run_predict(args) -> int:
 
 
 def run_plan(args) -> int:
-    from . import frames, planning
+    from . import planning
     from .gis import figure_crs, write_path_geojson
     from .plots import path_figure, save_figure
 
@@ -420,8 +420,7 @@ def run_plan(args) -> int:
     }
 
     def to_world(xy):
-        row, col = georeference.crs_to_pixel(*xy)
-        return [float(v) for v in frames.pixel_to_world(row, col, shape, resolution)]
+        return [float(v) for v in georeference.crs_to_world(*xy, shape, resolution)]
 
     try:
         plan = planning.plan_path(result, to_world(args.start), to_world(args.goal), shape=shape, **options)

@@ -329,15 +329,20 @@ def fitted_name(robot: str, spec: dict) -> str:
 
 def check_reference_runs(config: dict) -> None:
     """The cross-references of ``reference_runs`` (after the schema): robots and maps that
-    exist, fit maps among the runs' maps, parameters of the robot's kind, the label rule, and
+    exist, poses in a CRS only on file maps, fit maps among the runs' maps, parameters of the robot's kind, the label rule, and
     a fitted name that is no robot's already. One ConfigError naming the key."""
     for robot, spec in (config.get("reference_runs") or {}).items():
         key = f"reference_runs.{robot}"
         if robot not in config["robots"]:
             raise ConfigError(f"config key {key}: not a robot of robots ({', '.join(config['robots'])})")
-        for name in spec["runs"]:
+        for name, runs in spec["runs"].items():
             if name not in config["maps"]:
                 raise ConfigError(f"config key {key}.runs.{name}: not a map of maps")
+            if runs.get("crs") is not None and config["maps"][name].get("kind") != "file":
+                raise ConfigError(
+                    f"config key {key}.runs.{name}.crs: map {name} is of kind "
+                    f"{config['maps'][name].get('kind')!r}; only a file map (a GeoTIFF) has a CRS"
+                )
         for name in spec["fit"]["maps"]:
             if name not in spec["runs"]:
                 raise ConfigError(f"config key {key}.fit.maps: {name!r} has no recorded runs in {key}.runs")
@@ -361,13 +366,24 @@ def _map(path):
     return heights, resolution, load_holes(path)
 
 
-def reference_job(poses, topic, heightmap, output) -> None:
-    """Rule fit_reference: one map's recorded runs read and checked against its extent."""
+def reference_job(poses, topic, heightmap, output, crs: str | None = None) -> None:
+    """Rule fit_reference: one map's recorded runs read, converted from ``crs`` when they are
+    in one (:func:`reference_runs.crs_to_world`; None: in the map's world frame) and checked
+    against its extent."""
     from . import frames
     from .io import write_parquet
+    from .raster import load_georeference
 
     heights, resolution, _ = _map(heightmap)
-    write_parquet(rr.read_runs(poses, frames.map_extent(heights.shape, resolution), topic), output)
+    to_world = None
+    if crs is not None:
+        georeference = load_georeference(heightmap)
+
+        def to_world(frame, path):
+            return rr.crs_to_world(frame, path, crs, georeference, heights.shape, resolution)
+
+    extent = frames.map_extent(heights.shape, resolution)
+    write_parquet(rr.read_runs(poses, extent, topic, to_world), output)
 
 
 def propose_job(state_path, candidate_paths, space_spec, settings, entry, state_out, candidates_out) -> None:

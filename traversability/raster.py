@@ -31,6 +31,7 @@ import cv2
 import numpy as np
 
 from .errors import InputError
+from .frames import pixel_to_world
 from .workflow import reading
 
 # resampling by more than this either way is refused: the model would see a terrain whose
@@ -77,6 +78,12 @@ class Georeference:
         transforms only (b = d = 0)."""
         a, _, c, _, e, f = self.transform
         return (np.asarray(y, dtype=float) - f) / e - 0.5, (np.asarray(x, dtype=float) - c) / a - 0.5
+
+    def crs_to_world(self, x, y, shape: tuple[int, int], resolution: float):
+        """World metres (x east, y north from the map's centre, :mod:`traversability.frames`)
+        of CRS point (x, y) on a map of ``shape`` px of ``resolution`` m whose grid this is."""
+        row, col = self.crs_to_pixel(x, y)
+        return pixel_to_world(row, col, shape, resolution)
 
     def scaled(self, factor_x: float, factor_y: float) -> Georeference:
         """The georeference of the same area resampled to ``factor_x`` output pixels per input

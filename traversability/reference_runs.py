@@ -1,7 +1,8 @@
 """Recorded runs of a real (or another simulator's) robot: read, checked, labelled.
 
 A robot's reference runs are poses in a map's world frame (:mod:`traversability.frames`: x
-east, y north, metres from the map's centre; yaw counter-clockwise from +x), one table of
+east, y north, metres from the map's centre; yaw counter-clockwise from +x) or, on a map read
+from a GeoTIFF, in a CRS (:func:`crs_to_world` converts them), one table of
 :data:`COLUMNS` per map: ``run``, ``t`` (s), ``x``, ``y``, ``z`` (m), ``roll``, ``pitch``,
 ``yaw`` (rad). :func:`read_poses` reads them from CSV, Parquet, or a ROS 1 (``.bag``) or ROS 2
 (a bag folder, ``.db3`` or ``.mcap``) bag's odometry or pose topic (``rosbags``, pure Python);
@@ -193,6 +194,46 @@ def _read_bag(path: Path, topic: str | None) -> pd.DataFrame:
     return _numeric(frame, path)
 
 
+def crs_to_world(frame: pd.DataFrame, path, crs: str, georeference, shape, resolution: float) -> pd.DataFrame:
+    """``frame`` of :func:`read_poses` whose x, y are coordinates of a CRS, in the world frame of
+    the map of ``shape`` px and ``resolution`` m whose grid ``georeference`` (a
+    :class:`traversability.raster.Georeference`) places: ``crs`` ``"map"`` is the map's own CRS
+    (a GeoTIFF's: easting and northing in metres); any other is a CRS that rasterio reads
+    (``EPSG:4326`` for longitude and latitude, ``EPSG:326NN``, WKT, a PROJ string), from which
+    GDAL / PROJ transform the points to the map's CRS. A yaw counts counter-clockwise from the
+    pose CRS's east (ROS's ENU convention); it is turned by the angle that east makes in the
+    map's CRS at the pose (the grid convergence between two projections). z, roll and pitch
+    are kept. The CRS coordinates stay as ``x_crs`` and ``y_crs`` for the error messages of
+    :func:`check_poses`."""
+    if georeference is None:
+        raise InputError(
+            f"{path}: poses in a CRS ({crs}) on a map without a georeference: only a file map read from a GeoTIFF has one"
+        )
+    x, y, yaw = (frame[c].to_numpy(dtype=float) for c in ("x", "y", "yaw"))
+    if crs != "map":
+        import rasterio.warp
+        from rasterio.crs import CRS
+        from rasterio.errors import CRSError
+
+        try:
+            source = CRS.from_user_input(crs)
+        except CRSError as error:
+            raise InputError(f"{path}: crs {crs!r} is not a CRS that GDAL reads ({error})") from None
+        target = CRS.from_wkt(georeference.crs)
+        # a step of a thousandth of a unit east of every pose gives east's direction in the map's CRS
+        step = 1e-3 * (1e-3 if source.is_geographic else 1.0)
+        xs, ys = rasterio.warp.transform(source, target, np.r_[x, x + step], np.r_[y, y])
+        xs, ys = np.asarray(xs), np.asarray(ys)
+        n = len(x)
+        yaw = yaw + np.arctan2(ys[n:] - ys[:n], xs[n:] - xs[:n])
+        x, y = xs[:n], ys[:n]
+    world_x, world_y = georeference.crs_to_world(x, y, shape, resolution)
+    converted = frame.assign(x=world_x, y=world_y, yaw=np.angle(np.exp(1j * yaw)), x_crs=frame["x"], y_crs=frame["y"])
+    converted.attrs.update(frame.attrs)
+    converted.attrs["crs"] = crs
+    return converted
+
+
 def check_poses(frame: pd.DataFrame, path, extent: tuple[float, float, float, float] | None) -> pd.DataFrame:
     """``frame`` of :func:`read_poses` checked: times that go back within a run (equal times,
     as a logger stamps them, pass), and poses off the map of ``extent`` (west, east, south,
@@ -212,19 +253,28 @@ def check_poses(frame: pd.DataFrame, path, extent: tuple[float, float, float, fl
         off = ~(frame["x"].between(west, east) & frame["y"].between(south, north))
         if off.any():
             i = int(np.argmax(off.to_numpy()))
+            where = f"pose ({frame['x'].iloc[i]:g}, {frame['y'].iloc[i]:g}) m"
+            if "x_crs" in frame:
+                crs = "the map's CRS" if frame.attrs["crs"] == "map" else frame.attrs["crs"]
+                where = (
+                    f"pose ({frame['x_crs'].iloc[i]:.10g}, {frame['y_crs'].iloc[i]:.10g}) in {crs}, {where} on the map,"
+                )
             raise InputError(
-                f"{path}: {row_name} {int(frame['row'].iloc[i])}: pose ({frame['x'].iloc[i]:g}, {frame['y'].iloc[i]:g}) m "
+                f"{path}: {row_name} {int(frame['row'].iloc[i])}: {where} "
                 f"is off the map (x in [{west:g}, {east:g}], y in [{south:g}, {north:g}])"
             )
     return frame
 
 
-def read_runs(paths, extent, topic: str | None = None) -> pd.DataFrame:
+def read_runs(paths, extent, topic: str | None = None, to_world=None) -> pd.DataFrame:
     """The checked poses of one map's files (``paths``, one or several), as one table of
-    :data:`COLUMNS` whose runs are numbered 0, 1, ... in file order, then run order."""
+    :data:`COLUMNS` whose runs are numbered 0, 1, ... in file order, then run order;
+    ``to_world(frame, path)`` (e.g. :func:`crs_to_world` with its map bound) converts each
+    file's poses to the world frame first (None: they are in it)."""
     frames, offset = [], 0
     for path in [paths] if isinstance(paths, (str, Path)) else paths:
-        frame = check_poses(read_poses(path, topic), path, extent)
+        poses = read_poses(path, topic)
+        frame = check_poses(poses if to_world is None else to_world(poses, path), path, extent)
         runs = {run: offset + i for i, run in enumerate(dict.fromkeys(frame["run"]))}
         offset += len(runs)
         frames.append(frame.assign(run=frame["run"].map(runs))[list(COLUMNS)])
