@@ -39,6 +39,11 @@ def test_values_go_into_the_entry_and_the_entry_parses():
     assert robot.controller.speed == pytest.approx(0.08123) and robot.controller.force == 4.0
     start = fit.initial_unit({"kind": "generated_wheeled", "speed": 0.12}, SPACE)
     assert start == pytest.approx([0.5, SPACE[1].unit(10.0)])  # wheel_force: the kind's default 10
+    # a URDF's mass is a fit parameter that starts from the file's own (pybullet_data's Husky: 50 kg)
+    mass = fit.parameters({"mass": {"range": [25.0, 100.0], "log": True}}, "urdf", "fit.parameters")
+    assert mass[0].value(fit.initial_unit(entry, mass)[0]) == pytest.approx(50.0, abs=0.1)
+    robot = parse_robot("fitted", fit.fitted_entry(entry, {"mass": 80.0}))
+    assert robot.body.mass == 80.0
 
 
 def rounds(count, objective, start=(0.9, 0.9)):

@@ -243,3 +243,28 @@ def test_the_wheeled_robots_card_sweep_and_picture():
     assert picture.shape == (96, 96, 3) and picture.dtype == np.uint8
     # the robot stands in the middle of the picture: its centre differs from the sky in a corner
     assert np.abs(picture[48, 48].astype(int) - picture[2, 2].astype(int)).sum() > 30
+
+
+def test_a_urdf_robots_mass_scales_every_link_and_keeps_its_balance():
+    import pybullet
+
+    spec = {**copy.deepcopy(EXAMPLES["husky"]), "mass": 100.0}
+    robot = robots.parse_robot("husky", spec)
+    original = robots.urdf_mass(robots.robot_urdf(robots.parse_robot("husky", copy.deepcopy(EXAMPLES["husky"])).body))
+    assert 40 < original < 60  # pybullet_data's Husky: 50 kg, links without an inertial at 1 kg each
+    text = robots.robot_urdf(robot.body)
+    assert robots.urdf_mass(text) == pytest.approx(100.0)
+    with World(flat(), RES, robot.body) as world:
+        world.reset_robot(0.0, 0.0, 0.0)
+        links = range(-1, pybullet.getNumJoints(world.body, physicsClientId=world.client))
+        infos = [pybullet.getDynamicsInfo(world.body, j, physicsClientId=world.client) for j in links]
+    assert sum(info[0] for info in infos) == pytest.approx(100.0, rel=1e-6)
+    root = ElementTree.fromstring(robots.robot_urdf(robots.parse_robot("husky", copy.deepcopy(EXAMPLES["husky"])).body))
+    base = root.find("link[@name='base_link']/inertial")
+    scaled = ElementTree.fromstring(text).find("link[@name='base_link']/inertial")
+    factor = 100.0 / original
+    assert float(scaled.find("mass").get("value")) == pytest.approx(float(base.find("mass").get("value")) * factor)
+    assert float(scaled.find("inertia").get("izz")) == pytest.approx(float(base.find("inertia").get("izz")) * factor)
+    assert scaled.find("origin").get("xyz") == base.find("origin").get("xyz")  # the centre of mass stays
+    with pytest.raises(ConfigError, match=r"config key robots\.husky\.mass: -1 must be a number of kg > 0"):
+        robots.parse_robot("husky", {**copy.deepcopy(EXAMPLES["husky"]), "mass": -1})

@@ -39,7 +39,7 @@ from .errors import ConfigError, InputError
 FREE = {
     "generated_wheeled": ("friction", "mass", "speed", "wheel_force", "wheel_share"),
     "generated_legged": ("foot_friction", "mass", "motor_torque", "motor_speed", "gait.frequency"),
-    "urdf": ("friction", "controller.speed", "controller.force", "controller.frequency"),
+    "urdf": ("friction", "mass", "controller.speed", "controller.force", "controller.frequency"),
 }
 # defaults of the keys an entry may leave out (robots.parse_robot's)
 DEFAULTS = {
@@ -118,9 +118,15 @@ def with_values(entry: dict, values: dict) -> dict:
 
 
 def initial_unit(entry: dict, space: list[Parameter]) -> np.ndarray:
-    """The robot's own values in [0, 1] (the middle of a range where the entry has none)."""
+    """The robot's own values in [0, 1] (a URDF's mass: the file's; the middle of a range where
+    the entry has none)."""
     kind = entry.get("kind", "generated_legged")
     own = [_get(entry, p.name, kind) for p in space]
+    for i, p in enumerate(space):
+        if own[i] is None and kind == "urdf" and p.name == "mass":  # the file's own mass
+            from .robots import parse_robot, robot_urdf, urdf_mass
+
+            own[i] = urdf_mass(robot_urdf(parse_robot("fit", copy.deepcopy(entry)).body))
     return np.asarray([0.5 if v is None else p.unit(float(v)) for p, v in zip(space, own)])
 
 

@@ -130,13 +130,16 @@ def build_wheeled_urdf(spec: WheeledSpec) -> str:
 class UrdfBody:
     """A robot from a URDF file: ``path`` (resolved, see :func:`resolve_urdf`), the link of its
     pose sensor (None: the base link), the lateral friction of every link (None: the file's),
-    and its footprint, measured at rest (``simulation.measure_footprint``) when None."""
+    its total ``mass`` in kg (every link's mass and inertia scaled by one factor to it:
+    :func:`scaled_mass`; None: the file's), and its footprint, measured at rest
+    (``simulation.measure_footprint``) when None."""
 
     name: str
     path: str
     sensor_link: str | None = None
     friction: float | None = None
     footprint: Footprint | None = None
+    mass: float | None = None
     # joints whose child links' cylinder collision shapes are loaded as spheres of their
     # radius (``wheel_collision: sphere``): pybullet's cylinder-heightfield contact costs
     # about 7 times as much (benchmarks/robots.py); () loads the file's shapes as they are
@@ -292,14 +295,70 @@ def footprint(body) -> Footprint | None:
 
 def urdf_text(body) -> str | None:
     """URDF of a generated body, or of a :class:`UrdfBody` whose wheels collide as spheres
-    (:func:`spherical_wheels` of its file); None for a :class:`UrdfBody` loaded as it is."""
+    (:func:`spherical_wheels` of its file) or whose mass is set (:func:`scaled_mass`); None for
+    a :class:`UrdfBody` loaded as it is."""
     if isinstance(body, RobotSpec):
         return build_urdf(body)
     if isinstance(body, WheeledSpec):
         return build_wheeled_urdf(body)
+    if not body.sphere_wheels and body.mass is None:
+        return None
+    text = _absolute_meshes(body.path)
     if body.sphere_wheels:
-        return spherical_wheels(_absolute_meshes(body.path), body.sphere_wheels, body)
-    return None
+        text = spherical_wheels(text, body.sphere_wheels, body)
+    if body.mass is not None:
+        text = scaled_mass(text, body.mass, body)
+    return text
+
+
+# pybullet's URDF importer gives a link without <inertial> this mass (kg) and a unit inertia
+# diagonal in the link's frame (its warning "No inertial data for link, using mass=1")
+DEFAULT_LINK_MASS = 1.0
+
+
+def urdf_mass(text: str) -> float:
+    """The total mass (kg) of URDF ``text`` as pybullet loads it: every ``<inertial><mass>``,
+    and :data:`DEFAULT_LINK_MASS` for each link without an ``<inertial>``."""
+    import xml.etree.ElementTree as ElementTree
+
+    total = 0.0
+    for link in ElementTree.fromstring(text).iterfind("link"):
+        inertial = link.find("inertial")
+        if inertial is None:
+            total += DEFAULT_LINK_MASS
+        elif inertial.find("mass") is not None:
+            total += float(inertial.find("mass").get("value", 0.0))
+    return total
+
+
+def scaled_mass(text: str, mass: float, body) -> str:
+    """URDF ``text`` with every link's mass and inertia tensor scaled by the one factor that
+    makes the robot weigh ``mass`` kg as pybullet loads it (:func:`urdf_mass`; a link without
+    an ``<inertial>`` gets the importer's default, scaled, written out): the mass distribution,
+    the centres of mass and so the balance stay the file's, as they would if the robot were
+    built of a denser material. A ConfigError names the robot when the file weighs nothing."""
+    import xml.etree.ElementTree as ElementTree
+
+    total = urdf_mass(text)
+    if total <= 0:
+        raise ConfigError(f"robot {body.name}: mass {mass:g} kg, but {body.path} has no link mass to scale")
+    factor = float(mass) / total
+    root = ElementTree.fromstring(text)
+    for link in root.iterfind("link"):
+        inertial = link.find("inertial")
+        if inertial is None:
+            inertial = ElementTree.SubElement(link, "inertial")
+            ElementTree.SubElement(inertial, "mass", value=repr(DEFAULT_LINK_MASS))
+            ElementTree.SubElement(inertial, "inertia", ixx="1", ixy="0", ixz="0", iyy="1", iyz="0", izz="1")
+        element = inertial.find("mass")
+        if element is not None:
+            element.set("value", repr(float(element.get("value", 0.0)) * factor))
+        inertia = inertial.find("inertia")
+        if inertia is not None:
+            for key in ("ixx", "ixy", "ixz", "iyy", "iyz", "izz"):
+                if key in inertia.attrib:
+                    inertia.set(key, repr(float(inertia.get(key)) * factor))
+    return ElementTree.tostring(root, encoding="unicode")
 
 
 def robot_urdf(body) -> str:
@@ -497,12 +556,15 @@ def parse_robot(name: str, spec: dict, threshold_key: bool = True) -> Robot:
         controller = _controller(spec.pop("controller"), f"{key}.controller")
         sensor = spec.pop("sensor_link", None)
         link_friction = spec.pop("friction", None)
+        mass = spec.pop("mass", None)
         wheel_collision = spec.pop("wheel_collision", "file")
         if spec:
             raise ConfigError(
                 f"config key {key}.{sorted(spec)[0]}: unknown "
-                "(known: controller, friction, kind, sensor_link, threshold, urdf, wheel_collision)"
+                "(known: controller, friction, kind, mass, sensor_link, threshold, urdf, wheel_collision)"
             )
+        if mass is not None and (isinstance(mass, bool) or not isinstance(mass, (int, float)) or not mass > 0):
+            raise ConfigError(f"config key {key}.mass: {mass!r} must be a number of kg > 0")
         if wheel_collision not in WHEEL_COLLISIONS:
             raise ConfigError(
                 f"config key {key}.wheel_collision: {wheel_collision!r} is not one of {', '.join(WHEEL_COLLISIONS)}"
@@ -510,7 +572,14 @@ def parse_robot(name: str, spec: dict, threshold_key: bool = True) -> Robot:
         if wheel_collision == "sphere" and not isinstance(controller, Wheels):
             raise ConfigError(f"config key {key}.wheel_collision: sphere needs a wheels controller")
         spheres = tuple(joint for joint, _ in controller.joints) if wheel_collision == "sphere" else ()
-        body = UrdfBody(name, path, None if sensor is None else str(sensor), link_friction, sphere_wheels=spheres)
+        body = UrdfBody(
+            name,
+            path,
+            None if sensor is None else str(sensor),
+            link_friction,
+            sphere_wheels=spheres,
+            mass=None if mass is None else float(mass),
+        )
     return Robot(name, kind, body, controller, None if threshold is None else float(threshold))
 
 
