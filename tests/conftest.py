@@ -5,7 +5,9 @@ import sys
 from pathlib import Path
 
 import numpy as np
+import pandas as pd
 import pytest
+import yaml
 
 ROOT = Path(__file__).resolve().parents[1]
 WORKFLOW_FILES = ["Snakefile", "rules", "scripts", "schemas", "configs", "config.yaml", "envs", "profiles"]
@@ -71,3 +73,30 @@ def planned_jobs(output: str) -> dict[str, int]:
 @pytest.fixture
 def flat_map():
     return np.zeros((200, 200), dtype=np.float32)
+
+
+def synthetic_fit(workdir, rounds=2, population=2):
+    """configs/pioneer_fit.yaml on two small synthetic maps (a .npy of gentle bumps) with two
+    recorded runs each, driving straight at 0.08 m/s: fit on one map, the other held out."""
+    config = yaml.safe_load((workdir / "configs" / "pioneer_fit.yaml").read_text())
+    rng = np.random.default_rng(0)
+    np.save(workdir / "bumps.npy", (0.03 * rng.random((150, 150))).astype(np.float32))
+    t = np.arange(150) / 50.0
+    runs = []
+    for run, (y, yaw) in enumerate([(-0.8, 0.0), (0.8, np.pi)]):
+        x0 = -1.0 if yaw == 0 else 1.0
+        x = x0 + 0.08 * t * np.cos(yaw)
+        runs.append(pd.DataFrame({"run": run, "t": t, "x": x, "y": y, "z": 0.0, "roll": 0, "pitch": 0, "yaw": yaw}))
+    pd.concat(runs).to_csv(workdir / "runs.csv", index=False)
+    base = {"kind": "file", "path": "bumps.npy", "height": 1.0, "runs": 2, "max_time": 3.0, "size": 3.0}
+    config["maps"] = {"a": {**base, "role": "train"}, "b": {**base, "role": "test"}}
+    config["threshold_calibration"] = {"obstacle": "a", "slope": "b"}
+    config["travmap"] = {"maps": ["b"]}
+    reference = config["reference_runs"]["pioneer"]
+    reference["runs"] = {"a": {"poses": "runs.csv"}, "b": {"poses": "runs.csv"}}
+    reference["label"] = {"t_min": 0.2, "t_max": 1.5}
+    reference["fit"].update(
+        maps=["a"], rounds=rounds, population=population, runs_per_map=1, max_time=3.0, evaluation_runs=None
+    )
+    (workdir / "fit.yaml").write_text(yaml.safe_dump(config))
+    return "fit.yaml"

@@ -10,9 +10,10 @@ import shutil
 import subprocess
 import sys
 import time
+from datetime import datetime
 
 import pytest
-from conftest import copy_workflow, planned_jobs
+from conftest import copy_workflow, planned_jobs, synthetic_fit
 
 pytestmark = pytest.mark.slow
 TARGET = "results/report.html"
@@ -52,10 +53,10 @@ def _cluster_or_skip():
         pytest.skip(f"no SLURM node has {NEEDED_CPUS} CPUs and {NEEDED_MEM_MB} MB (sinfo: {usable})")
 
 
-def test_slurm_profile_runs_the_tiny_config_to_the_report(tmp_path):
-    _cluster_or_skip()
-    (tmp_path / "workflow").mkdir()
-    workdir = copy_workflow(tmp_path / "workflow")
+def _slurm(workdir, target, configfile, extra=()):
+    """``snakemake --profile profiles/slurm target --configfile configfile`` in ``workdir``,
+    cut after LIMIT_S; whatever happened, no job of it is left in the queue. Returns
+    (output, run_id); fails the test with the output's tail when snakemake failed."""
     command = [
         "timeout",
         "-s",
@@ -68,21 +69,21 @@ def test_slurm_profile_runs_the_tiny_config_to_the_report(tmp_path):
         "snakemake",
         "--profile",
         "profiles/slurm",
-        TARGET,
+        target,
         "--configfile",
-        "configs/tiny.yaml",
-        # poll often, so the test's ~15 short levels of the DAG do not wait 20 s each
+        configfile,
+        # poll often, so the DAG's short levels do not wait 20 s each
         "--slurm-init-seconds-before-status-checks",
         "5",
         # keep the logs of successful jobs as the evidence that they ran under SLURM
         "--slurm-keep-successful-logs",
+        *extra,
     ]
     start = time.monotonic()
     try:
         result = subprocess.run(command, cwd=workdir, capture_output=True, text=True, timeout=LIMIT_S + 60)
         output = result.stdout + result.stderr
     finally:
-        # whatever happened, leave no job of this run in the queue
         log = "\n".join(p.read_text() for p in (workdir / ".snakemake" / "log").glob("*.log"))
         for run_id in set(re.findall(r"SLURM run ID: (\S+)", log)):
             subprocess.run(["scancel", "--name", run_id], capture_output=True)
@@ -92,6 +93,16 @@ def test_slurm_profile_runs_the_tiny_config_to_the_report(tmp_path):
         f"{', timed out' if result.returncode in (124, 137) else ''}) after {elapsed:.0f} s:\n"
         f"{output[-6000:]}"
     )
+    return output, re.search(r"SLURM run ID: (\S+)", output).group(1)
+
+
+def test_slurm_profile_runs_the_tiny_config_to_the_report(tmp_path):
+    _cluster_or_skip()
+    (tmp_path / "workflow").mkdir()
+    workdir = copy_workflow(tmp_path / "workflow")
+    start = time.monotonic()
+    output, run_id = _slurm(workdir, TARGET, "configs/tiny.yaml")
+    elapsed = time.monotonic() - start
     assert (workdir / TARGET).is_file() and "Traversability maps" in (workdir / TARGET).read_text()
 
     # every job went through sbatch, and SLURM ran it
@@ -100,7 +111,6 @@ def test_slurm_profile_runs_the_tiny_config_to_the_report(tmp_path):
     assert jobs and submitted, output[-4000:]
     slurm_logs = [p for p in (workdir / ".snakemake" / "slurm_logs").rglob("*.log") if p.is_file()]
     assert {p.stem for p in slurm_logs} >= set(submitted), (sorted(p.stem for p in slurm_logs), submitted)
-    run_id = re.search(r"SLURM run ID: (\S+)", output).group(1)
     seen = _run("squeue", "--states=all", "--noheader", "--name", run_id, "--format=%i|%T")
     states = dict(line.split("|") for line in seen.stdout.split())
     assert "COMPLETED" in states.values(), seen.stdout + seen.stderr  # visible for MinJobAge
@@ -113,3 +123,25 @@ def test_slurm_profile_runs_the_tiny_config_to_the_report(tmp_path):
     assert len(submitted) <= sum(jobs.values()) - grouped + grouped // len(TUPLE_RULES), (len(submitted), jobs)
     assert len(submitted) < sum(jobs.values())
     print(f"SLURM tiny run: {elapsed:.0f} s, {len(submitted)} submissions for {sum(jobs.values())} jobs")
+
+
+def test_a_fit_rounds_candidates_run_side_by_side_on_slurm(tmp_path):
+    # the fit's parallelism on a cluster: a round's candidates are SLURM jobs of their own, and
+    # on a node with two free CPUs the two of a round run at once (their times overlap)
+    _cluster_or_skip()
+    (tmp_path / "workflow").mkdir()
+    workdir = copy_workflow(tmp_path / "workflow")
+    configfile = synthetic_fit(workdir, rounds=2, population=2)
+    output, run_id = _slurm(workdir, "results/fit/pioneer/round1/candidates.json", configfile)
+    assert (workdir / "results/fit/pioneer/round1/candidates.json").is_file()
+    seen = _run("squeue", "--states=all", "--noheader", "--name", run_id, "--format=%k|%T|%S|%e")
+    candidates = []
+    for line in seen.stdout.splitlines():
+        comment, state, begin, end = line.split("|")
+        if comment.startswith("rule_fit_candidate"):
+            assert state == "COMPLETED", seen.stdout
+            candidates.append((datetime.fromisoformat(begin), datetime.fromisoformat(end)))
+    assert len(candidates) == 2, seen.stdout + seen.stderr
+    (start_a, end_a), (start_b, end_b) = candidates
+    assert max(start_a, start_b) < min(end_a, end_b), f"round 0's candidates ran one after the other: {candidates}"
+    print(f"SLURM fit round: candidates {candidates}")
