@@ -316,19 +316,28 @@ def urdf_text(body) -> str | None:
 DEFAULT_LINK_MASS = 1.0
 
 
+def _loaded_inertials(text: str):
+    """The parsed URDF ``text`` with an ``<inertial>`` on every link as pybullet loads it: a
+    link without one gets the importer's default (:data:`DEFAULT_LINK_MASS`, unit inertia)."""
+    import xml.etree.ElementTree as ElementTree
+
+    root = ElementTree.fromstring(text)
+    for link in root.iterfind("link"):
+        if link.find("inertial") is None:
+            inertial = ElementTree.SubElement(link, "inertial")
+            ElementTree.SubElement(inertial, "mass", value=repr(DEFAULT_LINK_MASS))
+            ElementTree.SubElement(inertial, "inertia", ixx="1", ixy="0", ixz="0", iyy="1", iyz="0", izz="1")
+    return root
+
+
+def _total_mass(root) -> float:
+    return float(sum(float(m.get("value", 0.0)) for m in root.iterfind("link/inertial/mass")))
+
+
 def urdf_mass(text: str) -> float:
     """The total mass (kg) of URDF ``text`` as pybullet loads it: every ``<inertial><mass>``,
     and :data:`DEFAULT_LINK_MASS` for each link without an ``<inertial>``."""
-    import xml.etree.ElementTree as ElementTree
-
-    total = 0.0
-    for link in ElementTree.fromstring(text).iterfind("link"):
-        inertial = link.find("inertial")
-        if inertial is None:
-            total += DEFAULT_LINK_MASS
-        elif inertial.find("mass") is not None:
-            total += float(inertial.find("mass").get("value", 0.0))
-    return total
+    return _total_mass(_loaded_inertials(text))
 
 
 def scaled_mass(text: str, mass: float, body) -> str:
@@ -339,25 +348,17 @@ def scaled_mass(text: str, mass: float, body) -> str:
     built of a denser material. A ConfigError names the robot when the file weighs nothing."""
     import xml.etree.ElementTree as ElementTree
 
-    total = urdf_mass(text)
+    root = _loaded_inertials(text)
+    total = _total_mass(root)
     if total <= 0:
         raise ConfigError(f"robot {body.name}: mass {mass:g} kg, but {body.path} has no link mass to scale")
     factor = float(mass) / total
-    root = ElementTree.fromstring(text)
-    for link in root.iterfind("link"):
-        inertial = link.find("inertial")
-        if inertial is None:
-            inertial = ElementTree.SubElement(link, "inertial")
-            ElementTree.SubElement(inertial, "mass", value=repr(DEFAULT_LINK_MASS))
-            ElementTree.SubElement(inertial, "inertia", ixx="1", ixy="0", ixz="0", iyy="1", iyz="0", izz="1")
-        element = inertial.find("mass")
-        if element is not None:
-            element.set("value", repr(float(element.get("value", 0.0)) * factor))
-        inertia = inertial.find("inertia")
-        if inertia is not None:
-            for key in ("ixx", "ixy", "ixz", "iyy", "iyz", "izz"):
-                if key in inertia.attrib:
-                    inertia.set(key, repr(float(inertia.get(key)) * factor))
+    for element in root.iterfind("link/inertial/mass"):
+        element.set("value", repr(float(element.get("value", 0.0)) * factor))
+    for inertia in root.iterfind("link/inertial/inertia"):
+        for key in ("ixx", "ixy", "ixz", "iyy", "iyz", "izz"):
+            if key in inertia.attrib:
+                inertia.set(key, repr(float(inertia.get(key)) * factor))
     return ElementTree.tostring(root, encoding="unicode")
 
 
