@@ -18,11 +18,11 @@ robots:
 reference_runs:
   pioneer:
     runs:
-      bumps1: {poses: ../shared/reference-runs/chavez-garcia-pioneer/runs/bumps1.parquet}
-      holes2: {poses: ../shared/reference-runs/chavez-garcia-pioneer/runs/holes2.parquet}
-      rails2: {poses: ../shared/reference-runs/chavez-garcia-pioneer/runs/rails2.parquet}
-      slope_rocks2: {poses: ../shared/reference-runs/chavez-garcia-pioneer/runs/slope_rocks2.parquet}
-      steps2: {poses: ../shared/reference-runs/chavez-garcia-pioneer/runs/steps2.parquet}
+      bumps1: {poses: ../shared/reference-runs/chavez-garcia-pioneer/runs/bumps1.parquet, row_period: 0.01}
+      holes2: {poses: ../shared/reference-runs/chavez-garcia-pioneer/runs/holes2.parquet, row_period: 0.01}
+      rails2: {poses: ../shared/reference-runs/chavez-garcia-pioneer/runs/rails2.parquet, row_period: 0.01}
+      slope_rocks2: {poses: ../shared/reference-runs/chavez-garcia-pioneer/runs/slope_rocks2.parquet, row_period: 0.01}
+      steps2: {poses: ../shared/reference-runs/chavez-garcia-pioneer/runs/steps2.parquet, row_period: 0.01}
     label: {window_rows: 75, t_min: 2.0, t_max: 18.0, max_tilt: 2.0, threshold: 0.10}   # theirs
     fit:
       maps: [bumps1, holes2, rails2]     # slope_rocks2 and steps2 held out

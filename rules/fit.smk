@@ -27,6 +27,7 @@ rule fit_reference:
     params:
         topic=lambda wc: REFERENCE[wc.robot]["runs"][wc.map].get("topic"),
         crs=lambda wc: REFERENCE[wc.robot]["runs"][wc.map].get("crs"),
+        row_period=lambda wc: REFERENCE[wc.robot]["runs"][wc.map].get("row_period"),
     script:
         "../scripts/fit_reference.py"
 

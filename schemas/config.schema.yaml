@@ -198,6 +198,7 @@ properties:
                 description: "CSV or Parquet (columns run, t, x, y, z, roll, pitch, yaw), a ROS 1 .bag or a ROS 2 bag (one run each); a path or a list"
                 oneOf: [{type: string}, {type: array, items: {type: string}, minItems: 1}]
               topic: {type: string, description: "a bag's odometry or pose topic (default - its only one)"}
+              row_period: {type: number, exclusiveMinimum: 0, description: "s of the robot's own time between rows, when the log's t is another clock's (a simulator slower than real time under a wall-clock logger); the runs are driven again by it, the label reads t; absent - t is the robot's time"}
               crs: {type: string, description: "x, y of the poses are in a CRS on a file map read from a GeoTIFF - map (its own CRS) or any CRS GDAL reads (EPSG:4326 longitude and latitude, EPSG:326NN); absent - the map's world frame"}
         label: {type: object, default: {}, description: "reference_runs.LabelRule's fields (Chavez-Garcia et al.'s rule by default: 75 rows, t in [2, 18] s, 0.10 m)"}
         fit:

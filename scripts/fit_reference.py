@@ -6,7 +6,8 @@ from traversability.workflow import run_script
 
 def main(snakemake):
     i = snakemake.input
-    reference_job(list(i.poses), snakemake.params.topic, i.heightmap, snakemake.output.reference, snakemake.params.crs)
+    p = snakemake.params
+    reference_job(list(i.poses), p.topic, i.heightmap, snakemake.output.reference, p.crs, p.row_period)
 
 
 run_script(main, snakemake)

@@ -110,12 +110,42 @@ def test_a_candidate_drives_the_recorded_runs_again_and_scores_them():
         entry = {"kind": "generated_wheeled", "speed": speed}
         driven = fit.drive_maps(entry, "p", {"flat": flat}, {"flat": recorded}, Physics())
         cut, simulated = driven["flat"]
-        assert list(simulated.columns) == list(rr.COLUMNS)
+        assert list(simulated.columns) == [*rr.COLUMNS, "clock"]
         np.testing.assert_allclose(simulated["t"], recorded["t"][: len(simulated)])
         scores[speed] = fit.score({"flat": fit.compare(cut, simulated, rule)})
         advanced = rr.advancements(simulated, rule)["advancement"].median()
         assert advanced == pytest.approx(speed * 1.5, rel=0.25)  # 75 rows at 50 Hz: 1.5 s
     assert scores[0.08] < 0.5 < scores[0.15]
+
+
+def test_runs_stamped_by_another_clock_are_driven_by_the_robots():
+    """A log of a simulator at half real time under a wall-clock logger: a row every 0.01 s
+    of the robot's time, stamped 0.02 s apart, the robot at 0.15 m/s of its own time. Driven
+    by the rows' clock (row_period 0.01) the commanded 0.15 m/s matches it; by the stamps,
+    half that speed would."""
+    rows = 400
+    clock = np.arange(rows) * 0.01
+    stamps = np.arange(rows) * 0.02
+    recorded = pd.DataFrame(
+        {"run": 0, "t": stamps, "x": -0.5 + 0.15 * clock, "y": 0.0, "z": 0.0, "roll": 0.0, "pitch": 0.0, "yaw": 0.0}
+    )
+    flat = (np.zeros((100, 100), np.float32), 0.02, None)
+    rule = rr.LabelRule(t_min=0.5, t_max=6.0, threshold=0.10)
+    timed = rr.with_clock(recorded, 0.01)
+    np.testing.assert_allclose(timed["clock"], clock)
+    scores = {}
+    for name, table in (("clock", timed), ("stamps", recorded)):
+        for speed in (0.075, 0.15):
+            cut, simulated = fit.drive_maps(
+                {"kind": "generated_wheeled", "speed": speed}, "p", {"flat": flat}, {"flat": table}, Physics()
+            )["flat"]
+            np.testing.assert_allclose(simulated["t"], recorded["t"][: len(simulated)])  # the label reads t
+            scores[name, speed] = fit.score({"flat": fit.compare(cut, simulated, rule)})
+    assert scores["clock", 0.15] < 0.3 < scores["clock", 0.075]
+    assert scores["stamps", 0.075] < 0.3 < scores["stamps", 0.15]
+    # max_time counts the robot's seconds: 2 s of it are 200 rows, 4 s of stamps
+    cut = fit.truncated_like(timed, timed, 2.0)
+    assert len(cut) == 201 and cut["t"].iloc[-1] == pytest.approx(4.0)
 
 
 def test_the_report_section_shows_parameters_shares_and_agreement(tmp_path):

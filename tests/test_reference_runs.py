@@ -166,6 +166,26 @@ def test_the_reference_shares_of_chavez_garcia_et_al():
         assert rr.map_summary(poses)["share"] == pytest.approx(share, abs=0.005)
 
 
+def test_the_clock_of_a_log_is_its_stamps_or_its_rows():
+    frame = pd.DataFrame({"run": [0, 0, 0, 1, 1], "t": [5.0, 5.03, 5.04, 1.0, 1.02]})
+    np.testing.assert_allclose(rr.with_clock(frame, None)["clock"], [0, 0.03, 0.04, 0, 0.02])
+    np.testing.assert_allclose(rr.with_clock(frame, 0.01)["clock"], [0, 0.01, 0.02, 0, 0.01])
+
+
+@pytest.mark.skipif(not REFERENCE.is_dir(), reason="the reference runs of ../shared are not here")
+def test_chavez_garcia_et_al_log_a_row_every_hundredth_of_their_robots_second():
+    """Why configs/pioneer_fit*.yaml give row_period 0.01: their robot, commanded 0.15 m/s,
+    moves 0.0015 m a row on open ground however far apart the rows' stamps are (0 to 0.05 s):
+    the rows are regular in the simulation's time, the stamps are another clock's."""
+    poses = rr.read_runs(REFERENCE / "runs" / "steps2.parquet", EXTENT)
+    step = np.hypot(poses.groupby("run")["x"].diff(), poses.groupby("run")["y"].diff())
+    dt = poses.groupby("run")["t"].diff()
+    moving = step.between(0.0005, 0.003)  # open ground: no drop, no stall
+    by_gap = step[moving].groupby(dt[moving].round(2)).median()
+    gaps = by_gap[[0.0, 0.01, 0.02, 0.03, 0.04]]
+    np.testing.assert_allclose(gaps, 0.0015, atol=0.0001)
+
+
 # -- poses in a CRS, on a map read from a GeoTIFF -----------------------------------------------
 
 UTM = "EPSG:32632"  # 47 deg N, 2.7 deg east of zone 32's central meridian: 2 deg of grid convergence

@@ -145,13 +145,14 @@ def chosen_runs(frame: pd.DataFrame, count: int | None, seed: int) -> list[int]:
 def simulate_runs_like(world, controller, recorded: pd.DataFrame, max_time: float | None = None) -> pd.DataFrame:
     """Each recorded run of ``recorded`` driven again in ``world`` from its first pose, for
     as long as it lasted (at most ``max_time`` s), the simulated poses read at its own times
-    (relative to its first row; linear interpolation, yaw unwrapped): a table of
-    :data:`reference_runs.COLUMNS` with the recorded runs' numbers and times, ending where
-    the simulated run ended (flipped over, left the map)."""
+    (linear interpolation, yaw unwrapped): a table of :data:`reference_runs.COLUMNS` with the
+    recorded runs' numbers and times, ending where the simulated run ended (flipped over,
+    left the map). The robot's time of a row is its ``clock`` (:func:`reference_runs.with_clock`;
+    without one, its ``t`` from the run's first row)."""
     parts = []
     for run, poses in recorded.groupby("run", sort=False):
         t = poses["t"].to_numpy()
-        elapsed = t - t[0]
+        elapsed = _clock(poses)
         duration = float(elapsed[-1] if max_time is None else min(elapsed[-1], max_time))
         first = poses.iloc[0]
         simulated, _, _ = world.run(float(first["x"]), float(first["y"]), float(first["yaw"]), duration, controller)
@@ -163,17 +164,30 @@ def simulate_runs_like(world, controller, recorded: pd.DataFrame, max_time: floa
             columns[name] = np.interp(at, simulated[:, 0], values)
         for name, values in (("roll", roll), ("pitch", pitch), ("yaw", np.unwrap(yaw))):
             columns[name] = np.interp(at, simulated[:, 0], values)
+        columns["clock"] = at
         parts.append(pd.DataFrame(columns))
-    return pd.concat(parts, ignore_index=True)[list(rr.COLUMNS)]
+    return pd.concat(parts, ignore_index=True)[[*rr.COLUMNS, "clock"]]
+
+
+def _clock(poses: pd.DataFrame) -> np.ndarray:
+    """The robot's time of each row of one run, from its first row."""
+    return _elapsed(poses).to_numpy(dtype=float)
+
+
+def _elapsed(frame: pd.DataFrame) -> pd.Series:
+    """The robot's time of each row of ``frame`` from its run's first row: its ``clock``,
+    else its logged ``t``."""
+    clock = frame["clock" if "clock" in frame else "t"].astype(float)
+    return clock - clock.groupby(frame["run"]).transform("first")
 
 
 def truncated_like(recorded: pd.DataFrame, simulated: pd.DataFrame, max_time: float | None) -> pd.DataFrame:
-    """The recorded runs of ``simulated`` cut to the ``max_time`` seconds the fit drove."""
+    """The recorded runs of ``simulated`` cut to the ``max_time`` seconds (of the robot's
+    clock) the fit drove."""
     recorded = recorded[recorded["run"].isin(simulated["run"].unique())]
     if max_time is None:
         return recorded
-    start = recorded.groupby("run")["t"].transform("first")
-    return recorded[recorded["t"] - start <= max_time + 1e-9]
+    return recorded[_elapsed(recorded) <= max_time + 1e-9]
 
 
 def compare(recorded: pd.DataFrame, simulated: pd.DataFrame, rule: rr.LabelRule) -> dict:
@@ -372,10 +386,11 @@ def _map(path):
     return heights, resolution, load_holes(path)
 
 
-def reference_job(poses, topic, heightmap, output, crs: str | None = None) -> None:
+def reference_job(poses, topic, heightmap, output, crs: str | None = None, row_period: float | None = None) -> None:
     """Rule fit_reference: one map's recorded runs read, converted from ``crs`` when they are
-    in one (:func:`reference_runs.crs_to_world`; None: in the map's world frame) and checked
-    against its extent."""
+    in one (:func:`reference_runs.crs_to_world`; None: in the map's world frame), checked
+    against its extent, and timed by the robot's clock (:func:`reference_runs.with_clock`:
+    ``row_period`` s a row, None: the logged times)."""
     from . import frames
     from .io import write_parquet
     from .raster import load_georeference
@@ -389,7 +404,7 @@ def reference_job(poses, topic, heightmap, output, crs: str | None = None) -> No
             return rr.crs_to_world(frame, path, crs, georeference, heights.shape, resolution)
 
     extent = frames.map_extent(heights.shape, resolution)
-    write_parquet(rr.read_runs(poses, extent, topic, to_world), output)
+    write_parquet(rr.with_clock(rr.read_runs(poses, extent, topic, to_world), row_period), output)
 
 
 def propose_job(state_path, candidate_paths, space_spec, settings, entry, state_out, candidates_out) -> None:

@@ -4,7 +4,8 @@ A robot's reference runs are poses in a map's world frame (:mod:`traversability.
 east, y north, metres from the map's centre; yaw counter-clockwise from +x) or, on a map read
 from a GeoTIFF, in a CRS (:func:`crs_to_world` converts them), one table of
 :data:`COLUMNS` per map: ``run``, ``t`` (s), ``x``, ``y``, ``z`` (m), ``roll``, ``pitch``,
-``yaw`` (rad). :func:`read_poses` reads them from CSV, Parquet, or a ROS 1 (``.bag``) or ROS 2
+``yaw`` (rad), and the robot's own time of each row ``clock`` (s; :func:`with_clock`: the
+logged ``t`` unless the log's stamps are another clock's). :func:`read_poses` reads them from CSV, Parquet, or a ROS 1 (``.bag``) or ROS 2
 (a bag folder, ``.db3`` or ``.mcap``) bag's odometry or pose topic (``rosbags``, pure Python);
 :func:`check_poses` rejects what no later stage can use with one line naming the file and
 the row (unknown columns, missing values, times going back, poses off the map).
@@ -264,6 +265,22 @@ def check_poses(frame: pd.DataFrame, path, extent: tuple[float, float, float, fl
                 f"is off the map (x in [{west:g}, {east:g}], y in [{south:g}, {north:g}])"
             )
     return frame
+
+
+def with_clock(frame: pd.DataFrame, row_period: float | None) -> pd.DataFrame:
+    """``frame`` with a ``clock`` column: the robot's own time of each row (s from its run's
+    first row), ``row_period`` seconds a row when given, else the logged ``t``.
+
+    A log stamped by another clock than the robot's needs it: a simulator that ran slower
+    than real time under a wall-clock logger (Chavez-Garcia et al.'s Gazebo logs: a row every
+    0.01 s of the simulation, stamped about 0.02 s apart, irregularly; their robot moves
+    0.0015 m a row at 0.15 m/s whatever the stamps say). The runs are driven again by this
+    clock; the label keeps reading ``t``, as the log's own rule does."""
+    if row_period is None:
+        clock = frame["t"] - frame.groupby("run", sort=False)["t"].transform("first")
+    else:
+        clock = frame.groupby("run", sort=False).cumcount() * float(row_period)
+    return frame.assign(clock=clock.to_numpy(dtype=float))
 
 
 def read_runs(paths, extent, topic: str | None = None, to_world=None) -> pd.DataFrame:
