@@ -155,8 +155,14 @@ def test_the_report_section_shows_parameters_shares_and_agreement(tmp_path):
     bins = fit.HISTOGRAM_BINS
     hist = np.histogram(np.full(10, 0.11), bins)[0].tolist()
 
-    def side(share):
-        return {"share": share, "stall_rate": 0.1, "flip_rate": 0.0, "histogram": hist}
+    def side(share, turn=0.01):
+        return {
+            "share": share,
+            "stall_rate": 0.1,
+            "flip_rate": 0.0,
+            "histogram": hist,
+            "heading_change_quartiles": [0.0, turn, 0.1],
+        }
 
     summary = {
         "name": "pioneer_fitted",
@@ -164,7 +170,7 @@ def test_the_report_section_shows_parameters_shares_and_agreement(tmp_path):
         "uncertainty": {"speed": {"cma_std": 0.004, "top_std": 0.003, "top": 5}},
         "parameters": [{"name": "speed", "low": 0.04, "high": 0.2, "log": False}],
         "maps": {
-            "a": {"fit": True, "recorded": side(0.56), "before": side(0.8), "after": side(0.6)},
+            "a": {"fit": True, "recorded": side(0.56, 0.05), "before": side(0.8), "after": side(0.6)},
             "b": {"fit": False, "recorded": side(0.71), "before": side(0.9), "after": side(0.7)},
         },
         "agreement": {
@@ -178,4 +184,5 @@ def test_the_report_section_shows_parameters_shares_and_agreement(tmp_path):
     text = "".join(fits_section([tmp_path / "summary.json"]))
     assert "<h3>pioneer_fitted</h3>" in text and "0.0812" in text and "held out" in text
     assert "<td>0.200</td><td>0.030</td>" in text and "<img" in text
+    assert "<td>2.9 / 0.6 / 0.6</td>" in text  # the median turns, recorded / before / after
     assert fits_section([]) == []

@@ -138,6 +138,12 @@ def test_the_label_is_the_advancement_over_75_rows_on_the_heading():
     assert rr.advancements(tilted)["t"].max() <= 10.0
     backwards = fast.assign(yaw=fast.yaw + np.pi)
     assert (rr.advancements(backwards)["advancement"] < 0).all()
+    # the heading's turn over the window: none when straight, 75 rows of 0.002 rad when turning,
+    # wrapped (a turn through +-pi is a small one)
+    assert labelled["heading_change"].max() == 0.0
+    turning = fast.assign(yaw=np.pi - 0.05 + 0.002 * np.arange(len(fast)))
+    np.testing.assert_allclose(rr.advancements(turning)["heading_change"], 0.15, atol=1e-9)
+    assert rr.map_summary(turning)["heading_change_quartiles"] == pytest.approx([0.15] * 3)
 
 
 def test_failures_stall_and_flip_rates():

@@ -303,7 +303,8 @@ def read_runs(paths, extent, topic: str | None = None, to_world=None) -> pd.Data
 
 def advancements(frame: pd.DataFrame, rule: LabelRule = LabelRule()) -> pd.DataFrame:
     """The labelled rows of ``frame`` (poses of :data:`COLUMNS`): columns run, t, advancement
-    (m) and traversable (bool), by :class:`LabelRule` ``rule``."""
+    (m), traversable (bool), by :class:`LabelRule` ``rule``, and heading_change (rad: how far
+    the heading turned over the same window, wrapped to [0, pi])."""
     parts = []
     for run, poses in frame.groupby("run", sort=False):
         t = poses["t"].to_numpy()
@@ -317,8 +318,17 @@ def advancements(frame: pd.DataFrame, rule: LabelRule = LabelRule()) -> pd.DataF
         i, j = np.nonzero(valid)[0], later[valid]
         advancement = (x[j] - x[i]) * np.cos(yaw[i]) + (y[j] - y[i]) * np.sin(yaw[i])
         keep = (t[i] >= rule.t_min) & (t[i] <= rule.t_max) & (tilt[i] <= rule.max_tilt)
-        parts.append(pd.DataFrame({"run": run, "t": t[i][keep], "advancement": advancement[keep]}))
-    labelled = pd.concat(parts, ignore_index=True) if parts else pd.DataFrame(columns=["run", "t", "advancement"])
+        turned = np.abs(np.angle(np.exp(1j * (yaw[j] - yaw[i]))))
+        parts.append(
+            pd.DataFrame(
+                {"run": run, "t": t[i][keep], "advancement": advancement[keep], "heading_change": turned[keep]}
+            )
+        )
+    labelled = (
+        pd.concat(parts, ignore_index=True)
+        if parts
+        else pd.DataFrame(columns=["run", "t", "advancement", "heading_change"])
+    )
     labelled["traversable"] = labelled["advancement"] > rule.threshold
     return labelled
 
@@ -338,10 +348,15 @@ def run_failures(frame: pd.DataFrame, rule: LabelRule = LabelRule()) -> pd.DataF
 
 def map_summary(frame: pd.DataFrame, rule: LabelRule = LabelRule()) -> dict:
     """A map's runs in numbers: runs, labelled rows, traversable share, stall and flip rates,
-    and the advancement's quartiles (m)."""
+    and the quartiles of the advancement (m) and of the heading's change over the window (rad:
+    how much the terrain knocks the robot about)."""
     labelled = advancements(frame, rule)
     failures = run_failures(frame, rule)
-    quartiles = np.quantile(labelled["advancement"], [0.25, 0.5, 0.75]) if len(labelled) else [math.nan] * 3
+
+    def quartiles_of(column):
+        return np.quantile(labelled[column], [0.25, 0.5, 0.75]) if len(labelled) else [math.nan] * 3
+
+    quartiles = quartiles_of("advancement")
     return {
         "runs": int(frame["run"].nunique()),
         "rows": int(len(labelled)),
@@ -349,4 +364,5 @@ def map_summary(frame: pd.DataFrame, rule: LabelRule = LabelRule()) -> dict:
         "stall_rate": float(failures["stalled"].mean()),
         "flip_rate": float(failures["flipped"].mean()),
         "advancement_quartiles": [float(q) for q in quartiles],
+        "heading_change_quartiles": [float(q) for q in quartiles_of("heading_change")],
     }

@@ -92,10 +92,19 @@ def fits_section(summary_files) -> list[str]:
                 "flip rate rec / before / after": " / ".join(
                     _number(entry[k]["flip_rate"], 2) for k in ("recorded", "before", "after")
                 ),
+                "median turn over the window (°) rec / before / after": " / ".join(
+                    _degrees(entry[k].get("heading_change_quartiles")) for k in ("recorded", "before", "after")
+                ),
             }
             for name, entry in summary["maps"].items()
         ]
         out.append(_table(pd.DataFrame(per_map)))
+        out.append(
+            "<p class='note'>The median turn is how far the heading turned over the label's window: how "
+            "much the terrain knocks the robot about, which none of the free parameters may reach (a "
+            "recorded robot that turns far more than the simulated one on a map is one the simulator "
+            "does not jostle as the record's world did).</p>"
+        )
         agreement = [
             {
                 "maps": group.replace("_", " "),
@@ -113,3 +122,11 @@ def fits_section(summary_files) -> list[str]:
         out.append(_table(pd.DataFrame(agreement)))
         out.append(_img(advancement_figure(summary), f"advancement of {summary['name']}"))
     return out
+
+
+def _degrees(quartiles) -> str:
+    """The median of a map summary's heading-change quartiles (rad) in degrees; – without one
+    (a summary written before the heading change was measured)."""
+    if not quartiles or not np.isfinite(quartiles[1]):
+        return "–"
+    return f"{np.degrees(quartiles[1]):.1f}"
