@@ -11,6 +11,8 @@ robots:
     speed: 0.15                 # m/s, as Chavez-Garcia et al. commanded theirs
 
 reference_runs:
+  # row_period: their logs hold a row every 0.01 s of their robot's (Gazebo's) time under
+  # wall-clock stamps about 0.02 s apart (tests/test_reference_runs.py): runs driven by that clock
   pioneer_all:
     runs:
       bumps1: {poses: ../shared/reference-runs/chavez-garcia-pioneer/runs/bumps1.parquet, row_period: 0.01}
