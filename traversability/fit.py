@@ -152,7 +152,7 @@ def simulate_runs_like(world, controller, recorded: pd.DataFrame, max_time: floa
     parts = []
     for run, poses in recorded.groupby("run", sort=False):
         t = poses["t"].to_numpy()
-        elapsed = _clock(poses)
+        elapsed = _elapsed(poses).to_numpy(dtype=float)
         duration = float(elapsed[-1] if max_time is None else min(elapsed[-1], max_time))
         first = poses.iloc[0]
         simulated, _, _ = world.run(float(first["x"]), float(first["y"]), float(first["yaw"]), duration, controller)
@@ -169,16 +169,10 @@ def simulate_runs_like(world, controller, recorded: pd.DataFrame, max_time: floa
     return pd.concat(parts, ignore_index=True)[[*rr.COLUMNS, "clock"]]
 
 
-def _clock(poses: pd.DataFrame) -> np.ndarray:
-    """The robot's time of each row of one run, from its first row."""
-    return _elapsed(poses).to_numpy(dtype=float)
-
-
 def _elapsed(frame: pd.DataFrame) -> pd.Series:
-    """The robot's time of each row of ``frame`` from its run's first row: its ``clock``,
-    else its logged ``t``."""
-    clock = frame["clock" if "clock" in frame else "t"].astype(float)
-    return clock - clock.groupby(frame["run"]).transform("first")
+    """The robot's time of each row of ``frame`` from its run's first row: its ``clock``
+    (:func:`reference_runs.with_clock`), else its logged ``t`` as with_clock reads it."""
+    return (frame if "clock" in frame else rr.with_clock(frame, None))["clock"]
 
 
 def truncated_like(recorded: pd.DataFrame, simulated: pd.DataFrame, max_time: float | None) -> pd.DataFrame:
