@@ -172,6 +172,19 @@ def test_the_reference_shares_of_chavez_garcia_et_al():
         assert rr.map_summary(poses)["share"] == pytest.approx(share, abs=0.005)
 
 
+def test_a_log_whose_rows_follow_another_clock_is_pointed_at_row_period():
+    rows = 600
+    steady = pd.DataFrame({"run": 0, "t": np.arange(rows) * 0.02, "x": 0.003 * np.arange(rows), "y": 0.0})
+    assert rr.clock_hint(steady) is None
+    # stamps 0.01 to 0.04 s apart, at random, while the robot moves 0.0015 m a row
+    gaps = np.random.default_rng(0).choice([0.01, 0.02, 0.03, 0.04], rows)
+    stamped = steady.assign(t=np.cumsum(gaps), x=0.0015 * np.arange(rows))
+    assert "row_period" in rr.clock_hint(stamped)
+    # a log stamped by the robot's clock, however irregular: steps follow the stamps
+    irregular = stamped.assign(x=0.075 * stamped["t"])
+    assert rr.clock_hint(irregular) is None
+
+
 def test_the_clock_of_a_log_is_its_stamps_or_its_rows():
     frame = pd.DataFrame({"run": [0, 0, 0, 1, 1], "t": [5.0, 5.03, 5.04, 1.0, 1.02]})
     np.testing.assert_allclose(rr.with_clock(frame, None)["clock"], [0, 0.03, 0.04, 0, 0.02])

@@ -24,6 +24,7 @@ and searches them for the values whose simulated runs match the robot's recorded
 from __future__ import annotations
 
 import copy
+import logging
 import math
 import pickle
 from dataclasses import dataclass
@@ -34,6 +35,8 @@ import pandas as pd
 from . import frames
 from . import reference_runs as rr
 from .errors import ConfigError, InputError
+
+log = logging.getLogger(__name__)
 
 # the robot entry's keys a fit may free, by kind (dotted: a key of a nested mapping)
 FREE = {
@@ -398,7 +401,11 @@ def reference_job(poses, topic, heightmap, output, crs: str | None = None, row_p
             return rr.crs_to_world(frame, path, crs, georeference, heights.shape, resolution)
 
     extent = frames.map_extent(heights.shape, resolution)
-    write_parquet(rr.with_clock(rr.read_runs(poses, extent, topic, to_world), row_period), output)
+    runs = rr.read_runs(poses, extent, topic, to_world)
+    hint = rr.clock_hint(runs) if row_period is None else None
+    if hint:
+        log.warning("%s: %s", ", ".join(map(str, [poses] if isinstance(poses, str) else poses)), hint)
+    write_parquet(rr.with_clock(runs, row_period), output)
 
 
 def propose_job(state_path, candidate_paths, space_spec, settings, entry, state_out, candidates_out) -> None:

@@ -283,6 +283,33 @@ def with_clock(frame: pd.DataFrame, row_period: float | None) -> pd.DataFrame:
     return frame.assign(clock=clock.to_numpy(dtype=float))
 
 
+def clock_hint(frame: pd.DataFrame) -> str | None:
+    """A sentence when ``frame``'s rows look regular in another clock than its stamps': the
+    robot's step a row spreads less than half as much as its speed by the stamps (interquartile
+    range over the median, moving rows). A log stamped by the robot's clock gives both the same
+    spread; Chavez-Garcia et al.'s Gazebo logs 0.13-0.50 against 0.96-1.36. None otherwise."""
+    runs = frame.groupby("run", sort=False)
+    step = np.hypot(runs["x"].diff(), runs["y"].diff())
+    gap = runs["t"].diff()
+    moving = (gap > 0) & (step > 0)
+    if moving.sum() < 100:
+        return None
+
+    def spread(values):
+        low, middle, high = np.quantile(values, [0.25, 0.5, 0.75])
+        return (high - low) / middle
+
+    by_row, by_stamp = spread(step[moving]), spread((step / gap)[moving])
+    if by_stamp <= 2 * by_row + 0.05:  # + 0.05: float rounding of a steady log's stamps
+        return None
+    return (
+        f"the robot's step a row spreads {by_row:.2f} (interquartile range over the median) against "
+        f"{by_stamp:.2f} for its speed by the stamps: its rows look regular in another clock than "
+        f"the stamps' (median gap {float(np.median(gap[moving])):g} s); if so, give the robot's "
+        "seconds a row as row_period"
+    )
+
+
 def read_runs(paths, extent, topic: str | None = None, to_world=None) -> pd.DataFrame:
     """The checked poses of one map's files (``paths``, one or several), as one table of
     :data:`COLUMNS` whose runs are numbered 0, 1, ... in file order, then run order;
