@@ -99,12 +99,17 @@ ensemble:
   members: 1
   mirror: true
 
-# Model selection: the classifier with the best validation ROC AUC (the final models, their
-# ensemble and the models below) becomes results/{robot}/models/best.pt. The default run compares the
+# Model selection: the classifier with the best validation score (the final models, their
+# ensemble and the models below) becomes results/{robot}/models/best.pt. The score (criterion)
+# is the mean ROC AUC of the real-DEM maps kept for validation (role validation), which ranked
+# training data as the real test map did where the generated maps' validation runs did not
+# (issue 22: README, Real terrain for selection); `val` ranks by the whole val split, as a
+# training ranks its epochs by the same score. The default run compares the
 # CNN of Chavez-Garcia et al. on the matrix's small sample budget and the baselines; the full
 # matrix of the thesis (every architecture x task x 5 seeds) is configs/thesis.yaml's: at this
 # budget its ranking did not repeat from seed to seed.
 selection:
+  criterion: validation_maps
   seeds: [0]
   models:
     original: [classification]
@@ -131,8 +136,10 @@ active:
 # (traversability/repeatability.py), the ceiling that the simulator's spread puts on ROC AUC
 repeatability:
   starts: [under_way]   # under_way: replay the pose's run to it, then branch; fresh: spawn anew behind it
-  poses: 6              # per validation map and texture
-  held_out_poses: 30    # per test and evaluation map and texture
+  poses: 6              # per train map and texture, among its validation runs
+  # per map and texture of role validation, test or evaluation: the real test map's ceiling
+  # from 30 poses spans 0.89-0.99 (bootstrap 95 % interval), from 150 0.93-0.97 (issue 22)
+  held_out_poses: 100
   repeats: 3            # walks from each pose
   jitter: 0.01          # noise in x and y (m): of the nudge under way, of the spawn when fresh
   yaw_jitter: 0.02      # noise in yaw (rad)
@@ -179,6 +186,12 @@ maps:
   mix1: {kind: composite, height: 0.3, role: train, runs: 50, max_time: 10, params: {cells: 2, recipes: {slope: {height: [0.3, 1.2], feature_size: [3, 6]}, scree: {height: [0.1, 0.3]}, terraces: {height: [0.04, 0.12], bench: [0.8, 1.5]}, stairs: {height: [0.04, 0.1]}}}}
   # real elevation: 150 x 150 cells (1.5 x 1.5 km) of the USGS Jacksboro fault DEM, as 10 m x 0.5 m
   quarry: {kind: dem, height: 0.5, role: test, runs: 40, max_time: 10, params: {crop: [100, 250, 100, 250]}}
+  # real elevation kept for model selection (role validation: in the val split, never trained
+  # on): two other 150 x 150 cell crops of the same DEM, east of the quarry's and apart from it,
+  # so that selection ranks models as real terrain does (the generated maps' validation runs
+  # did not: issue 22, edge spawns)
+  ridges_ne: {kind: dem, height: 0.5, role: validation, runs: 30, max_time: 10, params: {crop: [0, 150, 253, 403]}}
+  ridges_se: {kind: dem, height: 0.5, role: validation, runs: 30, max_time: 10, params: {crop: [194, 344, 253, 403]}}
   arc_rocks: {kind: arc_rocks, height: 1.5, role: evaluation, runs: 30, max_time: 10, params: {rock_height: 0.1}}
   # a synthetic evaluation map whose labels repeat (arc_rocks' do 76 % of the time: the
   # simulator's chaos on its rocks): eroded relief of another scale and seed than eroded1/2

@@ -12,6 +12,7 @@ threshold_calibration: {obstacle: bumps1, slope: quarry, obstacle_time: 6.0, slo
 training: {epochs: 2, batch_size: 64, samples_per_epoch: 1024}
 ensemble: {members: 2, mirror: true}
 selection:
+  criterion: validation_maps
   seeds: [0]
   models: {microresnet-7x7-se: [classification, regression], original: [classification]}
   baselines: [majority, hog_rf]
@@ -25,6 +26,7 @@ maps:
   bumps1: {kind: bumps, height: 0.15, role: train, runs: 4, max_time: 6.0, textures: [none, rocks1], params: {feature_size: 0.8}}
   bars1: {kind: bars, height: 0.25, role: train, runs: 4, max_time: 6.0, params: {feature_size: 1.5}}
   quarry: {kind: dem, height: 1.0, role: test, runs: 2, max_time: 6.0}
+  ridges: {kind: dem, height: 0.5, role: validation, runs: 3, max_time: 6.0, params: {crop: [0, 150, 253, 403]}}
 robustness:
   runs: 1
   wall_distance: {values: [0.2, 0.6]}

@@ -28,7 +28,8 @@ rule round_dataset:
         mem_mb=1000,
         runtime=10,
     params:
-        roles=map_roles(),
+        # its rows are the train maps' (rows_before): the other maps' roles would ask for rows it has not
+        roles=canonical({m: r for m, r in map_roles().items() if r == "train"}),
         val_fraction=config["dataset"]["val_fraction"],
         seed=derive_seed(config["seed"], "split"),
     script:

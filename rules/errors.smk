@@ -1,5 +1,5 @@
 # Where the selected model is wrong: terrain descriptors of the analysed maps' patches
-# (every test map, the held-out maps of real terrain) against its errors and the walks.
+# (every test map, the validation and evaluation maps of real terrain) against its errors and the walks.
 
 # {map: {split, kind}} of the maps the error analysis describes, and their patch files
 ERROR_MAPS = canonical(analysed_maps(config["maps"]))
@@ -11,6 +11,7 @@ rule error_analysis:
         # every candidate's predictions: the job reads the one that best.json names
         predictions=per_model(rules.evaluate.output.predictions, CLASSIFIER_ROWS),
         selection=rules.select.output.selection,
+        val=rules.merge.output.val,
         test=rules.merge.output.test,
         evaluation=rules.merge.output.evaluation,
         patches=ERROR_PATCHES,

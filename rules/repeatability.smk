@@ -24,6 +24,7 @@ rule repeatability:
         starts=config["repeatability"]["starts"],
         poses=config["repeatability"]["poses"],
         held_out_poses=config["repeatability"]["held_out_poses"],
+        validation_maps=sorted(m for m, spec in config["maps"].items() if spec["role"] == "validation"),
         repeats=config["repeatability"]["repeats"],
         jitter=config["repeatability"]["jitter"],
         yaw_jitter=config["repeatability"]["yaw_jitter"],

@@ -123,5 +123,7 @@ rule select:
     resources:
         mem_mb=1000,
         runtime=5,
+    params:
+        validation_maps=VALIDATION_MAPS,
     script:
         "../scripts/select.py"

@@ -148,7 +148,7 @@ properties:
     type: object
     additionalProperties: false
     required: [models, seeds]
-    description: the model-selection matrix; the classifier with the best validation ROC AUC becomes best.pt
+    description: the model-selection matrix; the classifier with the best validation score (criterion) becomes best.pt
     properties:
       models:
         type: object
@@ -159,6 +159,7 @@ properties:
           minItems: 1
           items: {enum: [classification, regression]}
       seeds: {type: array, items: {type: integer, minimum: 0}, minItems: 1}
+      criterion: {enum: [val, validation_maps], default: val, description: "what ranks the candidates and a training's epochs - val: the ROC AUC of the whole val split; validation_maps: the mean ROC AUC of the maps of role validation (at least one)"}
       baselines: {type: array, items: {enum: [majority, hog_rf]}, default: [majority, hog_rf]}
       baseline_samples: {type: [integer, "null"], minimum: 1, default: 20000, description: training patches for HOG + RF}
       epochs: {type: [integer, "null"], minimum: 1, default: null, description: training budget of the matrix (default training.epochs)}
@@ -253,8 +254,8 @@ properties:
         items: {enum: [under_way, fresh]}
         default: [under_way]
         description: under_way replays the pose's run to it and branches there; fresh spawns the robot anew behind the pose
-      poses: {type: integer, minimum: 1, default: 8, description: poses per validation map and texture}
-      held_out_poses: {type: integer, minimum: 1, default: 30, description: poses per test and evaluation map and texture}
+      poses: {type: integer, minimum: 1, default: 8, description: poses per train map and texture among the validation runs}
+      held_out_poses: {type: integer, minimum: 1, default: 30, description: poses per map and texture of role validation, test or evaluation}
       repeats: {type: integer, minimum: 2, default: 3, description: walks from each pose}
       jitter: {type: number, minimum: 0, default: 0.01, description: noise in x and y (m), of the nudge under way or of the spawn}
       yaw_jitter: {type: number, minimum: 0, default: 0.02, description: noise in yaw (rad)}
@@ -300,7 +301,7 @@ properties:
         kind: {type: string, description: "a recipe of terrain.RECIPES or a file kind, terrain.FILE_KINDS (enum filled in by config.validate_config)"}
         height: {type: number, description: height scale (m)}
         size: {type: number, exclusiveMinimum: 0, description: side of the map (m), default terrain.size}
-        role: {enum: [train, test, evaluation]}
+        role: {enum: [train, validation, test, evaluation], description: "train: its runs are trained on, val_fraction of them held out for validation; validation: every run validates (model selection), never trained on; test / evaluation: held out, never trained on nor selected by"}
         runs: {type: integer, minimum: 1, description: simulations per (texture, spawn) row}
         max_time: {type: number, exclusiveMinimum: 0, description: seconds per run}
         spawns: {type: array, items: {enum: [random, flat, edges]}, minItems: 1, default: [random], description: "random: uniform; flat: flat ground spread by K-Means; edges: a short walk before an obstacle's edge, facing it"}

@@ -16,7 +16,7 @@ def main(snakemake):
     result = analyse_files(
         i.selection,
         i.predictions,
-        {"test": i.test, "evaluation": i.evaluation},
+        {"val": i.val, "test": i.test, "evaluation": i.evaluation},
         PatchStore(i.patches),
         geometry.behind,
         geometry.resolution,

@@ -3,6 +3,7 @@ import pandas as pd
 import pytest
 
 from traversability.dataset import PatchStore, batches, label, label_table, split_runs
+from traversability.errors import InputError
 
 
 def test_label_is_strictly_above_the_threshold():
@@ -35,6 +36,21 @@ def test_splits_keep_runs_whole_and_test_maps_apart():
     assert len(splits["train"]) + len(splits["val"]) == 50 * 20
     again = split_runs(tables, {"a": "train", "b": "train", "q": "test"}, 0.1, seed=3)
     pd.testing.assert_frame_equal(again["val"], splits["val"])
+
+
+def test_a_validation_map_validates_whole_and_leaves_the_train_maps_split_as_before():
+    tables = [table("a", 30), table("b", 20), table("r", 6), table("q", 5)]
+    roles = {"a": "train", "b": "train", "r": "validation", "q": "test"}
+    splits = split_runs(tables, roles, 0.1, seed=3)
+    assert set(splits["val"]["map"]) == {"a", "b", "r"} and (splits["val"]["map"] == "r").sum() == 6 * 20
+    assert "r" not in set(splits["train"]["map"]) | set(splits["test"]["map"])
+    # the train maps' share of validation is drawn as without the validation map
+    without = [t for t in tables if t["map"].iloc[0] != "r"]
+    alone = split_runs(without, {m: r for m, r in roles.items() if m != "r"}, 0.1, seed=3)
+    pd.testing.assert_frame_equal(splits["train"], alone["train"])
+    pd.testing.assert_frame_equal(splits["val"][splits["val"]["map"] != "r"], alone["val"])
+    with pytest.raises(InputError, match="maps of role validation without a labelled pose: r "):
+        split_runs(without, roles, 0.1, seed=3)
 
 
 def test_batches_gather_the_right_patches(tmp_path):

@@ -154,9 +154,11 @@ def test_the_walks_tell_model_errors_from_label_noise():
     assert np.isnan(table.loc["walks disagree", "model_wrong_against_walks"])
 
 
-def test_the_analysed_maps_are_the_test_maps_and_the_real_evaluation_maps():
+def test_the_analysed_maps_are_the_test_maps_and_the_real_validation_and_evaluation_maps():
     maps = {
         "bars1": {"role": "train", "kind": "bars"},
+        "ridges": {"role": "validation", "kind": "dem"},
+        "valleys": {"role": "validation", "kind": "eroded"},
         "quarry": {"role": "test", "kind": "dem"},
         "hills": {"role": "test", "kind": "hills"},
         "arc": {"role": "evaluation", "kind": "arc_rocks"},
@@ -166,6 +168,7 @@ def test_the_analysed_maps_are_the_test_maps_and_the_real_evaluation_maps():
         "quarry": {"split": "test", "kind": "dem"},
         "hills": {"split": "test", "kind": "hills"},
         "mine": {"split": "evaluation", "kind": "file"},
+        "ridges": {"split": "val", "kind": "dem"},
     }
 
 
@@ -282,6 +285,12 @@ def test_every_held_out_map_is_set_against_its_ceiling():
     html = "\n".join(ceilings_section(table))
     assert "Every held-out map against its ceiling" in html and "<td>the model</td>" in html
     assert "quarry: ROC AUC 0.75 against a ceiling of 0.99, limited by model" in gap_sentence(table)
+    # with the ceiling's interval, a model inside it is at the ceiling, however far from the point
+    wide = dict(summary, maps=[dict(r, ceiling_auc_low=0.7, ceiling_auc_high=1.0) for r in summary["maps"]])
+    within = ceilings_table(predictions, wide)
+    assert within.iloc[1]["limited by"].startswith("the simulator: the model is within the ceiling's 95 % interval")
+    assert within.iloc[1]["ceiling, 95 % interval (under way)"] == "0.700–1.000"
+    assert "against a ceiling of 0.99 (95 % interval 0.700–1.000), limited by simulator" in gap_sentence(within)
     few = dict(summary, maps=[dict(r, poses=8) for r in summary["maps"]])
     assert ceilings_table(predictions, few)["limited by"].tolist() == ["too few walked poses to tell (8)"] * 2
     no_walks = ceilings_table(predictions, None)

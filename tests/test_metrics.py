@@ -50,3 +50,37 @@ def test_overconfident_probabilities_weigh_their_gap_by_the_bin_share():
     assert r["ece"] == pytest.approx(0.15)
     ends = reliability([1, 0], [1.0, 0.0])
     assert ends["count"][9] == 1 and ends["count"][0] == 1 and ends["ece"] == pytest.approx(0.0)
+
+
+def test_per_map_scores_rank_each_map_alone_and_leave_a_one_label_map_without_a_roc_auc():
+    import pandas as pd
+
+    from traversability.metrics import per_map_scores
+
+    table = pd.DataFrame({"map": ["b", "b", "b", "b", "a", "a", "c"], "label": [0, 1, 0, 1, 1, 0, 1]})
+    # pooled, b's scores would rank badly against a's; alone each map is ranked perfectly
+    scores = [0.6, 0.9, 0.85, 0.8, 0.2, 0.1, 0.5]
+    out = per_map_scores(table, scores)
+    assert out == {
+        "a": {"roc_auc": 1.0, "samples": 2},
+        "b": {"roc_auc": 0.75, "samples": 4},
+        "c": {"roc_auc": None, "samples": 1},
+    }
+
+
+def test_the_ceilings_interval_narrows_with_more_poses_and_repeats_for_the_same_walks():
+    from traversability.metrics import repeat_ceiling_interval
+
+    rng = np.random.default_rng(4)
+
+    def walks(poses):  # a pose's walks agree 85 % of the time with its own chance of success
+        p = rng.uniform(0, 1, poses)
+        return (rng.uniform(0, 1, (poses, 3)) < np.where(p > 0.5, 0.9, 0.1)[:, None]).astype(float)
+
+    few, many = walks(30), walks(300)
+    low, high = repeat_ceiling_interval(few)
+    assert low < repeat_ceiling_auc(few) < high
+    many_low, many_high = repeat_ceiling_interval(many)
+    assert many_high - many_low < (high - low) / 2  # ten times the poses: about a third as wide
+    assert repeat_ceiling_interval(few) == (low, high)  # seeded
+    assert all(np.isnan(repeat_ceiling_interval(np.ones((5, 3)))))  # one class: no interval

@@ -56,6 +56,9 @@ def test_sample_poses_takes_at_most_n_per_split_and_map_with_their_positions(tmp
     pd.testing.assert_frame_equal(poses, again)  # the seed decides the sample
     per_split = repeat_walks.sample_poses(splits, parsed, {"val": 2, "test": 5}, seed=3)
     assert per_split.groupby(["split", "map"]).size().to_dict() == {("test", "b"): 5, ("val", "a"): 2, ("val", "b"): 2}
+    # a map kept for validation is walked as often as a held-out one
+    per_map = repeat_walks.sample_poses(splits, parsed, {"val": 2, "test": 5}, seed=3, map_poses={"a": 6})
+    assert per_map.groupby(["split", "map"]).size().to_dict() == {("test", "b"): 5, ("val", "a"): 6, ("val", "b"): 2}
 
 
 def test_sample_poses_joins_the_spawn_of_each_poses_run_and_names_a_missing_run_table(tmp_path):
@@ -167,9 +170,10 @@ def test_the_report_section_shows_each_split_and_a_dash_where_a_score_is_undefin
     assert summary["repeats"] == 2 and summary["jitter"] == 0.01
     html = "\n".join(repeatability_section(summary))
     assert "2 times" in html and "up to 1 cm and 0.02 rad" in html
-    # walks, split, poses, traversable, agree, ceiling, dataset labels by the walks, model
+    # walks, split, poses, traversable, agree, ceiling, its interval, dataset labels by the walks, model
     assert (
-        "<td>fresh</td><td>validation</td><td>4</td><td>50</td><td>100</td><td>1.000</td><td>1.000</td><td>1.000</td>"
+        "<td>fresh</td><td>validation</td><td>4</td><td>50</td><td>100</td><td>1.000</td><td>1.000–1.000</td>"
+        "<td>1.000</td><td>1.000</td>"
     ) in html
     assert "<td>flat</td><td>none</td><td>2</td><td>100</td><td>100</td><td>–</td>" in html  # one class: no AUC
     assert "Fresh" in html and "Under way" not in html  # only the starts that ran are explained

@@ -48,3 +48,21 @@ def test_the_selection_tables_say_which_budget_each_stage_trained_on():
     assert "final/</code> model trained for 5 epochs of 30,000 patches" in text
     assert "sample budget of 3 epochs of every training patch" in text
     assert budget_sentence(None) == ""
+
+
+def test_the_summary_names_the_real_terrains_kept_for_validation():
+    from traversability.report import summary_section
+
+    per_map = pd.DataFrame({"runs": [10, 5], "failed runs": [1, 0]})
+    metrics = {
+        "model": {"architecture": "dense-microresnet-w8"},
+        "val": {"roc_auc": 0.88, "accuracy": 0.8, "maps": {"bars1": {"roc_auc": 0.8}, "ridges": {"roc_auc": 0.931}}},
+        "test": {"roc_auc": 0.92, "accuracy": 0.85},
+    }
+    patch = {"size": 74}
+    text = "".join(
+        summary_section(per_map, 2, 100, patch, 0.2, 2.0, metrics, "", {"bars1": "train", "ridges": "validation"})
+    )
+    assert "0.880</b> on validation runs (0.931 on ridges: the terrains kept for validation only)" in text
+    assert "bars1" not in text
+    assert "kept for validation" not in "".join(summary_section(per_map, 2, 100, patch, 0.2, 2.0, metrics, ""))

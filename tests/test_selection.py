@@ -82,6 +82,35 @@ def test_the_best_validation_auc_wins_and_an_undefined_auc_ranks_last(metric_fil
     ]
 
 
+def test_with_validation_maps_their_mean_auc_ranks_the_models_not_the_pooled_split(tmp_path):
+    import pandas as pd
+
+    from traversability.errors import InputError
+    from traversability.selection import selection_score, validation_score
+
+    def metrics(name, pooled, ridges, hills):
+        path = tmp_path / "metrics" / "final" / f"{name}-classification-0.json"
+        maps = {"bars1": {"roc_auc": 0.8}, "ridges": {"roc_auc": ridges}, "hills": {"roc_auc": hills}}
+        write_json({"model": {"parameters": 10, "epoch": 1}, "val": {"roc_auc": pooled, "maps": maps}}, path)
+        return str(path)
+
+    files = [metrics("edges", 0.90, 0.89, 0.90), metrics("random", 0.88, 0.93, 0.92)]
+    models = _model_files(files, tmp_path)
+    assert select_best(files, models, tmp_path / "a.pt", tmp_path / "a.json")["best"] == "final/edges-classification-0"
+    result = select_best(files, models, tmp_path / "b.pt", tmp_path / "b.json", ["ridges", "hills"])
+    assert result["best"] == "final/random-classification-0"
+    assert result["score"] == pytest.approx(0.925) and result["validation_maps"] == ["hills", "ridges"]
+    assert "hills, ridges" in result["criterion"]
+    with pytest.raises(InputError, match="edges-classification-0.json: validation maps quarry"):
+        select_best(files, models, tmp_path / "c.pt", tmp_path / "c.json", ["quarry"])
+    assert math.isnan(selection_score({"maps": {"ridges": {"roc_auc": None}}}, ["ridges"]))
+    # a training's epochs are ranked by the same score, from its val table
+    val = pd.DataFrame({"map": ["a", "a", "r", "r", "r"], "label": [0, 1, 0, 1, 1]})
+    scores = [0.9, 0.1, 0.2, 0.6, 0.7]
+    assert validation_score(val, scores) == pytest.approx(2 / 6)  # pooled: map a ranks backwards
+    assert validation_score(val, scores, ["r"]) == pytest.approx(1.0)
+
+
 def test_table_5_1_has_mean_and_top_per_architecture_and_the_baselines(metric_files, tmp_path):
     baseline = tmp_path / "baseline.json"
     write_json(

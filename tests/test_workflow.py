@@ -88,7 +88,13 @@ def test_tiny_run_produces_the_report(finished):
     for rule in ("terrain", "simulate", "crop", "train", "report"):
         assert list((finished / "results" / "benchmarks" / rule).rglob("*.tsv")), rule
     errors = read_json(finished / "results" / "krock" / "errors" / "summary.json")
-    assert [(m["map"], m["split"]) for m in errors["maps"]] == [("quarry", "test")]  # tiny.yaml's one test map
+    # tiny.yaml's test map, and its real map kept for validation, which also ranks the models
+    assert sorted((m["map"], m["split"]) for m in errors["maps"]) == [("quarry", "test"), ("ridges", "val")]
+    selection = read_json(finished / "results" / "krock" / "models" / "best.json")
+    assert selection["validation_maps"] == ["ridges"] and "ridges" in selection["criterion"]
+    val = pd.read_parquet(finished / "results" / "krock" / "dataset" / "val.parquet")
+    train = pd.read_parquet(finished / "results" / "krock" / "dataset" / "train.parquet")
+    assert "ridges" in set(val["map"]) and "ridges" not in set(train["map"])
     assert {c["descriptor"] for c in errors["maps"][0]["concentration"]} == {
         "slope_deg",
         "roughness_m",
@@ -168,13 +174,13 @@ def test_changing_the_threshold_reruns_label_onward_and_no_simulation(finished):
     name = edited(finished, lambda c: c["dataset"].update(threshold=0.25))
     jobs, _ = plan(finished, name)
     assert "simulate" not in jobs and "parse" not in jobs and "crop" not in jobs, jobs
-    assert jobs.get("label") == 4 and jobs.get("merge") == 1 and jobs.get("train") == 5, jobs
+    assert jobs.get("label") == 5 and jobs.get("merge") == 1 and jobs.get("train") == 5, jobs
 
 
 def test_changing_the_time_window_reruns_parse_onward(finished):
     name = edited(finished, lambda c: c["dataset"].update(dt=1.5))
     jobs, _ = plan(finished, name)
-    assert "simulate" not in jobs and jobs.get("parse") == 4, jobs
+    assert "simulate" not in jobs and jobs.get("parse") == 5, jobs
 
 
 def test_changing_a_training_setting_reruns_training_onward(finished):
@@ -254,7 +260,7 @@ def test_adding_a_robot_plans_only_its_jobs(two_robots):
     # maps, textures and spawns are shared: the new robot drives on the same ones
     assert not {"terrain", "texture", "spawns"} & set(jobs), jobs
     assert jobs.get("robot") == 1 and jobs.get("calibrate") == 1 and jobs.get("threshold") == 1, jobs
-    assert jobs.get("simulate") == 4 and jobs.get("label") == 4 and jobs.get("merge") == 1, jobs
+    assert jobs.get("simulate") == 5 and jobs.get("label") == 5 and jobs.get("merge") == 1, jobs
     assert jobs.get("train") == 5 and jobs.get("ensemble") == 1 and jobs.get("select") == 1, jobs
     assert outputs and not [path for path in outputs if path.startswith("results/krock/")], outputs
     assert "results/pioneer/runs/bars1-none-random.parquet" in outputs
@@ -279,17 +285,17 @@ def test_editing_one_robot_reruns_only_its_jobs(two_robots):
     faster = {**TWO, "pioneer": {"kind": "generated_wheeled", "speed": 0.2}}
     jobs, output = plan(workdir, with_robots(workdir, faster, "faster.yaml"))
     outputs = planned_outputs(output)
-    assert jobs.get("simulate") == 4 and jobs.get("calibrate") == 1 and "terrain" not in jobs, jobs
+    assert jobs.get("simulate") == 5 and jobs.get("calibrate") == 1 and "terrain" not in jobs, jobs
     assert not [path for path in outputs if path.startswith("results/krock/")], outputs
     slower = {**TWO, "krock": {"kind": "generated_legged", "gait": {"frequency": 0.9}}}
     jobs, output = plan(workdir, with_robots(workdir, slower, "slower.yaml"))
     outputs = planned_outputs(output)
-    assert jobs.get("simulate") == 4 and jobs.get("calibrate") == 1, jobs
+    assert jobs.get("simulate") == 5 and jobs.get("calibrate") == 1, jobs
     assert not [path for path in outputs if path.startswith("results/pioneer/")], outputs
     # the label threshold of one robot reruns its labels onward, no simulation
     stricter = {**TWO, "pioneer": {"kind": "generated_wheeled", "threshold": 0.12}}
     jobs, output = plan(workdir, with_robots(workdir, stricter, "stricter.yaml"))
-    assert "simulate" not in jobs and jobs.get("label") == 4 and jobs.get("merge") == 1, jobs
+    assert "simulate" not in jobs and jobs.get("label") == 5 and jobs.get("merge") == 1, jobs
     assert not [path for path in planned_outputs(output) if path.startswith("results/krock/")]
 
 

@@ -12,7 +12,7 @@ import pandas as pd
 from sklearn.ensemble import RandomForestClassifier
 
 from .dataset import PatchStore, batches
-from .metrics import classification_metrics
+from .metrics import classification_metrics, per_map_scores
 
 log = logging.getLogger(__name__)
 
@@ -115,8 +115,13 @@ def run_baseline(
         raise ValueError(f"unknown baseline {name!r} (known: {', '.join(BASELINES)})")
     metrics = {"model": {"architecture": name, **fitted}}
     for split, table in splits.items():
-        metrics[split] = (
-            classification_metrics(table["label"].to_numpy(), predict(table)) if len(table) else {"samples": 0}
-        )
-        log.info("%s on %s: %s", name, split, metrics[split])
+        if not len(table):
+            metrics[split] = {"samples": 0}
+            continue
+        score = predict(table)
+        metrics[split] = {
+            **classification_metrics(table["label"].to_numpy(), score),
+            "maps": per_map_scores(table, score),
+        }
+        log.info("%s on %s: ROC AUC %.4f on %d patches", name, split, metrics[split]["roc_auc"], len(table))
     return metrics

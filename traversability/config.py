@@ -134,6 +134,8 @@ def validate_config(config: dict, schema_path) -> dict:
     roles = [spec["role"] for spec in config["maps"].values()]
     if "train" not in roles:
         raise ConfigError("config key maps: no map has role 'train'")
+    if config["selection"]["criterion"] == "validation_maps" and "validation" not in roles:
+        raise ConfigError("config key selection.criterion: validation_maps, but no map has role 'validation'")
     return config
 
 
@@ -170,14 +172,19 @@ def terrain_view(config: dict, name: str) -> dict:
     return canonical(view)
 
 
+# the split that holds the runs of a map of each role (traversability.dataset.split_runs; a
+# train map's runs are split between train and val)
+ROLE_SPLITS = {"train": "train", "validation": "val", "test": "test", "evaluation": "evaluation"}
+
+
 def analysed_maps(maps: dict) -> dict[str, dict]:
     """The maps that the error analysis (rule error_analysis) describes, from the config's
-    ``maps``: every test map and every evaluation map of kind ``file`` or ``dem`` (real
-    terrain), as {map: {"split": its held-out split, "kind": its kind}}."""
+    ``maps``: every test map and every validation or evaluation map of kind ``file`` or ``dem``
+    (real terrain), as {map: {"split": the split that holds it, "kind": its kind}}."""
     return {
-        name: {"split": spec["role"], "kind": spec["kind"]}
+        name: {"split": ROLE_SPLITS[spec["role"]], "kind": spec["kind"]}
         for name, spec in maps.items()
-        if spec["role"] == "test" or (spec["role"] == "evaluation" and spec["kind"] in ("file", "dem"))
+        if spec["role"] == "test" or (spec["role"] in ("validation", "evaluation") and spec["kind"] in ("file", "dem"))
     }
 
 

@@ -2,8 +2,10 @@
 
 Label: traversable (1) when the advancement in dt exceeds the threshold (metres), else 0.
 Splits: ``train`` and ``val`` come from maps whose role is ``train``, validation being whole
-runs (never a run split between sets); ``test`` and ``evaluation`` are the maps of those
-roles, never trained on.
+runs (never a run split between sets), and ``val`` also holds every run of the maps whose role
+is ``validation`` (terrain kept for model selection only: real DEMs beside the generated
+recipes, so that selection ranks models as the terrain where they are used does); ``test`` and
+``evaluation`` are the maps of those roles. Only ``train`` is trained on.
 """
 
 from __future__ import annotations
@@ -51,9 +53,9 @@ def label_table(
 def split_runs(
     tables: list[pd.DataFrame], roles: dict[str, str], val_fraction: float, seed: int
 ) -> dict[str, pd.DataFrame]:
-    """Merge labelled tables into the splits. ``roles`` maps each map name to train, test or
-    evaluation. Validation draws ``val_fraction`` of the train maps' runs of the config's spawns
-    (at least one); the rows of active rounds (:func:`traversability.config.spawn_round` > 0:
+    """Merge labelled tables into the splits. ``roles`` maps each map name to train, validation,
+    test or evaluation. Validation draws ``val_fraction`` of the train maps' runs of the config's
+    spawns (at least one), after which come every row of the validation maps; the rows of active rounds (:func:`traversability.config.spawn_round` > 0:
     poses picked for being hard) go to training only, so validation is the same with or
     without them."""
     empty = pd.DataFrame(
@@ -69,6 +71,12 @@ def split_runs(
     if unknown:
         raise InputError(f"labels of maps without a role in config: {sorted(unknown)}")
     role = data["map"].map(roles)
+    empty_validation = sorted(m for m, r in roles.items() if r == "validation" and not (data["map"] == m).any())
+    if empty_validation:  # selection ranks models by these maps: without a pose it has nothing
+        raise InputError(
+            f"maps of role validation without a labelled pose: {', '.join(empty_validation)} (every run ended "
+            "before a whole dt window on the map; give them more runs or a longer max_time)"
+        )
     splits = {name: data[role == name].reset_index(drop=True) for name in ("test", "evaluation")}
     train = data[role == "train"]
     run_keys = (
@@ -81,7 +89,9 @@ def split_runs(
     key = ["map", "texture", "spawn", "run"]
     is_val = train.merge(chosen.assign(_val=True), on=key, how="left")["_val"].fillna(False).to_numpy(bool)
     splits["train"] = train[~is_val].reset_index(drop=True)
-    splits["val"] = train[is_val].reset_index(drop=True)
+    validation = data[role == "validation"]
+    splits["val"] = pd.concat([train[is_val], validation], ignore_index=True) if len(validation) else train[is_val]
+    splits["val"] = splits["val"].reset_index(drop=True)
     return {name: splits[name] for name in SPLITS}
 
 

@@ -55,7 +55,7 @@ from torch.nn.utils.fusion import fuse_conv_bn_eval
 from .dataset import PatchStore, batches
 from .errors import InputError
 from .io import atomic_path, read_parquet
-from .metrics import classification_metrics, regression_metrics, reliability
+from .metrics import classification_metrics, per_map_scores, regression_metrics, reliability
 from .models import build_model
 from .patches import Cropper
 from .precision import PRECISIONS
@@ -592,6 +592,7 @@ def evaluate_splits(model_path, split_paths: dict, threads: int = 1, *, store: P
         else:
             metrics[name] = classification_metrics(table["label"].to_numpy(), probability)
             metrics[name]["reliability"] = reliability(table["label"].to_numpy(), probability)
+        metrics[name]["maps"] = per_map_scores(table, probability)
         predictions.append(table.drop(columns=["patch_file"]).assign(split=name, probability=probability))
     table = pd.concat(predictions, ignore_index=True) if predictions else pd.DataFrame()
     return metrics, table

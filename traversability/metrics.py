@@ -37,6 +37,20 @@ def finite_roc_auc(labels, scores) -> float:
     return float(roc_auc_score(labels[fine], scores[fine]))
 
 
+def per_map_scores(table, scores) -> dict[str, dict]:
+    """{map: {"roc_auc" (None where the map has one label), "samples"}} of ``scores`` (one per
+    row of ``table``, a DataFrame with ``map`` and ``label``, ranked against its ``label``): a split pools maps as unlike as generated
+    recipes and real DEMs, and a user looks up the ones like theirs."""
+    if "map" not in table:
+        return {}
+    scores = np.asarray(scores, dtype=float)
+    out = {}
+    for name, index in table.groupby("map", sort=True).indices.items():
+        auc = finite_roc_auc(table["label"].to_numpy()[index], scores[index])
+        out[str(name)] = {"roc_auc": auc if np.isfinite(auc) else None, "samples": int(len(index))}
+    return out
+
+
 def reliability(labels, probability, bins: int = 10) -> dict:
     """Reliability diagram data and the expected calibration error (ECE): per equal-width
     probability bin, the mean predicted probability, the observed traversable share and the
@@ -83,6 +97,24 @@ def repeat_ceiling_auc(labels) -> float:
         targets.extend(done)
         scores.extend((done.sum() - done) / (len(done) - 1))
     return float(roc_auc_score(targets, scores)) if len(np.unique(targets)) == 2 else float("nan")
+
+
+def repeat_ceiling_interval(labels, level: float = 0.95, resamples: int = 200, seed: int = 0) -> tuple[float, float]:
+    """The ``level`` percentile interval of :func:`repeat_ceiling_auc` over ``resamples``
+    bootstrap draws of the poses (rows of ``labels``, with replacement; seeded, so the same
+    walks give the same interval). A ceiling from 30 poses of the real test map spans
+    0.89-0.99 this way, from 150 poses 0.93-0.97 (issue 22): a map's score is at its ceiling
+    when it is within this interval, not within a fixed margin of the point estimate."""
+    labels = np.asarray(labels, dtype=float)
+    if len(labels) < 2:
+        return float("nan"), float("nan")
+    rng = np.random.default_rng(seed)
+    draws = np.array([repeat_ceiling_auc(labels[rng.integers(0, len(labels), len(labels))]) for _ in range(resamples)])
+    draws = draws[np.isfinite(draws)]
+    if len(draws) < resamples / 2:  # most draws hold one class: no interval to speak of
+        return float("nan"), float("nan")
+    tail = 100 * (1 - level) / 2
+    return float(np.percentile(draws, tail)), float(np.percentile(draws, 100 - tail))
 
 
 def regression_metrics(labels, advancement, predicted, threshold: float) -> dict:

@@ -55,10 +55,15 @@ def _by_tuple(files) -> dict[tuple[str, str, str], str]:
 
 
 def sample_poses(
-    splits: dict[str, pd.DataFrame], parsed, poses: int | dict[str, int], seed: int = 0, runs=None
+    splits: dict[str, pd.DataFrame],
+    parsed,
+    poses: int | dict[str, int],
+    seed: int = 0,
+    runs=None,
+    map_poses: dict[str, int] | None = None,
 ) -> pd.DataFrame:
-    """Up to ``poses`` poses (a count, or a count per split name) of every (split, map,
-    texture) of ``splits`` (name: the split's table of patches, with map, texture, spawn,
+    """Up to ``poses`` poses (a count, or a count per split name; ``map_poses`` {map: count}
+    overrides it for the maps it names) of every (split, map, texture) of ``splits`` (name: the split's table of patches, with map, texture, spawn,
     run, t, advancement, label), drawn at random from ``seed``, with their position and
     heading (x, y, yaw) from the parsed trajectory of their tuple, one of the files
     ``parsed`` (``{map}-{texture}-{spawn}.parquet``) and, given ``runs`` (the run tables,
@@ -71,7 +76,7 @@ def sample_poses(
     for split, table in splits.items():
         count = poses[split] if isinstance(poses, dict) else poses
         for (map_name, texture), group in table.groupby(["map", "texture"], sort=True):
-            group = group.iloc[rng.permutation(len(group))[:count]]
+            group = group.iloc[rng.permutation(len(group))[: (map_poses or {}).get(map_name, count)]]
             for spawn, rows in group.groupby("spawn", sort=True):
                 key = (map_name, texture, spawn)
                 if key not in parsed_files:

@@ -24,7 +24,7 @@ import numpy as np
 import pandas as pd
 
 from .dataset import label
-from .metrics import finite_roc_auc, repeat_agreement, repeat_ceiling_auc
+from .metrics import finite_roc_auc, repeat_agreement, repeat_ceiling_auc, repeat_ceiling_interval
 
 KEYS = ["split", "map", "texture", "spawn", "run", "t"]  # a pose of the dataset
 
@@ -59,6 +59,8 @@ def _group_scores(group: pd.DataFrame, threshold: float) -> dict:
         "traversable": float(np.nanmean(labels)) if np.isfinite(labels).any() else float("nan"),
         "agreement": repeat_agreement(labels),
         "ceiling_auc": repeat_ceiling_auc(labels),
+        # its bootstrap 95 % interval over the poses: a ceiling from a few poses is coarse
+        **dict(zip(("ceiling_auc_low", "ceiling_auc_high"), repeat_ceiling_interval(labels))),
         # the spread between walks, over the poses with at least two finished ones
         "spread_m": float(np.nanmean(np.nanstd(advancements[paired], axis=1))) if paired.any() else float("nan"),
     }

@@ -1,8 +1,14 @@
-"""Model selection: the classifier with the best validation ROC AUC becomes results/models/best.pt.
+"""Model selection: the classifier with the best validation score becomes results/models/best.pt.
 
 Selection uses validation only: the test and evaluation maps stay unseen by every choice. An
 ensemble of the final models (rule ensemble) is a candidate like any classifier; it has no
 weights to fit, so it sees no split at all before it is ranked.
+
+The validation score (:func:`selection_score`, and :func:`validation_score` for a training's
+epochs) is the ROC AUC of the whole val split, or, given the maps of role ``validation`` (real
+terrain kept for selection), the mean of each one's ROC AUC: the generated maps' validation
+runs do not rank models and data as real terrain does (issue 22: edge spawns scored +0.016 on
+them and -0.018 on the real test map, and -0.014 on two held-out crops of the real DEM).
 """
 
 from __future__ import annotations
@@ -13,11 +19,37 @@ from pathlib import Path
 
 import pandas as pd
 
+from .errors import InputError
 from .io import atomic_path, read_json, write_json
+from .metrics import finite_roc_auc, per_map_scores
 
 
-def model_table(metric_files) -> pd.DataFrame:
-    """One row per trained model: architecture, task, seed, parameters and scores per split."""
+def selection_score(val_metrics: dict, validation_maps=()) -> float:
+    """The score selection ranks by, from a model's metrics on the val split (``evaluate_splits``'
+    ``val``: ``roc_auc`` and per map ``maps``): without ``validation_maps`` its ROC AUC, with
+    them the mean of their ROC AUCs (NaN where one has a single label). A named map missing
+    from the metrics is an InputError."""
+    if not validation_maps:
+        return float(val_metrics.get("roc_auc", math.nan))
+    per_map = val_metrics.get("maps", {})
+    missing = [m for m in validation_maps if m not in per_map]
+    if missing:
+        raise InputError(f"validation maps {', '.join(missing)}: not among the val split's maps")
+    scores = [per_map[m]["roc_auc"] for m in validation_maps]
+    return math.nan if any(s is None or s != s for s in scores) else float(sum(scores) / len(scores))
+
+
+def validation_score(val, scores, validation_maps=()) -> float:
+    """:func:`selection_score` of ``scores`` (one per row of the val table ``val``, with map and
+    label), as a training ranks its epochs."""
+    return selection_score(
+        {"roc_auc": finite_roc_auc(val["label"], scores), "maps": per_map_scores(val, scores)}, validation_maps
+    )
+
+
+def model_table(metric_files, validation_maps=()) -> pd.DataFrame:
+    """One row per trained model: architecture, task, seed, parameters, scores per split and
+    its ``selection_score`` (:func:`selection_score` with ``validation_maps``)."""
     rows = []
     for f in metric_files:
         metrics = read_json(f)
@@ -36,13 +68,22 @@ def model_table(metric_files) -> pd.DataFrame:
         for split in ("val", "test", "evaluation"):
             for key in ("accuracy", "roc_auc", "mse"):
                 row[f"{split}_{key}"] = metrics.get(split, {}).get(key, math.nan)
+        try:
+            row["selection_score"] = selection_score(metrics.get("val", {}), validation_maps)
+        except InputError as error:
+            raise InputError(f"{f}: {error}") from None
         rows.append(row)
     return pd.DataFrame(rows)
 
 
-def select_best(metric_files, model_files, model_out, selection_out) -> dict:
-    table = model_table(metric_files)
-    ranked = table.assign(_auc=table["val_roc_auc"].fillna(-1)).sort_values(["_auc", "model"], ascending=[False, True])
+def select_best(metric_files, model_files, model_out, selection_out, validation_maps=()) -> dict:
+    """Copy the model of the best :func:`selection_score` (ties: the first name) to ``model_out``
+    and write the ranking to ``selection_out``."""
+    validation_maps = sorted(validation_maps)
+    table = model_table(metric_files, validation_maps)
+    ranked = table.assign(_auc=table["selection_score"].fillna(-1)).sort_values(
+        ["_auc", "model"], ascending=[False, True]
+    )
     best = ranked.iloc[0]
     source = next(f for f in model_files if Path(f).as_posix().endswith(f"{best['model']}.pt"))
     members = next(
@@ -55,9 +96,15 @@ def select_best(metric_files, model_files, model_out, selection_out) -> dict:
     result = {
         "best": best["model"],
         "source": str(source),
-        "criterion": "validation ROC AUC",
+        "criterion": (
+            f"mean ROC AUC of the validation maps ({', '.join(validation_maps)})"
+            if validation_maps
+            else "validation ROC AUC"
+        ),
+        "validation_maps": validation_maps,
+        "score": float(best["selection_score"]),
         "val_roc_auc": float(best["val_roc_auc"]),
-        "ranking": ranked.drop(columns="_auc")[["model", "val_roc_auc"]].to_dict("records"),
+        "ranking": ranked.drop(columns="_auc")[["model", "selection_score", "val_roc_auc"]].to_dict("records"),
     }
     if members:  # an ensemble: the models it averages
         result["members"] = [m["model"] for m in members]

@@ -114,6 +114,7 @@ def build_report(inputs: dict, params: dict, output) -> None:
             params["dt"],
             metrics,
             _ceiling_sentence(repeats) + gap_sentence(ceilings),
+            params.get("roles"),
         ),
         *terrains_section(maps),
         *per_map_section(per_map, read_json(inputs["summary"]), all_labels, threshold),

@@ -9,7 +9,7 @@ import pandas as pd
 
 from ..metrics import finite_roc_auc
 from .html import SPLIT_NAMES, START_NAMES, _percent, _table
-from .tables import repeatability_table
+from .tables import interval, repeatability_table
 
 
 def repeatability_section(summary: dict) -> list[str]:
@@ -68,14 +68,18 @@ AT_THE_CEILING = 0.02
 MIN_POSES = 20
 
 
-def limited_by(ceiling: float, model: float, poses: int = MIN_POSES) -> str:
+def limited_by(ceiling: float, model: float, poses: int = MIN_POSES, low: float | None = None) -> str:
     """Which of the labels (the simulator's repeatability) and the model holds a map's score
-    back, from a ceiling measured on ``poses`` walked poses (fewer than ``MIN_POSES``: too few)."""
+    back, from a ceiling measured on ``poses`` walked poses (fewer than ``MIN_POSES``: too few)
+    with ``low`` the lower end of its 95 % interval (None: within ``AT_THE_CEILING`` of it)."""
     if not (ceiling == ceiling and model == model):
         return "–"
     if poses < MIN_POSES:
         return f"too few walked poses to tell ({poses})"
-    if ceiling - model <= AT_THE_CEILING:
+    if low is not None and low == low:
+        if model >= low:
+            return "the simulator: the model is within the ceiling's 95 % interval"
+    elif ceiling - model <= AT_THE_CEILING:
         return "the simulator: the model is at the ceiling"
     return "both: low ceiling, and the model below it" if ceiling < 0.9 else "the model"
 
@@ -103,19 +107,20 @@ def ceilings_table(predictions: pd.DataFrame | None, summary: dict | None) -> pd
             "patches": len(group),
             "model ROC AUC": model,
         }
-        ceiling, poses = float("nan"), 0
+        ceiling, poses, low = float("nan"), 0, None
         for start in starts:
             r = walked.get((start, split, name, texture), {})
             label = START_NAMES.get(start, start)
             row[f"walked poses ({label})"] = r.get("poses", 0)
             row[f"walks agree (%, {label})"] = _percent(r.get("agreement", float("nan")))
             row[f"ceiling ROC AUC ({label})"] = r.get("ceiling_auc", float("nan"))
+            row[f"ceiling, 95 % interval ({label})"] = interval(r.get("ceiling_auc_low"), r.get("ceiling_auc_high"))
             if start == "under_way":
                 row["exact-state ROC AUC (under way)"] = r.get("label_auc", float("nan"))
             if ceiling != ceiling:
-                ceiling, poses = r.get("ceiling_auc", float("nan")), r.get("poses", 0)
+                ceiling, poses, low = r.get("ceiling_auc", float("nan")), r.get("poses", 0), r.get("ceiling_auc_low")
         row["gap to the ceiling"] = ceiling - model
-        row["limited by"] = limited_by(ceiling, model, poses)
+        row["limited by"] = limited_by(ceiling, model, poses, low)
         rows.append(row)
     return pd.DataFrame(rows)
 
@@ -130,9 +135,10 @@ def ceilings_section(table: pd.DataFrame) -> list[str]:
         "simulator's own spread puts on it (<a href='#repeatability'>repeatability</a> walks from a few of the "
         "map's poses: the ROC AUC of predicting one walk's label by the other walks' mean). The <b>gap</b> is "
         "the ceiling (of the walks under way where there are some, else fresh) less the model's score: a map "
-        f"within {AT_THE_CEILING:g} of its ceiling is limited by the simulator, one far below it by the model "
-        "(see <a href='#errors'>where the estimator is wrong</a>). A ceiling from few poses is coarse: "
-        f"with fewer than {MIN_POSES} walked poses the table does not tell.</p>",
+        "within the ceiling's 95 % interval (a bootstrap over the walked poses) is limited by the simulator, "
+        "one below it by the model (see <a href='#errors'>where the estimator is wrong</a>). A ceiling from few "
+        "poses is coarse (from 30 poses of the real test map the interval spans about 0.89–0.99, from 150 "
+        f"0.93–0.97): with fewer than {MIN_POSES} walked poses the table does not tell.</p>",
         _table(table, "{:.3f}"),
     ]
 
@@ -143,10 +149,18 @@ def gap_sentence(table: pd.DataFrame) -> str:
     rows = table[(table["set"] == SPLIT_NAMES["test"]) & table["gap to the ceiling"].notna()] if len(table) else table
     if not len(rows):
         return ""
+
+    def spread(row) -> str:  # the interval of the ceiling the gap is to (under way where walked)
+        for start in STARTS:
+            text = row.get(f"ceiling, 95 % interval ({START_NAMES.get(start, start)})", "–")
+            if isinstance(text, str) and text != "–":
+                return f" (95 % interval {text})"
+        return ""
+
     parts = [
         f"{html.escape(r['map'])}{'' if r['texture'] == 'none' else ' (' + html.escape(r['texture']) + ')'}: "
-        f"ROC AUC {r['model ROC AUC']:.2f} against a ceiling of {r['model ROC AUC'] + r['gap to the ceiling']:.2f}, "
-        f"limited by {r['limited by'].split(':')[0].removeprefix('the ')}"
+        f"ROC AUC {r['model ROC AUC']:.2f} against a ceiling of {r['model ROC AUC'] + r['gap to the ceiling']:.2f}"
+        f"{spread(r)}, limited by {r['limited by'].split(':')[0].removeprefix('the ')}"
         for _, r in rows.iterrows()
     ]
     return (

@@ -95,7 +95,8 @@ START_NAMES = {"under_way": "under way", "fresh": "fresh"}
 
 
 def _fmt(d: dict, key: str, pattern: str = "{:.3f}") -> str:
-    return pattern.format(d[key]) if key in d and d[key] == d[key] else "–"
+    value = d.get(key)
+    return pattern.format(value) if value is not None and value == value else "–"
 
 
 def _metres(value) -> str:

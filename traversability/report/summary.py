@@ -47,9 +47,17 @@ def summary_section(
     dt: float,
     metrics: dict,
     ceiling: str,
+    roles: dict | None = None,
 ) -> list[str]:
-    """The opening summary: runs, maps, patches and the selected model's scores."""
+    """The opening summary: runs, maps, patches and the selected model's scores (``roles``:
+    {map: role}, to name the real terrains kept for validation)."""
     val, test = metrics.get("val", {}), metrics.get("test", {})
+    kept = [
+        f"{_fmt(scores, 'roc_auc')} on {html.escape(name)}"
+        for name, scores in val.get("maps", {}).items()
+        if (roles or {}).get(name) == "validation"
+    ]
+    kept = f" ({', '.join(kept)}: the terrains kept for validation only)" if kept else ""
     total_runs, failed = int(per_map["runs"].sum()), int(per_map["failed runs"].sum())
     return [
         "<div class='summary'><p><b>Summary.</b> "
@@ -58,6 +66,6 @@ def summary_section(
         f"{patch['size']}×{patch['size']} px were labelled traversable when the robot advanced more than "
         f"{threshold * 100:.0f} cm in {dt:g} s. "
         f"The selected {html.escape(metrics['model'].get('architecture', '?'))} estimator reaches "
-        f"ROC AUC <b>{_fmt(val, 'roc_auc')}</b> on validation runs and <b>{_fmt(test, 'roc_auc')}</b> on the held-out "
+        f"ROC AUC <b>{_fmt(val, 'roc_auc')}</b> on validation runs{kept} and <b>{_fmt(test, 'roc_auc')}</b> on the held-out "
         f"test terrain (accuracy {_fmt(val, 'accuracy')} / {_fmt(test, 'accuracy')}).{ceiling}</p></div>"
     ]

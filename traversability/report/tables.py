@@ -203,6 +203,13 @@ def throughput_table(benchmarks, rules, run_files, label_files, history: pd.Data
     return pd.DataFrame(rows)
 
 
+def interval(low, high) -> str:
+    """A bootstrap interval as the report writes it ("–" where there is none)."""
+    if low is None or high is None or not (low == low and high == high):
+        return "–"
+    return f"{low:.3f}–{high:.3f}"
+
+
 def repeatability_table(records: list[dict], keys: list[str]) -> pd.DataFrame:
     """The rows of a repeatability summary (traversability.repeatability.summarize) as the
     report shows them."""
@@ -218,6 +225,7 @@ def repeatability_table(records: list[dict], keys: list[str]) -> pd.DataFrame:
                 "traversable (%)": _percent(r["traversable"]),
                 "walks agree (%)": _percent(r["agreement"]),
                 "ceiling ROC AUC": r["ceiling_auc"],
+                "ceiling, 95 % interval": interval(r.get("ceiling_auc_low"), r.get("ceiling_auc_high")),
                 "dataset labels by the walks, ROC AUC": r.get("label_auc", float("nan")),
                 "model ROC AUC, same poses": r.get("model_auc", float("nan")),
                 "model ROC AUC, every patch": r.get("model_auc_all", float("nan")),
