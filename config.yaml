@@ -104,7 +104,7 @@ ensemble:
 # is the mean ROC AUC of the real-DEM maps kept for validation (role validation), which ranked
 # training data as the real test map did where the generated maps' validation runs did not
 # (issue 22: README, Real terrain for selection); `val` ranks by the whole val split, as a
-# training ranks its epochs by the same score. The default run compares the
+# training ranks its epochs either way. The default run compares the
 # CNN of Chavez-Garcia et al. on the matrix's small sample budget and the baselines; the full
 # matrix of the thesis (every architecture x task x 5 seeds) is configs/thesis.yaml's: at this
 # budget its ranking did not repeat from seed to seed.
@@ -187,7 +187,7 @@ maps:
   # real elevation: 150 x 150 cells (1.5 x 1.5 km) of the USGS Jacksboro fault DEM, as 10 m x 0.5 m
   quarry: {kind: dem, height: 0.5, role: test, runs: 40, max_time: 10, params: {crop: [100, 250, 100, 250]}}
   # real elevation kept for model selection (role validation: in the val split, never trained
-  # on): two other 150 x 150 cell crops of the same DEM, east of the quarry's and apart from it,
+  # on): two other 150 x 150 cell crops of the same DEM, beside the quarry's to its east, not on it,
   # so that selection ranks models as real terrain does (the generated maps' validation runs
   # did not: issue 22, edge spawns)
   ridges_ne: {kind: dem, height: 0.5, role: validation, runs: 30, max_time: 10, params: {crop: [0, 150, 253, 403]}}

@@ -49,8 +49,9 @@ OWN = "<results>/{robot}"
 TUPLES = simulation_tuples(config)
 TRAINING = canonical({k: v for k, v in config["training"].items() if k not in ("architecture", "task", "seed")})
 SELECTION = config["selection"]
-# the maps whose mean ROC AUC ranks models and epochs (selection.criterion validation_maps: the
-# maps of role validation), or none: the whole val split's ROC AUC (traversability.selection)
+# the maps whose mean ROC AUC ranks the candidates of rule select (selection.criterion
+# validation_maps: the maps of role validation), or none: the whole val split's ROC AUC
+# (traversability.selection); a training ranks its epochs by the whole val split
 VALIDATION_MAPS = (
     sorted(m for m, spec in config["maps"].items() if spec["role"] == "validation")
     if SELECTION["criterion"] == "validation_maps"
@@ -149,9 +150,7 @@ def training_settings(wildcards):
         for key in ("epochs", "samples_per_epoch"):
             if SELECTION.get(key) is not None:
                 settings[key] = SELECTION[key]
-    settings.update(
-        architecture=wildcards.arch, task=wildcards.task, seed=int(wildcards.seed), validation_maps=VALIDATION_MAPS
-    )
+    settings.update(architecture=wildcards.arch, task=wildcards.task, seed=int(wildcards.seed))
     return canonical(settings)
 
 
@@ -264,8 +263,7 @@ def before(pattern):
 def round_training():
     """The round model's settings: the final model's, at the budget of active:."""
     settings = training_settings(SimpleNamespace(**FINAL))
-    # its val rows are of the train maps only (round_dataset): ranked by their ROC AUC
-    settings.update(epochs=ACTIVE["epochs"], samples_per_epoch=ACTIVE["samples_per_epoch"], validation_maps=[])
+    settings.update(epochs=ACTIVE["epochs"], samples_per_epoch=ACTIVE["samples_per_epoch"])
     return canonical(settings)
 
 

@@ -24,7 +24,14 @@ rule repeatability:
         starts=config["repeatability"]["starts"],
         poses=config["repeatability"]["poses"],
         held_out_poses=config["repeatability"]["held_out_poses"],
-        validation_maps=sorted(m for m, spec in config["maps"].items() if spec["role"] == "validation"),
+        # the maps of role validation, walked as held-out ones
+        map_poses=canonical(
+            {
+                m: config["repeatability"]["held_out_poses"]
+                for m, s in config["maps"].items()
+                if s["role"] == "validation"
+            }
+        ),
         repeats=config["repeatability"]["repeats"],
         jitter=config["repeatability"]["jitter"],
         yaw_jitter=config["repeatability"]["yaw_jitter"],

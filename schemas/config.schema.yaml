@@ -159,7 +159,7 @@ properties:
           minItems: 1
           items: {enum: [classification, regression]}
       seeds: {type: array, items: {type: integer, minimum: 0}, minItems: 1}
-      criterion: {enum: [val, validation_maps], default: val, description: "what ranks the candidates and a training's epochs - val: the ROC AUC of the whole val split; validation_maps: the mean ROC AUC of the maps of role validation (at least one)"}
+      criterion: {enum: [val, validation_maps], default: val, description: "what ranks the candidates of rule select (a training ranks its epochs by the whole val split) - val: the ROC AUC of the whole val split; validation_maps: the mean ROC AUC of the maps of role validation (at least one)"}
       baselines: {type: array, items: {enum: [majority, hog_rf]}, default: [majority, hog_rf]}
       baseline_samples: {type: [integer, "null"], minimum: 1, default: 20000, description: training patches for HOG + RF}
       epochs: {type: [integer, "null"], minimum: 1, default: null, description: training budget of the matrix (default training.epochs)}

@@ -11,14 +11,8 @@ def main(snakemake):
     p = snakemake.params
     splits = {Path(f).stem: read_parquet(f) for f in snakemake.input.splits}
     counts = {"val": p.poses, "test": p.held_out_poses, "evaluation": p.held_out_poses}
-    # a validation map (role validation: real terrain kept for selection) is walked as a held-out map
     poses = sample_poses(
-        splits,
-        snakemake.input.parsed,
-        counts,
-        seed=p.seed,
-        runs=snakemake.input.runs,
-        map_poses={name: p.held_out_poses for name in p.validation_maps},
+        splits, snakemake.input.parsed, counts, seed=p.seed, runs=snakemake.input.runs, map_poses=p.map_poses
     )
     walked = walk_from_each_start(
         poses,

@@ -61,6 +61,11 @@ CASES = [
         "maps.bars1.textures: unknown texture",
     ),
     ("no train map", lambda c: [m.update(role="test") for m in c["maps"].values()], "no map has role 'train'"),
+    (
+        "ranked by validation maps without one",
+        lambda c: c["maps"].pop("ridges"),
+        "selection.criterion: validation_maps, but no map has role 'validation'",
+    ),
     ("travmap of unknown map", lambda c: c["travmap"].update(maps=["nowhere"]), "travmap.maps: unknown map"),
     (
         "path on a map without a travmap",

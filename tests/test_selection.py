@@ -103,8 +103,16 @@ def test_with_validation_maps_their_mean_auc_ranks_the_models_not_the_pooled_spl
     assert "hills, ridges" in result["criterion"]
     with pytest.raises(InputError, match="edges-classification-0.json: validation maps quarry"):
         select_best(files, models, tmp_path / "c.pt", tmp_path / "c.json", ["quarry"])
+    # a map of one label ranks no model: the others rank them; none left, no score
+    assert selection_score({"maps": {"a": {"roc_auc": None}, "b": {"roc_auc": 0.8}}}, ["a", "b"]) == 0.8
     assert math.isnan(selection_score({"maps": {"ridges": {"roc_auc": None}}}, ["ridges"]))
-    # a training's epochs are ranked by the same score, from its val table
+    # maps of one label for every candidate (a robot that crosses all of them) rank nothing:
+    # the whole val split ranks the candidates, and best.json says so
+    flat = [metrics("flat", 0.8, None, None), metrics("steep", 0.9, None, None)]
+    result = select_best(flat, _model_files(flat, tmp_path), tmp_path / "d.pt", tmp_path / "d.json", ["ridges"])
+    assert result["best"] == "final/steep-classification-0" and result["validation_maps"] == []
+    assert result["criterion"] == "validation ROC AUC (the validation maps ridges hold one label only)"
+    # a val table's score, as benchmarks/score_models.py ranks saved models
     val = pd.DataFrame({"map": ["a", "a", "r", "r", "r"], "label": [0, 1, 0, 1, 1]})
     scores = [0.9, 0.1, 0.2, 0.6, 0.7]
     assert validation_score(val, scores) == pytest.approx(2 / 6)  # pooled: map a ranks backwards
@@ -193,3 +201,18 @@ def test_an_ensemble_competes_on_validation_and_its_members_and_spread_are_shown
     ] == pytest.approx(0.94)
     # a single model's selection names no members
     assert "members" not in select_best(classifiers[:2], models[:2], tmp_path / "b.pt", tmp_path / "b.json")
+
+
+def test_the_report_names_the_criterion_that_ranked_the_models(metric_files):
+    from traversability.report.models import selection_section
+
+    best = "final/microresnet-7x7-se-classification-0"
+    assert "best <b>validation ROC AUC</b>" in "".join(selection_section(metric_files, [], [], best, 0.2))
+    selection = {
+        "criterion": "mean ROC AUC of the validation maps (ridges)",
+        "validation_maps": ["ridges"],
+        "ranking": [{"model": best, "selection_score": 0.931}, {"model": "selection/x", "selection_score": None}],
+    }
+    text = "".join(selection_section(metric_files, [], [], best, 0.2, selection=selection))
+    assert "best <b>mean ROC AUC of the validation maps (ridges)</b> is kept" in text
+    assert f"Ranked by it: {best} 0.931." in text

@@ -4,15 +4,16 @@ Selection uses validation only: the test and evaluation maps stay unseen by ever
 ensemble of the final models (rule ensemble) is a candidate like any classifier; it has no
 weights to fit, so it sees no split at all before it is ranked.
 
-The validation score (:func:`selection_score`, and :func:`validation_score` for a training's
-epochs) is the ROC AUC of the whole val split, or, given the maps of role ``validation`` (real
+The validation score (:func:`selection_score` from a metrics file, :func:`validation_score`
+from a val table) is the ROC AUC of the whole val split, or, given the maps of role ``validation`` (real
 terrain kept for selection), the mean of each one's ROC AUC: the generated maps' validation
 runs do not rank models and data as real terrain does (issue 22: edge spawns scored +0.016 on
-them and -0.018 on the real test map, and -0.014 on two held-out crops of the real DEM).
+them and -0.018 on the real test map, and -0.018 on two other crops of the real DEM).
 """
 
 from __future__ import annotations
 
+import logging
 import math
 import shutil
 from pathlib import Path
@@ -23,12 +24,15 @@ from .errors import InputError
 from .io import atomic_path, read_json, write_json
 from .metrics import finite_roc_auc, per_map_scores
 
+log = logging.getLogger(__name__)
+
 
 def selection_score(val_metrics: dict, validation_maps=()) -> float:
     """The score selection ranks by, from a model's metrics on the val split (``evaluate_splits``'
     ``val``: ``roc_auc`` and per map ``maps``): without ``validation_maps`` its ROC AUC, with
-    them the mean of their ROC AUCs (NaN where one has a single label). A named map missing
-    from the metrics is an InputError."""
+    them the mean of their ROC AUCs over those that have one (a map of a single label has none,
+    for every model alike: it cannot rank them); NaN when none has. A named map missing from
+    the metrics is an InputError."""
     if not validation_maps:
         return float(val_metrics.get("roc_auc", math.nan))
     per_map = val_metrics.get("maps", {})
@@ -36,12 +40,13 @@ def selection_score(val_metrics: dict, validation_maps=()) -> float:
     if missing:
         raise InputError(f"validation maps {', '.join(missing)}: not among the val split's maps")
     scores = [per_map[m]["roc_auc"] for m in validation_maps]
-    return math.nan if any(s is None or s != s for s in scores) else float(sum(scores) / len(scores))
+    scores = [s for s in scores if s is not None and s == s]
+    return float(sum(scores) / len(scores)) if scores else math.nan
 
 
 def validation_score(val, scores, validation_maps=()) -> float:
     """:func:`selection_score` of ``scores`` (one per row of the val table ``val``, with map and
-    label), as a training ranks its epochs."""
+    label), as benchmarks/score_models.py scores saved models on maps of a later run."""
     return selection_score(
         {"roc_auc": finite_roc_auc(val["label"], scores), "maps": per_map_scores(val, scores)}, validation_maps
     )
@@ -81,6 +86,19 @@ def select_best(metric_files, model_files, model_out, selection_out, validation_
     and write the ranking to ``selection_out``."""
     validation_maps = sorted(validation_maps)
     table = model_table(metric_files, validation_maps)
+    criterion = f"mean ROC AUC of the validation maps ({', '.join(validation_maps)})"
+    if validation_maps and len(table) and table["selection_score"].isna().all():
+        # every map holds one label for this robot (a wheeled robot may cross all of a crop):
+        # they rank nothing, and the whole val split ranks the candidates instead
+        log.warning(
+            "validation maps %s hold one label only: the candidates are ranked by the whole val split",
+            ", ".join(validation_maps),
+        )
+        table["selection_score"] = table["val_roc_auc"]
+        criterion = f"validation ROC AUC (the validation maps {', '.join(validation_maps)} hold one label only)"
+        validation_maps = []
+    elif not validation_maps:
+        criterion = "validation ROC AUC"
     ranked = table.assign(_auc=table["selection_score"].fillna(-1)).sort_values(
         ["_auc", "model"], ascending=[False, True]
     )
@@ -96,11 +114,7 @@ def select_best(metric_files, model_files, model_out, selection_out, validation_
     result = {
         "best": best["model"],
         "source": str(source),
-        "criterion": (
-            f"mean ROC AUC of the validation maps ({', '.join(validation_maps)})"
-            if validation_maps
-            else "validation ROC AUC"
-        ),
+        "criterion": criterion,
         "validation_maps": validation_maps,
         "score": float(best["selection_score"]),
         "val_roc_auc": float(best["val_roc_auc"]),

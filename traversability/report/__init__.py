@@ -133,6 +133,7 @@ def build_report(inputs: dict, params: dict, output) -> None:
             threshold,
             checkpoint,
             params.get("budgets"),
+            selection,
         ),
         *metrics_section(metrics, predictions),
         *ceilings_section(ceilings),

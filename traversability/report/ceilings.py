@@ -61,10 +61,11 @@ def repeatability_section(summary: dict) -> list[str]:
 
 
 STARTS = ("under_way", "fresh")  # the order of the ceiling columns
-# a gap to the ceiling up to this is within what a few walks per pose can tell apart
+# without the ceiling's interval (a summary from before it), a gap up to this is taken as
+# within what a few walks per pose can tell apart
 AT_THE_CEILING = 0.02
 # a ceiling from fewer walked poses is too coarse to call a map limited by either (the default
-# run walks 8 poses per validation map: ceilings from 0.46 to 1.0)
+# run walks 6 poses per train map among its validation runs: ceilings from 0.46 to 1.0)
 MIN_POSES = 20
 
 
@@ -137,8 +138,8 @@ def ceilings_section(table: pd.DataFrame) -> list[str]:
         "the ceiling (of the walks under way where there are some, else fresh) less the model's score: a map "
         "within the ceiling's 95 % interval (a bootstrap over the walked poses) is limited by the simulator, "
         "one below it by the model (see <a href='#errors'>where the estimator is wrong</a>). A ceiling from few "
-        "poses is coarse (from 30 poses of the real test map the interval spans about 0.89–0.99, from 150 "
-        f"0.93–0.97): with fewer than {MIN_POSES} walked poses the table does not tell.</p>",
+        "poses is coarse, and its interval says how coarse: it narrows as the square root of the walked "
+        f"poses (repeatability.held_out_poses); with fewer than {MIN_POSES} the table does not tell.</p>",
         _table(table, "{:.3f}"),
     ]
 
@@ -150,11 +151,15 @@ def gap_sentence(table: pd.DataFrame) -> str:
     if not len(rows):
         return ""
 
-    def spread(row) -> str:  # the interval of the ceiling the gap is to (under way where walked)
+    def spread(row) -> str:
+        """The interval of the ceiling the gap is to: the first start with a ceiling, as
+        :func:`ceilings_table` takes it."""
         for start in STARTS:
-            text = row.get(f"ceiling, 95 % interval ({START_NAMES.get(start, start)})", "–")
-            if isinstance(text, str) and text != "–":
-                return f" (95 % interval {text})"
+            label = START_NAMES.get(start, start)
+            ceiling = row.get(f"ceiling ROC AUC ({label})", float("nan"))
+            if ceiling == ceiling:
+                text = row.get(f"ceiling, 95 % interval ({label})", "–")
+                return f" (95 % interval {text})" if isinstance(text, str) and text != "–" else ""
         return ""
 
     parts = [

@@ -77,18 +77,34 @@ def selection_section(
     threshold: float,
     checkpoint="best.pt",
     budgets: dict | None = None,
+    selection: dict | None = None,
 ) -> list[str]:
     """Every model of the selection matrix and the baselines (thesis Tables 5.1, 5.3, 5.4 and
     Figure 5.1); ``checkpoint``: where the select rule copied the best model, as shown;
-    ``budgets``: see :func:`budget_sentence`."""
+    ``budgets``: see :func:`budget_sentence`; ``selection``: the select rule's best.json (its
+    criterion and ranking; absent: ranked by validation ROC AUC)."""
     tables = selection_tables(metric_files, baseline_files)
+    selection = selection or {}
+    criterion = html.escape(selection.get("criterion", "validation ROC AUC"))
+    ranking = ""
+    if selection.get("validation_maps"):
+        scores = ", ".join(
+            f"{html.escape(r['model'])} {r['selection_score']:.3f}"
+            for r in selection.get("ranking", [])
+            if r.get("selection_score") is not None and r["selection_score"] == r["selection_score"]
+        )
+        ranking = (
+            f" Ranked by it: {scores}. The table's validation columns pool every validation patch; the maps "
+            "kept for validation rank models as real terrain does, the generated maps' validation runs did not "
+            "(README, Real terrain for selection)."
+        )
     out = [
         "<h2>Model selection</h2>",
         "<p>The final model, its average over seeds and mirror (where configured) and every "
         "architecture of the selection matrix, trained with the same settings; the baselines "
-        "on the same splits. The classifier with the best <b>validation</b> ROC AUC is kept as "
+        f"on the same splits. The classifier with the best <b>{criterion}</b> is kept as "
         f"<code>{html.escape(str(checkpoint))}</code>: <b>{html.escape(best)}</b>. (Thesis Table 5.1.)"
-        f"{budget_sentence(budgets)}</p>",
+        f"{ranking}{budget_sentence(budgets)}</p>",
         _table(tables["5.1"]),
     ]
     if len(tables["5.3"]):
