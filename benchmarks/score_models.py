@@ -21,8 +21,8 @@ import torch
 from traversability.dataset import PatchStore
 from traversability.inference import load_checkpoint, predict_table
 from traversability.io import read_parquet
-from traversability.metrics import finite_roc_auc
-from traversability.selection import validation_score
+from traversability.metrics import finite_roc_auc, per_map_scores
+from traversability.selection import selection_score
 
 
 def main():
@@ -39,10 +39,10 @@ def main():
     for path in args.models:
         model, _ = load_checkpoint(path, device="cpu")
         scores = predict_table(model, table, store)
-        per_map = [finite_roc_auc(g["label"], scores[g.index]) for _, g in table.groupby("map", sort=True)]
-        mean = validation_score(table, scores, maps)
-        pooled = finite_roc_auc(table["label"], scores)
-        print(path, *(f"{v:.3f}" for v in [*per_map, mean, pooled]), sep="\t", flush=True)
+        val = {"roc_auc": finite_roc_auc(table["label"], scores), "maps": per_map_scores(table, scores)}
+        per_map = [val["maps"][m]["roc_auc"] for m in maps]
+        values = [*per_map, selection_score(val, maps), val["roc_auc"]]
+        print(path, *("–" if v is None else f"{v:.3f}" for v in values), sep="\t", flush=True)
 
 
 if __name__ == "__main__":

@@ -16,22 +16,12 @@ def training_curves(history):
     left.set_title("Training loss falls as the model learns")
     right.plot(history["epoch"], history["val_roc_auc"], marker="o", label="ROC AUC")
     right.plot(history["epoch"], history["val_accuracy"], marker="s", label="accuracy")
-    # the epoch kept is that of the best selection score (selection.validation_score), which
-    # is the ROC AUC unless the config ranks by its validation maps; older histories lack it
-    ranked = "val_score" in history and not history["val_score"].equals(history["val_roc_auc"])
-    if ranked:
-        right.plot(history["epoch"], history["val_score"], marker="^", label="validation maps' mean ROC AUC")
-    kept = history["val_score"] if "val_score" in history else history["val_roc_auc"]
-    if kept.notna().any():
-        best = kept.idxmax()
+    if history["val_roc_auc"].notna().any():
+        best = history["val_roc_auc"].idxmax()
         right.axvline(history["epoch"][best], color="grey", ls="--", lw=1, label="kept checkpoint")
     right.set_xlabel("epoch")
     right.set_ylabel("validation score")
-    right.set_title(
-        "Validation scores; the best validation maps' score is kept"
-        if ranked
-        else "Validation scores; the best ROC AUC is kept"
-    )
+    right.set_title("Validation scores; the best ROC AUC is kept")
     right.legend()
     fig.tight_layout()
     return fig
