@@ -1,10 +1,17 @@
-"""profiles/slurm runs the tiny config to the report on a real SLURM cluster.
+"""profiles/slurm runs the tiny config's dataset and a training on a real SLURM cluster.
+
+The whole DAG to the report is the local workflow tests' (tests/test_workflow.py); under SLURM
+every job pays a submission, a Snakemake start-up inside its job and a status poll, so the
+report took 9.6 minutes of CI here. The dataset (every per-tuple chain as group jobs, the
+robot, terrain, calibration, threshold and merge rules) and one training (the rule that asks
+for a GPU where there is one) are what the profile decides.
 
 Needs a running cluster whose nodes can read this machine's temporary directory: CI starts a
 one-node cluster on localhost with ``bash ci/slurm/setup.sh`` (Debian's slurmctld, slurmd,
 slurm-client and munge); without one the test is skipped, it installs nothing itself.
 """
 
+import json
 import re
 import shutil
 import subprocess
@@ -13,10 +20,11 @@ import time
 from datetime import datetime
 
 import pytest
+import torch
 from conftest import copy_workflow, planned_jobs, synthetic_fit
 
 pytestmark = pytest.mark.slow
-TARGET = "results/report.html"
+TARGETS = ("results/krock/dataset/summary.json", "results/krock/models/selection/original-classification-0.pt")
 # the plugin ignores SIGTERM and waits forever on a job SLURM cannot run: SIGINT makes it cancel
 # its jobs and stop, SIGKILL follows if that does not help
 LIMIT_S = 1200
@@ -53,8 +61,8 @@ def _cluster_or_skip():
         pytest.skip(f"no SLURM node has {NEEDED_CPUS} CPUs and {NEEDED_MEM_MB} MB (sinfo: {usable})")
 
 
-def _slurm(workdir, target, configfile, extra=()):
-    """``snakemake --profile profiles/slurm target --configfile configfile`` in ``workdir``,
+def _slurm(workdir, targets, configfile, extra=()):
+    """``snakemake --profile profiles/slurm *targets --configfile configfile`` in ``workdir``,
     cut after LIMIT_S; whatever happened, no job of it is left in the queue. Returns
     (output, run_id); fails the test with the output's tail when snakemake failed."""
     command = [
@@ -69,7 +77,7 @@ def _slurm(workdir, target, configfile, extra=()):
         "snakemake",
         "--profile",
         "profiles/slurm",
-        target,
+        *targets,
         "--configfile",
         configfile,
         # poll often, so the DAG's short levels do not wait 20 s each
@@ -96,14 +104,16 @@ def _slurm(workdir, target, configfile, extra=()):
     return output, re.search(r"SLURM run ID: (\S+)", output).group(1)
 
 
-def test_slurm_profile_runs_the_tiny_config_to_the_report(tmp_path):
+def test_slurm_profile_runs_the_tiny_dataset_and_a_training(tmp_path):
     _cluster_or_skip()
     (tmp_path / "workflow").mkdir()
     workdir = copy_workflow(tmp_path / "workflow")
     start = time.monotonic()
-    output, run_id = _slurm(workdir, TARGET, "configs/tiny.yaml")
+    output, run_id = _slurm(workdir, TARGETS, "configs/tiny.yaml")
     elapsed = time.monotonic() - start
-    assert (workdir / TARGET).is_file() and "Traversability maps" in (workdir / TARGET).read_text()
+    summary, model = (workdir / target for target in TARGETS)
+    assert json.loads(summary.read_text())["train"]["patches"] > 0, summary.read_text()[:2000]
+    assert torch.load(model, map_location="cpu", weights_only=False)["meta"]["architecture"] == "original"
 
     # every job went through sbatch, and SLURM ran it
     jobs = planned_jobs(output)
@@ -122,7 +132,7 @@ def test_slurm_profile_runs_the_tiny_config_to_the_report(tmp_path):
     assert list((workdir / ".snakemake" / "slurm_logs").glob("group_tuple*")), "no group job was submitted"
     assert len(submitted) <= sum(jobs.values()) - grouped + grouped // len(TUPLE_RULES), (len(submitted), jobs)
     assert len(submitted) < sum(jobs.values())
-    print(f"SLURM tiny run: {elapsed:.0f} s, {len(submitted)} submissions for {sum(jobs.values())} jobs")
+    print(f"SLURM tiny dataset and training: {elapsed:.0f} s, {len(submitted)} submissions for {sum(jobs.values())} jobs")
 
 
 def test_a_fit_rounds_candidates_run_side_by_side_on_slurm(tmp_path):
@@ -132,7 +142,7 @@ def test_a_fit_rounds_candidates_run_side_by_side_on_slurm(tmp_path):
     (tmp_path / "workflow").mkdir()
     workdir = copy_workflow(tmp_path / "workflow")
     configfile = synthetic_fit(workdir, rounds=2, population=2)
-    output, run_id = _slurm(workdir, "results/fit/pioneer/round1/candidates.json", configfile)
+    output, run_id = _slurm(workdir, ["results/fit/pioneer/round1/candidates.json"], configfile)
     assert (workdir / "results/fit/pioneer/round1/candidates.json").is_file()
     seen = _run("squeue", "--states=all", "--noheader", "--name", run_id, "--format=%k|%T|%S|%e")
     candidates = []
