@@ -132,7 +132,9 @@ def test_slurm_profile_runs_the_tiny_dataset_and_a_training(tmp_path):
     assert list((workdir / ".snakemake" / "slurm_logs").glob("group_tuple*")), "no group job was submitted"
     assert len(submitted) <= sum(jobs.values()) - grouped + grouped // len(TUPLE_RULES), (len(submitted), jobs)
     assert len(submitted) < sum(jobs.values())
-    print(f"SLURM tiny dataset and training: {elapsed:.0f} s, {len(submitted)} submissions for {sum(jobs.values())} jobs")
+    print(
+        f"SLURM tiny dataset and training: {elapsed:.0f} s, {len(submitted)} submissions for {sum(jobs.values())} jobs"
+    )
 
 
 def test_a_fit_rounds_candidates_run_side_by_side_on_slurm(tmp_path):
