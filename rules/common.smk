@@ -3,6 +3,7 @@ import sys
 from types import SimpleNamespace
 
 from traversability.config import (
+    ROLE_SPLITS,
     TEXTURED,
     TUPLE,
     analysed_maps,
@@ -246,6 +247,36 @@ def robot_benchmark(name, pattern=""):
 
 def is_train(map_name):
     return config["maps"][map_name]["role"] == "train"
+
+
+# -- the repeatability walks (rules/repeatability.smk) -------------------------------
+# the (map, texture) rows of the held-out maps, walked each by a job of rule repeat_map
+HELD_OUT_ROWS = [row for row in TEXTURE_ROWS if not is_train(row["map"])]
+
+
+def map_tuples(pattern):
+    """``pattern`` (with {robot}, {map}, {texture}, {spawn}) for every simulation row of the
+    job's map and texture."""
+    return lambda wc: [
+        pattern.format(robot=wc.robot, **row)
+        for row in TUPLE_ROWS
+        if (row["map"], row["texture"]) == (wc.map, wc.texture)
+    ]
+
+
+def repeat_options():
+    """The walks' settings, shared by rules repeat_map and repeat_val."""
+    r = config["repeatability"]
+    return canonical(
+        {
+            "starts": r["starts"],
+            "repeats": r["repeats"],
+            "jitter": r["jitter"],
+            "yaw_jitter": r["yaw_jitter"],
+            "dt": config["dataset"]["dt"],
+            "drop_first": config["dataset"]["drop_first"],
+        }
+    )
 
 
 # -- the active rounds (rules/active.smk) ------------------------------------------------

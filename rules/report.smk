@@ -29,6 +29,8 @@ UPSTREAM_JOBS = {
     "interpret": ROBOT_ROWS,
     "robustness_walks": ROBOT_ROWS,
     "robustness": ROBOT_ROWS,
+    "repeat_map": per_robot(HELD_OUT_ROWS),
+    "repeat_val": ROBOT_ROWS,
     "repeatability": ROBOT_ROWS,
     "error_analysis": ROBOT_ROWS,
     # the fits of reference_runs: (none by default)

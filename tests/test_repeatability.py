@@ -56,9 +56,25 @@ def test_sample_poses_takes_at_most_n_per_split_and_map_with_their_positions(tmp
     pd.testing.assert_frame_equal(poses, again)  # the seed decides the sample
     per_split = repeat_walks.sample_poses(splits, parsed, {"val": 2, "test": 5}, seed=3)
     assert per_split.groupby(["split", "map"]).size().to_dict() == {("test", "b"): 5, ("val", "a"): 2, ("val", "b"): 2}
-    # a map kept for validation is walked as often as a held-out one
-    per_map = repeat_walks.sample_poses(splits, parsed, {"val": 2, "test": 5}, seed=3, map_poses={"a": 6})
-    assert per_map.groupby(["split", "map"]).size().to_dict() == {("test", "b"): 5, ("val", "a"): 6, ("val", "b"): 2}
+
+
+def test_a_job_walks_only_its_maps_and_the_gathered_table_keeps_the_jobs_order(tmp_path):
+    # rule repeat_val keeps the train maps' validation runs: a val split of other maps gives
+    # no pose to walk, and no row
+    parsed = pd.DataFrame({"run": np.arange(4), "t": 1.0, "x": 0.0, "y": 0.0, "yaw": 0.0})
+    write_parquet(parsed, tmp_path / "a-none-random.parquet")
+    labels = _split("a", np.arange(4), [1, 0, 1, 0])
+    kept = repeat_walks.walk_split(
+        [labels], "val", [tmp_path / "a-none-random.parquet"], None, [], {"gait": {}}, {}, None,
+        poses=3, seed=1, starts=["fresh"], keep_maps=["b"], dt=2.0, repeats=2,
+    )  # fmt: skip
+    assert kept.empty and {"split", "map", "repeats", "start"} <= set(kept.columns)
+    first, second = (pd.DataFrame({"map": [m], "repeats": [[0.5, 0.4]]}) for m in ("a", "b"))
+    gathered = repeatability.gather([kept, second, first])
+    assert gathered["map"].tolist() == ["b", "a"]
+    assert repeatability.gather([kept]).empty
+    with pytest.raises(ValueError, match="at least one"):
+        repeatability.gather([])
 
 
 def test_sample_poses_joins_the_spawn_of_each_poses_run_and_names_a_missing_run_table(tmp_path):

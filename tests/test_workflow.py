@@ -319,9 +319,9 @@ def test_two_runs_from_scratch_give_identical_files(finished, tmp_path):
     snakemake(again, "-j2", model, "results/krock/repeatability/repeats.parquet", "--configfile", "configs/tiny.yaml")
     compared = 0
     for folder in ("runs", "patches", "labels", "dataset", "repeatability"):
-        for first in sorted((finished / "results" / "krock" / folder).iterdir()):
-            second = again / "results" / "krock" / folder / first.name
-            assert second.read_bytes() == first.read_bytes(), first.name
+        for first in sorted(p for p in (finished / "results" / "krock" / folder).rglob("*") if p.is_file()):
+            name = first.relative_to(finished / "results" / "krock")
+            assert (again / "results" / "krock" / name).read_bytes() == first.read_bytes(), name
             compared += 1
     assert compared >= 12
     import json

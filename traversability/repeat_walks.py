@@ -60,10 +60,9 @@ def sample_poses(
     poses: int | dict[str, int],
     seed: int = 0,
     runs=None,
-    map_poses: dict[str, int] | None = None,
 ) -> pd.DataFrame:
-    """Up to ``poses`` poses (a count, or a count per split name; ``map_poses`` {map: count}
-    overrides it for the maps it names) of every (split, map, texture) of ``splits`` (name: the split's table of patches, with map, texture, spawn,
+    """Up to ``poses`` poses (a count, or a count per split name) of every (split, map,
+    texture) of ``splits`` (name: the split's table of patches, with map, texture, spawn,
     run, t, advancement, label), drawn at random from ``seed``, with their position and
     heading (x, y, yaw) from the parsed trajectory of their tuple, one of the files
     ``parsed`` (``{map}-{texture}-{spawn}.parquet``) and, given ``runs`` (the run tables,
@@ -76,7 +75,7 @@ def sample_poses(
     for split, table in splits.items():
         count = poses[split] if isinstance(poses, dict) else poses
         for (map_name, texture), group in table.groupby(["map", "texture"], sort=True):
-            group = group.iloc[rng.permutation(len(group))[: (map_poses or {}).get(map_name, count)]]
+            group = group.iloc[rng.permutation(len(group))[:count]]
             for spawn, rows in group.groupby("spawn", sort=True):
                 key = (map_name, texture, spawn)
                 if key not in parsed_files:
@@ -328,3 +327,33 @@ def walk_from_each_start(
         for start in starts
     ]
     return pd.concat(walked, ignore_index=True).assign(jitter=jitter, yaw_jitter=yaw_jitter)
+
+
+def walk_split(
+    labels: list[pd.DataFrame],
+    split: str,
+    parsed,
+    runs,
+    maps,
+    robot: dict,
+    physics: dict,
+    urdf: str,
+    *,
+    poses: int,
+    seed: int,
+    starts=STARTS,
+    keep_maps=None,
+    jobs: int = 1,
+    **options,
+) -> pd.DataFrame:
+    """One job of the repeatability walks: up to ``poses`` poses of every map and texture of
+    the tables ``labels`` (rows of the ``split`` split: a held-out map's label tables, or the
+    val split; only the maps of ``keep_maps`` where given) drawn from ``seed``
+    (:func:`sample_poses`), walked from each of ``starts`` (:func:`walk_from_each_start`;
+    ``options``: its dt, drop_first, repeats, jitter and yaw_jitter)."""
+    labels = pd.concat(labels, ignore_index=True)
+    if keep_maps is not None:
+        labels = labels[labels["map"].isin(list(keep_maps))]
+    sampled = sample_poses({split: labels}, parsed, poses, seed=seed, runs=runs)
+    dt = options.pop("dt")
+    return walk_from_each_start(sampled, maps, robot, physics, urdf, dt, starts=starts, jobs=jobs, **options)

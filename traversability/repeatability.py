@@ -122,3 +122,12 @@ def with_model_scores(summary: dict, predictions: pd.DataFrame) -> dict:
             for r in summary["maps"]
         ],
     }
+
+
+def gather(tables: list[pd.DataFrame]) -> pd.DataFrame:
+    """The tables of the repeatability jobs (rules repeat_val and repeat_map) as one, rule
+    repeatability's output, in the given order; a job without a pose adds no row."""
+    if not tables:
+        raise ValueError("gather needs at least one table of walks")
+    walked = [t for t in tables if len(t)]
+    return pd.concat(walked, ignore_index=True) if walked else tables[0]
