@@ -30,6 +30,7 @@ reference_runs:
       maps: [bumps1, holes2, rails2]     # slope_rocks2 and steps2 held out
       parameters:
         friction: {range: [0.3, 2.0], log: true}
+        lateral_friction: {range: [0.02, 1.0], log: true}   # across the wheel: a tyre slides sideways
         wheel_force: {range: [1.0, 40.0], log: true}   # N m per wheel
         speed: {range: [0.04, 0.20]}                   # m/s at the rim
         mass: {range: [6.0, 24.0], log: true}          # kg

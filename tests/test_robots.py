@@ -84,6 +84,23 @@ def test_generated_wheeled_climbs_5cm_and_is_stopped_by_15cm():
     assert poses[-1, 1] - poses[-101, 1] < 0.02  # stopped: no advancement in the last 2 s
 
 
+def test_wheels_that_slide_sideways_drift_down_a_cross_slope():
+    # a 15° slope that falls to -y across the robot's way (+x): with the friction along the
+    # axle a tenth of the rolling one (lateral_friction; tan 15° = 0.27 > 0.1), the tyres give
+    # way sideways and the robot slides downhill; with isotropic friction it holds its line
+    rows = np.arange(200, dtype=np.float32)[:, None] * np.ones((1, 200), dtype=np.float32)
+    slope = (rows[::-1] * RES * np.tan(np.radians(15))).astype(np.float32)  # row 0 is +y: highest
+    drift = {}
+    for across in (1.0, 0.1):
+        robot = robots.parse_robot("pioneer", {"kind": "generated_wheeled", "lateral_friction": across})
+        poses, status, reason = drive(robot, slope, -1.0, 5.0)
+        assert status == "ok", reason
+        drift[across] = (poses[-1, 1] - poses[50, 1], poses[-1, 2] - poses[50, 2])
+    ahead, down = drift[1.0]
+    assert ahead > 0.5 and abs(down) < 0.03, drift  # 0.6 m in 4 s at 0.15 m/s, straight on
+    assert drift[0.1][1] < -0.2, drift
+
+
 def test_generated_footprints_match_their_spec():
     pioneer = robots.parse_robot("pioneer", {"kind": "generated_wheeled", "length": 0.6, "width": 0.4})
     measured, spec = measure_footprint(pioneer.body), pioneer.body.footprint

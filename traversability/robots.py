@@ -71,6 +71,10 @@ class WheeledSpec:
     mass: float = 12.0  # kg, wheels included
     wheel_share: float = 0.25  # of the mass in the four wheels
     friction: float = 1.0
+    # the wheels' friction across their rolling direction (along the axle) as a share of
+    # ``friction``, pybullet's anisotropic friction: a skid-steer tyre slides sideways far more
+    # easily than it slips forward, as Gazebo's mu2 < mu1 models it; 1 is isotropic
+    lateral_friction: float = 1.0
 
     @property
     def wheel_radius(self) -> float:

@@ -128,6 +128,10 @@ class Body:
         if link_friction is not None:
             for j in range(-1, self._call(pybullet.getNumJoints, self.body)):
                 self._call(pybullet.changeDynamics, self.body, j, lateralFriction=link_friction)
+        across = getattr(self.robot, "lateral_friction", 1.0)
+        if across != 1.0:  # a wheel link's y is its axle: scale the friction along it
+            for name in robots.WHEEL_JOINTS:
+                self._call(pybullet.changeDynamics, self.body, joints[name], anisotropicFriction=[1.0, across, 1.0])
 
     def _control_of(self, gait) -> robots.Control:
         """The robot's :class:`robots.Control` for controller ``gait`` (wheel radii measured
