@@ -44,7 +44,7 @@ def test_a_tiny_fit_runs_resumes_and_rejects_a_bad_log(tmp_path):
     summary = read_json(workdir / TARGET)
     assert set(summary["agreement"]["after"]) == {"fit", "held_out", "all"}
     assert summary["maps"]["a"]["fit"] and not summary["maps"]["b"]["fit"]
-    assert set(summary["best"]["values"]) == {"friction", "wheel_force", "speed", "mass"}
+    assert set(summary["best"]["values"]) == {"friction", "lateral_friction", "wheel_force", "speed", "mass"}
     fitted = yaml.safe_load((workdir / "results/fit/pioneer/robot.yaml").read_text())["robots"]["pioneer_fitted"]
     assert fitted["kind"] == "generated_wheeled" and fitted["speed"] == pytest.approx(
         summary["best"]["values"]["speed"], rel=1e-3
