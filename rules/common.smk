@@ -264,6 +264,17 @@ def map_tuples(pattern):
     ]
 
 
+def val_tuples(pattern):
+    """``pattern`` (with {robot}, {map}, {texture}, {spawn}) for every simulation row whose runs
+    may be validation runs: the train maps' rows of the config's spawns (an active round's go
+    to training only)."""
+    return lambda wc: [
+        pattern.format(robot=wc.robot, **row)
+        for row in TUPLE_ROWS
+        if is_train(row["map"]) and spawn_round(row["spawn"]) == 0
+    ]
+
+
 def repeat_options():
     """The walks' settings, shared by rules repeat_map and repeat_val."""
     r = config["repeatability"]

@@ -39,12 +39,8 @@ rule repeat_map:
 rule repeat_val:
     input:
         labels=[rules.merge.output.val],
-        parsed=lambda wc: [
-            rules.parse.output.parsed.format(robot=wc.robot, **r) for r in TUPLE_ROWS if is_train(r["map"])
-        ],
-        runs=lambda wc: [
-            rules.simulate.output.runs.format(robot=wc.robot, **r) for r in TUPLE_ROWS if is_train(r["map"])
-        ],
+        parsed=val_tuples(rules.parse.output.parsed),
+        runs=val_tuples(rules.simulate.output.runs),
         heightmaps=sorted(
             expand(rules.texture.output.heightmap, zip, **zipped([r for r in TEXTURE_ROWS if is_train(r["map"])]))
         ),
@@ -65,7 +61,7 @@ rule repeat_val:
         split="val",
         # the train maps' validation runs only: those of the maps of role validation are
         # their repeat_map jobs'
-        maps=sorted(m for m, spec in config["maps"].items() if spec["role"] == "train"),
+        maps=sorted(m for m in config["maps"] if is_train(m)),
         poses=config["repeatability"]["poses"],
         options=repeat_options(),
         robot=robot_spec,

@@ -341,6 +341,7 @@ def walk_split(
     *,
     poses: int,
     seed: int,
+    dt: float,
     starts=STARTS,
     keep_maps=None,
     jobs: int = 1,
@@ -349,11 +350,10 @@ def walk_split(
     """One job of the repeatability walks: up to ``poses`` poses of every map and texture of
     the tables ``labels`` (rows of the ``split`` split: a held-out map's label tables, or the
     val split; only the maps of ``keep_maps`` where given) drawn from ``seed``
-    (:func:`sample_poses`), walked from each of ``starts`` (:func:`walk_from_each_start`;
-    ``options``: its dt, drop_first, repeats, jitter and yaw_jitter)."""
+    (:func:`sample_poses`), walked for ``dt`` seconds from each of ``starts``
+    (:func:`walk_from_each_start`; ``options``: its drop_first, repeats, jitter and yaw_jitter)."""
     labels = pd.concat(labels, ignore_index=True)
     if keep_maps is not None:
         labels = labels[labels["map"].isin(list(keep_maps))]
     sampled = sample_poses({split: labels}, parsed, poses, seed=seed, runs=runs)
-    dt = options.pop("dt")
     return walk_from_each_start(sampled, maps, robot, physics, urdf, dt, starts=starts, jobs=jobs, **options)
