@@ -14,7 +14,14 @@ def main(snakemake):
     write_figures(robustness_figures(results), snakemake.output.figures)
     tables = {name: table.reset_index().to_dict("records") for name, table in results["tables"].items()}
     write_json(
-        {"accuracy": results["accuracy"], "seconds": results.get("seconds"), "tables": tables}, snakemake.output.summary
+        {
+            "accuracy": results["accuracy"],
+            "decided_accuracy": results["decided_accuracy"],
+            "undecided": results["undecided"],
+            "seconds": results.get("seconds"),
+            "tables": tables,
+        },
+        snakemake.output.summary,
     )
 
 

@@ -66,3 +66,25 @@ def test_the_summary_names_the_real_terrains_kept_for_validation():
     assert "0.880</b> on validation runs (0.931 on ridges: the terrains kept for validation only)" in text
     assert "bars1" not in text
     assert "kept for validation" not in "".join(summary_section(per_map, 2, 100, patch, 0.2, 2.0, metrics, ""))
+
+
+def test_the_robustness_section_gives_the_accuracy_on_the_terrains_the_simulator_decides(tmp_path):
+    from traversability.io import write_json
+    from traversability.report import robustness_section
+
+    summary, figures = tmp_path / "summary.json", tmp_path / "figures.json"
+    write_json([], figures)
+    scores = {"corridor": 2 / 3, "all": 0.915}
+    write_json({"accuracy": scores}, summary)  # an earlier run's summary: no decided terrains
+    text = "".join(robustness_section(str(figures), str(summary)))
+    assert "corridor 67 %" in text and "undecided" not in text
+    write_json(
+        {
+            "accuracy": scores,
+            "decided_accuracy": {"corridor": 1.0, "all": 0.98},
+            "undecided": {"corridor": 6, "all": 14},
+        },
+        summary,
+    )
+    text = "".join(robustness_section(str(figures), str(summary)))
+    assert "corridor 67 %" in text and "corridor 100 % (6 undecided)" in text and "all 98 % (14 undecided)" in text

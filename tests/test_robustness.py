@@ -219,6 +219,10 @@ def test_study_runs_every_sweep_and_scores_it(stub):
     assert results["patches"]["grid"].shape == (2, meta["patch"]["size"], meta["patch"]["size"])
     assert set(results["accuracy"]) == {*robustness.SWEEPS, "all"}
     assert all(0 <= v <= 1 for v in results["accuracy"].values())
+    # one run a terrain decides none of them: no spread to tell a side of the threshold by
+    labelled = sum(int(t["label"].notna().sum()) for t in results["tables"].values())
+    assert labelled > 0 and results["undecided"]["all"] == labelled
+    assert math.isnan(results["decided_accuracy"]["all"])
     figures = robustness_plots.robustness_figures(results)
     assert len(figures) == len(robustness.SWEEPS) + 1
     for figure in figures.values():
@@ -259,6 +263,7 @@ def hand_made_table():
             "label": pd.array([0, 0, 1, pd.NA, 1], dtype="Int8"),
             "predicted_label": np.array([0, 1, 1, 1, 0], dtype=np.int8),
             "correct": pd.array([1, 0, 1, pd.NA, 0], dtype="Int8"),
+            "decided": [True, False, True, False, True],
         }
     )
 
@@ -268,6 +273,26 @@ def test_accuracy_counts_only_the_labelled_rows():
     # labelled rows 0, 1, 2, 4: right on 0 and 2
     assert study.accuracy(table) == pytest.approx(0.5)
     assert math.isnan(study.accuracy(table.assign(label=pd.array([pd.NA] * 5, dtype="Int8"))))
+
+
+def test_accuracy_on_the_decided_terrains_leaves_out_the_simulators_coin_tosses():
+    table = hand_made_table()
+    # labelled and decided: rows 0, 2, 4, right on 0 and 2 (row 1, wrong, is undecided)
+    assert study.accuracy(table, decided_only=True) == pytest.approx(2 / 3)
+    assert math.isnan(study.accuracy(table.assign(decided=False), decided_only=True))
+
+
+def test_the_simulator_decides_a_terrain_two_standard_errors_from_the_threshold():
+    # five runs, std 0.02 (population): standard error 0.01, so 0.02 either side is the line
+    decided = study.decided(
+        mean=[0.25, 0.21, 0.17, 0.25, np.nan, 0.20],
+        std=[0.02, 0.02, 0.02, 0.0, np.nan, 0.0],
+        completed=[5, 5, 5, 1, 0, 5],
+        threshold=0.2,
+    )
+    assert decided.tolist() == [True, False, True, False, False, False]
+    # a run of runs that all agree exactly is decided however near the threshold
+    assert study.decided(0.2001, 0.0, 5, 0.2).item()
 
 
 def test_figures_of_hand_made_results():
@@ -283,6 +308,7 @@ def test_figures_of_hand_made_results():
         "tables": {"wall_distance": table, "grid": grid},
         "threshold": THRESHOLD,
         "accuracy": {"wall_distance": 0.5, "grid": 2 / 3, "all": 4 / 7},
+        "decided_accuracy": {"wall_distance": 2 / 3, "grid": 1.0, "all": 4 / 5},
         "patches": {"wall_distance": np.zeros((5, 74, 74), dtype=np.float32)},
     }
     figures = robustness_plots.robustness_figures(results)

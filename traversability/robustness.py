@@ -39,7 +39,7 @@ from .io import atomic_path
 from .krock import GaitSpec, RobotSpec
 from .patches import Cropper, PatchGeometry
 from .simulation import Physics, StartOffset, flat_start_offset, simulate_ground_truth
-from .study import DEFAULT_STUDY, SWEEPS, accuracy, study_config  # noqa: F401  (DEFAULT_STUDY: part of this module's API)
+from .study import DEFAULT_STUDY, SWEEPS, accuracy, decided, study_config  # noqa: F401  (DEFAULT_STUDY: part of this module's API)
 
 log = logging.getLogger(__name__)
 
@@ -57,6 +57,7 @@ SWEEP_COLUMNS = [
     "label",
     "predicted_label",
     "correct",
+    "decided",
 ]
 
 
@@ -317,6 +318,8 @@ def score_sweep(walks: pd.DataFrame, kind: str, patches: np.ndarray, model, meta
     is_classifier = meta.get("task", "classification") == "classification"
     table["predicted_label"] = ((probability > 0.5) if is_classifier else (predicted > threshold)).astype(np.int8)
     table["correct"] = (table["label"] == table["predicted_label"]).astype("Int8")
+    completed = table["runs"].to_numpy(dtype=float) - table["failed"].to_numpy(dtype=float)
+    table["decided"] = decided(mean.to_numpy(dtype=float), table["advancement_std"], completed, threshold)
     return table[[*SWEEPS[kind], *SWEEP_COLUMNS]]
 
 
@@ -353,8 +356,9 @@ def sweep(
     (regression, metres), advancement_mean and advancement_std (metres, over completed runs),
     runs, failed, start_shift (mean metres the actual start lay ahead of the patch's pose),
     label (simulator: mean advancement > threshold; <NA> if no run completed),
-    predicted_label (probability > 0.5, or predicted advancement > threshold) and correct
-    (<NA> without a label). With ``return_patches`` also the patches (N, size, size).
+    predicted_label (probability > 0.5, or predicted advancement > threshold), correct
+    (<NA> without a label) and decided (the runs' mean lies more than two standard errors from
+    the threshold: :func:`study.decided`). With ``return_patches`` also the patches (N, size, size).
     """
     geometry = PatchGeometry.from_dict(meta["patch"])
     walks, patches = walk_sweep(
@@ -487,7 +491,9 @@ def robustness_study(
     None), each scored by :func:`score_sweep`.
 
     Returns a dict: ``tables`` {kind: DataFrame of :func:`sweep`}, ``patches`` {kind: (N, size,
-    size) float32 metres}, ``accuracy`` {kind: float, "all": over every row}, ``threshold``,
+    size) float32 metres}, ``accuracy`` {kind: float, "all": over every row},
+    ``decided_accuracy`` (the same over the terrains the simulator decides, :func:`study.decided`)
+    and ``undecided`` {kind: how many labelled terrains it leaves undecided}, ``threshold``,
     ``dt``, ``resolution`` (m/px of the patches), ``sensor`` (metres from a patch's left edge to
     the pose sensor), ``offset`` (the measured :class:`StartOffset` as a dict), ``config`` (the merged
     config) and ``seconds`` (wall time of walking each sweep).
@@ -509,11 +515,18 @@ def robustness_study(
     for kind, table in tables.items():
         log.info("sweep %s: accuracy %.2f", kind, accuracy(table))
     scores = {kind: accuracy(table) for kind, table in tables.items()}
-    scores["all"] = accuracy(pd.concat(tables.values(), ignore_index=True)) if tables else float("nan")
+    everything = pd.concat(tables.values(), ignore_index=True) if tables else None
+    scores["all"] = accuracy(everything) if tables else float("nan")
+    on_decided = {kind: accuracy(table, decided_only=True) for kind, table in tables.items()}
+    on_decided["all"] = accuracy(everything, decided_only=True) if tables else float("nan")
+    undecided = {kind: _undecided(table) for kind, table in tables.items()}
+    undecided["all"] = sum(undecided.values())
     return {
         "tables": tables,
         "patches": walks["patches"],
         "accuracy": scores,
+        "decided_accuracy": on_decided,
+        "undecided": undecided,
         "threshold": threshold,
         "dt": walks["dt"],
         "resolution": geometry.resolution,
@@ -522,3 +535,8 @@ def robustness_study(
         "config": walks["config"],
         "seconds": walks["seconds"],
     }
+
+
+def _undecided(table: pd.DataFrame) -> int:
+    """How many labelled terrains of a scored sweep the simulator leaves undecided."""
+    return int((table["label"].notna().to_numpy() & ~table["decided"].to_numpy(dtype=bool)).sum())

@@ -63,10 +63,34 @@ def study_config(config: dict | None = None) -> dict:
     return merged
 
 
-def accuracy(table: pd.DataFrame) -> float:
+# standard errors between the simulator's mean advancement on a terrain and the threshold for
+# the simulator to decide the terrain's label (:func:`decided`)
+DECIDED_Z = 2.0
+
+
+def decided(mean, std, completed, threshold: float, z: float = DECIDED_Z):
+    """Whether the simulator decides each terrain's label: the mean advancement of its runs
+    lies more than ``z`` standard errors (``std`` / sqrt(n - 1), n the ``completed`` runs, std
+    over them without Bessel's correction) from ``threshold``; never with fewer than two
+    completed runs. Elsewhere the label is a coin the runs toss: near the robot's limits its
+    five runs end on both sides of the threshold, and any model agrees with their mean half
+    the time. Arrays (or scalars) in, a bool array out."""
+    import numpy as np
+
+    mean, std, completed = (np.asarray(v, dtype=float) for v in (mean, std, completed))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        error = std / np.sqrt(completed - 1)
+        far = np.abs(mean - threshold) > z * error
+    return np.asarray(far & (completed >= 2) & np.isfinite(mean), dtype=bool)
+
+
+def accuracy(table: pd.DataFrame, decided_only: bool = False) -> float:
     """Share of rows whose predicted label equals the simulator's label, over the rows that
-    have a label (NaN when none has)."""
+    have a label (NaN when none has); with ``decided_only``, over the rows whose label the
+    simulator decides (the table's ``decided`` column, :func:`decided`)."""
     known = table["label"].notna().to_numpy()
+    if decided_only:
+        known = known & table["decided"].to_numpy(dtype=bool)
     if not known.any():
         return float("nan")
     labels = table["label"].to_numpy()[known].astype(int)

@@ -120,12 +120,16 @@ def sweep_figure(
     else:
         right.set_ylabel("predicted advancement (cm)", color="tab:orange")
     correct = table["correct"]
-    for value, ok, y in zip(x, correct, score):
+    decided = _decided(table)
+    for value, ok, sure, y in zip(x, correct, decided, score):
         if pd.isna(ok):
             continue
-        right.plot(value, y, marker="o", ms=13, mfc="none", mec="tab:green" if ok else "tab:red", mew=2)
+        colour = ("tab:green" if ok else "tab:red") if sure else "tab:gray"
+        right.plot(value, y, marker="o", ms=13, mfc="none", mec=colour, mew=2)
     right.plot([], [], marker="o", ls="", mfc="none", mec="tab:green", mew=2, label="agrees with the simulator")
     right.plot([], [], marker="o", ls="", mfc="none", mec="tab:red", mew=2, label="disagrees")
+    if not decided.all():
+        right.plot([], [], marker="o", ls="", mfc="none", mec="tab:gray", mew=2, label="simulator undecided")
     lines = ax.get_legend_handles_labels()
     more = right.get_legend_handles_labels()
     # below the axes: inside, it would hide points wherever they lie
@@ -141,9 +145,26 @@ def sweep_figure(
     fixed = fixed_parameters(params)
     fig.suptitle(
         f"{_TITLES[kind]}\nmodel agrees with the simulator on {accuracy(table):.0%} of the terrains"
-        f" ({fixed + '; ' if fixed else ''}{_runs_text(table, 'terrain', 'on each')})"
+        f"{_decided_text(table)} ({fixed + '; ' if fixed else ''}{_runs_text(table, 'terrain', 'on each')})"
     )
     return fig
+
+
+def _decided(table: pd.DataFrame) -> np.ndarray:
+    """The table's ``decided`` column (tables of earlier runs lack it: all decided)."""
+    if "decided" not in table:
+        return np.ones(len(table), dtype=bool)
+    return table["decided"].to_numpy(dtype=bool)
+
+
+def _decided_text(table: pd.DataFrame) -> str:
+    """``", 100 % of the 5 it decides"`` where the simulator leaves some terrains undecided."""
+    decided = _decided(table) & table["label"].notna().to_numpy()
+    if decided.sum() == table["label"].notna().sum():
+        return ""
+    if not decided.any():
+        return ", none of which the simulator decides"
+    return f", {accuracy(table, decided_only=True):.0%} of the {int(decided.sum())} it decides"
 
 
 def grid_figure(table: pd.DataFrame, threshold: float, params: dict | None = None):
@@ -166,6 +187,7 @@ def grid_figure(table: pd.DataFrame, threshold: float, params: dict | None = Non
     model = cells("probability") if classifier else cells("predicted_advancement") * 100
     simulator = cells("advancement_mean") * 100
     correct = cells("correct")
+    undecided = cells("decided") == 0 if "decided" in table else np.zeros_like(correct, dtype=bool)
     fig, axes = plt.subplots(1, 2, figsize=(11, 4.6))
     top = max(float(np.nanmax(simulator)) if np.isfinite(simulator).any() else 1.0, threshold * 100 + 1)
     low = min(float(np.nanmin(simulator)) if np.isfinite(simulator).any() else 0.0, threshold * 100 - 1)
@@ -185,7 +207,9 @@ def grid_figure(table: pd.DataFrame, threshold: float, params: dict | None = Non
             for j in range(len(distances)):
                 if np.isfinite(values[i, j]):
                     ax.text(j, i, fmt.format(values[i, j]), ha="center", va="center", fontsize=7)
-                if correct[i, j] == 0:
+                if undecided[i, j]:
+                    ax.add_patch(Rectangle((j - 0.47, i - 0.47), 0.94, 0.94, fill=False, ec="gray", lw=1.5, ls=":"))
+                elif correct[i, j] == 0:
                     ax.add_patch(Rectangle((j - 0.47, i - 0.47), 0.94, 0.94, fill=False, ec="black", lw=2.5))
         ax.set_xticks(range(len(distances)), [f"{d * 100:.0f}" for d in distances])
         ax.set_yticks(range(len(heights)), [f"{h * 100:.0f}" for h in heights])
@@ -195,15 +219,17 @@ def grid_figure(table: pd.DataFrame, threshold: float, params: dict | None = Non
     fixed = fixed_parameters(params)
     fig.suptitle(
         f"Walls of every height and distance: model and simulator agree on {accuracy(table):.0%} "
-        f"of the cells (framed: they disagree)\nthreshold {threshold * 100:.0f} cm; "
+        f"of the cells{_decided_text(table)}\n(framed: they disagree; dotted: the simulator's runs leave "
+        f"the cell undecided) threshold {threshold * 100:.0f} cm; "
         f"{fixed + '; ' if fixed else ''}{_runs_text(table, 'cell', 'in each')}"
     )
     fig.tight_layout()
     return fig
 
 
-def accuracy_figure(scores: dict):
-    """Accuracy of the model against the simulator per sweep."""
+def accuracy_figure(scores: dict, decided: dict | None = None):
+    """Accuracy of the model against the simulator per sweep; ``decided``: the same over the
+    terrains the simulator decides (:func:`study.decided`), drawn as diamonds."""
     names = [k for k in scores if k != "all"]
     fig, ax = plt.subplots(figsize=(6, 3.4))
     values = [scores[k] * 100 for k in names]
@@ -221,6 +247,15 @@ def accuracy_figure(scores: dict):
         lw=1,
         label=f"all crafted terrains: {scores.get('all', np.nan):.0%}",
     )
+    if decided:
+        ax.plot(
+            range(len(names)),
+            [decided.get(k, np.nan) * 100 for k in names],
+            "D",
+            color="black",
+            ls="",
+            label="on the terrains the simulator decides",
+        )
     ax.set_ylim(0, 110)
     ax.set_ylabel("accuracy against the simulator (%)")
     ax.set_xlabel("sweep of crafted terrains")
@@ -255,5 +290,7 @@ def robustness_figures(results: dict) -> dict:
                 kind, table, threshold, patches.get(kind), resolution, sensor, config.get(kind)
             )
     if tables:
-        figures["Accuracy against the simulator per sweep"] = accuracy_figure(results["accuracy"])
+        figures["Accuracy against the simulator per sweep"] = accuracy_figure(
+            results["accuracy"], results.get("decided_accuracy")
+        )
     return figures
