@@ -16,6 +16,7 @@ from traversability.config import (
 )
 from traversability import fit as fitting
 from traversability.errors import ConfigError
+from traversability.precision import cpu_trains_in
 from traversability.reference_runs import label_rule
 from traversability.robots import resolve_urdf, robot_view, threshold_view
 from traversability.study import study_config
@@ -142,6 +143,17 @@ def compared_map():
 def per_robot(rows):
     """``rows`` of wildcards once for every robot (the jobs of a rule with a {robot} wildcard)."""
     return [dict(robot=r, **row) for r in ROBOT_NAMES for row in rows]
+
+
+def train_threads(wildcards):
+    """Rule train's threads. These small networks train as fast on one thread as on two in
+    bfloat16 and 1.2 times as fast on two in float32 (benchmarks/training.py --threads, README
+    "Performance"): a model takes one, so that the other core walks, trains or evaluates
+    beside it, but the final model takes two where this machine's CPU trains it in float32
+    (the longest job of the run, which nothing else waits beside at the end)."""
+    if wildcards.stage != "final" or cpu_trains_in(TRAINING.get("precision", "auto")) == "bfloat16":
+        return 1
+    return 2
 
 
 def training_settings(wildcards):

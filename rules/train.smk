@@ -16,11 +16,9 @@ rule train:
         robot_benchmark("train", MODEL)
     conda:
         "../envs/traversability.yaml"
-    # one: these small networks train as fast on one thread as on two in bfloat16 and 1.2
-    # times as fast in float32 (benchmarks/training.py --threads, README "Performance"), so
-    # the other core walks, trains or evaluates beside them; --set-threads train=N on a bigger
-    # machine or with a larger network
-    threads: 1
+    # train_threads: one, but two for the final model where the CPU trains it in float32;
+    # --set-threads train=N on a bigger machine or with a larger network
+    threads: train_threads
     resources:
         mem_mb=3000,
         runtime=240,

@@ -17,11 +17,24 @@ import contextlib
 import functools
 from pathlib import Path
 
-import torch
-
-PRECISIONS = {"float32": torch.float32, "bfloat16": torch.bfloat16}
-CHOICES = ("auto", *PRECISIONS)
+# torch is imported where a function needs it, and PRECISIONS (the torch dtypes) on first use
+# (``__getattr__``): the Snakefile asks :func:`cpu_trains_in` how many threads a training
+# takes, and every job parses the Snakefile, so that must not load torch
+CHOICES = ("auto", "float32", "bfloat16")
 CPU_BF16_FLAGS = ("amx_bf16", "avx512_bf16")
+
+
+@functools.cache
+def _dtypes() -> dict:
+    import torch
+
+    return {"float32": torch.float32, "bfloat16": torch.bfloat16}
+
+
+def __getattr__(name):
+    if name == "PRECISIONS":  # precision name -> torch dtype
+        return _dtypes()
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 @functools.cache
@@ -36,13 +49,30 @@ def _cpu_flags() -> frozenset[str]:
     return frozenset()
 
 
+def cpu_native_bfloat16() -> bool:
+    """True when this machine's CPU computes bfloat16 natively (AMX or AVX512-BF16)."""
+    return any(flag in _cpu_flags() for flag in CPU_BF16_FLAGS)
+
+
+def cpu_trains_in(precision: str) -> str:
+    """``float32`` or ``bfloat16``: what ``precision`` (one of :data:`CHOICES`) resolves to on
+    this machine's CPU, without torch."""
+    if precision not in CHOICES:
+        raise ValueError(f"unknown precision {precision!r} (known: {', '.join(CHOICES)})")
+    if precision == "auto":
+        return "bfloat16" if cpu_native_bfloat16() else "float32"
+    return precision
+
+
 def native_bfloat16(device) -> bool:
     """True when ``device`` computes bfloat16 natively (see the module docstring)."""
+    import torch
+
     device = torch.device(device)
     if device.type == "cuda":
         return torch.cuda.is_available() and torch.cuda.is_bf16_supported()
     if device.type == "cpu":
-        return any(flag in _cpu_flags() for flag in CPU_BF16_FLAGS)
+        return cpu_native_bfloat16()
     return False
 
 
@@ -60,4 +90,6 @@ def autocast(device, precision: str):
     a no-op for float32."""
     if precision == "float32":
         return contextlib.nullcontext()
-    return torch.autocast(torch.device(device).type, dtype=PRECISIONS[precision])
+    import torch
+
+    return torch.autocast(torch.device(device).type, dtype=_dtypes()[precision])
