@@ -81,6 +81,7 @@ rule fit_candidate:
         runs=lambda wc: fit_spec(wc.robot)["runs_per_map"],
         max_time=lambda wc: fit_spec(wc.robot)["max_time"],
         seed=lambda wc: derive_seed(config["seed"], "fit", wc.robot),
+        weights=lambda wc: fitting.weights_of(fit_spec(wc.robot).get("weights")),
     script:
         "../scripts/fit_candidate.py"
 

@@ -227,6 +227,17 @@ properties:
             runs_per_map: {type: [integer, "null"], minimum: 1, default: 8, description: "recorded runs each candidate drives again per fit map (null - all)"}
             max_time: {type: [number, "null"], exclusiveMinimum: 0, default: 10.0, description: "seconds of each run a candidate drives (null - as recorded)"}
             evaluation_runs: {type: [integer, "null"], minimum: 1, default: null, description: "recorded runs per map driven before and after the fit, in full (null - all)"}
+            weights:
+              type: object
+              default: {}
+              additionalProperties: false
+              description: "the weight of each term of a candidate's score (fit.WEIGHTS: 1, heading_change 0)"
+              properties:
+                advancement: {type: number, minimum: 0, description: "Wasserstein distance of the advancements over the label's window, over its threshold"}
+                heading_change: {type: number, minimum: 0, description: "Wasserstein distance of the heading's turn over that window, over fit.HEADING_SCALE (0.1 rad)"}
+                share: {type: number, minimum: 0, description: difference of the traversable shares}
+                stall_rate: {type: number, minimum: 0, description: difference of the shares of runs that stalled}
+                flip_rate: {type: number, minimum: 0, description: difference of the shares of runs that flipped}
   active:
     type: object
     default: {}

@@ -22,6 +22,7 @@ def main(snakemake):
         p.max_time,
         p.seed,
         snakemake.output.score,
+        p.weights,
     )
 
 

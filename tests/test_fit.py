@@ -118,6 +118,22 @@ def test_a_candidate_drives_the_recorded_runs_again_and_scores_them():
     assert scores[0.08] < 0.5 < scores[0.15]
 
 
+def test_the_headings_turn_counts_in_the_distance_only_where_a_fit_weighs_it():
+    """A recorded run that turns 0.1 rad/s against a simulated one as fast that drives straight:
+    the heading term sees them apart (the turns differ by 0.15 rad over 1.5 s), the others do
+    not; its weight is 0 unless the fit's weights give it one."""
+    t = np.arange(300) / 50.0
+    straight = pd.DataFrame({"run": 0, "t": t, "x": 0.1 * t, "y": 0.0, "z": 0.0, "roll": 0.0, "pitch": 0.0, "yaw": 0.0})
+    turning = straight.assign(yaw=0.1 * t)  # the same progress along each row's heading, nearly
+    rule = rr.LabelRule(t_min=0.5, t_max=4.0, threshold=0.10)
+    default = fit.compare(turning, straight, rule)
+    assert default["terms"]["heading_change"] == pytest.approx(0.15 / fit.HEADING_SCALE, rel=0.01)
+    assert default["terms"]["share"] == 0.0
+    weighed = fit.compare(turning, straight, rule, {"heading_change": 2.0})
+    assert weighed["distance"] == pytest.approx(default["distance"] + 2.0 * default["terms"]["heading_change"])
+    assert fit.weights_of({"share": 3}) == {**fit.WEIGHTS, "share": 3.0}
+
+
 def test_runs_stamped_by_another_clock_are_driven_by_the_robots():
     """A log of a simulator at half real time under a wall-clock logger: a row every 0.01 s
     of the robot's time, stamped 0.02 s apart, the robot at 0.15 m/s of its own time. Driven

@@ -9,9 +9,11 @@ and searches them for the values whose simulated runs match the robot's recorded
   first pose (x, y, yaw) for as long as they lasted (at most ``max_time``), and its poses are
   read at the recorded run's own times (:func:`simulate_runs_like`), so that both go through
   the same label rule row for row;
-- its score (:func:`score`, lower is better) is, averaged over the maps, the Wasserstein
-  distance between the recorded and simulated advancements (over the rule's threshold) plus
-  the differences of the traversable shares and of the stall and flip rates;
+- its score (:func:`score`, lower is better) is, averaged over the maps, a weighted sum
+  (:data:`WEIGHTS`, ``fit.weights``) of the Wasserstein distance between the recorded and
+  simulated advancements (over the rule's threshold), the differences of the traversable
+  shares and of the stall and flip rates, and the Wasserstein distance between the heading's
+  turns over the label's window (over :data:`HEADING_SCALE`; weight 0 by default);
 - the optimiser is CMA-ES (``cmaes``, CyberAgent's, the one optuna uses) on the parameters
   scaled to [0, 1]; a round's state (the optimiser and what it asked) is a pickle, the next
   round's proposal reads it and the round's scores (:func:`propose`), so the files are the
@@ -194,19 +196,32 @@ def truncated_like(recorded: pd.DataFrame, simulated: pd.DataFrame, max_time: fl
     return recorded[_elapsed(recorded) <= max_time + 1e-9]
 
 
-def compare(recorded: pd.DataFrame, simulated: pd.DataFrame, rule: rr.LabelRule) -> dict:
-    """Recorded against simulated runs of one map: each's summary (:func:`reference_runs.map_summary`)
-    and the distance of :func:`score`'s terms."""
+# the terms of a candidate's distance on one map (:func:`compare`) and their default weights:
+# the heading's turn is left out unless a config weighs it (fit.weights)
+WEIGHTS = {"advancement": 1.0, "heading_change": 0.0, "share": 1.0, "stall_rate": 1.0, "flip_rate": 1.0}
+HEADING_SCALE = 0.1  # rad: the heading term is the turns' Wasserstein distance over this
+
+
+def weights_of(spec: dict | None) -> dict:
+    """:data:`WEIGHTS` updated by a fit's ``weights`` (None or {}: the defaults)."""
+    return {**WEIGHTS, **{k: float(v) for k, v in (spec or {}).items()}}
+
+
+def compare(recorded: pd.DataFrame, simulated: pd.DataFrame, rule: rr.LabelRule, weights: dict | None = None) -> dict:
+    """Recorded against simulated runs of one map: each's summary (:func:`reference_runs.map_summary`),
+    :func:`score`'s terms, and their sum ``distance`` weighted by ``weights`` (:func:`weights_of`)."""
     from scipy.stats import wasserstein_distance
 
     summaries = {"recorded": rr.map_summary(recorded, rule), "simulated": rr.map_summary(simulated, rule)}
-    a, b = rr.advancements(recorded, rule)["advancement"], rr.advancements(simulated, rule)["advancement"]
-    w1 = float(wasserstein_distance(a, b)) / rule.threshold if len(a) and len(b) else 1.0
-    terms = {"advancement": w1}
+    a, b = rr.advancements(recorded, rule), rr.advancements(simulated, rule)
+    terms = {}
+    for name, scale in (("advancement", rule.threshold), ("heading_change", HEADING_SCALE)):
+        terms[name] = float(wasserstein_distance(a[name], b[name])) / scale if len(a) and len(b) else 1.0
     for name in ("share", "stall_rate", "flip_rate"):
         r, s = summaries["recorded"][name], summaries["simulated"][name]
         terms[name] = abs(r - s) if math.isfinite(r) and math.isfinite(s) else 1.0
-    return {**summaries, "terms": terms, "distance": float(sum(terms.values()))}
+    weights = weights_of(weights)
+    return {**summaries, "terms": terms, "distance": float(sum(weights[k] * v for k, v in terms.items()))}
 
 
 def score(comparisons: dict) -> float:
@@ -428,15 +443,18 @@ def propose_job(state_path, candidate_paths, space_spec, settings, entry, state_
     write_json(candidates, candidates_out)
 
 
-def candidate_job(candidates, index, entry, name, heightmaps, references, physics, rule, runs, max_time, seed, output):
-    """Rule fit_candidate: one candidate's recorded runs driven again on the fit maps, scored."""
+def candidate_job(
+    candidates, index, entry, name, heightmaps, references, physics, rule, runs, max_time, seed, output, weights=None
+):
+    """Rule fit_candidate: one candidate's recorded runs driven again on the fit maps, scored
+    with the terms' ``weights`` (:func:`weights_of`)."""
     from .io import read_json, read_parquet, write_json
 
     candidate = read_json(candidates)[int(index)]
     maps = {m: _map(path) for m, path in heightmaps.items()}
     recorded = {m: read_parquet(path) for m, path in references.items()}
     driven = drive_maps(with_values(entry, candidate["values"]), name, maps, recorded, physics, max_time, runs, seed)
-    comparisons = {m: compare(r, s, rule) for m, (r, s) in driven.items()}
+    comparisons = {m: compare(r, s, rule, weights) for m, (r, s) in driven.items()}
     write_json({**candidate, "score": score(comparisons), "maps": comparisons}, output)
 
 
