@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 import yaml
 
-from traversability import robots, terrain
+from traversability import frames, robots, terrain
 from traversability.calibration import calibrate
 from traversability.errors import ConfigError
 from traversability.krock import GaitSpec, joint_targets
@@ -99,6 +99,24 @@ def test_wheels_that_slide_sideways_drift_down_a_cross_slope():
     ahead, down = drift[1.0]
     assert ahead > 0.5 and abs(down) < 0.03, drift  # 0.6 m in 4 s at 0.15 m/s, straight on
     assert drift[0.1][1] < -0.2, drift
+
+
+def test_a_chassis_hard_to_turn_tips_slower_off_a_step():
+    # driving off a 12 cm step (the ground drops at x = 0) the chassis tips nose-down as its
+    # front wheels leave the edge; with thirty times a box's inertia (the fit's inertia_scale)
+    # it tips at well under half the rate (measured 3.4 against 1.4 rad/s); zero is refused
+    ledge = flat()[:150]
+    ledge[:, :100] = 0.12
+    rate = {}
+    for scale in (1.0, 30.0):
+        robot = robots.parse_robot("pioneer", {"kind": "generated_wheeled", "inertia_scale": scale})
+        poses, status, reason = drive(robot, ledge, -0.8, 6.0)
+        assert status == "ok" and poses[-1, 1] > 0.1, (reason, poses[-1, 1])  # it went over
+        pitch = frames.quaternion_to_euler(*poses[:, 4:8].T)[1]
+        rate[scale] = float(np.abs(np.diff(pitch)).max() * 50)  # rad/s at 50 Hz
+    assert rate[30.0] < 0.6 * rate[1.0], rate
+    with pytest.raises(ConfigError, match="inertia_scale: 0 must be > 0"):
+        robots.parse_robot("pioneer", {"kind": "generated_wheeled", "inertia_scale": 0})
 
 
 def test_generated_footprints_match_their_spec():

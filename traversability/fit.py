@@ -42,7 +42,15 @@ log = logging.getLogger(__name__)
 
 # the robot entry's keys a fit may free, by kind (dotted: a key of a nested mapping)
 FREE = {
-    "generated_wheeled": ("friction", "lateral_friction", "mass", "speed", "wheel_force", "wheel_share"),
+    "generated_wheeled": (
+        "friction",
+        "lateral_friction",
+        "inertia_scale",
+        "mass",
+        "speed",
+        "wheel_force",
+        "wheel_share",
+    ),
     "generated_legged": ("foot_friction", "mass", "motor_torque", "motor_speed", "gait.frequency"),
     "urdf": ("friction", "mass", "controller.speed", "controller.force", "controller.frequency"),
 }
@@ -51,6 +59,7 @@ DEFAULTS = {
     "generated_wheeled": {
         "friction": 1.0,
         "lateral_friction": 1.0,
+        "inertia_scale": 1.0,
         "mass": 12.0,
         "speed": 0.15,
         "wheel_force": 10.0,

@@ -75,6 +75,10 @@ class WheeledSpec:
     # ``friction``, pybullet's anisotropic friction: a skid-steer tyre slides sideways far more
     # easily than it slips forward, as Gazebo's mu2 < mu1 models it; 1 is isotropic
     lateral_friction: float = 1.0
+    # the chassis' moments of inertia as a multiple of a uniform box's of its mass: above 1 its
+    # mass sits further out (batteries at the ends), and it pitches, rolls and turns harder
+    # (a public Gazebo Pioneer 3-AT model's base has some 40 times a box's)
+    inertia_scale: float = 1.0
 
     @property
     def wheel_radius(self) -> float:
@@ -547,6 +551,8 @@ def parse_robot(name: str, spec: dict, threshold_key: bool = True) -> Robot:
     elif kind == "generated_wheeled":
         drive = {k: spec.pop(k) for k in ("speed", "wheel_force") if k in spec}
         body = _dataclass(WheeledSpec, {"name": name, **spec}, key)
+        if body.inertia_scale <= 0:
+            raise ConfigError(f"config key {key}.inertia_scale: {body.inertia_scale!r} must be > 0")
         controller = Wheels(
             tuple((joint, 1.0) for joint in WHEEL_JOINTS),
             speed=float(drive.get("speed", 0.15)),

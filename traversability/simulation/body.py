@@ -128,6 +128,10 @@ class Body:
         if link_friction is not None:
             for j in range(-1, self._call(pybullet.getNumJoints, self.body)):
                 self._call(pybullet.changeDynamics, self.body, j, lateralFriction=link_friction)
+        scale = getattr(self.robot, "inertia_scale", 1.0)
+        if scale != 1.0:  # the chassis is the base link; pybullet took its inertia from its box
+            diagonal = self._call(pybullet.getDynamicsInfo, self.body, -1)[2]
+            self._call(pybullet.changeDynamics, self.body, -1, localInertiaDiagonal=[scale * v for v in diagonal])
         across = getattr(self.robot, "lateral_friction", 1.0)
         if across != 1.0:  # a wheel link's y is its axle: scale the friction along it
             for name in robots.WHEEL_JOINTS:
