@@ -40,6 +40,7 @@ from .krock import GaitSpec, RobotSpec
 from .patches import Cropper, PatchGeometry
 from .simulation import Physics, StartOffset, flat_start_offset, simulate_ground_truth
 from .study import DEFAULT_STUDY, SWEEPS, accuracy, decided, study_config  # noqa: F401  (DEFAULT_STUDY: part of this module's API)
+from .study import undecided as count_undecided
 
 log = logging.getLogger(__name__)
 
@@ -519,7 +520,7 @@ def robustness_study(
     scores["all"] = accuracy(everything) if tables else float("nan")
     on_decided = {kind: accuracy(table, decided_only=True) for kind, table in tables.items()}
     on_decided["all"] = accuracy(everything, decided_only=True) if tables else float("nan")
-    undecided = {kind: _undecided(table) for kind, table in tables.items()}
+    undecided = {kind: count_undecided(table) for kind, table in tables.items()}
     undecided["all"] = sum(undecided.values())
     return {
         "tables": tables,
@@ -535,8 +536,3 @@ def robustness_study(
         "config": walks["config"],
         "seconds": walks["seconds"],
     }
-
-
-def _undecided(table: pd.DataFrame) -> int:
-    """How many labelled terrains of a scored sweep the simulator leaves undecided."""
-    return int((table["label"].notna().to_numpy() & ~table["decided"].to_numpy(dtype=bool)).sum())

@@ -96,3 +96,9 @@ def accuracy(table: pd.DataFrame, decided_only: bool = False) -> float:
     labels = table["label"].to_numpy()[known].astype(int)
     predicted = table["predicted_label"].to_numpy()[known].astype(int)
     return float((labels == predicted).mean())
+
+
+def undecided(table: pd.DataFrame) -> int:
+    """How many labelled rows of a scored sweep table the simulator leaves undecided (its
+    ``decided`` column, :func:`decided`)."""
+    return int((table["label"].notna().to_numpy() & ~table["decided"].to_numpy(dtype=bool)).sum())

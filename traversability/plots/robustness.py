@@ -9,7 +9,7 @@ import pandas as pd
 from matplotlib.colors import TwoSlopeNorm
 from matplotlib.patches import Rectangle
 
-from ..study import SWEEPS, accuracy
+from ..study import SWEEPS, accuracy, undecided
 from .common import TRAVERSABILITY_CMAP, plt
 
 _AXIS = {
@@ -159,12 +159,12 @@ def _decided(table: pd.DataFrame) -> np.ndarray:
 
 def _decided_text(table: pd.DataFrame) -> str:
     """``", 100 % of the 5 it decides"`` where the simulator leaves some terrains undecided."""
-    decided = _decided(table) & table["label"].notna().to_numpy()
-    if decided.sum() == table["label"].notna().sum():
+    if "decided" not in table or not undecided(table):
         return ""
-    if not decided.any():
+    known = int(table["label"].notna().sum()) - undecided(table)
+    if not known:
         return ", none of which the simulator decides"
-    return f", {accuracy(table, decided_only=True):.0%} of the {int(decided.sum())} it decides"
+    return f", {accuracy(table, decided_only=True):.0%} of the {known} it decides"
 
 
 def grid_figure(table: pd.DataFrame, threshold: float, params: dict | None = None):
