@@ -119,6 +119,45 @@ def test_a_chassis_hard_to_turn_tips_slower_off_a_step():
         robots.parse_robot("pioneer", {"kind": "generated_wheeled", "inertia_scale": 0})
 
 
+def test_uneven_grip_turns_a_robot_across_a_slope_the_same_way_each_time():
+    # a 10° slope falling to -y across the robot's way, tyres that slide sideways (lateral
+    # friction 0.2): with every wheel gripping alike it holds its heading (measured 0.002 rad
+    # over 4 s); with each wheel's grip redrawn every 0.2 s (traction_noise 0.7) the wheels slip
+    # unequally and it turns (0.028 rad) and falls behind, the same draws from the same spawn
+    rows = np.arange(200, dtype=np.float32)[:, None] * np.ones((1, 200), dtype=np.float32)
+    slope = (rows[::-1] * RES * np.tan(np.radians(10))).astype(np.float32)
+    turned, ahead, runs = {}, {}, {}
+    for noise in (0.0, 0.7, 0.7):
+        robot = robots.parse_robot(
+            "pioneer", {"kind": "generated_wheeled", "lateral_friction": 0.2, "traction_noise": noise}
+        )
+        poses, status, reason = drive(robot, slope, -1.0, 5.0)
+        assert status == "ok", reason
+        yaw = frames.quaternion_to_euler(*poses[:, 4:8].T)[2]
+        turned[noise], ahead[noise] = float(np.ptp(yaw[50:])), poses[-1, 1] - poses[50, 1]
+        runs.setdefault(noise, []).append(poses)
+    assert turned[0.7] > 5 * turned[0.0] and turned[0.7] > 0.01, turned
+    assert ahead[0.7] < ahead[0.0] - 0.03, ahead
+    np.testing.assert_array_equal(*runs[0.7])
+    with pytest.raises(ConfigError, match="traction_period: 0 must be > 0"):
+        robots.parse_robot("pioneer", {"kind": "generated_wheeled", "traction_period": 0})
+
+
+def test_the_grip_factors_are_of_mean_one_and_of_the_spawn_and_period_alone():
+    from traversability.simulation.body import Traction
+
+    traction = Traction(None, 0, [1, 2, 3, 4], 0.8, 0.5, 0.2, (1.0, -2.0, 0.3))
+    draws = np.array([traction.factors(k) for k in range(4000)])
+    assert draws.shape == (4000, 4)
+    assert draws.mean() == pytest.approx(1.0, abs=0.02)
+    assert np.log(draws).std() == pytest.approx(0.5, abs=0.02)
+    np.testing.assert_array_equal(
+        traction.factors(7), Traction(None, 0, [1, 2, 3, 4], 0.8, 0.5, 0.2, (1.0, -2.0, 0.3)).factors(7)
+    )
+    other = Traction(None, 0, [1, 2, 3, 4], 0.8, 0.5, 0.2, (1.0, -2.0, 0.31))
+    assert not np.array_equal(traction.factors(7), other.factors(7))
+
+
 def test_generated_footprints_match_their_spec():
     pioneer = robots.parse_robot("pioneer", {"kind": "generated_wheeled", "length": 0.6, "width": 0.4})
     measured, spec = measure_footprint(pioneer.body), pioneer.body.footprint

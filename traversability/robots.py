@@ -79,6 +79,13 @@ class WheeledSpec:
     # mass sits further out (batteries at the ends), and it pitches, rolls and turns harder
     # (a public Gazebo Pioneer 3-AT model's base has some 40 times a box's)
     inertia_scale: float = 1.0
+    # how unevenly the wheels grip: each wheel's friction is ``friction`` times a log-normal
+    # factor of mean 1 whose log has this standard deviation, redrawn every ``traction_period``
+    # seconds. On level ground the wheels roll and the grip hardly matters; where the ground
+    # tilts or an edge pushes back they slip, unequally, and the robot slows and turns, as
+    # Gazebo's Pioneer does on rough ground (issue 24). 0: every wheel grips alike, always.
+    traction_noise: float = 0.0
+    traction_period: float = 0.2  # s
 
     @property
     def wheel_radius(self) -> float:
@@ -551,8 +558,9 @@ def parse_robot(name: str, spec: dict, threshold_key: bool = True) -> Robot:
     elif kind == "generated_wheeled":
         drive = {k: spec.pop(k) for k in ("speed", "wheel_force") if k in spec}
         body = _dataclass(WheeledSpec, {"name": name, **spec}, key)
-        if body.inertia_scale <= 0:
-            raise ConfigError(f"config key {key}.inertia_scale: {body.inertia_scale!r} must be > 0")
+        for positive in ("inertia_scale", "traction_period"):
+            if getattr(body, positive) <= 0:
+                raise ConfigError(f"config key {key}.{positive}: {getattr(body, positive)!r} must be > 0")
         controller = Wheels(
             tuple((joint, 1.0) for joint in WHEEL_JOINTS),
             speed=float(drive.get("speed", 0.15)),

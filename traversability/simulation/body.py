@@ -86,6 +86,37 @@ def measure_footprint(body, urdf_path: str | None = None) -> robots.Footprint:
     )
 
 
+class Traction:
+    """Uneven grip of a wheeled robot (``WheeledSpec.traction_noise``): in period k of
+    ``period`` seconds, wheel i's friction is ``friction`` times exp(noise z - noise^2 / 2),
+    z standard normal, a factor of mean 1.
+
+    The draws are a function of the spawn pose and k alone, not of a generator's state, so a
+    run's replay and each of its branches (:mod:`.branches`) meet the same grip at the same
+    time, and the same spawn gives the same run."""
+
+    def __init__(self, call, body: int, links: list[int], friction: float, noise: float, period: float, spawn):
+        self._call, self._body, self._links = call, body, list(links)
+        self._friction, self._noise, self._period = float(friction), float(noise), float(period)
+        # the seed's words: the spawn pose's float64 bits
+        self._seed = np.frombuffer(np.asarray(spawn, dtype=np.float64).tobytes(), dtype=np.uint32).tolist()
+        self._period_index = None
+
+    def factors(self, k: int) -> np.ndarray:
+        """The wheels' friction factors in period ``k``."""
+        z = np.random.default_rng([*self._seed, int(k)]).standard_normal(len(self._links))
+        return np.exp(self._noise * z - self._noise**2 / 2)
+
+    def update(self, t: float) -> None:
+        """Set the wheels' friction for time ``t`` (s since the walk began) when its period is new."""
+        k = int(np.floor(t / self._period + 1e-9))
+        if k == self._period_index:
+            return
+        self._period_index = k
+        for link, factor in zip(self._links, self.factors(k)):
+            self._call(pybullet.changeDynamics, self._body, link, lateralFriction=self._friction * float(factor))
+
+
 class Body:
     """The World's robot (a mixin: it reads the World's ``heights``, ``resolution``, ``robot``,
     ``footprint`` and ``urdf_path``, and sets ``body``, ``joints``, ``sensor`` and the
@@ -136,6 +167,13 @@ class Body:
         if across != 1.0:  # a wheel link's y is its axle: scale the friction along it
             for name in robots.WHEEL_JOINTS:
                 self._call(pybullet.changeDynamics, self.body, joints[name], anisotropicFriction=[1.0, across, 1.0])
+        noise = getattr(self.robot, "traction_noise", 0.0)
+        self._traction = None
+        if noise > 0:
+            wheels = [joints[name] for name in robots.WHEEL_JOINTS]
+            self._traction = Traction(
+                self._call, self.body, wheels, link_friction, noise, self.robot.traction_period, (x, y, yaw)
+            )
 
     def _control_of(self, gait) -> robots.Control:
         """The robot's :class:`robots.Control` for controller ``gait`` (wheel radii measured

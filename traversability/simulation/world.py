@@ -88,6 +88,7 @@ class World(Body, Checks, Branches):
         self.sensor = -1  # link index of the pose sensor; -1: the base
         self._controls: dict = {}
         self._control = None
+        self._traction = None  # a wheeled robot's uneven grip (body.Traction), set at each spawn
 
     def _call(self, function, *args, **kwargs):
         return function(*args, physicsClientId=self.client, **kwargs)
@@ -166,6 +167,8 @@ class World(Body, Checks, Branches):
 
     def _step(self, t: float, gait: GaitSpec) -> None:
         """Send the gait's targets for time ``t`` and advance one recording period."""
+        if self._traction is not None:
+            self._traction.update(t)
         self._command(t)
         for _ in range(self.physics.substeps):
             self._call(pybullet.stepSimulation)
