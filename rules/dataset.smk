@@ -13,6 +13,7 @@ rule parse:
         robot_log("parse", TUPLE),
     benchmark:
         robot_benchmark("parse", TUPLE)
+    priority: CRITICAL_PATH
     conda:
         "../envs/traversability.yaml"
     threads: 1
@@ -38,6 +39,7 @@ rule crop:
         robot_log("crop", TUPLE),
     benchmark:
         robot_benchmark("crop", TUPLE)
+    priority: CRITICAL_PATH
     conda:
         "../envs/traversability.yaml"
     threads: 1
@@ -63,6 +65,7 @@ rule label:
         robot_log("label", TUPLE),
     benchmark:
         robot_benchmark("label", TUPLE)
+    priority: CRITICAL_PATH
     conda:
         "../envs/traversability.yaml"
     threads: 1
@@ -89,6 +92,7 @@ rule merge:
         robot_log("merge"),
     benchmark:
         robot_benchmark("merge")
+    priority: CRITICAL_PATH
     conda:
         "../envs/traversability.yaml"
     threads: 1

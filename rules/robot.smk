@@ -12,6 +12,7 @@ rule robot:
         robot_log("robot"),
     benchmark:
         robot_benchmark("robot")
+    priority: CRITICAL_PATH
     conda:
         "../envs/traversability.yaml"
     threads: 1
@@ -33,6 +34,7 @@ rule calibrate:
         robot_log("calibrate"),
     benchmark:
         robot_benchmark("calibrate")
+    priority: CRITICAL_PATH
     conda:
         "../envs/traversability.yaml"
     threads: 1
@@ -63,6 +65,7 @@ rule threshold:
         robot_log("threshold"),
     benchmark:
         robot_benchmark("threshold")
+    priority: CRITICAL_PATH
     conda:
         "../envs/traversability.yaml"
     threads: 1

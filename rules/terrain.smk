@@ -12,6 +12,7 @@ rule terrain:
         rule_log("terrain", "{map}"),
     benchmark:
         rule_benchmark("terrain", "{map}")
+    priority: CRITICAL_PATH
     conda:
         "../envs/traversability.yaml"
     threads: 1
@@ -37,6 +38,7 @@ rule texture:
         rule_log("texture", TEXTURED),
     benchmark:
         rule_benchmark("texture", TEXTURED)
+    priority: CRITICAL_PATH
     conda:
         "../envs/traversability.yaml"
     threads: 1
