@@ -16,6 +16,7 @@ from traversability.config import (
 )
 from traversability import fit as fitting
 from traversability.errors import ConfigError
+from traversability.precision import cpu_trains_in
 from traversability.reference_runs import label_rule
 from traversability.robots import resolve_urdf, robot_view, threshold_view
 from traversability.study import study_config
@@ -144,17 +145,15 @@ def per_robot(rows):
     return [dict(robot=r, **row) for r in ROBOT_NAMES for row in rows]
 
 
-# Scheduling. A run's critical path is the final model's data and its training: terrain,
-# spawns, simulation, parse, crop, label, merge, then rule train of stage final, the longest
-# job. Its rules take CRITICAL_PATH priority, so that a free core starts their ready jobs
-# first (Snakemake schedules ready jobs by priority, then by cores); the walks, the other
-# models, the baselines and the figures, at the default 0, fill the other core beside them.
-CRITICAL_PATH = 1
-
-
-def train_priority(wildcards):
-    """Rule train's priority: the final model is on the critical path, the selection's are not."""
-    return CRITICAL_PATH if wildcards.stage == "final" else 0
+def train_threads(wildcards):
+    """Rule train's threads. These small networks train as fast on one thread as on two in
+    bfloat16 and 1.2 times as fast on two in float32 (benchmarks/training.py --threads, README
+    "Performance"): a model takes one, so that the other core walks, trains or evaluates
+    beside it, but the final model takes two where this machine's CPU trains it in float32
+    (the longest job of the run, which nothing else waits beside at the end)."""
+    if wildcards.stage != "final" or cpu_trains_in(TRAINING.get("precision", "auto")) == "bfloat16":
+        return 1
+    return 2
 
 
 def training_settings(wildcards):

@@ -13,7 +13,6 @@ rule parse:
         robot_log("parse", TUPLE),
     benchmark:
         robot_benchmark("parse", TUPLE)
-    priority: CRITICAL_PATH
     conda:
         "../envs/traversability.yaml"
     threads: 1
@@ -39,7 +38,6 @@ rule crop:
         robot_log("crop", TUPLE),
     benchmark:
         robot_benchmark("crop", TUPLE)
-    priority: CRITICAL_PATH
     conda:
         "../envs/traversability.yaml"
     threads: 1
@@ -65,7 +63,6 @@ rule label:
         robot_log("label", TUPLE),
     benchmark:
         robot_benchmark("label", TUPLE)
-    priority: CRITICAL_PATH
     conda:
         "../envs/traversability.yaml"
     threads: 1
@@ -92,7 +89,6 @@ rule merge:
         robot_log("merge"),
     benchmark:
         robot_benchmark("merge")
-    priority: CRITICAL_PATH
     conda:
         "../envs/traversability.yaml"
     threads: 1

@@ -12,7 +12,6 @@ rule robot:
         robot_log("robot"),
     benchmark:
         robot_benchmark("robot")
-    priority: CRITICAL_PATH
     conda:
         "../envs/traversability.yaml"
     threads: 1
@@ -34,7 +33,6 @@ rule calibrate:
         robot_log("calibrate"),
     benchmark:
         robot_benchmark("calibrate")
-    priority: CRITICAL_PATH
     conda:
         "../envs/traversability.yaml"
     threads: 1
@@ -65,7 +63,6 @@ rule threshold:
         robot_log("threshold"),
     benchmark:
         robot_benchmark("threshold")
-    priority: CRITICAL_PATH
     conda:
         "../envs/traversability.yaml"
     threads: 1

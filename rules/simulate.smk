@@ -11,7 +11,6 @@ rule spawns:
         rule_log("spawns", TUPLE),
     benchmark:
         rule_benchmark("spawns", TUPLE)
-    priority: CRITICAL_PATH
     conda:
         "../envs/traversability.yaml"
     threads: 1
@@ -36,7 +35,6 @@ rule simulate:
         robot_log("simulate", TUPLE),
     benchmark:
         robot_benchmark("simulate", TUPLE)
-    priority: CRITICAL_PATH
     conda:
         "../envs/traversability.yaml"
     threads: 1

@@ -12,7 +12,6 @@ rule terrain:
         rule_log("terrain", "{map}"),
     benchmark:
         rule_benchmark("terrain", "{map}")
-    priority: CRITICAL_PATH
     conda:
         "../envs/traversability.yaml"
     threads: 1
@@ -38,7 +37,6 @@ rule texture:
         rule_log("texture", TEXTURED),
     benchmark:
         rule_benchmark("texture", TEXTURED)
-    priority: CRITICAL_PATH
     conda:
         "../envs/traversability.yaml"
     threads: 1

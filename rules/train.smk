@@ -14,14 +14,11 @@ rule train:
         robot_log("train", MODEL),
     benchmark:
         robot_benchmark("train", MODEL)
-    priority: train_priority
     conda:
         "../envs/traversability.yaml"
-    # one: these small networks train as fast on one thread as on two in bfloat16, and in
-    # float32 a second is worth 1.2 times but makes the job wait for both cores, while the
-    # walks and the other models run beside it on one (README "Performance"); --set-threads
-    # train=N on a bigger machine or with a larger network
-    threads: 1
+    # train_threads: one, but two for the final model where the CPU trains it in float32;
+    # --set-threads train=N on a bigger machine or with a larger network
+    threads: train_threads
     resources:
         mem_mb=3000,
         runtime=240,

@@ -125,7 +125,7 @@ def test_scripts_only_unpack_snakemake_and_call_the_package(script):
         ("traversability.error_analysis", "pybullet"),
         ("traversability.planning", "matplotlib"),  # paths are computation; plots draws them
         ("traversability.study", "torch"),  # the Snakefile imports it at every DAG build
-        ("traversability.precision", "torch"),  # what a machine computes in is read from its flags
+        ("traversability.precision", "torch"),  # and precision, to give rule train its threads
         ("traversability.robots", "pybullet"),  # and robots, to read the robots: mapping
         ("traversability.plots.robustness", "torch"),  # drawing the study's figures runs no model
         ("traversability.plots.robustness", "pybullet"),  # nor a simulation (study.accuracy scores)

@@ -44,8 +44,11 @@ def test_auto_precision_is_bfloat16_exactly_where_the_hardware_has_it():
     assert precision.resolve("float32", "cpu") == "float32"
     with pytest.raises(ValueError, match="unknown precision 'half'"):
         precision.resolve("half", "cpu")
-    # the CPU's flags, read without torch, say the same
-    assert precision.cpu_native_bfloat16() == (expected == "bfloat16")
+    # the Snakefile's answer for rule train's threads (no torch) is the same
+    assert precision.cpu_trains_in("auto") == expected
+    assert precision.cpu_trains_in("bfloat16") == "bfloat16"
+    with pytest.raises(ValueError, match="unknown precision 'half'"):
+        precision.cpu_trains_in("half")
 
 
 def test_auto_memory_format_is_the_architectures_in_float32_on_a_cpu_and_channels_last_elsewhere():

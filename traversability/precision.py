@@ -18,8 +18,8 @@ import functools
 from pathlib import Path
 
 # torch is imported where a function needs it, and PRECISIONS (the torch dtypes) on first use
-# (``__getattr__``): the CPU's flags (:func:`cpu_native_bfloat16`) are read without it, and
-# a module that only asks what a machine computes in need not load torch
+# (``__getattr__``): the Snakefile asks :func:`cpu_trains_in` how many threads a training
+# takes, and every job parses the Snakefile, so that must not load torch
 CHOICES = ("auto", "float32", "bfloat16")
 CPU_BF16_FLAGS = ("amx_bf16", "avx512_bf16")
 
@@ -52,6 +52,16 @@ def _cpu_flags() -> frozenset[str]:
 def cpu_native_bfloat16() -> bool:
     """True when this machine's CPU computes bfloat16 natively (AMX or AVX512-BF16)."""
     return any(flag in _cpu_flags() for flag in CPU_BF16_FLAGS)
+
+
+def cpu_trains_in(precision: str) -> str:
+    """``float32`` or ``bfloat16``: what ``precision`` (one of :data:`CHOICES`) resolves to on
+    this machine's CPU, without torch."""
+    if precision not in CHOICES:
+        raise ValueError(f"unknown precision {precision!r} (known: {', '.join(CHOICES)})")
+    if precision == "auto":
+        return "bfloat16" if cpu_native_bfloat16() else "float32"
+    return precision
 
 
 def native_bfloat16(device) -> bool:
