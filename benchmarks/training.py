@@ -1,5 +1,5 @@
 """Training throughput, side by side: the project's training loop (traversability.training,
-channels-last, batch augmentation, patches read from disk a batch at a time) against a plain eager PyTorch loop
+channels-last, the default config's batch augmentation, patches read from disk a batch at a time) against a plain eager PyTorch loop
 of the same model and batch size on in-memory tensors, in one run.
 
 Run: python benchmarks/training.py [--architecture NAME] [--samples N] [--threads T] [--skip-compile]
@@ -22,10 +22,15 @@ import numpy as np
 import pandas as pd
 import torch
 
-from traversability import precision
+from traversability import config, precision
 from traversability.dataset import PatchStore
 from traversability.models import build_model
 from traversability.training import train_model
+
+ROOT = Path(__file__).resolve().parents[1]
+# the default run's augmentation (the thesis's dropout and noise, the mirror, the map errors):
+# the loop is timed as the default trains, augmentation included
+DEFAULT_AUGMENT = config.load_yaml(ROOT / "config.yaml")["training"]["augment"]
 
 
 def plain_loop(patches: np.ndarray, labels: np.ndarray, batch_size: int, architecture: str) -> float:
@@ -58,7 +63,7 @@ def project_loop(folder: Path, table: pd.DataFrame, args, **settings) -> pd.Data
             "architecture": args.architecture,
             "epochs": 2,
             "batch_size": args.batch_size,
-            "augment": {"p_dropout": 0.8, "p_noise": 0.7},
+            "augment": DEFAULT_AUGMENT,
             **settings,
         },
         {"behind": 0.71, "ahead": 0.84, "resolution": 0.02, "size": 78, "threshold": 0.2},

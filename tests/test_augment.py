@@ -95,3 +95,14 @@ def test_map_errors_are_off_by_default_and_deterministic_for_a_seed():
     assert torch.equal(_map_errors()(x, labels), x)
     fields = dict(p_map_noise=0.5, p_map_step=0.5, p_map_gap=0.5)
     assert torch.equal(_map_errors(**fields)(x, labels), _map_errors(**fields)(x, labels))
+
+
+@pytest.mark.parametrize("kind", ["p_map_noise", "p_map_step", "p_map_gap"])
+def test_each_map_error_changes_about_its_share_of_patches_and_no_other(kind):
+    # the errors are computed over the picked patches only: the others come back bit for bit,
+    # not as themselves plus a zero error made relative to its sensor cell
+    spec = AugmentSpec(p_dropout=0.0, p_noise=0.0, noise_images=2, **{kind: 0.3})
+    x = torch.randn(400, 1, 32, 32) * 0.05
+    y = Augmenter(spec, 32, 0.02, seed=1)(x, torch.ones(400, dtype=torch.long))
+    changed = (y != x).flatten(1).any(dim=1)
+    assert 0.2 < changed.float().mean() < 0.4, changed.float().mean()

@@ -146,10 +146,14 @@ class Augmenter:
         # blocks of equal noise (the cells of a coarser map), laid at a random phase
         extra = int(cell > 1)
         noise = torch.randn((n, 1, -(-h // cell) + extra, -(-w // cell) + extra), generator=self.generator)
-        noise = F.interpolate(noise.to(device), scale_factor=cell, mode="nearest") if cell > 1 else noise.to(device)
         top, left = (int(v) for v in torch.randint(cell, (2,), generator=self.generator))
-        noise = noise[..., top : top + h, left : left + w] * sigma[:, None, None, None]
-        return x + self._relative(noise)
+        index = sigma.nonzero().squeeze(1)
+        if len(index) == 0:
+            return x
+        noise = noise[index.cpu()].to(device)
+        noise = F.interpolate(noise, scale_factor=cell, mode="nearest") if cell > 1 else noise
+        noise = noise[..., top : top + h, left : left + w] * sigma[index][:, None, None, None]
+        return _added(x, index, self._relative(noise))
 
     def _map_steps(self, x: torch.Tensor) -> torch.Tensor:
         spec, n, device = self.spec, x.shape[0], x.device
@@ -162,13 +166,17 @@ class Augmenter:
         angle = (2 * torch.pi * torch.rand(n, generator=self.generator)).to(device)
         row0 = (h * torch.rand(n, generator=self.generator)).to(device)
         col0 = (w * torch.rand(n, generator=self.generator)).to(device)
+        index = height.nonzero().squeeze(1)
+        if len(index) == 0:
+            return x
+        height, angle, row0, col0 = height[index], angle[index], row0[index], col0[index]
         rows = torch.arange(h, device=device, dtype=x.dtype)[None, :, None]
         cols = torch.arange(w, device=device, dtype=x.dtype)[None, None, :]
         side = (cols - col0[:, None, None]) * torch.cos(angle)[:, None, None] + (
             rows - row0[:, None, None]
         ) * torch.sin(angle)[:, None, None]
         step = ((side > 0).to(x.dtype) * height[:, None, None])[:, None]
-        return x + self._relative(step)
+        return _added(x, index, self._relative(step))
 
     def _map_gaps(self, x: torch.Tensor) -> torch.Tensor:
         spec, n, device = self.spec, x.shape[0], x.device
@@ -176,16 +184,28 @@ class Augmenter:
         rate = self._uniform(n, spec.map_gap, device)[:, None, None, None]
         cell = int(torch.randint(spec.map_gap_cell[0], spec.map_gap_cell[1] + 1, (1,), generator=self.generator))
         missing = torch.rand((n, 1, -(-h // cell), -(-w // cell)), generator=self.generator).to(device) < rate
-        missing = F.interpolate(missing.float(), scale_factor=cell, mode="nearest")[..., :h, :w] > 0.5
         picked = self._picked(n, spec.p_map_gap, device)
         index = picked.nonzero().squeeze(1)
         if len(index) == 0:
             return x
         # the box filter only over the picked patches: over the whole batch it made one batch's
         # augmentation 157 ms instead of 58 (128 patches of 74 px, one thread)
+        missing = F.interpolate(missing[index].float(), scale_factor=cell, mode="nearest")[..., :h, :w] > 0.5
         k, part = spec.map_gap_smoothing, x[index]
-        smooth = F.avg_pool2d(F.pad(part, (k // 2,) * 4, mode="replicate"), k, stride=1)[..., :h, :w]
-        error = torch.zeros_like(x)
-        error[index] = torch.where(missing[index], smooth - part, torch.zeros_like(part))
+        # the k x k box filter as two passes of k (a box is separable): 4 times as fast as
+        # avg_pool2d's k x k window, equal to it to float32 rounding (2e-7 m)
+        box = torch.full((1, 1, 1, k), 1.0 / k, dtype=part.dtype, device=device)
+        padded = F.pad(part, (k // 2,) * 4, mode="replicate")
+        smooth = F.conv2d(F.conv2d(padded, box), box.transpose(-1, -2))[..., :h, :w]
+        error = torch.where(missing, smooth - part, torch.zeros_like(part))
         # where the sensor's own cell is filled, the patch is relative to the filled height
-        return x + self._relative(error)
+        return _added(x, index, self._relative(error))
+
+
+def _added(x: torch.Tensor, index: torch.Tensor, error: torch.Tensor) -> torch.Tensor:
+    """``x`` with ``error`` added to its patches ``index``: the map errors touch a share of a
+    batch, and computing them over the picked patches only, not over zeros for the rest, made
+    them 2-4 times as fast (benchmarks/training.py); the same values either way."""
+    out = x.clone()
+    out[index] = x[index] + error
+    return out
