@@ -107,6 +107,11 @@ class Traction:
         z = np.random.default_rng([*self._seed, int(k)]).standard_normal(len(self._links))
         return np.exp(self._noise * z - self._noise**2 / 2)
 
+    def forget(self) -> None:
+        """Set the friction again at the next :meth:`update`: pybullet's restoreState brings
+        the bodies' state back, not the friction last set."""
+        self._period_index = None
+
     def update(self, t: float) -> None:
         """Set the wheels' friction for time ``t`` (s since the walk began) when its period is new."""
         k = int(np.floor(t / self._period + 1e-9))

@@ -70,6 +70,8 @@ class Branches:
                 # solver warm start), and moving the base drops its contacts' caches too:
                 # perturbations of their own, far below a centimetre, the smallest this can do
                 self._call(pybullet.restoreState, state)
+                if self._traction is not None:
+                    self._traction.forget()
                 if dx or dy or dyaw:
                     self.nudge(dx, dy, dyaw)
                 here, turned = self.pose()
