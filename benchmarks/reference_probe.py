@@ -48,10 +48,10 @@ def by_tilt(recorded: pd.DataFrame, simulated: pd.DataFrame, rule: rr.LabelRule)
     """Per bin of the recorded pose's tilt (hypot of roll and pitch) at a window's start: the
     windows, their median advancement, share traversable and median turn, recorded and simulated."""
     rows = []
+    # the tilt of the recorded pose where each window starts: the bins mean the same ground
+    tilt = recorded.assign(tilt=np.hypot(recorded["roll"], recorded["pitch"]))[["run", "t", "tilt"]]
     for source, frame in (("recorded", recorded), ("simulated", simulated)):
         labelled = rr.advancements(frame, rule)
-        # the tilt of the recorded pose where each window starts: the bins mean the same ground
-        tilt = recorded.assign(tilt=np.hypot(recorded["roll"], recorded["pitch"]))[["run", "t", "tilt"]]
         labelled = labelled.merge(tilt, on=["run", "t"], how="inner")
         groups = labelled.groupby(pd.cut(labelled["tilt"], TILT_BINS), observed=True)
         for interval, group in groups:
