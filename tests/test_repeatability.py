@@ -323,6 +323,50 @@ def test_a_replay_is_exact_for_a_run_recorded_after_others_and_after_other_branc
     assert np.array_equal(branch["pose"], second[60])
 
 
+def test_one_replay_serves_every_pose_of_a_run_and_branches_as_a_replay_to_each_would():
+    from traversability import terrain
+    from traversability.simulation import simulate_runs
+
+    heights = terrain.bumps((250, 250), 0.02, 3, height=0.2, feature_size=0.8)
+    spawns = pd.DataFrame({"x": [-0.8], "y": [0.2], "yaw": [0.3]})
+    poses, runs = simulate_runs(heights, 0.02, RobotSpec(), GaitSpec(), spawns, max_time=3.5)
+    recorded = poses.to_numpy()[:, 1:]
+    spawn = runs.loc[0, ["spawn_x", "spawn_y", "spawn_yaw"]]
+    ats = [2.5, 1.0, 2.0]  # out of order: the replay goes to the latest and saves on the way
+    rng = np.random.default_rng(0)
+    nudges = [np.column_stack([rng.uniform(-0.01, 0.01, (2, 2)), rng.uniform(-0.02, 0.02, 2)]) for _ in ats]
+    with World(heights, 0.02, RobotSpec()) as world:
+        shared = world.branch_poses(*spawn, GaitSpec(), ats, 1.0, nudges)
+        alone = [world.branch(*spawn, GaitSpec(), at, 1.0, n) for at, n in zip(ats, nudges)]
+    for at, one, other in zip(ats, shared, alone):
+        assert np.array_equal(one["pose"], recorded[int(round(at * 50))])  # each pose bit for bit
+        # a state restored after the replay went on branches as one restored at once
+        np.testing.assert_array_equal(one["advancements"], other["advancements"])
+        assert one["reasons"] == other["reasons"]
+    assert len({float(a) for one in shared for a in one["advancements"]}) == 6
+
+
+def test_the_poses_of_a_run_walk_in_one_chunk_under_way():
+    poses = pd.DataFrame(
+        {
+            "map": ["m"] * 7 + ["n"],
+            "texture": ["none"] * 8,
+            "spawn_x": [0.0, 1.0, 0.0, 2.0, 1.0, 0.0, 2.0, 0.0],
+            "spawn_y": 0.0,
+            "spawn_yaw": 0.0,
+        }
+    )
+    chunk, repeat_walks.CHUNK = repeat_walks.CHUNK, 2
+    try:
+        under_way = repeat_walks._chunks(poses, "under_way")
+        fresh = repeat_walks._chunks(poses, "fresh")
+    finally:
+        repeat_walks.CHUNK = chunk
+    # runs of 3, 2 and 2 poses on map m: each run whole, whatever the chunk size
+    assert [sorted(index) for _, index in under_way] == [[0, 2, 5], [1, 4], [3, 6], [7]]
+    assert [index for _, index in fresh] == [[0, 1], [2, 3], [4, 5], [6], [7]]
+
+
 def test_a_nudge_moves_and_turns_the_base_and_keeps_its_velocity():
     heights = np.zeros((200, 200))
     with World(heights, 0.02, RobotSpec()) as world:

@@ -123,7 +123,7 @@ def test_a_flip_is_an_outcome_and_not_retried(monkeypatch):
 
 def test_a_pybullet_error_in_a_branch_names_it_and_the_next_branch_gets_a_new_world(monkeypatch):
     heights = np.zeros((150, 150), dtype=np.float32)
-    branch, init = World.branch, World.__init__
+    branch, init = World.branch_poses, World.__init__
     calls, worlds = {"n": 0}, {"n": 0}
 
     def crashing_branch(self, *args, **kwargs):
@@ -136,11 +136,17 @@ def test_a_pybullet_error_in_a_branch_names_it_and_the_next_branch_gets_a_new_wo
         worlds["n"] += 1
         init(self, *args, **kwargs)
 
-    monkeypatch.setattr(World, "branch", crashing_branch)
+    monkeypatch.setattr(World, "branch_poses", crashing_branch)
     monkeypatch.setattr(World, "__init__", counted_init)
     nudges = np.zeros((2, 3))
     walked = branch_walks(
-        heights, 0.02, RobotSpec(), GaitSpec(), Physics(), [((0.0, 0.0, 0.0), 0.2, nudges)] * 2, dt=0.2
+        heights,
+        0.02,
+        RobotSpec(),
+        GaitSpec(),
+        Physics(),
+        [((0.0, 0.0, 0.0), 0.2, nudges), ((0.1, 0.0, 0.0), 0.2, nudges)],
+        dt=0.2,
     )
     assert worlds["n"] == 2
     assert walked[0]["pose"] is None and np.isnan(walked[0]["advancements"]).all()

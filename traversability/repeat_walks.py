@@ -107,6 +107,28 @@ def sample_poses(
     return out
 
 
+def _chunks(poses: pd.DataFrame, start: str) -> list[tuple[tuple[str, str], list[int]]]:
+    """The ((map, texture), pose indices) of each process task: chunks of about ``CHUNK``
+    poses of one map (a fixed size, not one per process: a map of many poses keeps every
+    process busy, and the split, like each pose's own seed, does not depend on the process
+    count). Under way, a run's poses stay in one chunk, so that one replay serves them all
+    (:meth:`~traversability.simulation.World.branch_poses`)."""
+    chunks = []
+    for name, index in poses.groupby(["map", "texture"], sort=True).groups.items():
+        if start != "under_way":
+            chunks.extend((name, list(index[first : first + CHUNK])) for first in range(0, len(index), CHUNK))
+            continue
+        current: list[int] = []
+        for _, run in poses.loc[index].groupby(SPAWN_COLUMNS, sort=True).groups.items():
+            current.extend(run)
+            if len(current) >= CHUNK:
+                chunks.append((name, current))
+                current = []
+        if current:
+            chunks.append((name, current))
+    return chunks
+
+
 def _columns(path, columns) -> pd.DataFrame:
     """``columns`` of the table at ``path``; an InputError naming the file and what it lacks."""
     table = read_parquet(path)
@@ -225,13 +247,7 @@ def walk_again(
     if missing:
         origin = "sample_poses with runs" if start == "under_way" else "sample_poses"
         raise ValueError(f"{start.replace('_', ' ')} walks need the poses' {', '.join(missing)} ({origin})")
-    # chunks of a fixed size (not of jobs): a map of many poses keeps every process busy,
-    # and the split, like each pose's own seed, does not depend on the process count
-    chunks = [
-        (name, index[first : first + CHUNK])
-        for name, index in poses.groupby(["map", "texture"], sort=True).groups.items()
-        for first in range(0, len(index), CHUNK)
-    ]
+    chunks = _chunks(poses, start)
     map_files = {Path(f).name.split(".")[0]: str(f) for f in maps}  # {map}-{texture}.npz
     missing = sorted({texture_id(m, t) for (m, t), _ in chunks} - set(map_files))
     if missing:

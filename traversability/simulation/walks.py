@@ -260,26 +260,35 @@ def branch_walks(
     dt: float,
     urdf_path: str | None = None,
 ) -> list[dict]:
-    """:meth:`World.branch` for each of ``branches``, items ((x, y, yaw) of the run's spawn,
-    ``at`` seconds, nudges (n, 3)), one World for all: one dict of :meth:`World.branch` per
-    item. After a pybullet error the item gets ``pose`` None, NaN advancements and the error
-    as every reason, and the next item a new World (the client's state is unknown)."""
-    out, world = [], None
+    """The walks of ``branches``, items ((x, y, yaw) of the run's spawn, ``at`` seconds,
+    nudges (n, 3)), one World for all: one dict of :meth:`World.branch` per item, in their
+    order. The items of one spawn (the poses of one run) share one replay
+    (:meth:`World.branch_poses`). After a pybullet error the items of that run get ``pose``
+    None, NaN advancements and the error as every reason, and the next run a new World (the
+    client's state is unknown)."""
+    runs: dict[tuple, list[int]] = {}
+    for k, (spawn, _, _) in enumerate(branches):
+        runs.setdefault(tuple(map(float, spawn)), []).append(k)
+    out, world = [None] * len(branches), None
     try:
-        for (x, y, yaw), at, nudges in branches:
+        for (x, y, yaw), items in runs.items():
             world = world or World(heights, resolution, robot, physics, urdf_path)
+            ats, nudges = [branches[k][1] for k in items], [branches[k][2] for k in items]
             try:
-                out.append(world.branch(x, y, yaw, gait, at, dt, nudges))
+                walked = world.branch_poses(x, y, yaw, gait, ats, dt, nudges)
             except pybullet.error as error:
                 world.close()
                 world = None
-                out.append(
+                walked = [
                     {
                         "pose": None,
-                        "advancements": np.full(len(nudges), np.nan),
-                        "reasons": [f"{PYBULLET_ERROR}: {error}"] * len(nudges),
+                        "advancements": np.full(len(n), np.nan),
+                        "reasons": [f"{PYBULLET_ERROR}: {error}"] * len(n),
                     }
-                )
+                    for n in nudges
+                ]
+            for k, result in zip(items, walked):
+                out[k] = result
     finally:
         if world is not None:
             world.close()
