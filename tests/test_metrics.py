@@ -84,3 +84,21 @@ def test_the_ceilings_interval_narrows_with_more_poses_and_repeats_for_the_same_
     assert many_high - many_low < (high - low) / 2  # ten times the poses: about a third as wide
     assert repeat_ceiling_interval(few) == (low, high)  # seeded
     assert all(np.isnan(repeat_ceiling_interval(np.ones((5, 3)))))  # one class: no interval
+
+
+def test_the_ceiling_from_counts_is_scikit_learns_roc_auc_of_the_leave_one_out_scores():
+    from sklearn.metrics import roc_auc_score
+
+    rng = np.random.default_rng(3)
+    for repeats in (2, 3, 5):
+        labels = (rng.uniform(size=(80, repeats)) < rng.uniform(size=(80, 1))).astype(float)
+        labels[rng.uniform(size=labels.shape) < 0.15] = np.nan  # walks that did not finish
+        targets, scores = [], []
+        for row in labels:
+            done = row[np.isfinite(row)]
+            if len(done) >= 2:
+                targets.extend(done)
+                scores.extend((done.sum() - done) / (len(done) - 1))
+        assert repeat_ceiling_auc(labels) == pytest.approx(roc_auc_score(targets, scores), abs=1e-12)
+    assert np.isnan(repeat_ceiling_auc(np.empty((0, 3))))
+    assert np.isnan(repeat_ceiling_auc([[1.0, np.nan], [0.0, np.nan]]))  # no pose with two walks

@@ -84,19 +84,48 @@ def repeat_agreement(labels) -> float:
     return same / pairs if pairs else float("nan")
 
 
+def _ceiling_counts(labels) -> tuple[np.ndarray, np.ndarray]:
+    """Per pose (row of ``labels``, as in :func:`repeat_agreement`), the count of its
+    traversable and of its blocked repeats at each leave-one-out score (the columns: the
+    distinct scores, ascending), for :func:`repeat_ceiling_auc`. A pose of n finished repeats,
+    k of them traversable, gives each traversable repeat the score (k - 1) / (n - 1) and each
+    blocked one k / (n - 1); a pose with fewer than two gives none."""
+    labels = np.asarray(labels, dtype=float)
+    labels = labels.reshape(len(labels), -1) if labels.size else np.zeros((0, 1))
+    done = np.isfinite(labels)
+    n = done.sum(axis=1)
+    ones = np.where(done, labels, 0.0).sum(axis=1)
+    used = n >= 2
+    scale = np.maximum(n - 1, 1)
+    positive_score, negative_score = (ones - 1) / scale, ones / scale
+    values = np.unique(np.concatenate([positive_score[used & (ones > 0)], negative_score[used & (ones < n)]]))
+    positives = np.zeros((len(labels), len(values)))
+    negatives = np.zeros((len(labels), len(values)))
+    rows = np.flatnonzero(used)
+    positives[rows, np.searchsorted(values, positive_score[rows]).clip(0, max(len(values) - 1, 0))] = ones[rows]
+    negatives[rows, np.searchsorted(values, negative_score[rows]).clip(0, max(len(values) - 1, 0))] = (n - ones)[rows]
+    return positives, negatives
+
+
+def _auc_of_counts(positives: np.ndarray, negatives: np.ndarray) -> np.ndarray:
+    """ROC AUC (ties counting one half) of each row's counts of positives and negatives per
+    ascending score: the probability that a positive outscores a negative. NaN for a row
+    with one class only."""
+    below = np.cumsum(negatives, axis=-1) - negatives  # negatives scored lower than each column
+    pairs = positives.sum(axis=-1) * negatives.sum(axis=-1)
+    wins = (positives * (below + 0.5 * negatives)).sum(axis=-1)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.where(pairs > 0, wins / np.where(pairs > 0, pairs, 1), np.nan)
+
+
 def repeat_ceiling_auc(labels) -> float:
     """ROC AUC of predicting each repeat's label by the mean label of the same pose's other
     repeats (``labels`` as in :func:`repeat_agreement`): what a predictor that knows the
     terrain exactly reaches when the outcome itself varies from walk to walk. NaN when one
-    class is missing."""
-    targets, scores = [], []
-    for row in np.asarray(labels, dtype=float):
-        done = row[np.isfinite(row)]
-        if len(done) < 2:
-            continue
-        targets.extend(done)
-        scores.extend((done.sum() - done) / (len(done) - 1))
-    return float(roc_auc_score(targets, scores)) if len(np.unique(targets)) == 2 else float("nan")
+    class is missing. Computed from the counts of each class per score (the scores take a
+    few values), equal to scikit-learn's ``roc_auc_score`` of the repeats to rounding."""
+    positives, negatives = _ceiling_counts(labels)
+    return float(_auc_of_counts(positives.sum(axis=0), negatives.sum(axis=0)))
 
 
 def repeat_ceiling_interval(labels, level: float = 0.95, resamples: int = 200, seed: int = 0) -> tuple[float, float]:
@@ -104,12 +133,20 @@ def repeat_ceiling_interval(labels, level: float = 0.95, resamples: int = 200, s
     bootstrap draws of the poses (rows of ``labels``, with replacement; seeded, so the same
     walks give the same interval). A ceiling from 30 poses of the real test map spans
     0.89-0.99 this way, from 150 poses 0.93-0.97 (issue 22): a map's score is at its ceiling
-    when it is within this interval, not within a fixed margin of the point estimate."""
+    when it is within this interval, not within a fixed margin of the point estimate.
+
+    A draw is the poses' counts per score weighted by how often it drew each pose, so that
+    all draws are one matrix product: scikit-learn's ``roc_auc_score`` checks its input on
+    every call, and 200 draws of each of a report's 29 maps and groups cost 16 s with it."""
     labels = np.asarray(labels, dtype=float)
     if len(labels) < 2:
         return float("nan"), float("nan")
     rng = np.random.default_rng(seed)
-    draws = np.array([repeat_ceiling_auc(labels[rng.integers(0, len(labels), len(labels))]) for _ in range(resamples)])
+    weights = np.stack(
+        [np.bincount(rng.integers(0, len(labels), len(labels)), minlength=len(labels)) for _ in range(resamples)]
+    )
+    positives, negatives = _ceiling_counts(labels)
+    draws = _auc_of_counts(weights @ positives, weights @ negatives)
     draws = draws[np.isfinite(draws)]
     if len(draws) < resamples / 2:  # most draws hold one class: no interval to speak of
         return float("nan"), float("nan")
