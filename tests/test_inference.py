@@ -61,6 +61,25 @@ def test_a_table_and_an_array_of_the_same_patches_score_alike_and_leave_the_mode
     assert model.training
 
 
+def test_scores_do_not_depend_on_the_threads_that_run_the_batches(patches, tmp_path):
+    np.save(tmp_path / "p.npy", patches)
+    table = pd.DataFrame(
+        {"patch_file": "p.npy", "patch_index": np.arange(len(patches))[::-1], "label": 0, "advancement": 0.0}
+    )
+    model = build_model("microresnet-3x3-se", input_size=SIZE)
+    before = torch.get_num_threads()
+    try:
+        torch.set_num_threads(1)  # one loop
+        alone = inference.predict_table(model, table, PatchStore(root=tmp_path), batch_size=8)
+        torch.set_num_threads(2)  # a worker thread per torch thread, chunks in flight
+        shared = inference.predict_table(model, table, PatchStore(root=tmp_path), batch_size=8)
+        assert torch.get_num_threads() == 2  # the caller's count, restored
+    finally:
+        torch.set_num_threads(before)
+    np.testing.assert_allclose(shared, alone, atol=1e-6)
+    assert len(np.unique(alone)) > len(alone) // 2  # the patches' own scores, each in its row
+
+
 def test_a_checkpoint_loads_onto_the_device_asked_and_evaluates_through_the_given_store(patches, tmp_path):
     labels = (np.arange(len(patches)) % 2 == 0).astype(np.int64)
     data = tmp_path / "data"

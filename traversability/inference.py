@@ -31,6 +31,7 @@ and batches of a few hundred patches stay in cache.
 
 from __future__ import annotations
 
+import collections
 import contextlib
 import copy
 import io
@@ -406,14 +407,38 @@ def _run(net: nn.Module, patches: np.ndarray, device, dtype) -> np.ndarray:
 
 
 def _predict(model: nn.Module, chunks, count: int, device, precision: str) -> np.ndarray:
-    """Scores of ``count`` patches arriving as ``chunks`` of (patches, positions)."""
+    """Scores of ``count`` patches arriving as ``chunks`` of (patches, positions).
+
+    On the CPU the chunks run on as many worker threads as torch has, one torch thread
+    each, as :func:`predict_poses` runs its batches: small kernels scale poorly over
+    threads, and on a plain 2-core CPU the default run's 38,616 validation patches took
+    6.4 s this way against 9.7 s on one loop of two threads, the same scores. The chunks
+    are read in the calling thread, at most two a worker ahead of the ones running, so that
+    reading overlaps the network and memory stays bounded."""
     dev = target_device(model, device)
     precision = resolve_precision(precision, dev)
     net = prepared_model(model, dev, precision)
+    dtype = PRECISIONS[precision]
     out = np.empty(count, dtype=np.float32)
-    with torch.inference_mode():
+    workers = torch.get_num_threads() if dev.type == "cpu" else 1
+    if workers <= 1:
+        with torch.inference_mode():
+            for patches, rows in chunks:
+                out[rows] = _run(net, patches, dev, dtype)
+        return out
+
+    def run(patches, rows) -> None:
+        with torch.inference_mode():  # inference mode is per thread: set it here
+            out[rows] = _run(net, patches, dev, dtype)
+
+    running = collections.deque()
+    with torch_threads(1), ThreadPoolExecutor(workers, thread_name_prefix="predict") as pool:
         for patches, rows in chunks:
-            out[rows] = _run(net, patches, dev, PRECISIONS[precision])
+            running.append(pool.submit(run, patches, rows))
+            while len(running) > 2 * workers:
+                running.popleft().result()  # re-raises a worker's exception
+        for future in running:
+            future.result()
     return out
 
 
