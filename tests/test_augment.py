@@ -106,3 +106,14 @@ def test_each_map_error_changes_about_its_share_of_patches_and_no_other(kind):
     y = Augmenter(spec, 32, 0.02, seed=1)(x, torch.ones(400, dtype=torch.long))
     changed = (y != x).flatten(1).any(dim=1)
     assert 0.2 < changed.float().mean() < 0.4, changed.float().mean()
+
+
+def test_the_gaps_box_filter_is_the_mean_of_each_window_edges_replicated():
+    import torch.nn.functional as F
+
+    from traversability.augment import _box_filter
+
+    x = torch.randn(3, 1, 20, 17, generator=torch.Generator().manual_seed(0)) * 0.05
+    for k in (3, 9):
+        expected = F.avg_pool2d(F.pad(x, (k // 2,) * 4, mode="replicate"), k, stride=1)
+        torch.testing.assert_close(_box_filter(x, k), expected, atol=1e-7, rtol=0)
