@@ -40,7 +40,9 @@ from .simulation import branch_walks, flat_start_offset, physics_spec, simulate_
 
 log = logging.getLogger(__name__)
 
-CHUNK = 10  # poses per process task
+# poses per process task: each loads its map and builds a World (1.4 s for a 500 x 500 px
+# heightfield in pybullet); 25 rather than 10 took a held-out map's 100 poses 73 -> 66 s
+CHUNK = 25
 # how far (m) a replay may end from its recorded pose: it retraces the run bit for bit, so
 # anything above float rounding means pybullet's history made it walk differently
 REPLAY_TOLERANCE = 1e-6
