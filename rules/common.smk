@@ -156,6 +156,14 @@ def train_threads(wildcards):
     return 2
 
 
+def evaluate_threads(wildcards):
+    """Rule evaluate's threads: two for the final models, evaluated at the end of a run with
+    nothing beside them; one for the selection's, evaluated while the train maps' walks (rule
+    repeat_val) hold the other core: with two they waited for it, one core idle for a minute
+    of the default run."""
+    return 2 if wildcards.stage == "final" else 1
+
+
 def training_settings(wildcards):
     """The training settings of one model: the selection matrix overrides the budget."""
     settings = dict(TRAINING)

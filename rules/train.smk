@@ -74,7 +74,7 @@ rule evaluate:
         robot_benchmark("evaluate", MODEL)
     conda:
         "../envs/traversability.yaml"
-    threads: 2
+    threads: evaluate_threads
     resources:
         mem_mb=2000,
         runtime=30,
@@ -97,7 +97,8 @@ rule baseline:
         robot_benchmark("baseline", "{baseline}")
     conda:
         "../envs/traversability.yaml"
-    threads: 2
+    # one: the baselines run beside the walks (their scores do not depend on the threads)
+    threads: 1
     resources:
         mem_mb=3000,
         runtime=60,
