@@ -1,6 +1,6 @@
 # Default run, from scratch on 2 cores: 25.0-25.2 minutes where bfloat16 is native (AVX-512
-# BF16), 31.9 there with float32 forced; 30.3 on a plain CPU (float32; 20.7 on a faster one
-# before the real validation maps) (README, "The default run's time").
+# BF16), 31.9 there with float32 forced; 28.0 on a plain CPU (float32; 30.3 before the walks'
+# shared replays, 20.7 on a faster one before the real validation maps) (README, "The default run's time").
 #   snakemake -j2 results/report.html
 # Units: metres, seconds, radians. Validated against schemas/config.schema.yaml.
 seed: 1
