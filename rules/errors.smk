@@ -1,9 +1,8 @@
 # Where the selected model is wrong: terrain descriptors of the analysed maps' patches
 # (every test map, the validation and evaluation maps of real terrain) against its errors and the walks.
 
-# {map: {split, kind}} of the maps the error analysis describes, and their patch files
+# {map: {split, kind}} of the maps the error analysis describes
 ERROR_MAPS = canonical(analysed_maps(config["maps"]))
-ERROR_PATCHES = [path for path, row in zip(PATCHES, TUPLE_ROWS) if row["map"] in ERROR_MAPS]
 
 
 rule error_analysis:
@@ -11,10 +10,12 @@ rule error_analysis:
         # every candidate's predictions: the job reads the one that best.json names
         predictions=per_model(rules.evaluate.output.predictions, CLASSIFIER_ROWS),
         selection=rules.select.output.selection,
+        train=rules.merge.output.train,
         val=rules.merge.output.val,
         test=rules.merge.output.test,
         evaluation=rules.merge.output.evaluation,
-        patches=ERROR_PATCHES,
+        # the analysed maps' patches, and the train split's for the reference of each bin
+        patches=PATCHES,
         calibration=rules.calibrate.output.calibration,
         repeats=rules.repeatability.output.repeats,
     output:

@@ -23,6 +23,7 @@ def main(snakemake):
         p.maps,
         i.repeats,
         label_threshold(p.threshold, calibration),
+        train_file=i.train,
     )
     write_json(result["summary"], o.summary)
     write_parquet(result["bins"], o.bins)

@@ -211,6 +211,42 @@ def test_the_analysis_reads_each_patch_through_the_split_tables(monkeypatch):
     assert set(result["bins"]["descriptor"]) == set(error_analysis.DESCRIPTORS)
 
 
+def test_each_bin_stands_beside_the_training_data_and_the_largest_disagreement_is_named():
+    from traversability.report.error_analysis import bins_table, lead_sentence
+
+    # training: 6 steep patches (23°), 1 of them traversable, and 4 gentle ones (3°), all
+    # traversable; the map: 200 steep patches (23°), all traversable
+    store = Store({"t.npy": np.stack([plane(23, 0)] * 6 + [plane(3, 90)] * 4), "m.npy": np.stack([plane(23, 0)] * 200)})
+    train = pd.DataFrame({"patch_file": "t.npy", "patch_index": np.arange(10), "label": [1, 0, 0, 0, 0, 0, 1, 1, 1, 1]})
+    reference = error_analysis.training_reference(train, store, BEHIND, RESOLUTION)
+    slope = reference[reference["descriptor"] == "slope_deg"].set_index("bin")
+    assert slope.loc["20–25 °", "train_share"] == pytest.approx(0.6)
+    assert slope.loc["20–25 °", "train_traversable"] == pytest.approx(1 / 6)
+    assert slope.loc["2–4 °", "train_traversable"] == 1.0 and np.isnan(slope.loc["8–10 °", "train_traversable"])
+    keys = {"split": "test", "map": "quarry", "texture": "none", "spawn": "random", "run": 0}
+    rows = pd.DataFrame(
+        {
+            **keys,
+            "t": np.arange(200.0),
+            "label": 1,
+            "probability": 0.3,
+            "patch_file": "m.npy",
+            "patch_index": np.arange(200),
+        }
+    )
+    described = error_analysis.describe(rows, store, BEHIND, RESOLUTION)
+    (entry,) = error_analysis.analyse(described, {"quarry": "dem"}, reference=reference)["summary"]["maps"]
+    gap = entry["disagreement"]
+    assert (gap["descriptor"], gap["bin"], gap["traversable"]) == ("slope_deg", "20–25 °", 1.0)
+    assert gap["train_traversable"] == pytest.approx(1 / 6) and gap["error_rate"] == 1.0
+    assert "at <b>slope 20–25 °</b>: 100 % traversable on 200 patches against 17 % in training" in lead_sentence(entry)
+    table = bins_table(entry["bins"])
+    assert table.loc[table["bin"] == "20–25 °", "training traversable (%)"].tolist() == ["17"]
+    # without a reference the analysis and its tables are as before
+    (plain,) = error_analysis.analyse(described, {"quarry": "dem"})["summary"]["maps"]
+    assert plain["disagreement"] is None and "training traversable (%)" not in bins_table(plain["bins"])
+
+
 def test_the_report_shows_where_the_estimator_is_wrong(tmp_path):
     from traversability.io import write_json
     from traversability.plots import error_figures, write_figures

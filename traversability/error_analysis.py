@@ -58,6 +58,10 @@ FLAT_SLOPE_DEG = 1.0  # below this the plane's uphill direction is not defined b
 THRESHOLD = 0.5  # probability above which the model says "traversable"
 CHUNK = 2048  # patches read and described at a time
 OUTCOMES = ("correct", "false positive", "false negative")
+# training patches described for the reference columns of the bins (a random sample: 10,000
+# give a bin of 5 % of them 500 patches, its traversable share within about 2 points)
+REFERENCE_SAMPLE = 10_000
+REFERENCE_COLUMNS = ["descriptor", "bin", "train_share", "train_traversable"]
 
 
 def patch_descriptors(
@@ -135,6 +139,68 @@ def describe(rows: pd.DataFrame, store, behind: float, resolution: float, region
         parts.append(patch_descriptors(patches, behind, resolution, region))
     described = pd.concat(parts, ignore_index=True) if parts else pd.DataFrame(columns=list(DESCRIPTORS))
     return pd.concat([rows.reset_index(drop=True), described], axis=1)
+
+
+def training_reference(
+    train: pd.DataFrame,
+    store,
+    behind: float,
+    resolution: float,
+    region: str = "patch",
+    sample: int = REFERENCE_SAMPLE,
+    seed: int = 0,
+) -> pd.DataFrame:
+    """What the training data say in each bin of each descriptor: per bin (:data:`BINS`),
+    the share of a random ``sample`` of the ``train`` split's patches (seeded) that falls in
+    it (``train_share``) and their traversable share (``train_traversable``). Beside a
+    map's own bins it tells a terrain the model has hardly seen (a low share) from one where
+    the map's robot fares unlike the training's on ground alike by the descriptor (another
+    traversable share): on the real test map, patches across a 4-10° slope were traversable
+    44 % of the time against 97 % on the eroded training maps."""
+    if len(train) == 0:
+        return pd.DataFrame(columns=REFERENCE_COLUMNS)
+    rows = train.sample(n=min(sample, len(train)), random_state=seed).reset_index(drop=True)
+    described = describe(rows, store, behind, resolution, region)
+    out = []
+    for descriptor in DESCRIPTORS:
+        edges = BINS[descriptor]
+        unit = DESCRIPTORS[descriptor][1]
+        bins = pd.cut(described[descriptor], edges, include_lowest=True, labels=False)
+        known = int(bins.notna().sum())
+        for k in range(len(edges) - 1):
+            inside = (bins == k).to_numpy()
+            count = int(inside.sum())
+            out.append(
+                {
+                    "descriptor": descriptor,
+                    "bin": _bin_name(edges[k], edges[k + 1], unit),
+                    "train_share": count / known if known else float("nan"),
+                    "train_traversable": float(described["label"][inside].mean()) if count else float("nan"),
+                }
+            )
+    return pd.DataFrame(out, columns=REFERENCE_COLUMNS)
+
+
+def disagreement(bins: pd.DataFrame, least: int = 100) -> dict | None:
+    """The bin of ``bins`` (a map's :func:`error_table` with the :func:`training_reference`
+    columns) of at least ``least`` patches whose traversable share differs most from the
+    training's in the same bin: where the map's robot fares unlike the training data say."""
+    if "train_traversable" not in bins:
+        return None
+    usable = bins[(bins["patches"] >= least) & bins["train_traversable"].notna()]
+    if usable.empty:
+        return None
+    gap = (usable["traversable"] - usable["train_traversable"]).abs()
+    row = usable.loc[gap.idxmax()]
+    return {
+        "descriptor": row["descriptor"],
+        "bin": row["bin"],
+        "patches": int(row["patches"]),
+        "traversable": float(row["traversable"]),
+        "train_traversable": float(row["train_traversable"]),
+        "train_share": float(row["train_share"]),
+        "error_rate": float(row["error_rate"]),
+    }
 
 
 def outcomes(table: pd.DataFrame, threshold: float = THRESHOLD) -> pd.Series:
@@ -351,9 +417,12 @@ def analyse(
     label_threshold: float = 0.2,
     region: str = "patch",
     threshold: float = THRESHOLD,
+    reference: pd.DataFrame | None = None,
 ) -> dict:
     """The error analysis of ``described`` (:func:`describe`'s table) per map: ``summary``
-    (a JSON-ready dict, per map its scores, concentration, bins, distributions and the walks' table),
+    (a JSON-ready dict, per map its scores, concentration, bins with the ``reference``
+    columns where given (:func:`training_reference`), the bin of most :func:`disagreement`
+    with them, distributions and the walks' table),
     ``bins`` (:func:`error_table` of every descriptor, with map and split columns) and
     ``poses`` (:func:`walk_poses` on the analysed maps). ``kinds``: map -> its kind;
     ``walked`` and ``predictions``: the repeatability walks and the model's predictions
@@ -368,6 +437,8 @@ def analyse(
     for (split, name), table in described.groupby(["split", "map"], sort=False):
         table = table.reset_index(drop=True)
         binned = pd.concat([error_table(table, d, threshold=threshold) for d in DESCRIPTORS], ignore_index=True)
+        if reference is not None:
+            binned = binned.merge(reference, on=["descriptor", "bin"], how="left")
         outcome = outcomes(table, threshold)
         maps.append(
             {
@@ -382,6 +453,7 @@ def analyse(
                 "roc_auc": finite_roc_auc(table["label"], table["probability"]),
                 "concentration": _records(error_concentration(table, binned, threshold)),
                 "bins": _records(binned),
+                "disagreement": disagreement(binned),
                 "distributions": _records(error_distributions(table, threshold)),
                 "walks": _records(walks[(walks["split"] == split) & (walks["map"] == name)]),
             }
@@ -408,18 +480,21 @@ def analyse_files(
     repeats_file=None,
     label_threshold: float = 0.2,
     region: str = "patch",
+    train_file=None,
 ) -> dict:
     """:func:`analyse` of the model that the select rule chose (``selection_file``, its
     best.json) from its predictions among ``prediction_files``, on ``maps`` ({map: {split,
     kind}}: :func:`traversability.config.analysed_maps`), the patches found through the split
     tables ``split_files`` ({split: path}) and read through ``store``, and the repeatability
-    walks of ``repeats_file`` (None: no walks)."""
+    walks of ``repeats_file`` (None: no walks), and beside each bin the training split's
+    (``train_file``, :func:`training_reference`; None: no reference)."""
     predictions = read_parquet(selected_predictions(read_json(selection_file), prediction_files))
     splits = {name: read_parquet(path) for name, path in split_files.items()}
     rows = rows_to_describe(predictions, splits, {name: spec["split"] for name, spec in maps.items()})
     described = describe(rows, store, behind, resolution, region)
     walked = read_parquet(repeats_file) if repeats_file else None
     kinds = {name: spec["kind"] for name, spec in maps.items()}
-    result = analyse(described, kinds, walked, predictions, label_threshold, region)
+    reference = training_reference(read_parquet(train_file), store, behind, resolution, region) if train_file else None
+    result = analyse(described, kinds, walked, predictions, label_threshold, region, reference=reference)
     columns = [*KEYS, "label", "probability", *DESCRIPTORS]
     return {**result, "patches": described[columns].assign(outcome=outcomes(described).to_numpy())}

@@ -57,6 +57,14 @@ def bins_table(records: list[dict]) -> pd.DataFrame:
                 "false negatives (%)": _percent(r["false_negative"]),
                 "share of the map's errors (%)": _percent(r["share_of_errors"]),
                 "ROC AUC": r["roc_auc"] if r["roc_auc"] is not None else float("nan"),
+                **(
+                    {
+                        "training patches in the bin (%)": _percent(r.get("train_share")),
+                        "training traversable (%)": _percent(r.get("train_traversable")),
+                    }
+                    if "train_share" in r
+                    else {}
+                ),
             }
             for r in records
         ]
@@ -106,7 +114,18 @@ def lead_sentence(entry: dict) -> str:
             text += (
                 f"; the worst bin, {html.escape(top['worst_bin'])}, is {_percent(top['worst_bin_error_rate'])} % wrong"
             )
-    return text + "."
+    text += "."
+    gap = entry.get("disagreement")
+    if gap:
+        name = _DESCRIPTOR_NAMES.get(gap["descriptor"], gap["descriptor"]).split(" (")[0]  # the bin has the unit
+        text += (
+            f" The robot fares here most unlike the training data say at <b>{html.escape(name)} "
+            f"{html.escape(gap['bin'])}</b>: {_percent(gap['traversable'])} % traversable on "
+            f"{gap['patches']:,} patches against {_percent(gap['train_traversable'])} % in training "
+            f"({_percent(gap['train_share'])} % of its patches), and the model misclassifies "
+            f"{_percent(gap['error_rate'])} % there."
+        )
+    return text
 
 
 def errors_section(summary_path, figures_path) -> list[str]:
@@ -128,7 +147,10 @@ def errors_section(summary_path, figures_path) -> list[str]:
         "descriptor at telling the misclassified patches from the correct ones (0.5: the errors do not gather "
         "along it). Where the repeatability walks visited the map, the model is held against them: on poses "
         "whose walks agree the label is not noise, so a model wrong there is the model's error; a dataset label "
-        "that differs from agreeing walks is label noise.</p>",
+        "that differs from agreeing walks is label noise. Beside each bin stand a random sample of the training "
+        "patches' share in it and their traversable share: a bin the training hardly holds is terrain the model "
+        "has not seen, one whose traversable share differs is ground alike by the descriptor on which the robot "
+        "fares otherwise than on the training maps.</p>",
     ]
     if not summary["maps"]:
         out.append("<p>No map to analyse: the config has no test map and no held-out map of real terrain.</p>")
