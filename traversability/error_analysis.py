@@ -152,7 +152,9 @@ def training_reference(
 ) -> pd.DataFrame:
     """What the training data say in each bin of each descriptor: per bin (:data:`BINS`),
     the share of a random ``sample`` of the ``train`` split's patches (seeded) that falls in
-    it (``train_share``) and their traversable share (``train_traversable``). Beside a
+    it (``train_share``, of the sample's patches where the descriptor is defined: a heading
+    only on patches steeper than ``FLAT_SLOPE_DEG``) and their traversable share
+    (``train_traversable``). Beside a
     map's own bins it tells a terrain the model has hardly seen (a low share) from one where
     the map's robot fares unlike the training's on ground alike by the descriptor (another
     traversable share): on the real test map, patches across a 4-10° slope were traversable
@@ -181,13 +183,15 @@ def training_reference(
     return pd.DataFrame(out, columns=REFERENCE_COLUMNS)
 
 
-def disagreement(bins: pd.DataFrame, least: int = 100) -> dict | None:
+def disagreement(bins: pd.DataFrame, least: int = 100, least_share: float = 0.01) -> dict | None:
     """The bin of ``bins`` (a map's :func:`error_table` with the :func:`training_reference`
-    columns) of at least ``least`` patches whose traversable share differs most from the
-    training's in the same bin: where the map's robot fares unlike the training data say."""
+    columns) of at least ``least`` patches, and at least ``least_share`` of the training
+    sample (100 of its 10,000 patches: a share of a few patches is noise), whose traversable
+    share differs most from the training's in the same bin: where the map's robot fares
+    unlike the training data say."""
     if "train_traversable" not in bins:
         return None
-    usable = bins[(bins["patches"] >= least) & bins["train_traversable"].notna()]
+    usable = bins[(bins["patches"] >= least) & (bins["train_share"] >= least_share) & bins["train_traversable"].notna()]
     if usable.empty:
         return None
     gap = (usable["traversable"] - usable["train_traversable"]).abs()

@@ -412,8 +412,8 @@ def _predict(model: nn.Module, chunks, count: int, device, precision: str) -> np
     On the CPU the chunks run on as many worker threads as torch has, one torch thread
     each, as :func:`predict_poses` runs its batches: small kernels scale poorly over
     threads, and on a plain 2-core CPU the default run's 38,616 validation patches took
-    6.4 s this way against 9.7 s on one loop of two threads, the same scores. The chunks
-    are read in the calling thread, at most two a worker ahead of the ones running, so that
+    7.4 s this way against 9.7 s on one loop of two threads, the same scores. The chunks
+    are read in the calling thread, at most two per worker queued or running, so that
     reading overlaps the network and memory stays bounded."""
     dev = target_device(model, device)
     precision = resolve_precision(precision, dev)

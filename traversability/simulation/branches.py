@@ -82,7 +82,7 @@ class Branches:
                         diverged = pose  # the poses after it are not reached either
                 if diverged is not None:
                     out[k] = {
-                        "pose": diverged,
+                        "pose": np.array([start / phys.rate, *diverged[1:]]),
                         "advancements": np.full(len(nudges[k]), np.nan),
                         "reasons": [f"replay: {NON_FINITE}"] * len(nudges[k]),
                     }
@@ -96,7 +96,10 @@ class Branches:
                     out[k] = {"pose": pose, "advancements": advancements, "reasons": reasons}
         finally:
             for _, state in states.values():
-                self._call(pybullet.removeState, state)
+                try:
+                    self._call(pybullet.removeState, state)
+                except pybullet.error:  # the client is gone: its states with it, and its error is raised
+                    break
         return out
 
     def _walk_branches(self, state, start: int, steps: int, gait: GaitSpec, nudges, limits):
