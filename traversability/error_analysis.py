@@ -154,10 +154,9 @@ def training_reference(
     the share of a random ``sample`` of the ``train`` split's patches (seeded) that falls in
     it (``train_share``, of the sample's patches where the descriptor is defined: a heading
     only on patches steeper than ``FLAT_SLOPE_DEG``) and their traversable share
-    (``train_traversable``). Beside a
-    map's own bins it tells a terrain the model has hardly seen (a low share) from one where
-    the map's robot fares unlike the training's on ground alike by the descriptor (another
-    traversable share): on the real test map, patches across a 4-10° slope were traversable
+    (``train_traversable``). Beside a map's own bins it tells a terrain the model has hardly
+    seen (a low share) from one where the map's robot fares unlike the training's on ground
+    alike by the descriptor (another traversable share): on the real test map, patches across a 4-10° slope were traversable
     44 % of the time against 97 % on the eroded training maps."""
     if len(train) == 0:
         return pd.DataFrame(columns=REFERENCE_COLUMNS)
@@ -165,17 +164,13 @@ def training_reference(
     described = describe(rows, store, behind, resolution, region)
     out = []
     for descriptor in DESCRIPTORS:
-        edges = BINS[descriptor]
-        unit = DESCRIPTORS[descriptor][1]
-        bins = pd.cut(described[descriptor], edges, include_lowest=True, labels=False)
-        known = int(bins.notna().sum())
-        for k in range(len(edges) - 1):
-            inside = (bins == k).to_numpy()
+        known = int(described[descriptor].notna().sum())
+        for name, _, _, inside in _binned(described[descriptor], descriptor):
             count = int(inside.sum())
             out.append(
                 {
                     "descriptor": descriptor,
-                    "bin": _bin_name(edges[k], edges[k + 1], unit),
+                    "bin": name,
                     "train_share": count / known if known else float("nan"),
                     "train_traversable": float(described["label"][inside].mean()) if count else float("nan"),
                 }
@@ -191,7 +186,8 @@ def disagreement(bins: pd.DataFrame, least: int = 100, least_share: float = 0.01
     unlike the training data say."""
     if "train_traversable" not in bins:
         return None
-    usable = bins[(bins["patches"] >= least) & (bins["train_share"] >= least_share) & bins["train_traversable"].notna()]
+    # a bin of the training sample's (share >= least_share > 0) has a traversable share
+    usable = bins[(bins["patches"] >= least) & (bins["train_share"] >= least_share)]
     if usable.empty:
         return None
     gap = (usable["traversable"] - usable["train_traversable"]).abs()
@@ -222,6 +218,17 @@ def _bin_name(low: float, high: float, unit: str) -> str:
     return f"≥ {text(low)} {unit}" if not np.isfinite(high) else f"{text(low)}–{text(high)} {unit}"
 
 
+def _binned(values: pd.Series, descriptor: str, edges=None):
+    """(name, low, high, mask of ``values`` inside) of each bin of ``descriptor`` (edges
+    ``BINS[descriptor]`` unless given; the first bin includes its low edge, every bin its
+    high one); NaN falls in none."""
+    edges = list(BINS[descriptor] if edges is None else edges)
+    unit = DESCRIPTORS.get(descriptor, ("", ""))[1]
+    bins = pd.cut(values, edges, include_lowest=True, labels=False).to_numpy()
+    for k in range(len(edges) - 1):
+        yield _bin_name(edges[k], edges[k + 1], unit), float(edges[k]), float(edges[k + 1]), bins == k
+
+
 def error_table(table: pd.DataFrame, descriptor: str, edges=None, threshold: float = THRESHOLD) -> pd.DataFrame:
     """The model's errors binned by ``descriptor`` (a column of ``table``, which also holds
     ``label`` and ``probability``): per non-empty bin (edges ``BINS[descriptor]`` unless
@@ -229,15 +236,11 @@ def error_table(table: pd.DataFrame, descriptor: str, edges=None, threshold: flo
     at ``threshold``, false positive and false negative shares (of the bin's patches), share
     of all the table's errors, and ROC AUC within the bin (NaN unless both labels occur).
     Rows whose descriptor is NaN fall in no bin."""
-    edges = list(BINS[descriptor] if edges is None else edges)
-    unit = DESCRIPTORS.get(descriptor, ("", ""))[1]
     outcome = outcomes(table, threshold)
     wrong = outcome != "correct"
     total_errors = int(wrong.sum())
-    bins = pd.cut(table[descriptor], edges, include_lowest=True, labels=False)
     rows = []
-    for k in range(len(edges) - 1):
-        inside = (bins == k).to_numpy()
+    for name, low, high, inside in _binned(table[descriptor], descriptor, edges):
         count = int(inside.sum())
         if not count:
             continue
@@ -245,9 +248,9 @@ def error_table(table: pd.DataFrame, descriptor: str, edges=None, threshold: flo
         rows.append(
             {
                 "descriptor": descriptor,
-                "bin": _bin_name(edges[k], edges[k + 1], unit),
-                "low": float(edges[k]),
-                "high": float(edges[k + 1]),
+                "bin": name,
+                "low": low,
+                "high": high,
                 "patches": count,
                 "traversable": float(group["label"].mean()),
                 "error_rate": float(wrong[inside].mean()),

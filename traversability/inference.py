@@ -421,16 +421,15 @@ def _predict(model: nn.Module, chunks, count: int, device, precision: str) -> np
     dtype = PRECISIONS[precision]
     out = np.empty(count, dtype=np.float32)
     workers = torch.get_num_threads() if dev.type == "cpu" else 1
-    if workers <= 1:
-        with torch.inference_mode():
-            for patches, rows in chunks:
-                out[rows] = _run(net, patches, dev, dtype)
-        return out
 
     def run(patches, rows) -> None:
         with torch.inference_mode():  # inference mode is per thread: set it here
             out[rows] = _run(net, patches, dev, dtype)
 
+    if workers <= 1:
+        for patches, rows in chunks:
+            run(patches, rows)
+        return out
     running = collections.deque()
     with torch_threads(1), ThreadPoolExecutor(workers, thread_name_prefix="predict") as pool:
         for patches, rows in chunks:

@@ -75,7 +75,7 @@ class Branches:
                 if diverged is None:
                     for i in range(reached, start):
                         self._step(i / phys.rate, gait)
-                    reached = max(reached, start)
+                    reached = start  # the poses come in time order
                     position, orientation = self.pose()
                     pose = np.array([start / phys.rate, *position, *orientation])
                     if not np.all(np.isfinite(pose)):
