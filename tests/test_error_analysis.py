@@ -212,13 +212,15 @@ def test_the_analysis_reads_each_patch_through_the_split_tables(monkeypatch):
 
 
 def test_each_bin_stands_beside_the_training_data_and_the_largest_disagreement_is_named():
-    from traversability.report.error_analysis import bins_table, lead_sentence
+    from traversability.report.error_analysis import bins_table, cross_table, lead_sentence
 
     # training: 6 steep patches (23°), 1 of them traversable, and 4 gentle ones (3°), all
     # traversable; the map: 200 steep patches (23°), all traversable
     store = Store({"t.npy": np.stack([plane(23, 0)] * 6 + [plane(3, 90)] * 4), "m.npy": np.stack([plane(23, 0)] * 200)})
     train = pd.DataFrame({"patch_file": "t.npy", "patch_index": np.arange(10), "label": [1, 0, 0, 0, 0, 0, 1, 1, 1, 1]})
-    reference = error_analysis.training_reference(train, store, BEHIND, RESOLUTION)
+    sample = error_analysis.training_sample(train, store, BEHIND, RESOLUTION)
+    reference = error_analysis.reference_bins(sample)
+    assert reference.equals(error_analysis.training_reference(train, store, BEHIND, RESOLUTION))
     slope = reference[reference["descriptor"] == "slope_deg"].set_index("bin")
     assert slope.loc["20–25 °", "train_share"] == pytest.approx(0.6)
     assert slope.loc["20–25 °", "train_traversable"] == pytest.approx(1 / 6)
@@ -235,13 +237,22 @@ def test_each_bin_stands_beside_the_training_data_and_the_largest_disagreement_i
         }
     )
     described = error_analysis.describe(rows, store, BEHIND, RESOLUTION)
-    (entry,) = error_analysis.analyse(described, {"quarry": "dem"}, reference=reference)["summary"]["maps"]
+    (entry,) = error_analysis.analyse(described, {"quarry": "dem"}, training=sample)["summary"]["maps"]
     gap = entry["disagreement"]
     assert (gap["descriptor"], gap["bin"], gap["traversable"]) == ("slope_deg", "20–25 °", 1.0)
     assert gap["train_traversable"] == pytest.approx(1 / 6) and gap["error_rate"] == 1.0
     assert "at <b>slope 20–25 °</b>: 100 % traversable on 200 patches against 17 % in training" in lead_sentence(entry)
     table = bins_table(entry["bins"])
     assert table.loc[table["bin"] == "20–25 °", "training traversable (%)"].tolist() == ["17"]
+    # slope by heading: every map patch in one cell (23°, straight uphill), beside the training's
+    (cell,) = entry["cross"]
+    assert (cell["slope_bin"], cell["heading_bin"], cell["patches"]) == ("20–90 °", "0–60 °", 200)
+    assert cell["error_rate"] == 1.0 and cell["train_share"] == pytest.approx(0.6)
+    assert cell["train_traversable"] == pytest.approx(1 / 6)
+    gentle = error_analysis.cross_table(sample).set_index(["slope_bin", "heading_bin"])
+    assert gentle.loc[("0–4 °", "60–120 °"), "patches"] == 4 and gentle["error_rate"].isna().all()
+    grid = cross_table(entry["cross"])
+    assert grid.loc[0, "heading 0–60 ° (uphill)"] == "100 % (training 17 %), 100 % wrong; 200 patches"
     # without a reference the analysis and its tables are as before
     (plain,) = error_analysis.analyse(described, {"quarry": "dem"})["summary"]["maps"]
     assert plain["disagreement"] is None and "training traversable (%)" not in bins_table(plain["bins"])

@@ -29,6 +29,8 @@ model there is the model's error. numpy, pandas and scikit-learn only: no torch,
 
 from __future__ import annotations
 
+import logging
+import time
 from collections.abc import Mapping
 from pathlib import Path
 
@@ -38,6 +40,8 @@ import pandas as pd
 from .io import read_json, read_parquet
 from .metrics import finite_roc_auc
 from .repeatability import KEYS, repeat_labels, with_predictions
+
+log = logging.getLogger(__name__)
 
 # name -> (what it is, unit), in the order of the tables and panels
 DESCRIPTORS = {
@@ -62,6 +66,12 @@ OUTCOMES = ("correct", "false positive", "false negative")
 # give a bin of 5 % of them 500 patches, its traversable share within about 2 points)
 REFERENCE_SAMPLE = 10_000
 REFERENCE_COLUMNS = ["descriptor", "bin", "train_share", "train_traversable"]
+# the two descriptors crossed (:func:`cross_table`), in coarse bins: a combination that no
+# single descriptor shows (the real test map's errors lie across 4-10° slopes, at headings of
+# 60-120° against uphill, where the training's eroded relief is traversable)
+CROSS = ("slope_deg", "heading_deg")
+CROSS_BINS = {"slope_deg": [0, 4, 10, 20, 90], "heading_deg": [0, 60, 120, 180]}
+CROSS_COLUMNS = ["slope_bin", "heading_bin", "patches", "traversable", "error_rate"]
 
 
 def patch_descriptors(
@@ -141,6 +151,22 @@ def describe(rows: pd.DataFrame, store, behind: float, resolution: float, region
     return pd.concat([rows.reset_index(drop=True), described], axis=1)
 
 
+def training_sample(
+    train: pd.DataFrame,
+    store,
+    behind: float,
+    resolution: float,
+    region: str = "patch",
+    sample: int = REFERENCE_SAMPLE,
+    seed: int = 0,
+) -> pd.DataFrame:
+    """A random ``sample`` of the ``train`` split's rows (seeded), described (:func:`describe`)."""
+    if len(train) == 0:
+        return describe(train.head(0), store, behind, resolution, region)
+    rows = train.sample(n=min(sample, len(train)), random_state=seed).reset_index(drop=True)
+    return describe(rows, store, behind, resolution, region)
+
+
 def training_reference(
     train: pd.DataFrame,
     store,
@@ -150,18 +176,20 @@ def training_reference(
     sample: int = REFERENCE_SAMPLE,
     seed: int = 0,
 ) -> pd.DataFrame:
-    """What the training data say in each bin of each descriptor: per bin (:data:`BINS`),
-    the share of a random ``sample`` of the ``train`` split's patches (seeded) that falls in
-    it (``train_share``, of the sample's patches where the descriptor is defined: a heading
-    only on patches steeper than ``FLAT_SLOPE_DEG``) and their traversable share
-    (``train_traversable``). Beside a map's own bins it tells a terrain the model has hardly
-    seen (a low share) from one where the map's robot fares unlike the training's on ground
-    alike by the descriptor (another traversable share): on the real test map, patches across a 4-10° slope were traversable
-    44 % of the time against 97 % on the eroded training maps."""
-    if len(train) == 0:
+    """What the training data say in each bin of each descriptor: :func:`reference_bins` of
+    the :func:`training_sample` of ``train``."""
+    return reference_bins(training_sample(train, store, behind, resolution, region, sample, seed))
+
+
+def reference_bins(described: pd.DataFrame) -> pd.DataFrame:
+    """Per bin (:data:`BINS`) of each descriptor, the share of the ``described`` training
+    patches (:func:`training_sample`) that falls in it (``train_share``, of the patches where
+    the descriptor is defined: a heading only on patches steeper than ``FLAT_SLOPE_DEG``) and
+    their traversable share (``train_traversable``). Beside a map's own bins it tells a
+    terrain the model has hardly seen (a low share) from one where the map's robot fares
+    unlike the training's on ground alike by the descriptor (another traversable share)."""
+    if len(described) == 0:
         return pd.DataFrame(columns=REFERENCE_COLUMNS)
-    rows = train.sample(n=min(sample, len(train)), random_state=seed).reset_index(drop=True)
-    described = describe(rows, store, behind, resolution, region)
     out = []
     for descriptor in DESCRIPTORS:
         known = int(described[descriptor].notna().sum())
@@ -276,6 +304,51 @@ def error_table(table: pd.DataFrame, descriptor: str, edges=None, threshold: flo
             "roc_auc",
         ],
     )
+
+
+def cross_table(table: pd.DataFrame, threshold: float = THRESHOLD, reference: pd.DataFrame | None = None):
+    """The patches of ``table`` in the coarse bins of slope by heading against uphill
+    (:data:`CROSS_BINS`): per non-empty cell its patches, traversable share and, where
+    ``table`` has a ``probability``, the error rate at ``threshold``; with a ``reference``
+    (:func:`training_sample`'s table) the training's ``train_share`` (of its patches whose
+    heading is defined) and ``train_traversable`` in the same cell. Patches flatter than
+    ``FLAT_SLOPE_DEG`` have no heading and fall in no cell."""
+    rows_name, cols_name = CROSS
+
+    def cells(frame):
+        wrong = (outcomes(frame, threshold) != "correct").to_numpy() if "probability" in frame else None
+        for row, _, _, in_row in _binned(frame[rows_name], rows_name, CROSS_BINS[rows_name]):
+            for col, _, _, in_col in _binned(frame[cols_name], cols_name, CROSS_BINS[cols_name]):
+                inside = in_row & in_col
+                yield row, col, inside, wrong
+
+    out = []
+    for row, col, inside, wrong in cells(table):
+        count = int(inside.sum())
+        if count:
+            out.append(
+                {
+                    "slope_bin": row,
+                    "heading_bin": col,
+                    "patches": count,
+                    "traversable": float(table["label"].to_numpy()[inside].mean()),
+                    "error_rate": float(wrong[inside].mean()) if wrong is not None else float("nan"),
+                }
+            )
+    frame = pd.DataFrame(out, columns=CROSS_COLUMNS)
+    if reference is not None:
+        known = max(int(reference[cols_name].notna().sum()), 1)
+        train = {
+            (row, col): (
+                int(inside.sum()) / known,
+                float(reference["label"].to_numpy()[inside].mean()) if inside.any() else float("nan"),
+            )
+            for row, col, inside, _ in cells(reference)
+        }
+        keys = list(zip(frame["slope_bin"], frame["heading_bin"]))
+        frame["train_share"] = [train[key][0] for key in keys]
+        frame["train_traversable"] = [train[key][1] for key in keys]
+    return frame
 
 
 def error_distributions(table: pd.DataFrame, threshold: float = THRESHOLD) -> pd.DataFrame:
@@ -424,12 +497,13 @@ def analyse(
     label_threshold: float = 0.2,
     region: str = "patch",
     threshold: float = THRESHOLD,
-    reference: pd.DataFrame | None = None,
+    training: pd.DataFrame | None = None,
 ) -> dict:
     """The error analysis of ``described`` (:func:`describe`'s table) per map: ``summary``
-    (a JSON-ready dict, per map its scores, concentration, bins with the ``reference``
-    columns where given (:func:`training_reference`), the bin of most :func:`disagreement`
-    with them, distributions and the walks' table),
+    (a JSON-ready dict, per map its scores, concentration, bins with the training's columns
+    where a described ``training`` sample is given (:func:`training_sample`,
+    :func:`reference_bins`), the bin of most :func:`disagreement` with them, the slope by
+    heading cells (:func:`cross_table`), distributions and the walks' table),
     ``bins`` (:func:`error_table` of every descriptor, with map and split columns) and
     ``poses`` (:func:`walk_poses` on the analysed maps). ``kinds``: map -> its kind;
     ``walked`` and ``predictions``: the repeatability walks and the model's predictions
@@ -441,6 +515,7 @@ def analyse(
         poses = walk_poses(walked, predictions, label_threshold)
         poses = poses[[pair in pairs for pair in zip(poses["split"], poses["map"])]].reset_index(drop=True)
     walks = walks_against_model(poses, threshold)
+    reference = reference_bins(training) if training is not None else None
     for (split, name), table in described.groupby(["split", "map"], sort=False):
         table = table.reset_index(drop=True)
         binned = pd.concat([error_table(table, d, threshold=threshold) for d in DESCRIPTORS], ignore_index=True)
@@ -461,6 +536,7 @@ def analyse(
                 "concentration": _records(error_concentration(table, binned, threshold)),
                 "bins": _records(binned),
                 "disagreement": disagreement(binned),
+                "cross": _records(cross_table(table, threshold, training)),
                 "distributions": _records(error_distributions(table, threshold)),
                 "walks": _records(walks[(walks["split"] == split) & (walks["map"] == name)]),
             }
@@ -498,10 +574,20 @@ def analyse_files(
     predictions = read_parquet(selected_predictions(read_json(selection_file), prediction_files))
     splits = {name: read_parquet(path) for name, path in split_files.items()}
     rows = rows_to_describe(predictions, splits, {name: spec["split"] for name, spec in maps.items()})
+    start = time.perf_counter()
     described = describe(rows, store, behind, resolution, region)
+    log.info(
+        "described %d patches of %s in %.1f s", len(rows), ", ".join(maps) or "no map", time.perf_counter() - start
+    )
     walked = read_parquet(repeats_file) if repeats_file else None
     kinds = {name: spec["kind"] for name, spec in maps.items()}
-    reference = training_reference(read_parquet(train_file), store, behind, resolution, region) if train_file else None
-    result = analyse(described, kinds, walked, predictions, label_threshold, region, reference=reference)
+    training = None
+    if train_file:
+        start = time.perf_counter()
+        training = training_sample(read_parquet(train_file), store, behind, resolution, region)
+        log.info(
+            "described %d training patches for the reference in %.1f s", len(training), time.perf_counter() - start
+        )
+    result = analyse(described, kinds, walked, predictions, label_threshold, region, training=training)
     columns = [*KEYS, "label", "probability", *DESCRIPTORS]
     return {**result, "patches": described[columns].assign(outcome=outcomes(described).to_numpy())}

@@ -71,6 +71,38 @@ def bins_table(records: list[dict]) -> pd.DataFrame:
     )
 
 
+_HEADING_SIDES = {"0–60 °": "uphill", "60–120 °": "across", "120–180 °": "downhill"}
+
+
+def cross_table(records: list[dict]) -> pd.DataFrame:
+    """The slope by heading cells of one map (:func:`traversability.error_analysis.cross_table`)
+    as a grid: a row per slope bin, a column per heading bin, each cell the map's traversable
+    share, the training's beside it where known, the share misclassified and the patches."""
+    if not records:
+        return pd.DataFrame()
+    cells = {}
+    for r in records:
+        text = f"{_percent(r['traversable'])} %"
+        if r.get("train_traversable") is not None:
+            text += f" (training {_percent(r['train_traversable'])} %)"
+        if r.get("error_rate") is not None:
+            text += f", {_percent(r['error_rate'])} % wrong"
+        cells[(r["slope_bin"], r["heading_bin"])] = f"{text}; {r['patches']:,} patches"
+    slopes = list(dict.fromkeys(r["slope_bin"] for r in records))
+    headings = list(dict.fromkeys(r["heading_bin"] for r in records))
+    order = list(_HEADING_SIDES)
+    headings.sort(key=lambda h: order.index(h) if h in order else len(order))
+    return pd.DataFrame(
+        {
+            f"heading {h} ({_HEADING_SIDES[h]})" if h in _HEADING_SIDES else f"heading {h}": [
+                cells.get((slope, h), "–") for slope in slopes
+            ]
+            for h in headings
+        },
+        index=pd.Index([f"slope {slope}" for slope in slopes], name="patch plane"),
+    ).reset_index()
+
+
 def walks_table(records: list[dict]) -> pd.DataFrame:
     return pd.DataFrame(
         [
@@ -168,6 +200,15 @@ def errors_section(summary_path, figures_path) -> list[str]:
             + _table(bins_table(entry["bins"]), "{:.3f}")
             + "</details>"
         )
+        if entry.get("cross"):
+            out.append(
+                "<p>Slope and heading together: per cell of the patch plane's slope and the heading against its "
+                "uphill direction, the share of this map's patches that is traversable, the training sample's in the "
+                "same cell, the share the model misclassifies and the map's patches there (patches flatter than 1° "
+                "have no heading and are left out). A cell whose share differs from the training's is ground "
+                "where the robot fares otherwise than on the training maps.</p>"
+            )
+            out.append(_table(cross_table(entry["cross"]), "{}"))
         if entry["walks"]:
             out.append(
                 "<p>The model against the repeatability walks from poses of this map: per group of poses, how "
