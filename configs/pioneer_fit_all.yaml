@@ -3,11 +3,26 @@
 #   snakemake -j2 results/fit/pioneer_all/summary.json --configfile configs/pioneer_fit_all.yaml
 seed: 1
 
-terrain: {size: 10.0, resolution: 0.02}
+# their heightmaps at their own pixel (10 m / 513 px), as their Gazebo read them: resampled to 2 cm,
+# the 8-bit heightmaps' level steps (3.9 mm) are smoothed, and the rock texture with them
+terrain: {size: 10.0, resolution: 0.019493177}
 
 robots:
   pioneer_all:    # its own name: its files under results/fit/pioneer_all/, beside the fit on three
-    kind: generated_wheeled     # Pioneer 3-AT: 0.508 x 0.497 m, wheels of 0.215 m, 12 kg
+    kind: generated_wheeled
+    # the Pioneer 3-AT of their Gazebo runs as their URDF describes it (romarcg/traversability_estimation,
+    # code/simulation/src/simulate_traversability/description/urdf/pioneer3at.urdf.xacro), not the
+    # real robot's spec sheet: wheels of 0.17 x 0.05 m (collision cylinders) on axles 0.269 m apart
+    # and 0.394 m across, a 21 kg chassis whose inertia is a 0.41 x 0.245 x 0.155 m box's, 7.2 kg
+    # of wheels and hubs, the skid-steer plugin's 200 N m a wheel
+    length: 0.439               # wheelbase + a wheel's diameter
+    width: 0.444                # over the wheels
+    wheel_diameter: 0.17
+    wheel_width: 0.05
+    body_height: 0.155
+    ground_clearance: 0.074     # the chassis 0.177 m above a base 0.026 m below the ground
+    mass: 28.2
+    wheel_force: 200.0
     speed: 0.15                 # m/s, as Chavez-Garcia et al. commanded theirs
 
 reference_runs:
@@ -26,16 +41,17 @@ reference_runs:
       parameters:
         friction: {range: [0.3, 2.0], log: true}
         lateral_friction: {range: [0.02, 1.0], log: true}   # across the wheel: a tyre slides sideways
-        wheel_force: {range: [1.0, 40.0], log: true}   # N m per wheel
+        wheel_force: {range: [5.0, 400.0], log: true}  # N m per wheel
         speed: {range: [0.04, 0.20]}                   # m/s at the rim
-        mass: {range: [6.0, 24.0], log: true}          # kg
+        mass: {range: [10.0, 60.0], log: true}         # kg
       rounds: 8
       population: 8
       seed: 0
       runs_per_map: 5                    # 25 runs a candidate, as the fit on three (24)
       max_time: 10.0
 
-simulation: {timestep: 0.004, rate: 50, solver_iterations: 30, spawn_margin: 0.44}
+# their worlds' ODE step (max_step_size 0.01): 2.3 times as fast as 0.004 s, the shares alike
+simulation: {timestep: 0.01, rate: 50, solver_iterations: 30, spawn_margin: 0.44}
 
 calibration: {runs: 4, max_time: 10.0, size: 12.0}
 
