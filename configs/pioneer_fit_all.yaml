@@ -42,7 +42,8 @@ reference_runs:
         friction: {range: [0.3, 2.0], log: true}
         lateral_friction: {range: [0.02, 1.0], log: true}   # across the wheel: a tyre slides sideways
         wheel_force: {range: [5.0, 400.0], log: true}  # N m per wheel
-        speed: {range: [0.04, 0.20]}                   # m/s at the rim
+        # speed held at the commanded 0.15 m/s: their simulator drives it exactly, and freed, the fit of
+        # five maps at 5 runs each slows it to 0.136 m/s and every share falls (0.072 -> 0.155)
         mass: {range: [10.0, 60.0], log: true}         # kg
       rounds: 8
       population: 8
