@@ -220,7 +220,6 @@ def test_each_bin_stands_beside_the_training_data_and_the_largest_disagreement_i
     train = pd.DataFrame({"patch_file": "t.npy", "patch_index": np.arange(10), "label": [1, 0, 0, 0, 0, 0, 1, 1, 1, 1]})
     sample = error_analysis.training_sample(train, store, BEHIND, RESOLUTION)
     reference = error_analysis.reference_bins(sample)
-    assert reference.equals(error_analysis.training_reference(train, store, BEHIND, RESOLUTION))
     slope = reference[reference["descriptor"] == "slope_deg"].set_index("bin")
     assert slope.loc["20–25 °", "train_share"] == pytest.approx(0.6)
     assert slope.loc["20–25 °", "train_traversable"] == pytest.approx(1 / 6)

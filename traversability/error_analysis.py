@@ -167,20 +167,6 @@ def training_sample(
     return describe(rows, store, behind, resolution, region)
 
 
-def training_reference(
-    train: pd.DataFrame,
-    store,
-    behind: float,
-    resolution: float,
-    region: str = "patch",
-    sample: int = REFERENCE_SAMPLE,
-    seed: int = 0,
-) -> pd.DataFrame:
-    """What the training data say in each bin of each descriptor: :func:`reference_bins` of
-    the :func:`training_sample` of ``train``."""
-    return reference_bins(training_sample(train, store, behind, resolution, region, sample, seed))
-
-
 def reference_bins(described: pd.DataFrame) -> pd.DataFrame:
     """Per bin (:data:`BINS`) of each descriptor, the share of the ``described`` training
     patches (:func:`training_sample`) that falls in it (``train_share``, of the patches where
@@ -207,7 +193,7 @@ def reference_bins(described: pd.DataFrame) -> pd.DataFrame:
 
 
 def disagreement(bins: pd.DataFrame, least: int = 100, least_share: float = 0.01) -> dict | None:
-    """The bin of ``bins`` (a map's :func:`error_table` with the :func:`training_reference`
+    """The bin of ``bins`` (a map's :func:`error_table` with the :func:`reference_bins`
     columns) of at least ``least`` patches, and at least ``least_share`` of the training
     sample (100 of its 10,000 patches: a share of a few patches is noise), whose traversable
     share differs most from the training's in the same bin: where the map's robot fares
@@ -570,7 +556,8 @@ def analyse_files(
     kind}}: :func:`traversability.config.analysed_maps`), the patches found through the split
     tables ``split_files`` ({split: path}) and read through ``store``, and the repeatability
     walks of ``repeats_file`` (None: no walks), and beside each bin the training split's
-    (``train_file``, :func:`training_reference`; None: no reference)."""
+    (``train_file``: :func:`training_sample`, :func:`reference_bins`, :func:`cross_table`;
+    None: no reference)."""
     predictions = read_parquet(selected_predictions(read_json(selection_file), prediction_files))
     splits = {name: read_parquet(path) for name, path in split_files.items()}
     rows = rows_to_describe(predictions, splits, {name: spec["split"] for name, spec in maps.items()})
