@@ -57,6 +57,9 @@ def main():
     parser.add_argument("--learning-rate", type=float, default=1e-3)
     parser.add_argument("--weight-decay", type=float, default=1e-4)
     parser.add_argument("--label-smoothing", type=float, default=0.0)
+    parser.add_argument(
+        "--label-margin", type=float, default=0.0, help="soft targets: logistic spread about the threshold (m)"
+    )
     parser.add_argument("--no-augment", action="store_true", help="train without augmentation")
     parser.add_argument("--mirror", type=float, default=0.0, help="share of training patches mirrored left-right")
     parser.add_argument("--map-errors", action="store_true", help="add the default config's elevation-map errors")
@@ -91,6 +94,7 @@ def main():
         "learning_rate": args.learning_rate,
         "weight_decay": args.weight_decay,
         "label_smoothing": args.label_smoothing,
+        "label_margin": args.label_margin,
         "seed": args.seed,
         "augment": None if args.no_augment else {"p_dropout": 0.8, "p_noise": 0.7, "p_mirror": args.mirror, **errors},
     }

@@ -112,6 +112,7 @@ properties:
       learning_rate: {type: number, exclusiveMinimum: 0, default: 0.001}
       weight_decay: {type: number, minimum: 0, default: 0.0001}
       label_smoothing: {type: number, minimum: 0, exclusiveMaximum: 1}  # absent: none (training.DEFAULTS)
+      label_margin: {type: number, minimum: 0}  # soft targets' logistic spread about the threshold (m); absent: hard labels
       pct_start: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1, default: 0.3}
       samples_per_epoch: {type: [integer, "null"], minimum: 1, default: null}
       patience: {type: [integer, "null"], minimum: 1, default: null}

@@ -125,6 +125,26 @@ def test_label_smoothing_bounds_the_loss_from_below(data, tmp_path):
     assert meta["settings"]["label_smoothing"] == 0.4
 
 
+def test_a_label_margin_teaches_less_certainty_near_the_threshold(data, tmp_path):
+    """With label_margin 0.02 m a patch 0.02 m past the threshold has the target
+    sigmoid(1) = 0.731 (and one 0.02 m short of it 0.269), whose cross-entropy is at least
+    0.582 nats: the epoch's mean loss stays above it, where the same data with hard labels
+    drive the loss far lower, and the model still ranks the patches."""
+    train, val, store = data
+    # advancements that agree with the labels (past the threshold where traversable)
+    train, val = (t.assign(advancement=np.where(t["label"] == 1, 0.22, 0.18).astype(np.float32)) for t in (train, val))
+    settings = {**SETTINGS, "precision": "float32", "epochs": 4, "learning_rate": 3e-3}
+    sharp = train_model(train, val, store, settings, PATCH, tmp_path / "sharp.pt")
+    soft = train_model(train, val, store, {**settings, "label_margin": 0.02}, PATCH, tmp_path / "soft.pt")
+    p = 1 / (1 + np.exp(-1.0))
+    entropy = -(p * np.log(p) + (1 - p) * np.log(1 - p))
+    assert soft["train_loss"].min() > entropy - 1e-3
+    assert sharp["train_loss"].iloc[-1] < entropy - 0.2
+    assert soft["val_roc_auc"].max() > 0.9
+    model, meta = load_checkpoint(tmp_path / "soft.pt")
+    assert meta["settings"]["label_margin"] == 0.02
+
+
 def test_the_schedule_is_one_cycle_and_the_checkpoint_is_the_best_epoch(data, tmp_path):
     train, val, store = data
     settings = {**SETTINGS, "precision": "float32", "epochs": 4, "learning_rate": 3e-3, "pct_start": 0.3}

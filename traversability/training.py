@@ -50,6 +50,7 @@ DEFAULTS = dict(
     weight_decay=1e-4,
     momentum=0.9,
     label_smoothing=0.0,
+    label_margin=0.0,
     pct_start=0.3,
     samples_per_epoch=None,
     seed=0,
@@ -216,6 +217,12 @@ def train_model(
     criterion = (
         nn.MSELoss() if regression else nn.CrossEntropyLoss(weight=weights, label_smoothing=settings["label_smoothing"])
     )
+    # soft targets (label_margin > 0, metres): a patch's target is the probability that its
+    # advancement lies past the threshold under a logistic spread of that scale, so that a
+    # patch just past the threshold, whose label a walk from the same pose flips (the
+    # repeatability walks), teaches less certainty than one far past it
+    margin = float(settings["label_margin"])
+    label_threshold = float(patch.get("threshold", 0.2))
     meta = dict(
         architecture=settings["architecture"],
         task=settings["task"],
@@ -301,6 +308,9 @@ def train_model(
             if regression:
                 target = torch.from_numpy(np.clip(advance, *clip)).to(dev)
                 loss = criterion(output[:, 0], target)
+            elif margin > 0:
+                soft = torch.sigmoid(torch.from_numpy((advance - label_threshold) / margin)).to(dev)
+                loss = criterion(output, torch.stack([1 - soft, soft], 1))
             else:
                 loss = criterion(output, y)
             loss.backward()
