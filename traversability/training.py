@@ -323,7 +323,7 @@ def train_model(
         # for regression the predicted advancement is the score: its ROC AUC against the
         # labels selects checkpoints the same way as for classification
         score = predict_table(model, val, store, device=dev)
-        threshold = float(patch.get("threshold", 0.2)) if regression else 0.5
+        threshold = label_threshold if regression else 0.5
         scores = classification_metrics(val["label"].to_numpy(), score, threshold)
         row = dict(
             epoch=epoch + 1,
