@@ -21,7 +21,7 @@ selection:
   samples_per_epoch: 256
 repeatability: {starts: [under_way, fresh], poses: 2, held_out_poses: 2, repeats: 2}
 report: {interpret_sample: 100, clusters: 5}
-travmap: {maps: [bars1], headings: 4, stride: 10, paths: {bars1: {start: [-2.0, -2.0], goal: [2.0, 2.0]}}}
+travmap: {maps: [bars1], headings: 4, stride: 10, free_headings: 8, paths: {bars1: {start: [-2.0, -2.0], goal: [2.0, 2.0]}}}
 maps:
   bumps1: {kind: bumps, height: 0.15, role: train, runs: 4, max_time: 6.0, textures: [none, rocks1], params: {feature_size: 0.8}}
   bars1: {kind: bars, height: 0.25, role: train, runs: 4, max_time: 6.0, params: {feature_size: 1.5}}

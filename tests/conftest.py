@@ -70,6 +70,30 @@ def planned_jobs(output: str) -> dict[str, int]:
     return jobs
 
 
+# the folder, in the tiny run's workflow copy, where each of its jobs lists the files it opened
+AUDIT = "audit"
+
+
+@pytest.fixture(scope="session")
+def finished(tmp_path_factory):
+    """A workflow copy where the tiny config ran to the report from scratch, every job under
+    the file audit of traversability.workflow.run_script: the reference run of the workflow
+    tests, and the one that never stopped for the fault tests (whose killed run must end with
+    its files)."""
+    from traversability.workflow import AUDIT_ENV
+
+    workdir = copy_workflow(tmp_path_factory.mktemp("workflow"))
+    snakemake(
+        workdir,
+        "-j2",
+        "results/report.html",
+        "--configfile",
+        "configs/tiny.yaml",
+        env={AUDIT_ENV: str(workdir / AUDIT)},
+    )
+    return workdir
+
+
 @pytest.fixture
 def flat_map():
     return np.zeros((200, 200), dtype=np.float32)

@@ -203,6 +203,7 @@ CONFIG = "configs/tiny.yaml"
 DATASET = "results/krock/dataset/summary.json"
 FINAL = "final/microresnet-7x7-se-classification-0"  # configs/tiny.yaml's final model
 METRICS = f"results/krock/metrics/{FINAL}.json"
+REPEATS = "results/krock/repeatability/repeats.parquet"
 
 
 def group_alive(group: int) -> list[int]:
@@ -268,24 +269,17 @@ def restart(workdir: Path, target: str) -> bool:
 
 
 def assert_same_files(first: Path, second: Path, folders) -> int:
-    """Byte-identical files (their names and contents) in ``folders`` of two workdirs."""
+    """Byte-identical files (their names and contents) in ``folders`` of two workdirs (the
+    files directly in each folder, not its subfolders')."""
     compared = 0
     for folder in folders:
-        names = sorted(p.name for p in (first / "results" / "krock" / folder).iterdir())
-        assert names == sorted(p.name for p in (second / "results" / "krock" / folder).iterdir()), folder
+        names = sorted(p.name for p in (first / "results" / "krock" / folder).iterdir() if p.is_file())
+        assert names == sorted(p.name for p in (second / "results" / "krock" / folder).iterdir() if p.is_file()), folder
         for name in names:
             a, b = first / "results" / "krock" / folder / name, second / "results" / "krock" / folder / name
             assert a.read_bytes() == b.read_bytes(), f"{folder}/{name}"
             compared += 1
     return compared
-
-
-@pytest.fixture(scope="module")
-def straight(tmp_path_factory):
-    """A workflow copy that ran the tiny config to the dataset without a stop."""
-    workdir = copy_workflow(tmp_path_factory.mktemp("straight"))
-    snakemake(workdir, "-j2", DATASET, "--configfile", CONFIG)
-    return workdir
 
 
 @pytest.fixture(scope="module")
@@ -313,16 +307,27 @@ def killed_in_simulation(tmp_path_factory):
 
 
 @pytest.mark.slow
-def test_a_workflow_killed_in_simulation_ends_with_the_same_dataset(straight, killed_in_simulation):
+def test_a_workflow_killed_in_simulation_ends_with_the_same_dataset(finished, killed_in_simulation):
+    """Killed and restarted, a run from scratch ends with the files of the tiny run that never
+    stopped (conftest's ``finished``): byte-identical trajectories, patches, labels and splits,
+    so the same config and seed give the same files whatever happened on the way."""
     workdir, interrupted = killed_in_simulation
     for name in interrupted:  # the killed jobs ran again, from the start
         assert "run 1/" in (workdir / "results" / "logs" / "simulate" / "krock" / f"{name}.log").read_text()
-    compared = assert_same_files(straight, workdir, ("runs", "parsed", "patches", "labels", "dataset"))
+    compared = assert_same_files(finished, workdir, ("runs", "parsed", "patches", "labels", "dataset"))
     assert compared >= 4 * 5 + 5
 
 
 @pytest.mark.slow
-def test_a_workflow_killed_in_training_resumes_to_the_same_model(straight, killed_in_simulation):
+def test_the_repeatability_walks_of_a_second_run_are_the_same(finished, killed_in_simulation):
+    workdir, _ = killed_in_simulation
+    snakemake(workdir, "-j2", REPEATS, "--configfile", CONFIG)
+    assert assert_same_files(finished, workdir, ("repeatability",)) >= 2
+    assert assert_same_files(finished, workdir, ("repeatability/maps",)) >= 2
+
+
+@pytest.mark.slow
+def test_a_workflow_killed_in_training_resumes_to_the_same_model(finished, killed_in_simulation):
     workdir, _ = killed_in_simulation
     model = workdir / "results" / "krock" / "models" / f"{FINAL}.pt"
     run_and_kill(workdir, ["-j2", METRICS, "--configfile", CONFIG], resume_path(model).exists)
@@ -334,7 +339,7 @@ def test_a_workflow_killed_in_training_resumes_to_the_same_model(straight, kille
     assert resumed and 1 <= int(resumed[1]) < epochs == int(resumed[2]), log
     assert not resume_path(model).exists()
 
-    snakemake(straight, "-j2", METRICS, "--configfile", CONFIG)
+    straight = finished  # the tiny run that never stopped, trained the same way
     assert "resumed" not in (straight / "results" / "logs" / "train" / "krock" / f"{FINAL}.log").read_text()
     assert (straight / METRICS).read_bytes() == (workdir / METRICS).read_bytes()
     predictions = f"results/krock/metrics/{FINAL}.predictions.parquet"

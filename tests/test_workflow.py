@@ -9,27 +9,13 @@ from pathlib import Path
 import pandas as pd
 import pytest
 import yaml
-from conftest import copy_workflow, planned_jobs, snakemake
+from conftest import AUDIT, copy_workflow, planned_jobs, snakemake
 
 from traversability.io import read_json
 from traversability.training import resume_path
 
 pytestmark = pytest.mark.slow
 TARGET = "results/report.html"
-
-
-AUDIT = "audit"  # the folder, in the workflow copy, where each job of the tiny run lists the files it opened
-
-
-@pytest.fixture(scope="module")
-def finished(tmp_path_factory):
-    """A workflow copy where the tiny config ran to the report, every job under the file audit
-    of traversability.workflow.run_script."""
-    from traversability.workflow import AUDIT_ENV
-
-    workdir = copy_workflow(tmp_path_factory.mktemp("workflow"))
-    snakemake(workdir, "-j2", TARGET, "--configfile", "configs/tiny.yaml", env={AUDIT_ENV: str(workdir / AUDIT)})
-    return workdir
 
 
 def edited(workdir, edit, name="edited.yaml"):
@@ -310,24 +296,6 @@ def test_profiles_build_the_dag(tmp_path, profile):
     workdir = copy_workflow(tmp_path)
     result = snakemake(workdir, "-n", "--profile", profile, TARGET, "--configfile", "configs/tiny.yaml")
     assert "report" in planned_jobs(result.stdout + result.stderr)
-
-
-def test_two_runs_from_scratch_give_identical_files(finished, tmp_path):
-    """Same config and seed: byte-identical trajectories, patches, labels and fresh walks, same metrics."""
-    again = copy_workflow(tmp_path)
-    model = "results/krock/metrics/final/microresnet-7x7-se-classification-0.json"
-    snakemake(again, "-j2", model, "results/krock/repeatability/repeats.parquet", "--configfile", "configs/tiny.yaml")
-    compared = 0
-    for folder in ("runs", "patches", "labels", "dataset", "repeatability"):
-        for first in sorted(p for p in (finished / "results" / "krock" / folder).rglob("*") if p.is_file()):
-            name = first.relative_to(finished / "results" / "krock")
-            assert (again / "results" / "krock" / name).read_bytes() == first.read_bytes(), name
-            compared += 1
-    assert compared >= 12
-    import json
-
-    first, second = (json.loads((root / model).read_text()) for root in (finished, again))
-    assert first == second
 
 
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
