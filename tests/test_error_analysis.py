@@ -344,6 +344,33 @@ def test_every_held_out_map_is_set_against_its_ceiling():
     assert no_walks["gap to the ceiling"].isna().all() and "ceiling ROC AUC (under way)" not in no_walks
 
 
+def test_a_map_of_few_runs_cannot_tell_the_model_from_its_ceiling():
+    from traversability.report import ceilings_table, gap_sentence
+
+    rng = np.random.default_rng(2)
+    runs = np.repeat(np.arange(12), 40)  # 12 runs, 40 poses each sharing the run's fate
+    label = rng.integers(0, 2, 12)[runs]
+    noisy = np.clip(label * 0.4 + rng.normal(0.3, 0.3, 12)[runs] + rng.normal(0, 0.01, len(runs)), 0, 1)
+    predictions = pd.DataFrame(
+        {"split": "test", "map": "quarry", "texture": "none", "spawn": "random", "run": runs}
+        | {"label": label, "probability": noisy}
+    )
+    walked = {"start": "under_way", "split": "test", "map": "quarry", "texture": "none", "poses": 100}
+    summary = {"maps": [walked | {"agreement": 0.98, "ceiling_auc": 0.99, "ceiling_auc_low": 0.97}]}
+    row = ceilings_table(predictions, summary).iloc[0]
+    assert row["runs"] == 12
+    low, high = (float(v) for v in row["model, 95 % interval over runs"].split("–"))
+    assert low < row["model ROC AUC"] < 0.97 <= high
+    assert row["limited by"].startswith("the model, within what the map's runs can tell")
+    assert f"(over its runs {row['model, 95 % interval over runs']})" in gap_sentence(
+        ceilings_table(predictions, summary)
+    )
+    # the same scores over many runs: the interval narrows below the ceiling's, the model is the limit
+    many = pd.concat([predictions.assign(run=predictions["run"] + 100 * k) for k in range(20)], ignore_index=True)
+    row = ceilings_table(many, summary).iloc[0]
+    assert row["runs"] == 240 and row["limited by"] == "the model"
+
+
 def test_a_config_without_a_map_to_analyse_gives_an_empty_analysis():
     predictions = pd.DataFrame(
         {"split": "val", "map": "bars1", "texture": "none", "spawn": "random", "run": 0, "t": [1.0]}

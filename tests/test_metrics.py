@@ -102,3 +102,36 @@ def test_the_ceiling_from_counts_is_scikit_learns_roc_auc_of_the_leave_one_out_s
         assert repeat_ceiling_auc(labels) == pytest.approx(roc_auc_score(targets, scores), abs=1e-12)
     assert np.isnan(repeat_ceiling_auc(np.empty((0, 3))))
     assert np.isnan(repeat_ceiling_auc([[1.0, np.nan], [0.0, np.nan]]))  # no pose with two walks
+
+
+def test_a_score_over_few_runs_is_as_coarse_as_its_runs_not_its_patches():
+    from sklearn.metrics import roc_auc_score
+
+    from traversability.metrics import grouped_roc_auc_interval
+
+    rng = np.random.default_rng(0)
+    runs = 30
+    labels = rng.integers(0, 2, runs).astype(float)
+    scores = np.clip(labels * 0.3 + rng.normal(0.35, 0.2, runs), 0, 1)
+    low, high = grouped_roc_auc_interval(labels, scores, np.arange(runs))
+    assert low < roc_auc_score(labels, scores) < high and high - low > 0.1
+    # each run a stretch of 50 poses of one fate: the interval is the runs' own, not narrower
+    stretch = np.repeat(np.arange(runs), 50)
+    repeated = grouped_roc_auc_interval(labels[stretch], scores[stretch], stretch)
+    assert repeated == pytest.approx((low, high), abs=1e-12)
+    # ... where a bootstrap of the patches, each its own group, would call it sharp
+    patches = grouped_roc_auc_interval(labels[stretch], scores[stretch], np.arange(len(stretch)))
+    assert patches[1] - patches[0] < (high - low) / 4
+    # more runs narrow it; a perfect ranking has no spread; one run gives none at all
+    more = rng.integers(0, 2, 30 * runs).astype(float)
+    wide_low, wide_high = grouped_roc_auc_interval(
+        more, np.clip(more * 0.3 + rng.normal(0.35, 0.2, len(more)), 0, 1), np.arange(len(more))
+    )
+    assert wide_high - wide_low < (high - low) / 3
+    assert grouped_roc_auc_interval(labels, labels, np.arange(runs)) == (1.0, 1.0)
+    assert np.isnan(grouped_roc_auc_interval(labels, scores, np.zeros(runs))).all()
+    # a NaN score is left out, not propagated; the same inputs give the same interval
+    with_nan = scores.copy()
+    with_nan[0] = np.nan
+    assert np.isfinite(grouped_roc_auc_interval(labels, with_nan, np.arange(runs))).all()
+    assert grouped_roc_auc_interval(labels, scores, np.arange(runs)) == (low, high)

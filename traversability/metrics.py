@@ -154,6 +154,46 @@ def repeat_ceiling_interval(labels, level: float = 0.95, resamples: int = 200, s
     return float(np.percentile(draws, tail)), float(np.percentile(draws, 100 - tail))
 
 
+def grouped_roc_auc_interval(
+    labels, scores, groups, level: float = 0.95, resamples: int = 200, seed: int = 0
+) -> tuple[float, float]:
+    """The ``level`` percentile interval of the ROC AUC of ``scores`` against the 0/1
+    ``labels`` over ``resamples`` bootstrap draws of the ``groups`` (one key per sample, e.g.
+    its run), with replacement; seeded, so the same inputs give the same interval. The poses
+    of one run lie centimetres apart and share its fate, so a held-out map's sample is its
+    runs, not its patches: the real test map's 9,920 patches are 34 runs, and a model's 0.926
+    on them spans 0.875-0.958 this way (issue 22). (NaN, NaN) with fewer than two groups, or
+    where most draws hold one class. Samples with a NaN score or label are left out.
+
+    A draw weights each group's counts of positives and negatives per distinct score (scores
+    rounded to 1e-4, so that a map of any size has at most 10,001 of them per unit of score)
+    by how often it drew the group, so that all draws are one matrix product, as
+    :func:`repeat_ceiling_interval` does, rather than a scikit-learn call each."""
+    labels, scores = np.asarray(labels, dtype=float), np.asarray(scores, dtype=float)
+    groups = np.asarray(groups)
+    keep = np.isfinite(labels) & np.isfinite(scores)
+    labels, scores, groups = labels[keep], np.round(scores[keep], 4), groups[keep]
+    names, group = np.unique(groups, return_inverse=True)
+    if len(names) < 2:
+        return float("nan"), float("nan")
+    values, column = np.unique(scores, return_inverse=True)
+    positive = labels == 1
+    positives = np.zeros((len(names), len(values)))
+    negatives = np.zeros((len(names), len(values)))
+    np.add.at(positives, (group[positive], column[positive]), 1.0)
+    np.add.at(negatives, (group[~positive], column[~positive]), 1.0)
+    rng = np.random.default_rng(seed)
+    weights = np.stack(
+        [np.bincount(rng.integers(0, len(names), len(names)), minlength=len(names)) for _ in range(resamples)]
+    ).astype(float)
+    draws = _auc_of_counts(weights @ positives, weights @ negatives)
+    draws = draws[np.isfinite(draws)]
+    if len(draws) < resamples / 2:
+        return float("nan"), float("nan")
+    tail = 100 * (1 - level) / 2
+    return float(np.percentile(draws, tail)), float(np.percentile(draws, 100 - tail))
+
+
 def regression_metrics(labels, advancement, predicted, threshold: float) -> dict:
     """MSE of the predicted advancement (m^2), and the classification scores of thresholding
     it at ``threshold`` metres (ROC AUC with the prediction as the score)."""

@@ -7,7 +7,7 @@ import html
 import numpy as np
 import pandas as pd
 
-from ..metrics import finite_roc_auc
+from ..metrics import finite_roc_auc, grouped_roc_auc_interval
 from .html import SPLIT_NAMES, START_NAMES, _percent, _table
 from .tables import interval, repeatability_table
 
@@ -69,10 +69,15 @@ AT_THE_CEILING = 0.02
 MIN_POSES = 20
 
 
-def limited_by(ceiling: float, model: float, poses: int = MIN_POSES, low: float | None = None) -> str:
+def limited_by(
+    ceiling: float, model: float, poses: int = MIN_POSES, low: float | None = None, model_high: float | None = None
+) -> str:
     """Which of the labels (the simulator's repeatability) and the model holds a map's score
     back, from a ceiling measured on ``poses`` walked poses (fewer than ``MIN_POSES``: too few)
-    with ``low`` the lower end of its 95 % interval (None: within ``AT_THE_CEILING`` of it)."""
+    with ``low`` the lower end of its 95 % interval (None: within ``AT_THE_CEILING`` of it).
+    ``model_high``: the upper end of the model's own 95 % interval over the map's runs; where
+    it reaches the ceiling's interval, the map's runs are too few to tell the model from its
+    ceiling, and the verdict says so."""
     if not (ceiling == ceiling and model == model):
         return "–"
     if poses < MIN_POSES:
@@ -82,7 +87,21 @@ def limited_by(ceiling: float, model: float, poses: int = MIN_POSES, low: float 
             return "the simulator: the model is within the ceiling's 95 % interval"
     elif ceiling - model <= AT_THE_CEILING:
         return "the simulator: the model is at the ceiling"
-    return "both: low ceiling, and the model below it" if ceiling < 0.9 else "the model"
+    below = "both: low ceiling, and the model below it" if ceiling < 0.9 else "the model"
+    reach = low if low is not None and low == low else ceiling - AT_THE_CEILING
+    if model_high is not None and model_high == model_high and model_high >= reach:
+        return f"{below}, within what the map's runs can tell: the model's interval over them reaches the ceiling's"
+    return below
+
+
+def run_keys(group: pd.DataFrame) -> np.ndarray | None:
+    """One key per patch of ``group`` naming its run (spawn and run), the unit that
+    :func:`~traversability.metrics.grouped_roc_auc_interval` resamples; None without a
+    ``run`` column."""
+    if "run" not in group:
+        return None
+    spawn = group["spawn"].astype(str) if "spawn" in group else ""
+    return (spawn + "/" + group["run"].astype(str)).to_numpy()
 
 
 def ceilings_table(predictions: pd.DataFrame | None, summary: dict | None) -> pd.DataFrame:
@@ -91,7 +110,8 @@ def ceilings_table(predictions: pd.DataFrame | None, summary: dict | None) -> pd
     (``summary``: :func:`~traversability.report.tables.repeat_summary`'s ``maps`` records, per
     start: walked poses, walks' agreement, ceiling ROC AUC, and under way the exact-state ROC
     AUC), the gap from the model to the ceiling (under way where walked, else fresh) and which
-    of the two holds the map back."""
+    of the two holds the map back; beside the model's ROC AUC its bootstrap 95 % interval
+    over the map's runs, whose poses are not independent samples (:func:`run_keys`)."""
     if predictions is None or not len(predictions):
         return pd.DataFrame()
     walked = {(r.get("start", "fresh"), r["split"], r["map"], r["texture"]): r for r in (summary or {}).get("maps", [])}
@@ -101,12 +121,20 @@ def ceilings_table(predictions: pd.DataFrame | None, summary: dict | None) -> pd
     groups = predictions.groupby(["split", "map", "texture"], sort=False)
     for (split, name, texture), group in sorted(groups, key=lambda item: (order.get(item[0][0], 3), item[0][1:])):
         model = finite_roc_auc(group["label"], group["probability"])
+        runs = run_keys(group)
+        spread = (
+            grouped_roc_auc_interval(group["label"], group["probability"], runs)
+            if runs is not None
+            else (float("nan"), float("nan"))
+        )
         row = {
             "set": SPLIT_NAMES.get(split, split),
             "map": name,
             "texture": texture,
             "patches": len(group),
+            "runs": len(np.unique(runs)) if runs is not None else 0,
             "model ROC AUC": model,
+            "model, 95 % interval over runs": interval(*spread),
         }
         ceiling, poses, low = float("nan"), 0, None
         for start in starts:
@@ -121,7 +149,7 @@ def ceilings_table(predictions: pd.DataFrame | None, summary: dict | None) -> pd
             if ceiling != ceiling:
                 ceiling, poses, low = r.get("ceiling_auc", float("nan")), r.get("poses", 0), r.get("ceiling_auc_low")
         row["gap to the ceiling"] = ceiling - model
-        row["limited by"] = limited_by(ceiling, model, poses, low)
+        row["limited by"] = limited_by(ceiling, model, poses, low, spread[1])
         rows.append(row)
     return pd.DataFrame(rows)
 
@@ -139,7 +167,11 @@ def ceilings_section(table: pd.DataFrame) -> list[str]:
         "within the ceiling's 95 % interval (a bootstrap over the walked poses) is limited by the simulator, "
         "one below it by the model (see <a href='#errors'>where the estimator is wrong</a>). A ceiling from few "
         "poses is coarse, and its interval says how coarse: it narrows as the square root of the walked "
-        f"poses (repeatability.held_out_poses); with fewer than {MIN_POSES} the table does not tell.</p>",
+        f"poses (repeatability.held_out_poses); with fewer than {MIN_POSES} the table does not tell. The model's "
+        "own score is coarse too: a map's patches come from a few dozen runs, each a stretch of poses that share "
+        "its fate, so its <b>interval over runs</b> (a bootstrap of the map's runs) is far wider than the patch "
+        "count suggests, and where it reaches the ceiling's, the map cannot tell the model from its ceiling: "
+        "more runs of the map (its <code>runs</code>) would.</p>",
         _table(table, "{:.3f}"),
     ]
 
@@ -162,9 +194,14 @@ def gap_sentence(table: pd.DataFrame) -> str:
                 return f" (95 % interval {text})" if isinstance(text, str) and text != "–" else ""
         return ""
 
+    def model_spread(row) -> str:
+        text = row.get("model, 95 % interval over runs", "–")
+        return f" (over its runs {text})" if isinstance(text, str) and text != "–" else ""
+
     parts = [
         f"{html.escape(r['map'])}{'' if r['texture'] == 'none' else ' (' + html.escape(r['texture']) + ')'}: "
-        f"ROC AUC {r['model ROC AUC']:.2f} against a ceiling of {r['model ROC AUC'] + r['gap to the ceiling']:.2f}"
+        f"ROC AUC {r['model ROC AUC']:.2f}{model_spread(r)} against a ceiling of "
+        f"{r['model ROC AUC'] + r['gap to the ceiling']:.2f}"
         f"{spread(r)}, limited by {r['limited by'].split(':')[0].removeprefix('the ')}"
         for _, r in rows.iterrows()
     ]
