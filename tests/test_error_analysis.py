@@ -369,6 +369,21 @@ def test_a_map_of_few_runs_cannot_tell_the_model_from_its_ceiling():
     many = pd.concat([predictions.assign(run=predictions["run"] + 100 * k) for k in range(20)], ignore_index=True)
     row = ceilings_table(many, summary).iloc[0]
     assert row["runs"] == 240 and row["limited by"] == "the model"
+    # too few runs for an interval: none, and no qualifier
+    few = predictions[predictions["run"] < 5]
+    row = ceilings_table(few, summary).iloc[0]
+    assert row["runs"] == 5 and row["model, 95 % interval over runs"] == "–" and row["limited by"] == "the model"
+
+
+def test_the_verdict_without_the_ceilings_interval_still_weighs_the_models():
+    from traversability.report.ceilings import limited_by
+
+    # no ceiling interval: the model's reaching within AT_THE_CEILING of the ceiling is untold
+    assert limited_by(0.99, 0.90, 100, None, 0.975).startswith("the model, within what the map's runs can tell:")
+    assert limited_by(0.99, 0.90, 100, None, 0.95) == "the model"
+    assert limited_by(0.80, 0.60, 100, 0.75, 0.78).startswith("both, within what the map's runs can tell:")
+    assert limited_by(0.80, 0.60, 100, 0.75, 0.70) == "both: low ceiling, and the model below it"
+    assert limited_by(0.99, 0.98, 100, None, 0.99).startswith("the simulator")
 
 
 def test_a_config_without_a_map_to_analyse_gives_an_empty_analysis():

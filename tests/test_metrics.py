@@ -130,8 +130,31 @@ def test_a_score_over_few_runs_is_as_coarse_as_its_runs_not_its_patches():
     assert wide_high - wide_low < (high - low) / 3
     assert grouped_roc_auc_interval(labels, labels, np.arange(runs)) == (1.0, 1.0)
     assert np.isnan(grouped_roc_auc_interval(labels, scores, np.zeros(runs))).all()
-    # a NaN score is left out, not propagated; the same inputs give the same interval
+    # a NaN score is left out: the interval is that of the other runs
     with_nan = scores.copy()
     with_nan[0] = np.nan
-    assert np.isfinite(grouped_roc_auc_interval(labels, with_nan, np.arange(runs))).all()
-    assert grouped_roc_auc_interval(labels, scores, np.arange(runs)) == (low, high)
+    kept = grouped_roc_auc_interval(labels, with_nan, np.arange(runs))
+    assert kept == grouped_roc_auc_interval(labels[1:], scores[1:], np.arange(1, runs))
+    with pytest.raises(ValueError, match="0 or 1"):
+        grouped_roc_auc_interval(labels * 2, scores, np.arange(runs))
+
+
+def test_the_grouped_interval_is_the_naive_bootstrap_of_the_same_draws():
+    from sklearn.metrics import roc_auc_score
+
+    from traversability.metrics import grouped_roc_auc_interval
+
+    rng = np.random.default_rng(3)
+    group = rng.integers(0, 15, 400)  # 15 runs of unequal length, ties in the scores
+    labels = (rng.random(15)[group] + rng.normal(0, 0.3, 400) > 0.5).astype(float)
+    scores = np.round(labels * 0.2 + rng.random(400), 2)
+    keys = np.array([f"run{g}" for g in group])
+    names = list(dict.fromkeys(keys))  # the order in which the function numbers the groups
+    draws, draw = [], np.random.default_rng(0)
+    for _ in range(200):
+        picked = draw.integers(0, len(names), len(names))
+        rows = np.concatenate([np.flatnonzero(keys == names[k]) for k in picked])
+        if 0 < labels[rows].mean() < 1:
+            draws.append(roc_auc_score(labels[rows], scores[rows]))
+    expected = np.percentile(draws, [2.5, 97.5])
+    assert grouped_roc_auc_interval(labels, scores, keys) == pytest.approx(tuple(expected), abs=1e-12)

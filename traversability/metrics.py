@@ -162,31 +162,41 @@ def grouped_roc_auc_interval(
     its run), with replacement; seeded, so the same inputs give the same interval. The poses
     of one run lie centimetres apart and share its fate, so a held-out map's sample is its
     runs, not its patches: the real test map's 9,920 patches are 34 runs, and a model's 0.926
-    on them spans 0.875-0.958 this way (issue 22). (NaN, NaN) with fewer than two groups, or
-    where most draws hold one class. Samples with a NaN score or label are left out.
+    on them spans 0.874-0.960 this way (issue 22). (NaN, NaN) with fewer than two groups, or
+    where most draws hold one class. Samples with a NaN score or label are left out; a label
+    other than 0 or 1 is an error.
 
-    A draw weights each group's counts of positives and negatives per distinct score (scores
-    rounded to 1e-4, so that a map of any size has at most 10,001 of them per unit of score)
-    by how often it drew the group, so that all draws are one matrix product, as
-    :func:`repeat_ceiling_interval` does, rather than a scikit-learn call each."""
+    A draw weights each group's counts of positives and negatives per distinct score by how
+    often it drew the group, so that a batch of draws is one sparse matrix product (the
+    counts have one entry per sample), as :func:`repeat_ceiling_interval` does, rather than
+    a scikit-learn call each; the draws go in batches so that memory stays a few batches'
+    worth of distinct scores whatever the map's size."""
+    import pandas as pd
+    from scipy import sparse
+
     labels, scores = np.asarray(labels, dtype=float), np.asarray(scores, dtype=float)
-    groups = np.asarray(groups)
     keep = np.isfinite(labels) & np.isfinite(scores)
-    labels, scores, groups = labels[keep], np.round(scores[keep], 4), groups[keep]
-    names, group = np.unique(groups, return_inverse=True)
+    labels, scores = labels[keep], scores[keep]
+    if not np.isin(labels, (0.0, 1.0)).all():
+        raise ValueError("grouped_roc_auc_interval: labels must be 0 or 1")
+    group, names = pd.factorize(pd.Series(np.asarray(groups, dtype=object)[keep]))
     if len(names) < 2:
         return float("nan"), float("nan")
     values, column = np.unique(scores, return_inverse=True)
-    positive = labels == 1
-    positives = np.zeros((len(names), len(values)))
-    negatives = np.zeros((len(names), len(values)))
-    np.add.at(positives, (group[positive], column[positive]), 1.0)
-    np.add.at(negatives, (group[~positive], column[~positive]), 1.0)
+    shape = (len(names), len(values))
+    positives = sparse.csr_matrix((labels, (group, column)), shape=shape)
+    negatives = sparse.csr_matrix((1.0 - labels, (group, column)), shape=shape)
     rng = np.random.default_rng(seed)
     weights = np.stack(
         [np.bincount(rng.integers(0, len(names), len(names)), minlength=len(names)) for _ in range(resamples)]
     ).astype(float)
-    draws = _auc_of_counts(weights @ positives, weights @ negatives)
+    batch = max(1, 2_000_000 // max(len(values), 1))
+    draws = np.concatenate(
+        [
+            _auc_of_counts(np.asarray((positives.T @ w.T).T), np.asarray((negatives.T @ w.T).T))
+            for w in (weights[k : k + batch] for k in range(0, resamples, batch))
+        ]
+    )
     draws = draws[np.isfinite(draws)]
     if len(draws) < resamples / 2:
         return float("nan"), float("nan")

@@ -67,6 +67,9 @@ AT_THE_CEILING = 0.02
 # a ceiling from fewer walked poses is too coarse to call a map limited by either (the default
 # run walks 6 poses per train map among its validation runs: ceilings from 0.46 to 1.0)
 MIN_POSES = 20
+# a map's ROC AUC over fewer runs gets no interval: a bootstrap of a handful of runs is no
+# measure of its spread (a train map of 3 runs spans 0.67-0.84 with its score at the top end)
+MIN_RUNS = 10
 
 
 def limited_by(
@@ -75,9 +78,11 @@ def limited_by(
     """Which of the labels (the simulator's repeatability) and the model holds a map's score
     back, from a ceiling measured on ``poses`` walked poses (fewer than ``MIN_POSES``: too few)
     with ``low`` the lower end of its 95 % interval (None: within ``AT_THE_CEILING`` of it).
-    ``model_high``: the upper end of the model's own 95 % interval over the map's runs; where
-    it reaches the ceiling's interval, the map's runs are too few to tell the model from its
-    ceiling, and the verdict says so."""
+    ``model_high``: the upper end of the model's own 95 % interval over the map's runs (none
+    from fewer than ``MIN_RUNS``); where it reaches the ceiling's interval (or, without one,
+    comes within ``AT_THE_CEILING`` of the ceiling), the map's runs are too few to tell the
+    model from its ceiling, and the verdict says so before its first colon, where the
+    summary's sentence cuts it."""
     if not (ceiling == ceiling and model == model):
         return "–"
     if poses < MIN_POSES:
@@ -87,11 +92,18 @@ def limited_by(
             return "the simulator: the model is within the ceiling's 95 % interval"
     elif ceiling - model <= AT_THE_CEILING:
         return "the simulator: the model is at the ceiling"
-    below = "both: low ceiling, and the model below it" if ceiling < 0.9 else "the model"
     reach = low if low is not None and low == low else ceiling - AT_THE_CEILING
-    if model_high is not None and model_high == model_high and model_high >= reach:
-        return f"{below}, within what the map's runs can tell: the model's interval over them reaches the ceiling's"
-    return below
+    untold = model_high is not None and model_high == model_high and model_high >= reach
+    if ceiling < 0.9:
+        if untold:
+            return (
+                "both, within what the map's runs can tell: low ceiling, and the model below it, "
+                "its interval over the runs reaching the ceiling's"
+            )
+        return "both: low ceiling, and the model below it"
+    if untold:
+        return "the model, within what the map's runs can tell: its interval over them reaches the ceiling's"
+    return "the model"
 
 
 def run_keys(group: pd.DataFrame) -> np.ndarray | None:
@@ -124,7 +136,7 @@ def ceilings_table(predictions: pd.DataFrame | None, summary: dict | None) -> pd
         runs = run_keys(group)
         spread = (
             grouped_roc_auc_interval(group["label"], group["probability"], runs)
-            if runs is not None
+            if runs is not None and len(np.unique(runs)) >= MIN_RUNS
             else (float("nan"), float("nan"))
         )
         row = {
@@ -171,7 +183,8 @@ def ceilings_section(table: pd.DataFrame) -> list[str]:
         "own score is coarse too: a map's patches come from a few dozen runs, each a stretch of poses that share "
         "its fate, so its <b>interval over runs</b> (a bootstrap of the map's runs) is far wider than the patch "
         "count suggests, and where it reaches the ceiling's, the map cannot tell the model from its ceiling: "
-        "more runs of the map (its <code>runs</code>) would.</p>",
+        f"more runs of the map (its <code>runs</code>) would. A map of fewer than {MIN_RUNS} runs gets no "
+        "interval.</p>",
         _table(table, "{:.3f}"),
     ]
 
