@@ -141,14 +141,25 @@ def repeat_ceiling_interval(labels, level: float = 0.95, resamples: int = 200, s
     labels = np.asarray(labels, dtype=float)
     if len(labels) < 2:
         return float("nan"), float("nan")
-    rng = np.random.default_rng(seed)
-    weights = np.stack(
-        [np.bincount(rng.integers(0, len(labels), len(labels)), minlength=len(labels)) for _ in range(resamples)]
-    )
+    weights = _draw_weights(len(labels), resamples, seed)
     positives, negatives = _ceiling_counts(labels)
-    draws = _auc_of_counts(weights @ positives, weights @ negatives)
+    return _percentile_interval(_auc_of_counts(weights @ positives, weights @ negatives), resamples, level)
+
+
+def _draw_weights(count: int, resamples: int, seed: int) -> np.ndarray:
+    """(resamples, count): how often each of ``count`` items is drawn, with replacement, in
+    each of ``resamples`` bootstrap draws of ``count`` items (seeded)."""
+    rng = np.random.default_rng(seed)
+    return np.stack([np.bincount(rng.integers(0, count, count), minlength=count) for _ in range(resamples)]).astype(
+        float
+    )
+
+
+def _percentile_interval(draws: np.ndarray, resamples: int, level: float) -> tuple[float, float]:
+    """The ``level`` percentile interval of the finite ``draws``; (NaN, NaN) where most of the
+    ``resamples`` draws hold one class (NaN): no interval to speak of."""
     draws = draws[np.isfinite(draws)]
-    if len(draws) < resamples / 2:  # most draws hold one class: no interval to speak of
+    if len(draws) < resamples / 2:
         return float("nan"), float("nan")
     tail = 100 * (1 - level) / 2
     return float(np.percentile(draws, tail)), float(np.percentile(draws, 100 - tail))
@@ -186,10 +197,7 @@ def grouped_roc_auc_interval(
     shape = (len(names), len(values))
     positives = sparse.csr_matrix((labels, (group, column)), shape=shape)
     negatives = sparse.csr_matrix((1.0 - labels, (group, column)), shape=shape)
-    rng = np.random.default_rng(seed)
-    weights = np.stack(
-        [np.bincount(rng.integers(0, len(names), len(names)), minlength=len(names)) for _ in range(resamples)]
-    ).astype(float)
+    weights = _draw_weights(len(names), resamples, seed)
     batch = max(1, 2_000_000 // max(len(values), 1))
     draws = np.concatenate(
         [
@@ -197,11 +205,7 @@ def grouped_roc_auc_interval(
             for w in (weights[k : k + batch] for k in range(0, resamples, batch))
         ]
     )
-    draws = draws[np.isfinite(draws)]
-    if len(draws) < resamples / 2:
-        return float("nan"), float("nan")
-    tail = 100 * (1 - level) / 2
-    return float(np.percentile(draws, tail)), float(np.percentile(draws, 100 - tail))
+    return _percentile_interval(draws, resamples, level)
 
 
 def regression_metrics(labels, advancement, predicted, threshold: float) -> dict:
