@@ -134,9 +134,10 @@ def ceilings_table(predictions: pd.DataFrame | None, summary: dict | None) -> pd
     for (split, name, texture), group in sorted(groups, key=lambda item: (order.get(item[0][0], 3), item[0][1:])):
         model = finite_roc_auc(group["label"], group["probability"])
         runs = run_keys(group)
+        n_runs = len(np.unique(runs)) if runs is not None else 0
         spread = (
             grouped_roc_auc_interval(group["label"], group["probability"], runs)
-            if runs is not None and len(np.unique(runs)) >= MIN_RUNS
+            if n_runs >= MIN_RUNS
             else (float("nan"), float("nan"))
         )
         row = {
@@ -144,7 +145,7 @@ def ceilings_table(predictions: pd.DataFrame | None, summary: dict | None) -> pd
             "map": name,
             "texture": texture,
             "patches": len(group),
-            "runs": len(np.unique(runs)) if runs is not None else 0,
+            "runs": n_runs,
             "model ROC AUC": model,
             "model, 95 % interval over runs": interval(*spread),
         }
