@@ -50,6 +50,7 @@ calibration:            # flat-ground walk that sets the patch length ahead of t
   runs: 4
   max_time: 10.0
   size: 12.0
+  patch_shift: 0.0      # the thesis's patch; 0.2 m forward moved no real map past the seed spread (README)
 
 threshold_calibration:  # thesis 4.5: walk into the highest bump for 20 s, up the steepest slope
   obstacle: bumps2

@@ -7,13 +7,17 @@ Run (after the data stages of a preset, e.g. ``snakemake -j2 results/krock/datas
                                  [--samples-per-epoch 150000] [--learning-rate 1e-3]
                                  [--weight-decay 1e-4] [--label-smoothing 0]
                                  [--no-augment] [--mirror 0.5] [--map-errors] [--seed 0]
-                                 [--train-table TABLE.parquet] [--out /tmp/quality]
+                                 [--train-table TABLE.parquet] [--patch-shift M] [--out /tmp/quality]
 
 ``--mirror P`` mirrors a share P of the training patches left-right about the heading axis
 (augment.AugmentSpec.p_mirror); every split is also scored with the test-time mirror average
 (the mean probability of a patch and of its mirror), printed as "mirror-averaged".
 ``--map-errors`` adds the default config's elevation-map errors (per-cell noise on 30 % of the
 patches, registration steps and inpainted gaps on 20 % each: augment.AugmentSpec's p_map_*).
+``--patch-shift M`` crops every patch of the run again, the patch moved M metres forward with
+its size kept (``calibration.patch_shift``: M less of the footprint behind the pose sensor, M
+more ground ahead), into ``--out``/shifted/ from the run's parsed poses and maps, and trains and
+scores on those: the same poses, labels and splits, another view of the ground.
 
 Trains with the project's ``train_model`` (the best epoch by validation ROC AUC is kept),
 then prints ROC AUC and accuracy on validation, test and evaluation, and ROC AUC per map and
@@ -34,7 +38,9 @@ import torch
 
 from traversability.dataset import PatchStore
 from traversability.inference import load_checkpoint, predict_table
+from traversability.io import load_heightmap, read_parquet, write_npy
 from traversability.metrics import classification_metrics
+from traversability.patches import Cropper, patch_geometry
 from traversability.training import train_model
 
 
@@ -46,6 +52,30 @@ class MirroredStore:
 
     def gather(self, files, indices):
         return np.ascontiguousarray(self.store.gather(files, indices)[:, ::-1, :])
+
+
+def crop_shifted(root: Path, tables, calibration: dict, shift: float, out: Path) -> dict:
+    """Crop every patch file the tables point at again, the patch ``shift`` m forward, into
+    ``out`` under the same relative names; the shifted geometry's ``patch`` record."""
+    footprint = calibration["footprint"]
+    geometry = patch_geometry(
+        footprint["behind"],
+        footprint["ahead"],
+        calibration["advancement_mean"],
+        calibration["patch"]["resolution"],
+        shift,
+    )
+    files = sorted(set().union(*(set(table["patch_file"]) for table in tables)))
+    for patch_file in files:
+        path = Path(patch_file)  # <results>/{robot}/patches/{map}-{texture}-{spawn}.npy
+        results = path.parents[2]
+        parsed = read_parquet(root / path.parents[1] / "parsed" / f"{path.stem}.parquet")
+        heights, resolution = load_heightmap(root / results / "maps" / f"{path.stem.rsplit('-', 1)[0]}.npz")
+        patches = Cropper(heights, resolution, geometry).crop_many(parsed["row"], parsed["col"], parsed["yaw"])
+        (out / path).parent.mkdir(parents=True, exist_ok=True)
+        write_npy(patches, out / path)
+    logging.info("cropped %d patch files with the patch %g m forward: %s", len(files), shift, geometry.to_dict())
+    return geometry.to_dict()
 
 
 def main():
@@ -71,6 +101,9 @@ def main():
     parser.add_argument("--threads", type=int, default=2)
     parser.add_argument("--out", type=Path, default=Path("/tmp/quality"))
     parser.add_argument(
+        "--patch-shift", type=float, default=0.0, help="crop the patches again, moved this far forward (m)"
+    )
+    parser.add_argument(
         "--train-table", type=Path, help="train on this table instead of the run's train split (benchmarks/active.py)"
     )
     args = parser.parse_args()
@@ -80,10 +113,17 @@ def main():
     splits = {s: pd.read_parquet(results / "dataset" / f"{s}.parquet") for s in ("train", "val", "test", "evaluation")}
     if args.train_table is not None:
         splits["train"] = pd.read_parquet(args.train_table)
-    calibration = results / "calibration.json"
-    patch = {**json.loads(calibration.read_text())["patch"], "threshold": args.threshold}
-    store = PatchStore(root=args.root)
+    calibration = json.loads((results / "calibration.json").read_text())
+    patch = {**calibration["patch"], "threshold": args.threshold}
     args.out.mkdir(parents=True, exist_ok=True)
+    root = args.root
+    if args.patch_shift:
+        root = args.out / "shifted"
+        patch = {
+            **crop_shifted(args.root, splits.values(), calibration, args.patch_shift, root),
+            "threshold": args.threshold,
+        }
+    store = PatchStore(root=root)
     model_path = args.out / f"{args.architecture}.pt"
     torch.set_num_threads(args.threads)
     settings = {

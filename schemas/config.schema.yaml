@@ -80,6 +80,7 @@ properties:
       runs: {type: integer, minimum: 1}
       max_time: {type: number, exclusiveMinimum: 0}
       size: {type: number, exclusiveMinimum: 0, default: 12.0, description: side of the flat calibration map (m)}
+      patch_shift: {type: number, default: 0.0, description: "moves the patch forward (m), its size kept: less of the footprint behind the pose sensor, more ground ahead"}
   threshold_calibration:
     type: object
     additionalProperties: false

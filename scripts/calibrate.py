@@ -21,6 +21,7 @@ def main(snakemake):
         p.calibration["size"],
         p.drop_first,
         urdf_path=snakemake.input.urdf,
+        patch_shift=p.calibration["patch_shift"],
     )
     write_json(result, snakemake.output.calibration)
 

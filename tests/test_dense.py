@@ -15,6 +15,7 @@ from traversability.patches import Cropper, PatchGeometry, hole_touched
 from traversability.travmap import heading_yaws, patch_fits, pick_engine, tiled_traversability, traversability_map
 
 GEOMETRY = PatchGeometry(0.71, 0.84, 0.02)  # Krock's: 78 px, sensor at row 38.5, column 35
+SHIFTED = PatchGeometry(0.51, 1.04, 0.02)  # calibration.patch_shift 0.2: the same size, sensor at column 25
 META = {"task": "classification", "patch": GEOMETRY.to_dict(), "architecture": "dense-microresnet"}
 
 
@@ -44,10 +45,10 @@ def terrain(rows: int, cols: int, seed: int = 0) -> np.ndarray:
     return (0.1 * heights / heights.std() + 3.0).astype(np.float32)
 
 
-def fitting_poses(shape, yaw: float, count: int | None = None, seed: int = 0):
+def fitting_poses(shape, yaw: float, count: int | None = None, seed: int = 0, geometry=GEOMETRY):
     """The poses whose patch fits at ``yaw`` (``count`` of them drawn, the map's corners among them)."""
     rr, cc = np.meshgrid(np.arange(shape[0]), np.arange(shape[1]), indexing="ij")
-    inside = patch_fits(GEOMETRY, shape, rr, cc, yaw)
+    inside = patch_fits(geometry, shape, rr, cc, yaw)
     rows, cols = rr[inside], cc[inside]
     if count is None or count >= len(rows):
         return rows, cols
@@ -97,21 +98,22 @@ def test_a_checkpoint_keeps_the_dense_network(tmp_path):
         pick_engine(build_model("microresnet-7x7"), "dense")
 
 
-@pytest.mark.parametrize("mirror", [False, True])
-def test_dense_equals_per_patch_at_right_angles(mirror):
-    """Odd map sizes, blocks of 8 outputs (the engine's tiles: 2 a side here), 300 poses of every residue."""
+@pytest.mark.parametrize("mirror, geometry", [(False, GEOMETRY), (True, GEOMETRY), (False, SHIFTED)])
+def test_dense_equals_per_patch_at_right_angles(mirror, geometry):
+    """Odd map sizes, blocks of 8 outputs (the engine's tiles: 2 a side here), 300 poses of every
+    residue; the thesis's patch and one moved forward (the sensor's column is the geometry's)."""
     model = spread_model()
     if mirror:
         model = Ensemble([model, spread_model(1)], 2, mirror=True).eval()
     heights = terrain(131, 117)
-    cropper = Cropper(heights, 0.02, GEOMETRY)
+    cropper = Cropper(heights, 0.02, geometry)
     for k in range(4):
         yaw = k * math.pi / 2
         assert quarter_turns(yaw) == k
-        rows, cols = fitting_poses(heights.shape, yaw, count=300, seed=k)
+        rows, cols = fitting_poses(heights.shape, yaw, count=300, seed=k, geometry=geometry)
         assert len(set(zip(rows % 5, cols % 5))) == 25
         want = predict_poses(model, cropper, rows, cols, np.full(len(rows), yaw))
-        got = dense_poses(model, GEOMETRY, heights, rows, cols, np.full(len(rows), yaw), block=8)
+        got = dense_poses(model, geometry, heights, rows, cols, np.full(len(rows), yaw), block=8)
         assert want.std() > 0.05  # the answers differ from pose to pose
         np.testing.assert_allclose(got, want, atol=1e-4, rtol=0)
 

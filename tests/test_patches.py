@@ -17,6 +17,28 @@ def test_thesis_geometry_is_78_px(geometry):
     assert geometry.behind + geometry.ahead == pytest.approx(1.55)
 
 
+def test_a_shifted_patch_keeps_its_size_and_sees_the_ground_further_ahead(geometry):
+    shifted = patch_geometry(0.71, 0.14, 0.70, RES, shift=0.2)
+    assert shifted.size == geometry.size
+    assert (shifted.behind, shifted.ahead) == pytest.approx((0.51, 1.04))
+    heights = terrain.wall((300, 300), RES, 0, height=0.3, distance=0.5, thickness=0.1, angle=0.3)
+    row, col = frames.world_to_pixel(0.0, 0.0, heights.shape, RES)
+    plain = Cropper(heights, RES, geometry).crop(row, col, 0.3)
+    moved = Cropper(heights, RES, shifted).crop(row, col, 0.3)
+    # the same ground, 10 px (0.2 m) further left: a column of the patch is a fixed distance along the heading
+    np.testing.assert_array_equal(moved[:, : geometry.size - 10], plain[:, 10:])
+    assert wall_columns(moved).min() == pytest.approx((0.51 + 0.5) / RES, abs=1)
+
+
+def test_a_shift_that_leaves_the_sensor_outside_the_patch_is_refused():
+    with pytest.raises(
+        ValueError, match=r"shifted 0\.8 m forward leaves the pose sensor outside it .* between -0\.840 and 0\.710 m"
+    ):
+        patch_geometry(0.71, 0.14, 0.70, RES, shift=0.8)
+    with pytest.raises(ValueError, match="outside it"):
+        patch_geometry(0.71, 0.14, 0.70, RES, shift=-0.9)
+
+
 def wall_columns(patch):
     return np.flatnonzero(patch.max(axis=0) > 0.1)
 

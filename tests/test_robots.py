@@ -278,6 +278,12 @@ def test_calibration_of_the_wheeled_robot_sets_its_patch_and_threshold():
     assert robots.default_threshold(robot, result["advancement_mean"], 0.20) == pytest.approx(0.096, abs=0.005)
 
 
+def test_a_patch_shift_past_the_footprint_fails_calibration_in_one_line_naming_the_key():
+    robot = robots.parse_robot("pioneer", {"kind": "generated_wheeled"})
+    with pytest.raises(ConfigError, match=r"^calibration\.patch_shift, robot pioneer: a patch shifted 0\.3 m forward"):
+        calibrate(robot.body, robot.controller, Physics(), 1, 3.5, 2.0, RES, 4.0, patch_shift=0.3)
+
+
 def test_a_robot_that_does_not_move_fails_calibration_in_one_line():
     robot = robots.parse_robot("stuck", {"kind": "generated_wheeled", "speed": 0.0})
     with pytest.raises(ConfigError, match=r"^robot stuck: does not move forward on flat ground in calibration \("):

@@ -28,12 +28,16 @@ def calibrate(
     size: float,
     drop_first: float = 1.0,
     urdf_path: str | None = None,
+    patch_shift: float = 0.0,
 ) -> dict:
     """Walk ``runs`` times on a flat ``size`` m map from its centre (evenly spread headings)
     and return the advancement statistics, the footprint (``robots.footprint``: the spec's
     for a generated robot, measured at rest for a URDF) and the patch geometry they give.
     ``robot`` and ``gait``: a body and its controller (``robots``). A robot that does not
-    move (slower than STILL_SPEED) or whose runs all fail is a ConfigError naming it."""
+    move (slower than STILL_SPEED) or whose runs all fail is a ConfigError naming it.
+    ``patch_shift`` (m) moves the patch forward, its size kept (``patches.patch_geometry``);
+    one that leaves the sensor outside the patch is a ConfigError naming
+    ``calibration.patch_shift``."""
     footprint = robots.footprint(robot) or measure_footprint(robot, urdf_path)
     robot = robots.with_footprint(robot, footprint)
     name = getattr(robot, "name", "?")
@@ -69,7 +73,10 @@ def calibrate(
             f"robot {name}: does not move forward on flat ground in calibration "
             f"(speed {speed:.3f} m/s, advancement in {dt:g} s {mean:.3f} m): check its controller"
         )
-    geometry = patch_geometry(footprint.behind, footprint.ahead, mean, resolution)
+    try:
+        geometry = patch_geometry(footprint.behind, footprint.ahead, mean, resolution, shift=patch_shift)
+    except ValueError as error:
+        raise ConfigError(f"calibration.patch_shift, robot {name}: {error}") from None
     return {
         "robot": name,
         "dt": dt,

@@ -52,11 +52,21 @@ class PatchGeometry:
 
 
 def patch_geometry(
-    footprint_behind: float, sensor_to_head: float, advancement: float, resolution: float
+    footprint_behind: float, sensor_to_head: float, advancement: float, resolution: float, shift: float = 0.0
 ) -> PatchGeometry:
     """Geometry after the thesis: footprint behind, head offset plus the flat-ground
-    advancement in dt ahead (0.71 m + 0.14 m + 0.70 m -> 78 px at 2 cm/px for Krock)."""
-    return PatchGeometry(behind=footprint_behind, ahead=sensor_to_head + advancement, resolution=resolution)
+    advancement in dt ahead (0.71 m + 0.14 m + 0.70 m -> 78 px at 2 cm/px for Krock).
+    ``shift`` (m) moves the patch that far forward, its size kept: ``shift`` less of the
+    footprint behind the sensor, as much more ground ahead (``calibration.patch_shift``).
+    It must leave the sensor inside the patch: a ValueError otherwise."""
+    behind, ahead = footprint_behind - shift, sensor_to_head + advancement + shift
+    if behind <= 0 or ahead <= 0:
+        raise ValueError(
+            f"a patch shifted {shift:g} m forward leaves the pose sensor outside it "
+            f"({behind:.3f} m behind, {ahead:.3f} m ahead): the shift must lie between "
+            f"{-(sensor_to_head + advancement):.3f} and {footprint_behind:.3f} m"
+        )
+    return PatchGeometry(behind=behind, ahead=ahead, resolution=resolution)
 
 
 def patch_to_world(geometry: PatchGeometry, x: float, y: float, yaw: float):
