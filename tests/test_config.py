@@ -123,11 +123,21 @@ def test_the_catalogues_come_from_the_registries(config, monkeypatch):
     validated = validate_config(edited, SCHEMA)
     assert validated["maps"]["bars1"]["kind"] == "lava"
     assert validated["training"]["architecture"] == "tiny-net"
-    validate_config(broken(config, lambda c: c["maps"]["bars1"].update(kind="dem")), SCHEMA)  # a file kind
+    validate_config(broken(config, lambda c: c["maps"]["bars1"].update(kind="dem", params={})), SCHEMA)  # a file kind
     for kind in ("eroded", "scree", "terraces", "ditches", "kerbs", "stairs"):  # past the thesis
         validate_config(broken(config, lambda c, kind=kind: c["maps"]["bars1"].update(kind=kind, params={})), SCHEMA)
     mix = {"recipes": {"slope": {"height": [0.3, 1.2], "feature_size": [3, 6]}, "scree": {}}, "cells": 2}
     validate_config(broken(config, lambda c: c["maps"]["bars1"].update(kind="composite", params=mix)), SCHEMA)
+
+
+def test_a_dem_maps_bad_crop_fails_at_dag_build_naming_its_key(config):
+    dem = {"kind": "dem", "height": 0.5, "role": "test", "runs": 2, "max_time": 2}
+    bad = broken(config, lambda c: c["maps"].update(quarry={**dem, "params": {"crop": [100, 400, 100, 250]}}))
+    with pytest.raises(ConfigError, match=r"config key maps\.quarry\.params\.crop must be .* of the 344 x 403 DEM"):
+        validate_config(bad, SCHEMA)
+    bad = broken(config, lambda c: c["maps"].update(quarry={**dem, "params": {"source": "alps"}}))
+    with pytest.raises(ConfigError, match=r"config key maps\.quarry\.params\.source: unknown DEM 'alps'"):
+        validate_config(bad, SCHEMA)
 
 
 def test_good_config_gets_defaults(config):

@@ -1,3 +1,5 @@
+import re
+
 import cv2
 import numpy as np
 import pytest
@@ -39,6 +41,24 @@ def test_every_kind_is_deterministic_with_stated_size_and_height(kind):
     if kind in ("bumps", "bars", "steps"):
         other, _ = terrain.generate_map(spec, seed=4)
         assert not np.array_equal(first, other)
+
+
+def test_a_second_real_dem_gives_other_relief_and_its_crops_are_checked():
+    spec = {**SPEC, "kind": "dem", "height": 0.5}
+    jacksboro, _ = terrain.generate_map({**spec, "params": {"crop": [0, 40, 0, 40]}}, seed=1)
+    strait, _ = terrain.generate_map({**spec, "params": {"source": "topobathy", "crop": [0, 40, 0, 40]}}, seed=1)
+    assert terrain.sample_dem("topobathy").shape == (91, 120)
+    assert jacksboro.min() == strait.min() == 0 and jacksboro.max() == pytest.approx(strait.max()) == pytest.approx(0.5)
+    assert np.abs(jacksboro - strait).mean() > 0.05  # another DEM, not the same crop again
+    for params, says in [
+        ({"source": "etna"}, "maps.x: params.source: unknown DEM 'etna' (known: jacksboro, topobathy)"),
+        ({"source": "topobathy", "crop": [0, 150, 0, 100]}, "row0 + 2 <= row1 <= 91"),
+        ({"crop": [10, 11, 0, 100]}, "at least 2 a side"),
+        ({"crop": [0, 50.5, 0, 100]}, "whole cells"),
+        ({"feature_size": 2.0}, "kind 'dem' takes params source and crop, not feature_size"),
+    ]:
+        with pytest.raises(InputError, match=re.escape(says)):
+            terrain.generate_map({**spec, "params": params}, seed=1, source="maps.x")
 
 
 def test_holes_and_rails_go_down_bars_go_up():

@@ -91,7 +91,7 @@ def validate_config(config: dict, schema_path) -> dict:
         raise ConfigError(f"config key {where}: {error.message}")
 
     from .robots import parse_robots, robots_config
-    from .terrain import RECIPES, check_params
+    from .terrain import RECIPES, check_params, crop_dem
 
     if not config.get("robots") and not config.get("robot"):
         raise ConfigError("config key robots: required but missing (or the old single robot:)")
@@ -105,11 +105,13 @@ def validate_config(config: dict, schema_path) -> dict:
                 raise ConfigError(f"config key maps.{name}.textures: unknown texture {texture!r}")
         if spec["kind"] == "file" and "path" not in spec:
             raise ConfigError(f"config key maps.{name}.path: required for kind 'file'")
-        if spec["kind"] in RECIPES:  # its params, composite's nested recipes too, at DAG build
-            try:
+        try:  # a recipe's params, composite's nested recipes too, and a DEM's crop, at DAG build
+            if spec["kind"] in RECIPES:
                 check_params(spec["kind"], spec["params"], f"config key maps.{name}.params")
-            except InputError as error:
-                raise ConfigError(str(error)) from None
+            elif spec["kind"] == "dem":
+                crop_dem(spec["params"], f"config key maps.{name}.params")
+        except InputError as error:
+            raise ConfigError(str(error)) from None
     for key in ("obstacle", "slope"):
         if config["threshold_calibration"][key] not in config["maps"]:
             raise ConfigError(

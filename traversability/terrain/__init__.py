@@ -29,14 +29,17 @@ from .classic import bars, bumps, flat, holes, rails, ramp, slope, steps
 from .composite import compose, draw_composite, draw_value
 from .erosion import drainage, eroded, hydraulic_erosion, landscape_evolution, thermal_erosion
 from .files import (
+    DEMS,
     HOLE_DEPTH,
     HOLE_REACH,
     REACHED_HOLE,
     check_heightmap,
+    crop_dem,
     fill_holes,
     load_heightmap_file,
     read_file_map,
     resample,
+    sample_dem,
     usgs_dem,
 )
 from .noise import _line_distance, _line_mask, _normalise, along, fractal, random_angle, simplex, world_grid
@@ -92,6 +95,9 @@ __all__ = [
     "terraces",
     "thermal_erosion",
     "usgs_dem",
+    "sample_dem",
+    "crop_dem",
+    "DEMS",
     "wall",
     "world_grid",
     "_line_distance",
@@ -206,10 +212,7 @@ def generate_map(spec: dict, seed: int, source: str = "map") -> tuple[np.ndarray
     pixels = int(round(float(spec["size"]) / resolution))
     shape = (pixels, pixels)
     if kind == "dem":
-        dem = usgs_dem()
-        crop = params.get("crop")  # [row0, row1, col0, col1] of the DEM, else the whole DEM
-        if crop:
-            dem = dem[crop[0] : crop[1], crop[2] : crop[3]]
+        dem = crop_dem(params, f"{source}: params")
         heights = _normalise(resample(dem, shape)) * float(spec["height"])
         return check_heightmap(heights, source), resolution
     check_params(kind, params, source)

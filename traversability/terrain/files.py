@@ -57,12 +57,53 @@ def load_heightmap_file(path, height_scale: float = 1.0) -> np.ndarray:
     return check_heightmap(heights, str(path))
 
 
-def usgs_dem() -> np.ndarray:
-    """The USGS 10 m DEM of the Jacksboro fault shipped in matplotlib's sample data (metres)."""
+# The real elevation shipped in matplotlib's sample data, name -> (file, array): the USGS 10 m
+# DEM of the Jacksboro fault, Tennessee (344 x 403 cells: dendritic ridges, a fault valley),
+# and the topography and bathymetry around the Strait of Georgia, British Columbia (91 x 120
+# cells of about 2.4 km: mountains, fjords and sea floor), an independent second relief
+DEMS = {"jacksboro": ("jacksboro_fault_dem.npz", "elevation"), "topobathy": ("topobathy.npz", "topo")}
+
+
+def sample_dem(name: str = "jacksboro") -> np.ndarray:
+    """One of the :data:`DEMS` (metres), read from matplotlib's sample data."""
     from matplotlib import cbook
 
-    with cbook.get_sample_data("jacksboro_fault_dem.npz") as data:
-        return np.asarray(data["elevation"], dtype=np.float32)
+    if name not in DEMS:
+        raise InputError(f"unknown DEM {name!r} (known: {', '.join(DEMS)})")
+    file, array = DEMS[name]
+    with cbook.get_sample_data(file) as data:
+        return np.asarray(data[array], dtype=np.float32)
+
+
+def usgs_dem() -> np.ndarray:
+    """The USGS 10 m DEM of the Jacksboro fault shipped in matplotlib's sample data (metres)."""
+    return sample_dem("jacksboro")
+
+
+def crop_dem(params: dict, source: str) -> np.ndarray:
+    """The heights (metres) a ``dem`` map's ``params`` name: ``source`` one of :data:`DEMS`
+    (``jacksboro`` when absent), ``crop`` = [row0, row1, col0, col1] of it (the whole DEM when
+    absent); anything else is refused in one line naming ``source`` (the config key)."""
+    unknown = sorted(set(params) - {"source", "crop"})
+    if unknown:
+        raise InputError(f"{source}: kind 'dem' takes params source and crop, not {', '.join(unknown)}")
+    try:
+        dem = sample_dem(params.get("source", "jacksboro"))
+    except InputError as error:
+        raise InputError(f"{source}.source: {error}") from None
+    crop = params.get("crop")
+    if crop is None:
+        return dem
+    rows, cols = dem.shape
+    whole = len(crop) == 4 and all(isinstance(c, int) and not isinstance(c, bool) for c in crop)
+    if not whole or not (
+        0 <= crop[0] and crop[0] + 2 <= crop[1] <= rows and 0 <= crop[2] and crop[2] + 2 <= crop[3] <= cols
+    ):
+        raise InputError(
+            f"{source}.crop must be [row0, row1, col0, col1], whole cells of the {rows} x {cols} "
+            f"DEM, at least 2 a side (row0 + 2 <= row1 <= {rows}, col0 + 2 <= col1 <= {cols}), got {crop!r}"
+        )
+    return dem[crop[0] : crop[1], crop[2] : crop[3]]
 
 
 def resample(heights: np.ndarray, shape) -> np.ndarray:
