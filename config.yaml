@@ -1,4 +1,5 @@
-# Default run, from scratch on 2 cores: 25.0-25.2 minutes where bfloat16 is native (AVX-512
+# Default run, from scratch on 2 cores (measured before the four real training crops, which add
+# 160 runs: about 1.5 minutes): 25.0-25.2 minutes where bfloat16 is native (AVX-512
 # BF16), 31.9 there with float32 forced; 28.0 on a plain CPU (float32; 30.3 before the walks'
 # shared replays, 20.7 on a faster one before the real validation maps) (README, "The default run's time").
 #   snakemake -j2 results/report.html
@@ -186,6 +187,13 @@ maps:
   kerbs1: {kind: kerbs, height: 0.08, role: train, runs: 40, max_time: 10, spawns: [edges], params: {feature_size: 3.0}}
   stairs1: {kind: stairs, height: 0.06, role: train, runs: 40, max_time: 10, spawns: [edges], params: {tread: 0.3, steps: 4, landing: 1.0}}
   mix1: {kind: composite, height: 0.3, role: train, runs: 50, max_time: 10, params: {cells: 2, recipes: {slope: {height: [0.3, 1.2], feature_size: [3, 6]}, scree: {height: [0.1, 0.3]}, terraces: {height: [0.04, 0.12], bench: [0.8, 1.5]}, stairs: {height: [0.04, 0.1]}}}}
+  # real relief in training (issue 22: README, Real relief in training): four 100 x 100 cell crops
+  # (1 x 1 km) of the same DEM as the quarry's (jb: Jacksboro), on none of the quarry's or the ridges' cells (the
+  # DEM's west strip and its north edge), as 10 m x 0.5 m
+  jb_w1: {kind: dem, height: 0.5, role: train, runs: 40, max_time: 10, params: {crop: [0, 100, 0, 100]}}
+  jb_w2: {kind: dem, height: 0.5, role: train, runs: 40, max_time: 10, params: {crop: [100, 200, 0, 100]}}
+  jb_w3: {kind: dem, height: 0.5, role: train, runs: 40, max_time: 10, params: {crop: [200, 300, 0, 100]}}
+  jb_n1: {kind: dem, height: 0.5, role: train, runs: 40, max_time: 10, params: {crop: [0, 100, 150, 250]}}
   # real elevation: 150 x 150 cells (1.5 x 1.5 km) of the USGS Jacksboro fault DEM, as 10 m x 0.5 m
   quarry: {kind: dem, height: 0.5, role: test, runs: 40, max_time: 10, params: {crop: [100, 250, 100, 250]}}
   # real elevation kept for model selection (role validation: in the val split, never trained
