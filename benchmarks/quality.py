@@ -38,9 +38,8 @@ import torch
 
 from traversability.dataset import PatchStore
 from traversability.inference import load_checkpoint, predict_table
-from traversability.io import load_heightmap, read_parquet, write_npy
 from traversability.metrics import classification_metrics
-from traversability.patches import Cropper, patch_geometry
+from traversability.patches import crop_run, patch_geometry
 from traversability.training import train_model
 
 
@@ -68,12 +67,9 @@ def crop_shifted(root: Path, tables, calibration: dict, shift: float, out: Path)
     files = sorted(set().union(*(set(table["patch_file"]) for table in tables)))
     for patch_file in files:
         path = Path(patch_file)  # <results>/{robot}/patches/{map}-{texture}-{spawn}.npy
-        results = path.parents[2]
-        parsed = read_parquet(root / path.parents[1] / "parsed" / f"{path.stem}.parquet")
-        heights, resolution = load_heightmap(root / results / "maps" / f"{path.stem.rsplit('-', 1)[0]}.npz")
-        patches = Cropper(heights, resolution, geometry).crop_many(parsed["row"], parsed["col"], parsed["yaw"])
+        heightmap = root / path.parents[2] / "maps" / f"{path.stem.rsplit('-', 1)[0]}.npz"
         (out / path).parent.mkdir(parents=True, exist_ok=True)
-        write_npy(patches, out / path)
+        crop_run(heightmap, root / path.parents[1] / "parsed" / f"{path.stem}.parquet", geometry, out / path)
     logging.info("cropped %d patch files with the patch %g m forward: %s", len(files), shift, geometry.to_dict())
     return geometry.to_dict()
 

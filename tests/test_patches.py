@@ -86,6 +86,23 @@ def test_crop_many_matches_crop(geometry):
     np.testing.assert_allclose(many[1], cropper.crop(101.3, 120.7, 2.0), atol=1e-6)
 
 
+def test_crop_run_writes_the_patch_of_every_parsed_pose(geometry, tmp_path):
+    import pandas as pd
+
+    from traversability.io import save_heightmap
+    from traversability.patches import crop_run
+
+    heights = terrain.bumps((200, 200), RES, 2, height=0.2)
+    save_heightmap(tmp_path / "map.npz", heights, RES)
+    poses = pd.DataFrame({"row": [90.0, 101.3, 60.5], "col": [95.0, 120.7, 70.2], "yaw": [0.0, 2.0, -1.0]})
+    poses.to_parquet(tmp_path / "run.parquet")
+    assert crop_run(tmp_path / "map.npz", tmp_path / "run.parquet", geometry, tmp_path / "run.npy") == 3
+    written = np.load(tmp_path / "run.npy")
+    assert written.dtype == np.float16 and written.shape == (3, geometry.size, geometry.size)
+    expected = Cropper(heights, RES, geometry).crop(60.5, 70.2, -1.0)
+    np.testing.assert_allclose(written[2], expected, atol=2e-3)
+
+
 def test_a_map_smaller_than_a_patch_names_the_file(geometry):
     from traversability.errors import InputError
 

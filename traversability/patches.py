@@ -17,6 +17,7 @@ import numpy as np
 
 from . import frames
 from .errors import InputError
+from .io import load_heightmap, read_parquet, write_npy
 
 cv2.setNumThreads(0)  # one patch at a time is faster single-threaded; jobs parallelise instead
 
@@ -160,6 +161,19 @@ class Cropper:
             else:
                 target[...] = block
         return out
+
+
+def crop_run(heightmap, parsed, geometry: PatchGeometry, out) -> int:
+    """Crop the patch of every parsed pose of one run (``parsed``: the parse stage's Parquet
+    table, its ``row``, ``col`` and ``yaw``) from the map file ``heightmap`` and write them,
+    (N, size, size) float16, to ``out`` atomically; the number of patches."""
+    heights, resolution = load_heightmap(heightmap)
+    poses = read_parquet(parsed)
+    patches = Cropper(heights, resolution, geometry, source=str(heightmap)).crop_many(
+        poses["row"], poses["col"], poses["yaw"]
+    )
+    write_npy(patches, out)
+    return len(patches)
 
 
 def hole_touched(cropper_of_holes: Cropper, rows, cols, yaws, chunk: int = 1024) -> np.ndarray:
