@@ -1,7 +1,7 @@
-# Default run, from scratch on 2 cores (measured before the four real training crops, which add
-# 160 runs: about 1.5 minutes): 25.0-25.2 minutes where bfloat16 is native (AVX-512
-# BF16), 31.9 there with float32 forced; 28.0 on a plain CPU (float32; 30.3 before the walks'
-# shared replays, 20.7 on a faster one before the real validation maps) (README, "The default run's time").
+# Default run, from scratch on 2 cores, before the four real training crops (160 runs): 25.0-25.2
+# minutes where bfloat16 is native (AVX-512 BF16), 31.9 there with float32 forced; 28.0 on a
+# plain CPU (float32). With them: 44.4 on a plain CPU that simulates 1.7 times as slowly as the
+# 28.0-minute one, about 29 expected there (README, "The default run's time").
 #   snakemake -j2 results/report.html
 # Units: metres, seconds, radians. Validated against schemas/config.schema.yaml.
 seed: 1
