@@ -68,7 +68,6 @@ def crop_shifted(root: Path, tables, calibration: dict, shift: float, out: Path)
     for patch_file in files:
         path = Path(patch_file)  # <results>/{robot}/patches/{map}-{texture}-{spawn}.npy
         heightmap = root / path.parents[2] / "maps" / f"{path.stem.rsplit('-', 1)[0]}.npz"
-        (out / path).parent.mkdir(parents=True, exist_ok=True)
         crop_run(heightmap, root / path.parents[1] / "parsed" / f"{path.stem}.parquet", geometry, out / path)
     logging.info("cropped %d patch files with the patch %g m forward: %s", len(files), shift, geometry.to_dict())
     return geometry.to_dict()
