@@ -30,7 +30,7 @@ def test_splits_keep_runs_whole_and_test_maps_apart():
     train_runs = set(map(tuple, splits["train"][key].to_numpy()))
     val_runs = set(map(tuple, splits["val"][key].to_numpy()))
     assert train_runs and val_runs and not (train_runs & val_runs)
-    assert len(val_runs) == 5  # 10 % of 50 runs
+    assert 1 <= len(val_runs) <= 12  # about 10 % of 50 runs, each drawn on its own
     assert set(splits["test"]["map"]) == {"q"}
     assert "q" not in set(splits["train"]["map"]) | set(splits["val"]["map"])
     assert len(splits["train"]) + len(splits["val"]) == 50 * 20
@@ -51,6 +51,31 @@ def test_a_validation_map_validates_whole_and_leaves_the_train_maps_split_as_bef
     pd.testing.assert_frame_equal(splits["val"][splits["val"]["map"] != "r"], alone["val"])
     with pytest.raises(InputError, match="maps of role validation without a labelled pose: r "):
         split_runs(without, roles, 0.1, seed=3)
+
+
+def test_adding_a_map_or_runs_leaves_every_other_run_in_its_split():
+    roles = {"a": "train", "b": "train", "c": "train"}
+    key = ["map", "texture", "spawn", "run"]
+
+    def val_runs(tables):
+        return set(map(tuple, split_runs(tables, roles, 0.2, seed=3)["val"][key].to_numpy()))
+
+    before = val_runs([table("a", 30), table("b", 20)])
+    with_map = val_runs([table("a", 30), table("b", 20), table("c", 25)])
+    assert {r for r in with_map if r[0] != "c"} == before
+    more_runs = val_runs([table("a", 45), table("b", 20)])
+    assert {r for r in more_runs if r[0] != "a" or r[3] < 30} == before
+    assert 0.1 < len(with_map) / 75 < 0.3  # the share holds over the maps
+    # another seed draws other runs
+    other = set(map(tuple, split_runs([table("a", 30), table("b", 20)], roles, 0.2, seed=4)["val"][key].to_numpy()))
+    assert other != before
+
+
+def test_a_split_keeps_one_run_each_side_however_few():
+    two = split_runs([table("a", 2)], {"a": "train"}, 0.01, seed=0)
+    assert two["val"]["run"].nunique() == 1 and two["train"]["run"].nunique() == 1
+    most = split_runs([table("a", 2)], {"a": "train"}, 0.99, seed=0)
+    assert most["val"]["run"].nunique() == 1 and most["train"]["run"].nunique() == 1
 
 
 def test_batches_gather_the_right_patches(tmp_path):

@@ -10,6 +10,7 @@ recipes, so that selection ranks models as the terrain where they are used does)
 
 from __future__ import annotations
 
+import hashlib
 import os
 from pathlib import Path
 
@@ -50,12 +51,24 @@ def label_table(
     )[TABLE_COLUMNS]
 
 
+def run_draws(run_keys: pd.DataFrame, seed: int) -> np.ndarray:
+    """A number in [0, 1) per run (rows of ``map``, ``texture``, ``spawn``, ``run``), a hash of the
+    run's key and ``seed``: a run's draw depends on that run alone, so that adding a map, or
+    runs to a map, leaves every other run in its split. (A permutation of all runs, as before,
+    moved a tenth of every map's runs between train and val whenever a map was added.)
+    blake2b rather than Python's ``hash``, which is salted per process."""
+    keys = zip(run_keys["map"], run_keys["texture"], run_keys["spawn"], run_keys["run"])
+    digests = (hashlib.blake2b(f"{seed}/{m}/{t}/{s}/{int(r)}".encode(), digest_size=8).digest() for m, t, s, r in keys)
+    return np.fromiter((int.from_bytes(d, "little") / 2.0**64 for d in digests), dtype=float, count=len(run_keys))
+
+
 def split_runs(
     tables: list[pd.DataFrame], roles: dict[str, str], val_fraction: float, seed: int
 ) -> dict[str, pd.DataFrame]:
     """Merge labelled tables into the splits. ``roles`` maps each map name to train, validation,
-    test or evaluation. Validation draws ``val_fraction`` of the train maps' runs of the config's
-    spawns (at least one), after which come every row of the validation maps; the rows of active rounds (:func:`traversability.config.spawn_round` > 0:
+    test or evaluation. Validation holds each run of the train maps (of the config's spawns)
+    whose :func:`run_draws` is under ``val_fraction`` (at least one run, and one left to
+    train), after which come every row of the validation maps; the rows of active rounds (:func:`traversability.config.spawn_round` > 0:
     poses picked for being hard) go to training only, so validation is the same with or
     without them."""
     empty = pd.DataFrame(
@@ -83,9 +96,13 @@ def split_runs(
         train[["map", "texture", "spawn", "run"]].drop_duplicates().sort_values(["map", "texture", "spawn", "run"])
     )
     run_keys = run_keys[run_keys["spawn"].map(spawn_round).to_numpy() == 0]
-    rng = np.random.default_rng(seed)
-    n_val = max(1, int(round(val_fraction * len(run_keys)))) if len(run_keys) > 1 else 0
-    chosen = run_keys.iloc[rng.permutation(len(run_keys))[:n_val]]
+    draw = run_draws(run_keys, seed)
+    is_chosen = draw < val_fraction
+    if len(run_keys) > 1 and not is_chosen.any():  # at least one validation run
+        is_chosen[np.argmin(draw)] = True
+    if len(run_keys) > 1 and is_chosen.all():  # and at least one training run
+        is_chosen[np.argmax(draw)] = False
+    chosen = run_keys[is_chosen]
     key = ["map", "texture", "spawn", "run"]
     is_val = train.merge(chosen.assign(_val=True), on=key, how="left")["_val"].fillna(False).to_numpy(bool)
     splits["train"] = train[~is_val].reset_index(drop=True)
