@@ -2,6 +2,7 @@
 
 import copy
 import xml.etree.ElementTree as ElementTree
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -171,6 +172,52 @@ def test_generated_footprints_match_their_spec():
     assert measured.behind + measured.ahead == pytest.approx(spec.behind + spec.ahead, abs=0.01)
     assert measured.ahead == pytest.approx(spec.ahead + 0.03, abs=0.01)
     assert measured.height == pytest.approx(spec.height, abs=0.01)
+
+
+def test_a_chassis_may_overhang_its_wheels_or_the_wheels_stick_out():
+    # their Gazebo Pioneer's 0.497 m chassis on axles 0.269 m apart, 0.281 m wide
+    entry = {"kind": "generated_wheeled", "length": 0.497, "wheelbase": 0.269, "body_width": 0.281}
+    overhang = robots.parse_robot("pioneer", entry)
+    urdf = ElementTree.fromstring(robots.build_wheeled_urdf(overhang.body))
+    axles = {j.get("name"): float(j.find("origin").get("xyz").split()[0]) for j in urdf.iter("joint")}
+    assert axles["front_left_wheel"] == pytest.approx(0.1345) and axles["rear_right_wheel"] == pytest.approx(-0.1345)
+    box = urdf.find("link[@name='chassis']/collision/geometry/box").get("size").split()
+    assert float(box[0]) == pytest.approx(0.497) and float(box[1]) == pytest.approx(0.281)
+    measured = measure_footprint(overhang.body)  # pybullet's bounding box: the chassis' ends
+    assert measured.ahead == pytest.approx(0.497 / 2, abs=0.01)
+    assert measured.behind == pytest.approx(0.497 / 2, abs=0.01)
+    poses, status, _ = drive(overhang, flat(), -1.0, 4.0)
+    assert status == "ok" and poses[-1, 1] - poses[0, 1] > 0.5  # it drives at its 0.15 m/s
+    # wheels further out than the chassis' ends set the footprint
+    long = robots.parse_robot("pioneer", {"kind": "generated_wheeled", "length": 0.3, "wheelbase": 0.4})
+    reach = 0.2 + long.body.wheel_radius
+    assert long.body.footprint.ahead == pytest.approx(reach)
+    assert measure_footprint(long.body).ahead == pytest.approx(reach, abs=0.01)
+    # without the keys the URDF is the one the wheels at the chassis' ends always gave
+    plain = robots.parse_robot("pioneer", {"kind": "generated_wheeled"}).body
+    assert plain.axle_x == plain.length / 2 - plain.wheel_radius
+    assert plain.chassis_width == plain.width - 2 * plain.wheel_width
+    with pytest.raises(ConfigError, match="wheelbase: 0 must be > 0"):
+        robots.parse_robot("pioneer", {"kind": "generated_wheeled", "wheelbase": 0})
+
+
+def test_a_chassis_that_does_not_collide_stands_on_its_wheels_over_a_ridge():
+    # a ridge 15 cm high, 8 cm wide, under the chassis' middle and clear of the wheels: the
+    # chassis rests on it (0.075 m above its top), or, without its collision shape, passes
+    # through and the robot stands on its wheels at its footprint's height
+    ridge = flat(150)
+    ridge[73:77, 70:80] = 0.15
+    heights = {}
+    for collides in (True, False):
+        robot = robots.parse_robot("pioneer", {"kind": "generated_wheeled", "width": 0.6, "chassis_collides": collides})
+        with World(ridge, RES, robot.body) as world:
+            poses, status, reason = world.run(0.0, 0.0, 0.0, 1.0, replace(robot.controller, speed=0.0))
+        assert status == "ok", reason
+        heights[collides] = poses[-1, 3]
+    assert heights[True] == pytest.approx(0.15 + 0.075, abs=0.01)
+    assert heights[False] == pytest.approx(robot.body.footprint.height, abs=0.01)
+    with pytest.raises(ConfigError, match="chassis_collides: 'no' must be true or false"):
+        robots.parse_robot("pioneer", {"kind": "generated_wheeled", "chassis_collides": "no"})
 
 
 def test_husky_with_wheels_loads_through_config_and_drives_forward():

@@ -82,10 +82,19 @@ def _box_inertia(mass, sx, sy, sz):
 
 
 def _link(
-    name, mass, shape_xml, origin_xyz=(0, 0, 0), inertia=(1e-4, 1e-4, 1e-4), rpy=None, contact="", extra_collision=""
+    name,
+    mass,
+    shape_xml,
+    origin_xyz=(0, 0, 0),
+    inertia=(1e-4, 1e-4, 1e-4),
+    rpy=None,
+    contact="",
+    extra_collision="",
+    collides=True,
 ):
     """A URDF link whose inertial, visual and collision share one origin (``rpy`` rotates it);
-    ``contact`` and ``extra_collision`` are raw URDF elements added to it."""
+    ``contact`` and ``extra_collision`` are raw URDF elements added to it; ``collides`` false
+    leaves the shape's collision out (drawn, never touched)."""
     ox, oy, oz = origin_xyz
     ixx, iyy, izz = inertia
     origin = f'<origin xyz="{ox} {oy} {oz}"' + (f' rpy="{rpy}"' if rpy else "") + "/>"
@@ -94,8 +103,9 @@ def _link(
         f'<inertial>{origin}<mass value="{mass:.5f}"/>'
         f'<inertia ixx="{ixx:.3e}" ixy="0" ixz="0" iyy="{iyy:.3e}" iyz="0" izz="{izz:.3e}"/></inertial>'
         f"<visual>{origin}<geometry>{shape_xml}</geometry></visual>"
-        f"<collision>{origin}<geometry>{shape_xml}</geometry></collision>{extra_collision}"
-        "</link>"
+        + (f"<collision>{origin}<geometry>{shape_xml}</geometry></collision>" if collides else "")
+        + extra_collision
+        + "</link>"
     )
 
 

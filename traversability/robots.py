@@ -59,7 +59,9 @@ class Footprint:
 class WheeledSpec:
     """A four-wheel skid-steer robot: a box chassis on four cylinders (defaults: the Pioneer
     3-AT, 0.508 x 0.497 m over the wheels, wheels of 0.215 m, 12 kg). The pose sensor is the
-    centre of the chassis; the wheels' fronts reach the chassis' ends."""
+    centre of the chassis; the wheels' fronts reach the chassis' ends unless ``wheelbase``
+    says otherwise, and the chassis fills the width between the wheels unless ``body_width``
+    does."""
 
     name: str = "pioneer"
     length: float = 0.508  # overall, front to back
@@ -86,14 +88,36 @@ class WheeledSpec:
     # Gazebo's Pioneer does on rough ground (issue 24). 0: every wheel grips alike, always.
     traction_noise: float = 0.0
     traction_period: float = 0.2  # s
+    # between the front and rear axles; None: length - wheel_diameter (the wheels' fronts at
+    # the chassis' ends). Shorter, the chassis overhangs its wheels, as most robots' do (their
+    # Gazebo Pioneer's 0.497 m chassis on axles 0.269 m apart), and meets a step before them
+    wheelbase: float | None = None
+    # of the chassis box; None: width - 2 wheel_width (the wheels just beside it)
+    body_width: float | None = None
+    # false: the chassis has no collision shape and only the wheels touch the ground, as the
+    # chassis of Chavez-Garcia et al.'s Gazebo Pioneer behaves (issue 24: README, Fitting the
+    # simulated robot to recorded runs)
+    chassis_collides: bool = True
 
     @property
     def wheel_radius(self) -> float:
         return self.wheel_diameter / 2
 
     @property
+    def axle_x(self) -> float:
+        """Each axle's distance ahead of (front) or behind (rear) the chassis' centre."""
+        return self.length / 2 - self.wheel_radius if self.wheelbase is None else self.wheelbase / 2
+
+    @property
+    def chassis_width(self) -> float:
+        return self.width - 2 * self.wheel_width if self.body_width is None else self.body_width
+
+    @property
     def footprint(self) -> Footprint:
-        return Footprint(self.length / 2, self.length / 2, self.width, self.ground_clearance + self.body_height / 2)
+        # the chassis' ends, or the wheels' where a long wheelbase puts them further out
+        reach = max(self.length / 2, self.axle_x + self.wheel_radius)
+        width = max(self.width, self.chassis_width)
+        return Footprint(reach, reach, width, self.ground_clearance + self.body_height / 2)
 
 
 WHEEL_JOINTS = ("front_left_wheel", "front_right_wheel", "rear_left_wheel", "rear_right_wheel")
@@ -103,14 +127,13 @@ def build_wheeled_urdf(spec: WheeledSpec) -> str:
     """URDF text of a :class:`WheeledSpec` robot: chassis box (base link, origin at its
     centre) and four continuous wheel joints (axis +y: a positive speed drives forward)."""
     r, ww = spec.wheel_radius, spec.wheel_width
-    body_width = spec.width - 2 * ww
+    body_width = spec.chassis_width
     wheel_mass = spec.mass * spec.wheel_share / 4
     body_mass = spec.mass - 4 * wheel_mass
     box = f'<box size="{spec.length:.4f} {body_width:.4f} {spec.body_height:.4f}"/>'
     parts = [f'<robot name="{spec.name}">']
-    parts.append(
-        _link("chassis", body_mass, box, inertia=_box_inertia(body_mass, spec.length, body_width, spec.body_height))
-    )
+    inertia = _box_inertia(body_mass, spec.length, body_width, spec.body_height)
+    parts.append(_link("chassis", body_mass, box, inertia=inertia, collides=spec.chassis_collides))
     axle_z = r - spec.footprint.height
     wheel_inertia = (
         wheel_mass * (3 * r * r + ww * ww) / 12,
@@ -120,7 +143,7 @@ def build_wheeled_urdf(spec: WheeledSpec) -> str:
     contact = f'<contact><lateral_friction value="{spec.friction}"/></contact>'
     for name in WHEEL_JOINTS:
         side = 1 if "left" in name else -1
-        x = (spec.length / 2 - r) * (1 if name.startswith("front") else -1)
+        x = spec.axle_x * (1 if name.startswith("front") else -1)
         y = (spec.width / 2 - ww / 2) * side
         # The wheel is drawn as a cylinder but collides as a sphere of its radius, set inward
         # so that it ends at the wheel's outer face: it meets the ground and a step's edge where
@@ -557,9 +580,12 @@ def parse_robot(name: str, spec: dict, threshold_key: bool = True) -> Robot:
         controller = _dataclass(GaitSpec, dict(gait), f"{key}.gait", skip=("phases",))
     elif kind == "generated_wheeled":
         drive = {k: spec.pop(k) for k in ("speed", "wheel_force") if k in spec}
-        body = _dataclass(WheeledSpec, {"name": name, **spec}, key)
-        for positive in ("inertia_scale", "traction_period"):
-            if getattr(body, positive) <= 0:
+        collides = spec.pop("chassis_collides", True)
+        if not isinstance(collides, bool):
+            raise ConfigError(f"config key {key}.chassis_collides: {collides!r} must be true or false")
+        body = replace(_dataclass(WheeledSpec, {"name": name, **spec}, key), chassis_collides=collides)
+        for positive in ("inertia_scale", "traction_period", "wheelbase", "body_width"):
+            if getattr(body, positive) is not None and getattr(body, positive) <= 0:
                 raise ConfigError(f"config key {key}.{positive}: {getattr(body, positive)!r} must be > 0")
         controller = Wheels(
             tuple((joint, 1.0) for joint in WHEEL_JOINTS),
