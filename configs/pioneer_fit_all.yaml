@@ -23,7 +23,7 @@ robots:
     ground_clearance: 0.074     # the chassis 0.177 m above a base 0.026 m below the ground
     # only the wheels touch the ground: their shares on the obstacle maps come within 0.05 of the
     # recorded ones (README, Fitting the simulated robot; with the chassis colliding, as their
-    # collision mesh or as this box, the simulated shares there fall 0.03-0.12 below)
+    # collision mesh or as this box, the simulated shares there fall up to 0.14 below)
     chassis_collides: false
     mass: 28.2
     wheel_force: 200.0
