@@ -150,18 +150,23 @@ def train_threads(wildcards):
     bfloat16 and 1.2 times as fast on two in float32 (benchmarks/training.py --threads, README
     "Performance"): a model takes one, so that the other core walks, trains or evaluates
     beside it, but the final model takes two where this machine's CPU trains it in float32
-    (the longest job of the run, which nothing else waits beside at the end)."""
+    and it is the run's only one (one robot, no ensemble of several members): the longest job
+    of the run, which nothing else waits beside at the end. Several final models train side
+    by side on one thread each, twice the throughput of one after another on two."""
     if wildcards.stage != "final" or cpu_trains_in(TRAINING.get("precision", "auto")) == "bfloat16":
         return 1
-    return 2
+    return 2 if len(FINALS) * len(ROBOT_NAMES) == 1 else 1
 
 
 def evaluate_threads(wildcards):
-    """Rule evaluate's threads: two for the final models, evaluated at the end of a run with
-    nothing beside them; one for the selection's, evaluated while the train maps' walks (rule
-    repeat_val) hold the other core: with two they waited for it, one core idle for a minute
-    of the default run."""
-    return 2 if wildcards.stage == "final" else 1
+    """Rule evaluate's threads: two for the final model, evaluated at the end of a run with
+    nothing beside it (the ensemble, where there is one: its members are evaluated beside
+    each other's training); one for the selection's, evaluated while the walks of the train
+    maps (repeat_val) hold the other core: with two they waited for it, one core idle for a
+    minute of the default run."""
+    if wildcards.stage != "final" or (ENSEMBLE and wildcards.arch != "ensemble" and len(FINALS) > 1):
+        return 1
+    return 2
 
 
 def training_settings(wildcards):

@@ -15,7 +15,8 @@ rule interpret:
         robot_benchmark("interpret")
     conda:
         "../envs/traversability.yaml"
-    threads: 2
+    # one: its work is drawing the figures (in the default run 49 s of CPU in 50 s on two)
+    threads: 1
     resources:
         mem_mb=3000,
         runtime=30,

@@ -14,7 +14,9 @@ rule travmap:
         robot_benchmark("travmap", "{map}")
     conda:
         "../envs/traversability.yaml"
-    threads: 2
+    # one: the dense engine's pass is a third of the job (in the default run 50 s of CPU in
+    # 72 s on two threads over three maps); it maps beside the interpretation's figures
+    threads: 1
     resources:
         mem_mb=2000,
         runtime=30,
