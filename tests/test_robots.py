@@ -220,6 +220,27 @@ def test_a_chassis_that_does_not_collide_stands_on_its_wheels_over_a_ridge():
         robots.parse_robot("pioneer", {"kind": "generated_wheeled", "chassis_collides": "no"})
 
 
+def test_generated_wheels_collide_as_spheres_or_as_their_cylinders():
+    entry = {"kind": "generated_wheeled", "wheel_diameter": 0.17, "wheel_width": 0.05}
+    shapes = {}
+    for collision in ("sphere", "cylinder"):
+        robot = robots.parse_robot("pioneer", {**entry, "wheel_collision": collision})
+        urdf = ElementTree.fromstring(robots.build_wheeled_urdf(robot.body))
+        wheels = [link for link in urdf.iter("link") if link.get("name").endswith("_wheel_link")]
+        assert len(wheels) == 4
+        shapes[collision] = {next(iter(w.find("collision/geometry"))).tag for w in wheels}
+        if collision == "cylinder":  # the wheel's own shape, on its axle
+            cylinder = wheels[0].find("collision/geometry/cylinder")
+            assert float(cylinder.get("radius")) == pytest.approx(0.085) and float(cylinder.get("length")) == 0.05
+            assert wheels[0].find("collision/origin").get("xyz") == "0 0 0"
+        poses, status, reason = drive(robot, flat(), -1.0, 3.0)
+        assert status == "ok", reason
+        assert steady_speed(poses)[0] == pytest.approx(0.15, abs=0.02)
+    assert shapes == {"sphere": {"sphere"}, "cylinder": {"cylinder"}}
+    with pytest.raises(ConfigError, match="wheel_collision: 'box' is not one of sphere, cylinder"):
+        robots.parse_robot("pioneer", {**entry, "wheel_collision": "box"})
+
+
 def test_husky_with_wheels_loads_through_config_and_drives_forward():
     robot = robots.parse_robots({"robots": {"husky": copy.deepcopy(EXAMPLES["husky"])}})["husky"]
     assert robot.body.path.endswith("husky/husky.urdf")

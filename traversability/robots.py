@@ -32,6 +32,7 @@ from .krock import GaitSpec, RobotSpec, _box_inertia, _joint, _link, build_urdf,
 KINDS = ("generated_legged", "generated_wheeled", "urdf")
 CONTROLLERS = ("wheels", "gait")
 WHEEL_COLLISIONS = ("file", "sphere")  # a URDF's wheels collide as the file says, or as spheres
+GENERATED_WHEEL_COLLISIONS = ("sphere", "cylinder")  # a generated wheeled robot's wheels
 SHAPES = ("sine", "stance", "lift")
 # Krock's mean flat-ground advancement in dt = 2 s with the default spec, gait and calibration
 # (config.yaml's calibrate job: 0.6251 m over 4 runs of 10 s): the thesis's 0.20 m threshold is
@@ -98,6 +99,10 @@ class WheeledSpec:
     # chassis of Chavez-Garcia et al.'s Gazebo Pioneer behaves (issue 24: README, Fitting the
     # simulated robot to recorded runs)
     chassis_collides: bool = True
+    # how the wheels meet the ground: "sphere" (of the wheel's radius, ending at its outer
+    # face: pybullet's sphere-heightfield contact costs a seventh of the cylinder's) or
+    # "cylinder" (the wheel's own shape, as a URDF's wheels and Gazebo's collide)
+    wheel_collision: str = "sphere"
 
     @property
     def wheel_radius(self) -> float:
@@ -145,19 +150,25 @@ def build_wheeled_urdf(spec: WheeledSpec) -> str:
         side = 1 if "left" in name else -1
         x = spec.axle_x * (1 if name.startswith("front") else -1)
         y = (spec.width / 2 - ww / 2) * side
-        # The wheel is drawn as a cylinder but collides as a sphere of its radius, set inward
-        # so that it ends at the wheel's outer face: it meets the ground and a step's edge where
-        # the cylinder's rim would, and pybullet's sphere-heightfield contact is about 7 times
-        # cheaper than its cylinder-heightfield one (real-time factor 21 against 3 on flat ground).
+        # The wheel is drawn as a cylinder and by default collides as a sphere of its radius,
+        # set inward so that it ends at the wheel's outer face: it meets the ground and a step's
+        # edge where the cylinder's rim would, and pybullet's sphere-heightfield contact is about
+        # 7 times cheaper than its cylinder-heightfield one (real-time factor 21 against 3 on
+        # flat ground). Between rocks the two differ: the sphere's tread is one point.
         ixx, iyy, izz = wheel_inertia
+        cylinder = f'<geometry><cylinder radius="{r:.4f}" length="{ww:.4f}"/></geometry>'
+        if spec.wheel_collision == "cylinder":
+            collision = f'<collision><origin xyz="0 0 0" rpy="1.5708 0 0"/>{cylinder}</collision>'
+        else:
+            collision = (
+                f'<collision><origin xyz="0 {side * (ww / 2 - r):.4f} 0"/>'
+                f'<geometry><sphere radius="{r:.4f}"/></geometry></collision>'
+            )
         parts.append(
             f'<link name="{name}_link">{contact}'
             f'<inertial><mass value="{wheel_mass:.5f}"/>'
             f'<inertia ixx="{ixx:.3e}" ixy="0" ixz="0" iyy="{iyy:.3e}" iyz="0" izz="{izz:.3e}"/></inertial>'
-            f'<visual><origin xyz="0 0 0" rpy="1.5708 0 0"/>'
-            f'<geometry><cylinder radius="{r:.4f}" length="{ww:.4f}"/></geometry></visual>'
-            f'<collision><origin xyz="0 {side * (ww / 2 - r):.4f} 0"/>'
-            f'<geometry><sphere radius="{r:.4f}"/></geometry></collision></link>'
+            f'<visual><origin xyz="0 0 0" rpy="1.5708 0 0"/>{cylinder}</visual>{collision}</link>'
         )
         parts.append(_joint(name, "continuous", "chassis", f"{name}_link", (x, y, axle_z), (0, 1, 0), None))
     parts.append("</robot>")
@@ -583,7 +594,17 @@ def parse_robot(name: str, spec: dict, threshold_key: bool = True) -> Robot:
         collides = spec.pop("chassis_collides", True)
         if not isinstance(collides, bool):
             raise ConfigError(f"config key {key}.chassis_collides: {collides!r} must be true or false")
-        body = replace(_dataclass(WheeledSpec, {"name": name, **spec}, key), chassis_collides=collides)
+        wheel_collision = spec.pop("wheel_collision", "sphere")
+        if wheel_collision not in GENERATED_WHEEL_COLLISIONS:
+            raise ConfigError(
+                f"config key {key}.wheel_collision: {wheel_collision!r} is not one of "
+                + ", ".join(GENERATED_WHEEL_COLLISIONS)
+            )
+        body = replace(
+            _dataclass(WheeledSpec, {"name": name, **spec}, key),
+            chassis_collides=collides,
+            wheel_collision=wheel_collision,
+        )
         for positive in ("inertia_scale", "traction_period", "wheelbase", "body_width"):
             if getattr(body, positive) is not None and getattr(body, positive) <= 0:
                 raise ConfigError(f"config key {key}.{positive}: {getattr(body, positive)!r} must be > 0")
