@@ -164,7 +164,7 @@ def evaluate_threads(wildcards):
     each other's training); one for the selection's, evaluated while the walks of the train
     maps (repeat_val) hold the other core: with two they waited for it, one core idle for a
     minute of the default run."""
-    if wildcards.stage != "final" or (ENSEMBLE and wildcards.arch != "ensemble" and len(FINALS) > 1):
+    if wildcards.stage != "final" or (wildcards.arch != "ensemble" and len(FINALS) > 1):
         return 1
     return 2
 

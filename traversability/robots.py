@@ -100,8 +100,8 @@ class WheeledSpec:
     # simulated robot to recorded runs)
     chassis_collides: bool = True
     # how the wheels meet the ground: "sphere" (of the wheel's radius, ending at its outer
-    # face: pybullet's sphere-heightfield contact costs a seventh of the cylinder's) or
-    # "cylinder" (the wheel's own shape, as a URDF's wheels and Gazebo's collide)
+    # face: pybullet's sphere-heightfield contact costs a quarter to a seventh of the
+    # cylinder's) or "cylinder" (the wheel's own shape, as a URDF's wheels and Gazebo's collide)
     wheel_collision: str = "sphere"
 
     @property
