@@ -5,6 +5,12 @@ from snakemake.utils import min_version
 
 min_version("9.13")
 
+# Snakemake re-plans with a new timer after every pass, and the timers multiply with the jobs
+# done (13.8 CPU minutes of a 58.7-minute default run): keep one pending (see the module)
+from traversability.snakemake_scheduler import install as one_replanning_timer
+
+one_replanning_timer()
+
 
 # <results> is Snakemake's default path variable ("results"); logs and benchmarks go inside it
 pathvars:
