@@ -159,14 +159,15 @@ def train_threads(wildcards):
 
 
 def evaluate_threads(wildcards):
-    """Rule evaluate's threads: two for the final model, evaluated at the end of a run with
-    nothing beside it (the ensemble, where there is one: its members are evaluated beside
-    each other's training); one for the selection's, evaluated while the walks of the train
-    maps (repeat_val) hold the other core: with two they waited for it, one core idle for a
-    minute of the default run."""
-    if wildcards.stage != "final" or (wildcards.arch != "ensemble" and len(FINALS) > 1):
+    """Rule evaluate's threads: two for the final model of a run of one robot, evaluated at
+    the end with nothing beside it (the ensemble, where there is one: its members are
+    evaluated beside each other's training); one for the selection's, evaluated while the
+    walks of the train maps (repeat_val) hold the other core: with two they waited for it,
+    one core idle for a minute of the default run. Several robots' final models train and
+    are evaluated side by side, on one thread each, as train_threads gives them."""
+    if wildcards.stage != "final" or len(ROBOT_NAMES) > 1:
         return 1
-    return 2
+    return 1 if wildcards.arch != "ensemble" and len(FINALS) > 1 else 2
 
 
 def training_settings(wildcards):
