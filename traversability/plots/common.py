@@ -14,9 +14,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
-from matplotlib.backends.backend_agg import FigureCanvasAgg  # noqa: E402
 from matplotlib.colors import LightSource  # noqa: E402
-from PIL import Image  # noqa: E402  (matplotlib's own image library)
 
 from .. import frames  # noqa: E402
 from ..io import atomic_path  # noqa: E402
@@ -25,33 +23,8 @@ TRAVERSABILITY_CMAP = "RdYlGn"  # red: not traversable, green: traversable
 
 
 def figure_bytes(fig, dpi: int = 110) -> bytes:
-    """The figure as PNG bytes, cropped to what it draws with ``savefig.pad_inches`` around it,
-    as ``savefig(bbox_inches="tight")`` crops it; the figure is closed. Written by hand
-    because matplotlib's "tight" draws the figure twice, once to measure it (3.11: 1.77 s
-    against 1.23 s for a figure of three 600 px heatmaps): here it is drawn once and its pixels
-    cropped. Where something lies outside the canvas (the tight box is larger than the figure),
-    savefig's "tight" grows the canvas, which a crop cannot: that figure goes through it."""
-    if not isinstance(fig.canvas, FigureCanvasAgg):  # a Figure made without pyplot
-        FigureCanvasAgg(fig)
-    fig.set_dpi(dpi)
-    fig.canvas.draw()
-    pad = matplotlib.rcParams["savefig.pad_inches"]
-    box = fig.get_tightbbox(fig.canvas.get_renderer()).padded(pad)
-    width, height = fig.get_size_inches()
-    inside = box.x0 >= 0 and box.y0 >= 0 and box.x1 <= width and box.y1 <= height
     buffer = io.BytesIO()
-    if not inside:
-        fig.savefig(buffer, format="png", dpi=dpi, bbox_inches="tight")
-    else:
-        pixels = np.asarray(fig.canvas.buffer_rgba())
-        rows = pixels.shape[0]
-        crop = pixels[
-            int(rows - np.ceil(box.y1 * dpi)) : int(rows - np.floor(box.y0 * dpi)),
-            int(np.floor(box.x0 * dpi)) : int(np.ceil(box.x1 * dpi)),
-        ]
-        if (crop[..., 3] == 255).all():  # an opaque figure: RGB, a quarter less to compress
-            crop = crop[..., :3]
-        Image.fromarray(np.ascontiguousarray(crop)).save(buffer, format="png")
+    fig.savefig(buffer, format="png", dpi=dpi, bbox_inches="tight")
     plt.close(fig)
     return buffer.getvalue()
 
