@@ -25,7 +25,6 @@ from __future__ import annotations
 import threading
 import time
 
-PATCHED = "_traversability_one_timer"
 _LOCK = threading.Lock()
 
 
@@ -58,7 +57,5 @@ def install() -> bool:
         return False
     if not hasattr(JobScheduler, "_schedule_reevalutation"):
         return False
-    if not getattr(JobScheduler, PATCHED, False):
-        JobScheduler._schedule_reevalutation = _schedule_once
-        setattr(JobScheduler, PATCHED, True)
+    JobScheduler._schedule_reevalutation = _schedule_once  # the same on a second call
     return True
