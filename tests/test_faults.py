@@ -10,6 +10,7 @@ import json
 import logging
 import os
 import re
+import shutil
 import signal
 import subprocess
 import sys
@@ -21,7 +22,7 @@ import pandas as pd
 import pytest
 import torch
 import yaml
-from conftest import copy_workflow, snakemake
+from conftest import snakemake
 
 from traversability import training
 from traversability.dataset import PatchStore
@@ -282,35 +283,50 @@ def assert_same_files(first: Path, second: Path, folders) -> int:
     return compared
 
 
+# the tuples whose simulations the kill interrupts: a training map's and a held-out map's, so
+# that the merge and the repeatability walks of both kinds of map run again after the restart
+AGAIN = ("bars1-none-random", "ridges-none-random")
+
+
 @pytest.fixture(scope="module")
-def killed_in_simulation(tmp_path_factory):
-    """(workdir, tuples): a workflow copy SIGKILLed while the tuples' simulations were half-way
-    (one run done, the outputs not written), then restarted to the dataset."""
-    workdir = copy_workflow(tmp_path_factory.mktemp("killed"))
-    logs = workdir / "results" / "logs" / "simulate" / "krock"
+def killed_in_simulation(finished, tmp_path_factory):
+    """(workdir, tuples): a copy of the finished tiny run without AGAIN's tuples' files, run to
+    the dataset and SIGKILLed while they were half-way (one run done, the outputs not written),
+    then restarted to the dataset. (A copy, not a run from scratch: the jobs the kill hits are
+    what is tested, and the rest of the dataset is the finished run's.)"""
+    workdir = tmp_path_factory.mktemp("killed") / "workflow"
+    shutil.copytree(finished, workdir, symlinks=True)  # copy2: modification times kept
+    runs, logs = workdir / "results" / "krock" / "runs", workdir / "results" / "logs" / "simulate" / "krock"
+    # their chains to the merged dataset (where the files after a missing one are on disk,
+    # Snakemake leaves it missing), and the simulations' logs, which the kill waits for
+    for name in AGAIN:
+        for folder in ("runs", "parsed", "patches", "labels"):
+            for gone in (workdir / "results" / "krock" / folder).glob(f"{name}.*"):
+                gone.unlink()
+        (logs / f"{name}.log").unlink()
+    shutil.rmtree(workdir / "results" / "krock" / "dataset")
 
     def half_way():
         return [
             log.stem
             for log in logs.glob("*.log")
-            if "run 1/" in log.read_text()
-            and not (workdir / "results" / "krock" / "runs" / f"{log.stem}.runs.parquet").exists()
+            if "run 1/" in log.read_text() and not (runs / f"{log.stem}.runs.parquet").exists()
         ]
 
     run_and_kill(workdir, ["-j2", DATASET, "--configfile", CONFIG], half_way)
     interrupted = half_way()
-    assert interrupted, "no simulation was killed half-way"
+    assert interrupted and set(interrupted) <= set(AGAIN), interrupted
     for name in interrupted:  # atomic writes: nothing under an output's name yet
-        assert not (workdir / "results" / "krock" / "runs" / f"{name}.parquet").exists()
+        assert not (runs / f"{name}.parquet").exists()
     restart(workdir, DATASET)
     return workdir, interrupted
 
 
 @pytest.mark.slow
 def test_a_workflow_killed_in_simulation_ends_with_the_same_dataset(finished, killed_in_simulation):
-    """Killed and restarted, a run from scratch ends with the files of the tiny run that never
-    stopped (conftest's ``finished``): byte-identical trajectories, patches, labels and splits,
-    so the same config and seed give the same files whatever happened on the way."""
+    """Killed and restarted, a run ends with the files of the tiny run that never stopped
+    (conftest's ``finished``): byte-identical trajectories, patches, labels and splits, so the
+    same config and seed give the same files whatever happened on the way."""
     workdir, interrupted = killed_in_simulation
     for name in interrupted:  # the killed jobs ran again, from the start
         assert "run 1/" in (workdir / "results" / "logs" / "simulate" / "krock" / f"{name}.log").read_text()

@@ -1,10 +1,12 @@
-"""profiles/slurm runs the tiny config's dataset and a training on a real SLURM cluster.
+"""profiles/slurm runs a tuple's chain, the merge and a training on a real SLURM cluster.
 
 The whole DAG to the report is the local workflow tests' (tests/test_workflow.py); under SLURM
 every job pays a submission, a Snakemake start-up inside its job and a status poll, so the
-report took 9.6 minutes of CI here. The dataset (every per-tuple chain as group jobs, the
-robot, terrain, calibration, threshold and merge rules) and one training (the rule that asks
-for a GPU where there is one) are what the profile decides.
+report took 9.6 minutes of CI here, and the tiny dataset from scratch 5.4. The test starts from
+a copy of the tiny run that finished locally (conftest's ``finished``) in which one tuple's
+files are gone: its simulate, parse, crop and label jobs (one group job), the merge and one
+training (the rule that asks for a GPU where there is one) run under SLURM, and they are what
+the profile decides.
 
 Needs a running cluster whose nodes can read this machine's temporary directory: CI starts a
 one-node cluster on localhost with ``bash ci/slurm/setup.sh`` (Debian's slurmctld, slurmd,
@@ -29,7 +31,15 @@ TARGETS = ("results/krock/dataset/summary.json", "results/krock/models/selection
 # its jobs and stop, SIGKILL follows if that does not help
 LIMIT_S = 1200
 TUPLE_RULES = ("spawns", "simulate", "parse", "crop", "label")
+TUPLE = "quarry-none-random"  # the tuple whose chain runs again under SLURM
 NEEDED_CPUS, NEEDED_MEM_MB = 2, 4000  # profile's cores: 2; a group job runs two 2000 MB jobs
+
+
+@pytest.fixture(scope="session", autouse=True)
+def cluster():
+    """Skips this module's tests where no cluster is up, before the session's tiny run is made
+    for them (a session fixture: set up before the tests' own)."""
+    _cluster_or_skip()
 
 
 def _run(*command, timeout=30):
@@ -104,16 +114,25 @@ def _slurm(workdir, targets, configfile, extra=()):
     return output, re.search(r"SLURM run ID: (\S+)", output).group(1)
 
 
-def test_slurm_profile_runs_the_tiny_dataset_and_a_training(tmp_path):
-    _cluster_or_skip()
-    (tmp_path / "workflow").mkdir()
-    workdir = copy_workflow(tmp_path / "workflow")
+def test_slurm_profile_runs_a_tuples_chain_the_merge_and_a_training(finished, tmp_path):
+    workdir = tmp_path / "workflow"
+    shutil.copytree(finished, workdir, symlinks=True)  # copy2: modification times kept
+    # one tuple's chain gone (with its parsed poses on disk, Snakemake would leave a missing
+    # simulation be) and the targets
+    for folder in ("runs", "parsed", "patches", "labels"):
+        for gone in (workdir / "results" / "krock" / folder).glob(f"{TUPLE}.*"):
+            gone.unlink()
+    for target in TARGETS:
+        (workdir / target).unlink()
     start = time.monotonic()
     output, run_id = _slurm(workdir, TARGETS, "configs/tiny.yaml")
     elapsed = time.monotonic() - start
     summary, model = (workdir / target for target in TARGETS)
     assert json.loads(summary.read_text())["train"]["patches"] > 0, summary.read_text()[:2000]
     assert torch.load(model, map_location="cpu", weights_only=False)["meta"]["architecture"] == "original"
+    # the same files as the local run: the cluster changes where jobs run, not what they make
+    for same in (f"results/krock/runs/{TUPLE}.parquet", f"results/krock/labels/{TUPLE}.parquet", TARGETS[0]):
+        assert (workdir / same).read_bytes() == (finished / same).read_bytes(), same
 
     # every job went through sbatch, and SLURM ran it
     jobs = planned_jobs(output)
@@ -126,26 +145,25 @@ def test_slurm_profile_runs_the_tiny_dataset_and_a_training(tmp_path):
     assert "COMPLETED" in states.values(), seen.stdout + seen.stderr  # visible for MinJobAge
     assert not {"PENDING", "RUNNING"} & set(states.values()), states
 
-    # the per-tuple chains were grouped: one submission runs many jobs
+    # the tuple's chain was grouped: one submission ran its four jobs
     grouped = sum(jobs.get(rule, 0) for rule in TUPLE_RULES)
-    assert grouped >= len(TUPLE_RULES), jobs
+    assert grouped == 4 and jobs.get("simulate") == 1 and jobs.get("merge") == 1, jobs
     assert list((workdir / ".snakemake" / "slurm_logs").glob("group_tuple*")), "no group job was submitted"
-    assert len(submitted) <= sum(jobs.values()) - grouped + grouped // len(TUPLE_RULES), (len(submitted), jobs)
-    assert len(submitted) < sum(jobs.values())
+    assert len(submitted) == sum(jobs.values()) - grouped + 1, (len(submitted), jobs)
     print(
-        f"SLURM tiny dataset and training: {elapsed:.0f} s, {len(submitted)} submissions for {sum(jobs.values())} jobs"
+        f"SLURM tuple, merge and training: {elapsed:.0f} s, {len(submitted)} submissions for {sum(jobs.values())} jobs"
     )
 
 
 def test_a_fit_rounds_candidates_run_side_by_side_on_slurm(tmp_path):
     # the fit's parallelism on a cluster: a round's candidates are SLURM jobs of their own, and
     # on a node with two free CPUs the two of a round run at once (their times overlap)
-    _cluster_or_skip()
     (tmp_path / "workflow").mkdir()
     workdir = copy_workflow(tmp_path / "workflow")
     configfile = synthetic_fit(workdir, rounds=2, population=2)
-    output, run_id = _slurm(workdir, ["results/fit/pioneer/round1/candidates.json"], configfile)
-    assert (workdir / "results/fit/pioneer/round1/candidates.json").is_file()
+    scores = [f"results/fit/pioneer/round0/candidate{i}.json" for i in range(2)]  # round 0's, not the next
+    output, run_id = _slurm(workdir, scores, configfile)
+    assert all((workdir / score).is_file() for score in scores)
     seen = _run("squeue", "--states=all", "--noheader", "--name", run_id, "--format=%k|%T|%S|%e")
     candidates = []
     for line in seen.stdout.splitlines():
