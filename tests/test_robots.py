@@ -416,3 +416,23 @@ def test_a_urdf_robots_mass_scales_every_link_and_keeps_its_balance():
     assert scaled.find("origin").get("xyz") == base.find("origin").get("xyz")  # the centre of mass stays
     with pytest.raises(ConfigError, match=r"config key robots\.husky\.mass: -1 must be a number of kg > 0"):
         robots.parse_robot("husky", {**copy.deepcopy(EXAMPLES["husky"]), "mass": -1})
+
+
+def test_generated_wheels_soft_contact_is_a_spring_the_robot_sinks_into():
+    # Gazebo's <kp>/<kd> as pybullet's contactStiffness/contactDamping: at rest on four points,
+    # each wheel's spring carries a quarter of the weight, and the robot sits mg / 4k lower
+    entry = {"kind": "generated_wheeled", "mass": 12.0, "speed": 0.0}
+    heights = {}
+    for name, soft in (("rigid", {}), ("soft", {"contact_stiffness": 1.0e4, "contact_damping": 400.0})):
+        robot = robots.parse_robot("pioneer", {**entry, **soft})
+        contacts = ElementTree.fromstring(robots.build_wheeled_urdf(robot.body)).findall("link/contact")
+        assert len(contacts) == 4 and {c.find("stiffness") is not None for c in contacts} == {bool(soft)}
+        poses, status, reason = drive(robot, flat(), 0.0, 2.0)
+        assert status == "ok", reason
+        heights[name] = float(np.median(poses[poses[:, 0] > 1.0, 3]))
+    sink = heights["rigid"] - heights["soft"]
+    assert sink == pytest.approx(12.0 * 9.81 / 4 / 1.0e4, rel=0.3), heights
+    with pytest.raises(ConfigError, match="contact_damping: required with contact_stiffness"):
+        robots.parse_robot("pioneer", {**entry, "contact_stiffness": 1.0e6})
+    with pytest.raises(ConfigError, match="contact_stiffness: 0.0 must be > 0"):
+        robots.parse_robot("pioneer", {**entry, "contact_stiffness": 0.0, "contact_damping": 1.0})

@@ -52,6 +52,8 @@ FREE = {
         "traction_period",
         "wheel_force",
         "wheel_share",
+        "contact_stiffness",
+        "contact_damping",
     ),
     "generated_legged": ("foot_friction", "mass", "motor_torque", "motor_speed", "gait.frequency"),
     "urdf": ("friction", "mass", "controller.speed", "controller.force", "controller.frequency"),

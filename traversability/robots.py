@@ -103,6 +103,12 @@ class WheeledSpec:
     # face: pybullet's sphere-heightfield contact costs a quarter to a seventh of the
     # cylinder's) or "cylinder" (the wheel's own shape, as a URDF's wheels and Gazebo's collide)
     wheel_collision: str = "sphere"
+    # the wheels' contact as a spring and a damper (N/m, N s/m: pybullet's contactStiffness and
+    # contactDamping, which set each contact's ERP and CFM as ODE's soft contact does from
+    # Gazebo's <kp> and <kd>; Chavez-Garcia et al.'s Pioneer has 1e6 and 100). None: Bullet's
+    # rigid contact. Both or neither.
+    contact_stiffness: float | None = None
+    contact_damping: float | None = None
 
     @property
     def wheel_radius(self) -> float:
@@ -145,7 +151,10 @@ def build_wheeled_urdf(spec: WheeledSpec) -> str:
         wheel_mass * r * r / 2,
         wheel_mass * (3 * r * r + ww * ww) / 12,
     )
-    contact = f'<contact><lateral_friction value="{spec.friction}"/></contact>'
+    soft = ""
+    if spec.contact_stiffness is not None:  # pybullet's URDF extension, as <lateral_friction>
+        soft = f'<stiffness value="{spec.contact_stiffness}"/><damping value="{spec.contact_damping}"/>'
+    contact = f'<contact><lateral_friction value="{spec.friction}"/>{soft}</contact>'
     for name in WHEEL_JOINTS:
         side = 1 if "left" in name else -1
         x = spec.axle_x * (1 if name.startswith("front") else -1)
@@ -605,9 +614,16 @@ def parse_robot(name: str, spec: dict, threshold_key: bool = True) -> Robot:
             chassis_collides=collides,
             wheel_collision=wheel_collision,
         )
-        for positive in ("inertia_scale", "traction_period", "wheelbase", "body_width"):
+        for positive in ("inertia_scale", "traction_period", "wheelbase", "body_width", "contact_stiffness"):
             if getattr(body, positive) is not None and getattr(body, positive) <= 0:
                 raise ConfigError(f"config key {key}.{positive}: {getattr(body, positive)!r} must be > 0")
+        if (body.contact_stiffness is None) != (body.contact_damping is None):
+            given, missing = (
+                ("contact_stiffness", "contact_damping")
+                if body.contact_damping is None
+                else ("contact_damping", "contact_stiffness")
+            )
+            raise ConfigError(f"config key {key}.{missing}: required with {given} (a contact's spring and damper)")
         controller = Wheels(
             tuple((joint, 1.0) for joint in WHEEL_JOINTS),
             speed=float(drive.get("speed", 0.15)),
