@@ -2,7 +2,7 @@
 
 The whole DAG to the report is the local workflow tests' (tests/test_workflow.py); under SLURM
 every job pays a submission, a Snakemake start-up inside its job and a status poll, so the
-report took 9.6 minutes of CI here, and the tiny dataset from scratch 5.4. The test starts from
+report took 9.6 minutes of CI here, and the tiny dataset and a training from scratch 5.4. It starts from
 a copy of the tiny run that finished locally (conftest's ``finished``) in which one tuple's
 files are gone: its simulate, parse, crop and label jobs (one group job), the merge and one
 training (the rule that asks for a GPU where there is one) run under SLURM, and they are what
