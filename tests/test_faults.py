@@ -204,6 +204,7 @@ CONFIG = "configs/tiny.yaml"
 DATASET = "results/krock/dataset/summary.json"
 FINAL = "final/microresnet-7x7-se-classification-0"  # configs/tiny.yaml's final model
 METRICS = f"results/krock/metrics/{FINAL}.json"
+PREDICTIONS = f"results/krock/metrics/{FINAL}.predictions.parquet"
 REPEATS = "results/krock/repeatability/repeats.parquet"
 
 
@@ -343,9 +344,14 @@ def test_the_repeatability_walks_of_a_second_run_are_the_same(finished, killed_i
 
 
 @pytest.mark.slow
-def test_a_workflow_killed_in_training_resumes_to_the_same_model(finished, killed_in_simulation):
-    workdir, _ = killed_in_simulation
+def test_a_workflow_killed_in_training_resumes_to_the_same_model(finished, tmp_path):
+    # a copy of the finished run without the final model and its metrics: the kill hits its
+    # training, the selection before it is the finished run's
+    workdir = tmp_path / "workflow"
+    shutil.copytree(finished, workdir, symlinks=True)  # copy2: modification times kept
     model = workdir / "results" / "krock" / "models" / f"{FINAL}.pt"
+    for gone in (model, model.with_suffix(".history.csv"), workdir / METRICS, workdir / PREDICTIONS):
+        gone.unlink()
     run_and_kill(workdir, ["-j2", METRICS, "--configfile", CONFIG], resume_path(model).exists)
     assert model.exists() and not (workdir / "results" / "krock" / "models" / f"{FINAL}.history.csv").exists()
     assert restart(workdir, METRICS)  # the model file was on disk: Snakemake asks
@@ -358,8 +364,7 @@ def test_a_workflow_killed_in_training_resumes_to_the_same_model(finished, kille
     straight = finished  # the tiny run that never stopped, trained the same way
     assert "resumed" not in (straight / "results" / "logs" / "train" / "krock" / f"{FINAL}.log").read_text()
     assert (straight / METRICS).read_bytes() == (workdir / METRICS).read_bytes()
-    predictions = f"results/krock/metrics/{FINAL}.predictions.parquet"
-    assert (straight / predictions).read_bytes() == (workdir / predictions).read_bytes()
+    assert (straight / PREDICTIONS).read_bytes() == (workdir / PREDICTIONS).read_bytes()
     assert_same_checkpoint(straight / "results" / "krock" / "models" / f"{FINAL}.pt", model)
     histories = [
         pd.read_csv(root / "results" / "krock" / "models" / f"{FINAL}.history.csv") for root in (straight, workdir)
