@@ -86,7 +86,10 @@ def test_each_precision_learns_and_is_deterministic(data, tmp_path, name):
 
 def test_a_compiled_training_writes_a_plain_checkpoint(data, tmp_path):
     train, val, store = data
-    history = train_model(train, val, store, {**SETTINGS, "compile": True}, PATCH, tmp_path / "c.pt")
+    # the original CNN: inductor's compile time grows with the graph (43 s against 68 s on a
+    # plain 2-core CPU for the MicroResNet), and the checkpoint's keys are what is tested
+    settings = {**SETTINGS, "architecture": "original", "compile": True}
+    history = train_model(train, val, store, settings, PATCH, tmp_path / "c.pt")
     assert len(history) == 2
     model, meta = load_checkpoint(tmp_path / "c.pt")  # no "_orig_mod." keys: the eager model's state
     assert meta["settings"]["compile"] is True
