@@ -9,7 +9,7 @@ calibration: {runs: 1, max_time: 5.0, size: 6.0}
 simulation: {}
 dataset: {dt: 2.0, threshold: 0.20, val_fraction: 0.25}
 threshold_calibration: {obstacle: bumps1, slope: quarry, obstacle_time: 6.0, slope_time: 4.0}
-training: {epochs: 2, batch_size: 64, samples_per_epoch: 1024}
+training: {epochs: 2, batch_size: 64, samples_per_epoch: 512}
 ensemble: {members: 2, mirror: true}
 selection:
   criterion: validation_maps
