@@ -378,7 +378,7 @@ def test_replacing_a_user_heightmap_file_reruns_that_map(finished):
     assert jobs.get("terrain") == 1 and "results/maps/mine.npz" in output, jobs
 
 
-def test_every_job_log_records_its_start_up_and_work(finished):
+def test_every_job_log_records_its_start_up_work_and_peak_memory(finished):
     import sys
 
     logs = [p for p in (finished / "results" / "logs").rglob("*.log") if p.stat().st_size]
@@ -387,6 +387,8 @@ def test_every_job_log_records_its_start_up_and_work(finished):
         text = log.read_text()
         if "start-up" in text:
             assert re.search(r"start-up \d+\.\d+ s", text) and re.search(r"work \d+\.\d+ s", text), log
+            peak = re.search(r"peak memory (\d+) MB", text)  # the kernel's: an interpreter and numpy at least
+            assert peak and 50 < int(peak[1]) < 4000, log
     script = Path(__file__).resolve().parents[1] / "benchmarks" / "overhead.py"
     run = subprocess.run(
         [sys.executable, str(script), str(finished / "results"), "--wall", "600"], capture_output=True, text=True

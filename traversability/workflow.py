@@ -96,10 +96,21 @@ def audit_stream(folder, rule: str) -> str:
     return os.path.join(folder, f"{rule}-{os.getpid()}-{time.time_ns()}.reads")
 
 
+def peak_memory_mb() -> float:
+    """The largest resident memory (MB) that this process, or any child it waited for, held so
+    far: the kernel's own peak (getrusage's ru_maxrss, KiB on Linux). Snakemake's ``benchmark:``
+    max_rss samples the job every second for 30 s and every 30 s after, and misses a peak
+    between two samples."""
+    import resource
+
+    return max(resource.getrusage(who).ru_maxrss for who in (resource.RUSAGE_SELF, resource.RUSAGE_CHILDREN)) / 1024
+
+
 def run_script(main, snakemake) -> None:
     """Run ``main(snakemake)`` with logging to ``snakemake.log[0]``, which records the job's
     start-up time (process start to here) and its work time, the two parts of its cost
-    (``benchmarks/overhead.py`` sums them over a run).
+    (``benchmarks/overhead.py`` sums them over a run), and its peak memory
+    (:func:`peak_memory_mb`).
 
     An InputError or ConfigError ends the job with its one-line message (naming the file or
     key at fault) on stderr and in the log; any other exception keeps its traceback.
@@ -131,7 +142,7 @@ def run_script(main, snakemake) -> None:
         log.info("start-up %.2f s", begin - started)
     try:
         main(snakemake)
-        log.info("work %.2f s", time.time() - begin)
+        log.info("work %.2f s, peak memory %.0f MB", time.time() - begin, peak_memory_mb())
     except (InputError, ConfigError) as error:
         log.error("%s", error)
         sys.exit(f"error in rule {snakemake.rule}: {error}")
