@@ -94,6 +94,18 @@ def finished(tmp_path_factory):
     return workdir
 
 
+def copy_without(finished: Path, target: Path, tuples=(), robot: str = "krock") -> Path:
+    """A copy of the ``finished`` run at ``target`` (modification times and Snakemake's records
+    kept) without ``tuples``' files from their simulation to their labels. The chain goes whole:
+    Snakemake leaves a missing file missing while the files after it are on disk."""
+    shutil.copytree(finished, target, symlinks=True)  # copy2: modification times kept
+    for name in tuples:
+        for folder in ("runs", "parsed", "patches", "labels"):
+            for gone in (target / "results" / robot / folder).glob(f"{name}.*"):
+                gone.unlink()
+    return target
+
+
 @pytest.fixture
 def flat_map():
     return np.zeros((200, 200), dtype=np.float32)

@@ -22,7 +22,7 @@ import pandas as pd
 import pytest
 import torch
 import yaml
-from conftest import snakemake
+from conftest import copy_without, snakemake
 
 from traversability import training
 from traversability.dataset import PatchStore
@@ -295,15 +295,10 @@ def killed_in_simulation(finished, tmp_path_factory):
     the dataset and SIGKILLed while they were half-way (one run done, the outputs not written),
     then restarted to the dataset. (A copy, not a run from scratch: the jobs the kill hits are
     what is tested, and the rest of the dataset is the finished run's.)"""
-    workdir = tmp_path_factory.mktemp("killed") / "workflow"
-    shutil.copytree(finished, workdir, symlinks=True)  # copy2: modification times kept
+    workdir = copy_without(finished, tmp_path_factory.mktemp("killed") / "workflow", AGAIN)
     runs, logs = workdir / "results" / "krock" / "runs", workdir / "results" / "logs" / "simulate" / "krock"
-    # their chains to the merged dataset (where the files after a missing one are on disk,
-    # Snakemake leaves it missing), and the simulations' logs, which the kill waits for
+    # and the merged dataset after them, and the simulations' logs, which the kill waits for
     for name in AGAIN:
-        for folder in ("runs", "parsed", "patches", "labels"):
-            for gone in (workdir / "results" / "krock" / folder).glob(f"{name}.*"):
-                gone.unlink()
         (logs / f"{name}.log").unlink()
     shutil.rmtree(workdir / "results" / "krock" / "dataset")
 

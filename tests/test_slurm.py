@@ -23,7 +23,7 @@ from datetime import datetime
 
 import pytest
 import torch
-from conftest import copy_workflow, planned_jobs, synthetic_fit
+from conftest import copy_without, copy_workflow, planned_jobs, synthetic_fit
 
 pytestmark = pytest.mark.slow
 TARGETS = ("results/krock/dataset/summary.json", "results/krock/models/selection/original-classification-0.pt")
@@ -115,13 +115,7 @@ def _slurm(workdir, targets, configfile, extra=()):
 
 
 def test_slurm_profile_runs_a_tuples_chain_the_merge_and_a_training(finished, tmp_path):
-    workdir = tmp_path / "workflow"
-    shutil.copytree(finished, workdir, symlinks=True)  # copy2: modification times kept
-    # one tuple's chain gone (with its parsed poses on disk, Snakemake would leave a missing
-    # simulation be) and the targets
-    for folder in ("runs", "parsed", "patches", "labels"):
-        for gone in (workdir / "results" / "krock" / folder).glob(f"{TUPLE}.*"):
-            gone.unlink()
+    workdir = copy_without(finished, tmp_path / "workflow", [TUPLE])
     for target in TARGETS:
         (workdir / target).unlink()
     start = time.monotonic()
