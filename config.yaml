@@ -44,7 +44,10 @@ robots:
 simulation:
   timestep: 0.004       # 250 Hz physics
   rate: 50              # poses recorded at 50 Hz
-  solver_iterations: 30
+  # contact and motor solver passes a physics step. 15 gives the labels of 30 and 50 (shares
+  # within each other's run-to-run spread on bumps, steps and the real DEM) at 0.80-0.83 of 30's
+  # CPU time; 10 lowered every map's share (python benchmarks/solver_iterations.py; README)
+  solver_iterations: 15
   spawn_margin: 0.44    # 22 px at 2 cm/px, as the thesis
 
 calibration:            # flat-ground walk that sets the patch length ahead of the robot

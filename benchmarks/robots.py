@@ -10,7 +10,7 @@ Run: python benchmarks/robots.py [--robots krock pioneer husky husky_spheres a1]
 Each robot walks or drives ``--runs`` runs of ``--max-time`` s from spawns spread over a
 10 x 10 m map at 2 cm/px (``--terrain`` of :mod:`traversability.terrain`: bumps of 10 cm by
 default, the default config's bumps1; ``flat`` for flat ground), with the default config's
-physics (250 Hz, 30 solver iterations, poses at 50 Hz). The real-time factor is simulated
+physics (250 Hz, 15 solver iterations, poses at 50 Hz). The real-time factor is simulated
 seconds (the runs' recorded time plus their settling) over the CPU seconds of this process
 spent running them (``time.process_time``: pybullet's DIRECT client steps in-process, so this
 is one core's work whatever else the machine runs), best of ``--rounds`` rounds taken in

@@ -50,6 +50,9 @@ if set(UPSTREAM_JOBS) != _benchmarked:
 BENCHMARKS = [
     (getattr(rules, name).benchmark.format(**row), name) for name, rows in UPSTREAM_JOBS.items() for row in rows
 ]
+# each job's log, in the order of BENCHMARKS: its last line holds the job's peak memory as the
+# kernel counts it (traversability.workflow.run_script)
+JOB_LOGS = [getattr(rules, name).log[0].format(**row) for name, rows in UPSTREAM_JOBS.items() for row in rows]
 
 
 rule report:
@@ -87,6 +90,7 @@ rule report:
         robot_repeats=compared(rules.repeatability.output.repeats),
         robot_travmaps=(compared(rules.travmap.output.travmap.replace("{map}", COMPARED_MAP)) if COMPARED_MAP else []),
         benchmarks=[path for path, _ in BENCHMARKS],
+        job_logs=JOB_LOGS,
     output:
         report="<results>/report.html",
     log:

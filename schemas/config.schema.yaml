@@ -68,7 +68,7 @@ properties:
     properties:
       timestep: {type: number, exclusiveMinimum: 0, default: 0.004}
       rate: {type: number, exclusiveMinimum: 0, default: 50}
-      solver_iterations: {type: integer, minimum: 1, default: 30}
+      solver_iterations: {type: integer, minimum: 1, default: 15}
       ground_friction: {type: number, minimum: 0, default: 1.0}
       settle_time: {type: number, minimum: 0, default: 0.3}
       spawn_margin: {type: number, minimum: 0, default: 0.44, description: spawns stay this far from the edge (m)}

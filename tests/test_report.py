@@ -28,6 +28,22 @@ def test_benchmarks_are_grouped_by_the_rule_declared_for_each_file(tmp_path):
     assert simulate["largest peak memory (MB)"] == 150.0
 
 
+def test_peak_memory_is_the_kernels_from_each_jobs_log_where_it_records_it(tmp_path):
+    # max_rss, sampled every 30 s after a job's first 30 s, missed the training's peak: its log has it
+    files = [
+        _bench(tmp_path / "train" / "a.tsv", 100.0, 700.0),
+        _bench(tmp_path / "train" / "b.tsv", 100.0, 800.0),
+        _bench(tmp_path / "crop" / "a.tsv", 1.0, 300.0),
+    ]
+    logs = [tmp_path / "a.log", tmp_path / "b.log", tmp_path / "missing.log"]
+    logs[0].write_text("... rule train INFO: start-up 4.55 s\n... rule train INFO: work 781.00 s, peak memory 1900 MB\n")
+    logs[1].write_text("... rule train INFO: start-up 4.55 s\n... rule train ERROR: killed\n")  # no work line
+    table = benchmark_table(files, ["train", "train", "crop"], [str(f) for f in logs]).set_index("rule")
+    assert table.loc["train", "largest peak memory (MB)"] == 1900.0  # a's log, over b's sampled 800
+    assert table.loc["train", "largest sampled max_rss (MB)"] == 800.0
+    assert table.loc["crop", "largest peak memory (MB)"] == 300.0  # no log: the sampled figure
+
+
 def test_throughput_uses_the_simulate_rules_files(tmp_path):
     runs = tmp_path / "a-none-random.runs.parquet"
     pd.DataFrame({"duration": [10.0, 20.0]}).to_parquet(runs)

@@ -6,6 +6,7 @@ from __future__ import annotations
 import json
 import logging
 import os
+import re
 import sys
 import time
 import traceback
@@ -106,6 +107,23 @@ def peak_memory_mb() -> float:
     return max(resource.getrusage(who).ru_maxrss for who in (resource.RUSAGE_SELF, resource.RUSAGE_CHILDREN)) / 1024
 
 
+# the line run_script logs at a job's end: its work time and peak memory (the report reads it back)
+WORK_LINE = "work %.2f s, peak memory %.0f MB"
+_PEAK = re.compile(r"work [0-9.]+ s, peak memory ([0-9]+) MB")
+
+
+def logged_peak_memory_mb(path) -> float | None:
+    """The peak memory (MB) that a job's log ``path`` records on its last work line
+    (:func:`run_script`), None where the log is missing or has none (a job that failed, one
+    of an older run, or a rule whose script does not log through run_script)."""
+    try:
+        with open(path, errors="replace") as stream:
+            found = _PEAK.findall(stream.read())
+    except OSError:
+        return None
+    return float(found[-1]) if found else None
+
+
 def run_script(main, snakemake) -> None:
     """Run ``main(snakemake)`` with logging to ``snakemake.log[0]``, which records the job's
     start-up time (process start to here) and its work time, the two parts of its cost
@@ -142,7 +160,7 @@ def run_script(main, snakemake) -> None:
         log.info("start-up %.2f s", begin - started)
     try:
         main(snakemake)
-        log.info("work %.2f s, peak memory %.0f MB", time.time() - begin, peak_memory_mb())
+        log.info(WORK_LINE, time.time() - begin, peak_memory_mb())
     except (InputError, ConfigError) as error:
         log.error("%s", error)
         sys.exit(f"error in rule {snakemake.rule}: {error}")

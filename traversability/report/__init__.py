@@ -99,7 +99,8 @@ def build_report(inputs: dict, params: dict, output) -> None:
     all_labels = pd.concat([read_parquet(f) for f in inputs["labels"]], ignore_index=True)
     repeats = repeat_summary(inputs.get("repeatability"), predictions, threshold)
     ceilings = ceilings_table(predictions, repeats)
-    benchmarks = (_as_list(inputs.get("benchmarks", [])), _as_list(params.get("benchmark_rules", [])))
+    job_logs = _as_list(inputs.get("job_logs", [])) or None  # each benchmark's job log, a parallel list
+    benchmarks = (_as_list(inputs.get("benchmarks", [])), _as_list(params.get("benchmark_rules", [])), job_logs)
 
     parts = [
         f"<!DOCTYPE html><html lang='en'><head><meta charset='utf-8'><title>Traversability report</title>"

@@ -5,12 +5,14 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 
 from .. import repeatability
 from ..config import tuple_of_file
 from ..io import read_json, read_parquet
 from ..terrain import REACHED_HOLE
+from ..workflow import logged_peak_memory_mb
 from .html import SPLIT_NAMES, START_NAMES, _percent
 
 
@@ -119,26 +121,36 @@ def per_map_table(run_files, label_files, roles: dict | None = None) -> pd.DataF
     return pd.DataFrame(rows)
 
 
-def _benchmarks_by_rule(files, rules) -> dict[str, list[str]]:
-    """{rule: its benchmark files}, rules in name order: ``files`` (the report's benchmark
-    inputs) and ``rules`` (the rule of each, a parallel list) from the rule."""
-    grouped: dict[str, list[str]] = {}
-    for f, rule in zip(files, rules):
-        grouped.setdefault(rule, []).append(f)
+def _benchmarks_by_rule(files, rules, logs=None) -> dict[str, list[tuple[str, str | None]]]:
+    """{rule: its (benchmark file, job log) pairs}, rules in name order: ``files`` (the
+    report's benchmark inputs), ``rules`` (the rule of each, a parallel list) and ``logs``
+    (each job's log, a parallel list; None: no logs) from the rule."""
+    grouped: dict[str, list[tuple[str, str | None]]] = {}
+    for f, rule, log in zip(files, rules, logs if logs is not None else [None] * len(files)):
+        grouped.setdefault(rule, []).append((f, log))
     return dict(sorted(grouped.items()))
 
 
-def benchmark_table(files, rules) -> pd.DataFrame:
-    """Per rule: jobs, total and longest wall time, largest peak memory (from the benchmark
-    files ``files`` of the rules ``rules``, parallel lists)."""
+def benchmark_table(files, rules, logs=None) -> pd.DataFrame:
+    """Per rule: jobs, total and longest wall time, and the largest peak memory, from the
+    benchmark files ``files`` of the rules ``rules`` and the job logs ``logs`` (parallel lists).
+
+    The peak memory is the kernel's (each job's log, :func:`~traversability.workflow.logged_peak_memory_mb`)
+    where the log records it, else the benchmark's ``max_rss``, which Snakemake samples every
+    second for a job's first 30 s and every 30 s after, and so misses peaks between samples:
+    the sampled figure is given beside it."""
     rows = []
-    for rule, paths in _benchmarks_by_rule(files, rules).items():
-        frames_ = []
-        for f in paths:
+    for rule, jobs in _benchmarks_by_rule(files, rules, logs).items():
+        frames_, peaks = [], []
+        for f, log in jobs:
             try:
-                frames_.append(pd.read_csv(f, sep="\t"))
+                frame = pd.read_csv(f, sep="\t")
             except (pd.errors.ParserError, pd.errors.EmptyDataError):
                 continue
+            frames_.append(frame)
+            sampled = pd.to_numeric(frame.get("max_rss"), errors="coerce").max()
+            kernel = logged_peak_memory_mb(log) if log else None
+            peaks.append(kernel if kernel is not None else sampled)
         if not frames_:
             continue
         data = pd.concat(frames_)
@@ -149,7 +161,8 @@ def benchmark_table(files, rules) -> pd.DataFrame:
                 "jobs": len(frames_),
                 "total wall time (s)": float(data["s"].sum()),
                 "longest job (s)": float(data["s"].max()),
-                "largest peak memory (MB)": float(rss.max()),
+                "largest peak memory (MB)": float(np.nanmax(peaks)) if np.any(np.isfinite(peaks)) else float("nan"),
+                "largest sampled max_rss (MB)": float(rss.max()),
             }
         )
     return pd.DataFrame(rows)
@@ -157,7 +170,7 @@ def benchmark_table(files, rules) -> pd.DataFrame:
 
 def _benchmark_seconds(files, rules, rule: str) -> dict[str, float]:
     out = {}
-    for f in _benchmarks_by_rule(files, rules).get(rule, []):
+    for f, _ in _benchmarks_by_rule(files, rules).get(rule, []):
         try:
             out[Path(f).stem] = float(pd.read_csv(f, sep="\t")["s"].iloc[0])
         except (pd.errors.ParserError, pd.errors.EmptyDataError, KeyError, IndexError):

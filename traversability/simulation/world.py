@@ -28,7 +28,7 @@ from .heightfield import add_heightfield, near_holes
 class Physics:
     timestep: float = 1 / 250  # s; 250 Hz as the thesis's controller
     rate: float = 50.0  # Hz at which poses are recorded (and gait targets sent)
-    solver_iterations: int = 30
+    solver_iterations: int = 15  # config.yaml's simulation.solver_iterations says why
     ground_friction: float = 1.0
     settle_time: float = 0.3  # s the robot stands still after spawning, before walking
 
