@@ -36,7 +36,9 @@ def test_peak_memory_is_the_kernels_from_each_jobs_log_where_it_records_it(tmp_p
         _bench(tmp_path / "crop" / "a.tsv", 1.0, 300.0),
     ]
     logs = [tmp_path / "a.log", tmp_path / "b.log", tmp_path / "missing.log"]
-    logs[0].write_text("... rule train INFO: start-up 4.55 s\n... rule train INFO: work 781.00 s, peak memory 1900 MB\n")
+    logs[0].write_text(
+        "... rule train INFO: start-up 4.55 s\n... rule train INFO: work 781.00 s, peak memory 1900 MB\n"
+    )
     logs[1].write_text("... rule train INFO: start-up 4.55 s\n... rule train ERROR: killed\n")  # no work line
     table = benchmark_table(files, ["train", "train", "crop"], [str(f) for f in logs]).set_index("rule")
     assert table.loc["train", "largest peak memory (MB)"] == 1900.0  # a's log, over b's sampled 800
