@@ -15,27 +15,24 @@ building, job submission, output checks), and the total overhead share
 from __future__ import annotations
 
 import argparse
-import re
 from pathlib import Path
 
 import pandas as pd
 
-START_UP = re.compile(r"start-up ([0-9.]+) s")
-WORK = re.compile(r"work ([0-9.]+) s")
+from traversability.workflow import job_log_record
 
 
 def job_records(results: Path) -> pd.DataFrame:
     """One row per job log that records a start-up: rule, start_up, work (seconds)."""
     rows = []
     for log in sorted((results / "logs").rglob("*.log")):
-        text = log.read_text(errors="replace")
-        start, work = START_UP.search(text), WORK.search(text)
-        if start:
+        record = job_log_record(log.read_text(errors="replace"))
+        if record["start_up"] is not None:
             rows.append(
                 {
                     "rule": log.relative_to(results / "logs").parts[0],
-                    "start_up": float(start.group(1)),
-                    "work": float(work.group(1)) if work else float("nan"),
+                    "start_up": record["start_up"],
+                    "work": float("nan") if record["work"] is None else record["work"],
                 }
             )
     return pd.DataFrame(rows, columns=["rule", "start_up", "work"])

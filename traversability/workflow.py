@@ -107,21 +107,35 @@ def peak_memory_mb() -> float:
     return max(resource.getrusage(who).ru_maxrss for who in (resource.RUSAGE_SELF, resource.RUSAGE_CHILDREN)) / 1024
 
 
-# the line run_script logs at a job's end: its work time and peak memory (the report reads it back)
+# the lines run_script logs: the job's start-up, and at its end its work time and peak memory
+# (read back by the report and by benchmarks/overhead.py through job_log_record)
+START_UP_LINE = "start-up %.2f s"
 WORK_LINE = "work %.2f s, peak memory %.0f MB"
-_PEAK = re.compile(r"work [0-9.]+ s, peak memory ([0-9]+) MB")
+_START_UP = re.compile(r"start-up ([0-9.]+) s")
+_WORK = re.compile(r"work ([0-9.]+) s(?:, peak memory ([0-9]+) MB)?")
+
+
+def job_log_record(text: str) -> dict[str, float | None]:
+    """What a job's log text says of its cost (:func:`run_script`'s lines): ``start_up`` and
+    ``work`` (seconds) and ``peak_memory_mb``, each None where the log has no such line (a
+    job that failed, one of an older run, a rule whose script does not log through
+    run_script)."""
+    start, work = _START_UP.search(text), _WORK.search(text)
+    return {
+        "start_up": float(start.group(1)) if start else None,
+        "work": float(work.group(1)) if work else None,
+        "peak_memory_mb": float(work.group(2)) if work and work.group(2) else None,
+    }
 
 
 def logged_peak_memory_mb(path) -> float | None:
-    """The peak memory (MB) that a job's log ``path`` records on its last work line
-    (:func:`run_script`), None where the log is missing or has none (a job that failed, one
-    of an older run, or a rule whose script does not log through run_script)."""
+    """The peak memory (MB) that a job's log ``path`` records (:func:`job_log_record`), None
+    where the log is missing or has none."""
     try:
         with open(path, errors="replace") as stream:
-            found = _PEAK.findall(stream.read())
+            return job_log_record(stream.read())["peak_memory_mb"]
     except OSError:
         return None
-    return float(found[-1]) if found else None
 
 
 def run_script(main, snakemake) -> None:
@@ -157,7 +171,7 @@ def run_script(main, snakemake) -> None:
     begin = time.time()
     if started is not None:
         # the job's fixed cost: interpreter, Snakemake's script preamble, the imports
-        log.info("start-up %.2f s", begin - started)
+        log.info(START_UP_LINE, begin - started)
     try:
         main(snakemake)
         log.info(WORK_LINE, time.time() - begin, peak_memory_mb())

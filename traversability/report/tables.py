@@ -131,6 +131,12 @@ def _benchmarks_by_rule(files, rules, logs=None) -> dict[str, list[tuple[str, st
     return dict(sorted(grouped.items()))
 
 
+def _largest(values) -> float:
+    """The largest of ``values`` that is a number, NaN where none is."""
+    values = np.asarray(values, dtype=float)
+    return float(np.nanmax(values)) if np.isfinite(values).any() else float("nan")
+
+
 def benchmark_table(files, rules, logs=None) -> pd.DataFrame:
     """Per rule: jobs, total and longest wall time, and the largest peak memory, from the
     benchmark files ``files`` of the rules ``rules`` and the job logs ``logs`` (parallel lists).
@@ -141,28 +147,27 @@ def benchmark_table(files, rules, logs=None) -> pd.DataFrame:
     the sampled figure is given beside it."""
     rows = []
     for rule, jobs in _benchmarks_by_rule(files, rules, logs).items():
-        frames_, peaks = [], []
+        frames_, peaks, sampled = [], [], []
         for f, log in jobs:
             try:
                 frame = pd.read_csv(f, sep="\t")
             except (pd.errors.ParserError, pd.errors.EmptyDataError):
                 continue
             frames_.append(frame)
-            sampled = pd.to_numeric(frame.get("max_rss"), errors="coerce").max()
+            sampled.append(pd.to_numeric(frame.get("max_rss"), errors="coerce").max())
             kernel = logged_peak_memory_mb(log) if log else None
-            peaks.append(kernel if kernel is not None else sampled)
+            peaks.append(kernel if kernel is not None else sampled[-1])
         if not frames_:
             continue
         data = pd.concat(frames_)
-        rss = pd.to_numeric(data.get("max_rss"), errors="coerce")
         rows.append(
             {
                 "rule": rule,
                 "jobs": len(frames_),
                 "total wall time (s)": float(data["s"].sum()),
                 "longest job (s)": float(data["s"].max()),
-                "largest peak memory (MB)": float(np.nanmax(peaks)) if np.any(np.isfinite(peaks)) else float("nan"),
-                "largest sampled max_rss (MB)": float(rss.max()),
+                "largest peak memory (MB)": _largest(peaks),
+                "largest sampled max_rss (MB)": _largest(sampled),
             }
         )
     return pd.DataFrame(rows)
