@@ -5,6 +5,7 @@
 # benchmark files, so these are its inputs (its own benchmark, written after it, is not).
 UPSTREAM_JOBS = {
     "terrain": MAP_ROWS,
+    "gallery": [{}],
     "texture": TEXTURE_ROWS,
     "spawns": SPAWN_ROWS,
     # the rules below run once per robot
@@ -58,6 +59,7 @@ JOB_LOGS = [getattr(rules, name).log[0].format(**row) for name, rows in UPSTREAM
 rule report:
     input:
         maps=list(HEIGHTMAPS.values()),
+        gallery=rules.gallery.output.figures,
         calibration=primary(rules.calibrate.output.calibration),
         runs=per_tuple(rules.simulate.output.runs, PRIMARY),
         labels=per_tuple(rules.label.output.labels, PRIMARY),

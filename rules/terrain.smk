@@ -47,3 +47,24 @@ rule texture:
         texture=texture_spec,
     script:
         "../scripts/texture.py"
+
+
+# the terrains' figures for the report, drawn once the maps exist: beside the simulations,
+# not at the end of the run, and not again when only a model changes
+rule gallery:
+    input:
+        maps=list(HEIGHTMAPS.values()),
+    output:
+        figures="<results>/maps/gallery.json",
+    log:
+        rule_log("gallery"),
+    benchmark:
+        rule_benchmark("gallery")
+    conda:
+        "../envs/traversability.yaml"
+    threads: 1
+    resources:
+        mem_mb=2000,
+        runtime=10,
+    script:
+        "../scripts/gallery.py"

@@ -312,3 +312,39 @@ def test_the_3d_render_has_a_panel_per_heading_and_one_for_the_worst():
     assert "a flat map" in fig._suptitle.get_text()
     plots.plt.close(fig)
     assert plots.compass(np.pi / 4) == " (north-east)" and plots.compass(np.radians(30)) == ""
+
+
+def test_colour_surface_draws_what_plot_surface_draws():
+    """plots.colour_surface is plot_surface(facecolors=..., rstride=1, cstride=1, linewidth=0,
+    shade=False) without its per-cell colour conversion: the same pixels; a cell with a NaN
+    corner is left out."""
+    import io
+
+    import matplotlib.image as mpimg
+    from matplotlib import colormaps
+
+    from traversability import plots
+
+    rng = np.random.default_rng(0)
+    gx, gy = np.meshgrid(np.linspace(-1, 1, 30), np.linspace(1, -1, 25))
+    z = 0.2 * np.sin(3 * gx) * np.cos(2 * gy)
+    colours = colormaps[plots.TRAVERSABILITY_CMAP](rng.random(z.shape))
+
+    def drawn(surface):
+        fig = plots.plt.figure(figsize=(3, 3))
+        ax = fig.add_subplot(projection="3d")
+        surface(ax)
+        return mpimg.imread(io.BytesIO(plots.figure_bytes(fig, dpi=60)))
+
+    def library(ax):
+        ax.plot_surface(gx, gy, z, facecolors=colours, linewidth=0, rstride=1, cstride=1, shade=False)
+
+    ours = drawn(lambda ax: plots.colour_surface(ax, gx, gy, z, colours))
+    np.testing.assert_array_equal(ours, drawn(library))
+    holed = z.copy()
+    holed[10, 10] = np.nan
+    fig = plots.plt.figure()
+    ax = fig.add_subplot(projection="3d")
+    plots.colour_surface(ax, gx, gy, holed, colours)
+    assert len(ax.collections[0].get_facecolor()) == 29 * 24 - 4  # less the four cells around the NaN corner
+    plots.plt.close(fig)

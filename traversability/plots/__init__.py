@@ -11,7 +11,17 @@ sweep tables with :func:`traversability.study.accuracy`, not the study's simulat
 computations of :mod:`.interpret` are in :mod:`traversability.interpret`, which imports it).
 """
 
-from .common import TRAVERSABILITY_CMAP, crs_axes, draw_heightmap, figure_bytes, plt, save_figure, shaded, write_figures
+from .common import (
+    TRAVERSABILITY_CMAP,
+    colour_surface,
+    crs_axes,
+    draw_heightmap,
+    figure_bytes,
+    plt,
+    save_figure,
+    shaded,
+    write_figures,
+)
 from .dataset import (
     advancement_per_map,
     patch_2d_3d,
@@ -22,7 +32,7 @@ from .dataset import (
 )
 from .errors import error_bins_figure, error_figures, error_scatter_figure, walks_figure
 from .interpret import exemplar_figure, feature_density, feature_scatter, grad_cam_figure
-from .maps import map_gallery, map_gallery_3d, map_render_3d, save_heightmap_preview
+from .maps import gallery_figures, map_gallery, map_gallery_3d, map_render_3d, save_heightmap_preview
 from .models import regression_figure, regression_scatter, reliability_diagram, roc_curves, training_curves
 from .robots import robots_travmap_figure
 from .robustness import accuracy_figure, grid_figure, robustness_figures, sweep_figure
@@ -33,6 +43,7 @@ __all__ = [
     "TRAVERSABILITY_CMAP",
     "accuracy_figure",
     "advancement_per_map",
+    "colour_surface",
     "compass",
     "crs_axes",
     "draw_heightmap",
@@ -46,6 +57,7 @@ __all__ = [
     "grad_cam_figure",
     "grid_figure",
     "heading_figure",
+    "gallery_figures",
     "map_gallery",
     "map_gallery_3d",
     "map_render_3d",

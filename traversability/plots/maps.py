@@ -67,3 +67,9 @@ def map_gallery_3d(maps: dict[str, tuple[np.ndarray, float]], ncols: int = 4):
     fig.suptitle("The terrains in 3-D (heights exaggerated ×2 where flat)")
     fig.tight_layout()
     return fig
+
+
+def gallery_figures(maps: dict[str, tuple[np.ndarray, float]]) -> dict:
+    """The report's figures of the terrains (rule gallery): {title: Figure} of every map side
+    by side in 2-D and in 3-D, for :func:`~traversability.plots.write_figures`."""
+    return {"map gallery": map_gallery(maps), "map gallery in 3-D": map_gallery_3d(maps)}

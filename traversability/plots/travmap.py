@@ -11,7 +11,7 @@ from matplotlib import patheffects
 from matplotlib.ticker import MaxNLocator
 
 from .. import frames
-from .common import TRAVERSABILITY_CMAP, crs_axes, plt, save_figure, shaded
+from .common import TRAVERSABILITY_CMAP, colour_surface, crs_axes, plt, save_figure, shaded
 
 
 def save_travmap_figure(path, heights, resolution, result: dict, title: str = "") -> None:
@@ -108,7 +108,7 @@ def _probability_surface(ax, heights, resolution, rows, cols, probability, step:
     gx, gy = np.meshgrid(x, y)
     colours = colormaps[TRAVERSABILITY_CMAP](np.nan_to_num(probability, nan=0.5))
     colours[np.isnan(probability)] = (0.75, 0.75, 0.75, 1.0)
-    ax.plot_surface(gx, gy, z, facecolors=colours, linewidth=0, rstride=1, cstride=1, shade=False)
+    colour_surface(ax, gx, gy, z, colours)
     ax.set_xlabel("x, east (m)")
     ax.set_ylabel("y, north (m)")
     ax.set_zlabel("height (m)")

@@ -117,7 +117,7 @@ def build_report(inputs: dict, params: dict, output) -> None:
             _ceiling_sentence(repeats) + gap_sentence(ceilings),
             params.get("roles"),
         ),
-        *terrains_section(maps),
+        *terrains_section(inputs["gallery"]),
         *per_map_section(per_map, read_json(inputs["summary"]), all_labels, threshold),
         *dataset_section(inputs, all_labels, calibration["patch"], threshold),
         *threshold_section(inputs.get("threshold"), inputs.get("threshold_result"), threshold),

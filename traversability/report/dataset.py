@@ -3,6 +3,7 @@ the label threshold and the robot's calibration."""
 
 from __future__ import annotations
 
+import html
 from pathlib import Path
 
 import numpy as np
@@ -80,12 +81,12 @@ def dataset_section(inputs: dict, all_labels: pd.DataFrame, patch: dict, thresho
     return out
 
 
-def terrains_section(maps: dict) -> list[str]:
-    return [
-        "<h2>Terrains</h2>",
-        _img(plots.figure_bytes(plots.map_gallery(maps)), "map gallery"),
-        _img(plots.figure_bytes(plots.map_gallery_3d(maps)), "map gallery in 3-D"),
-    ]
+def terrains_section(path) -> list[str]:
+    """The terrains' figures that rule gallery drew (``path``: its JSON of titled PNGs)."""
+    out = ["<h2>Terrains</h2>"]
+    for item in read_json(path):
+        out.append(f'<img alt="{html.escape(item["title"])}" src="data:image/png;base64,{item["png"]}">')
+    return out
 
 
 def per_map_section(per_map: pd.DataFrame, summary: dict, all_labels: pd.DataFrame, threshold: float) -> list[str]:
