@@ -37,13 +37,60 @@ def test_peak_memory_is_the_kernels_from_each_jobs_log_where_it_records_it(tmp_p
     ]
     logs = [tmp_path / "a.log", tmp_path / "b.log", tmp_path / "missing.log"]
     logs[0].write_text(
-        "... rule train INFO: start-up 4.55 s\n... rule train INFO: work 781.00 s, peak memory 1900 MB\n"
+        "2026-12-24 09:38:30,484 rule train INFO: start-up 4.55 s\n"
+        "2026-12-24 09:51:31,484 rule train INFO: work 781.00 s, peak memory 1900 MB\n"
     )
-    logs[1].write_text("... rule train INFO: start-up 4.55 s\n... rule train ERROR: killed\n")  # no work line
+    logs[1].write_text(  # no work line
+        "2026-12-24 09:38:30,484 rule train INFO: start-up 4.55 s\n2026-12-24 09:40:00,000 rule train ERROR: killed\n"
+    )
     table = benchmark_table(files, ["train", "train", "crop"], [str(f) for f in logs]).set_index("rule")
     assert table.loc["train", "largest peak memory (MB)"] == 1900.0  # a's log, over b's sampled 800
     assert table.loc["train", "largest sampled max_rss (MB)"] == 800.0
     assert table.loc["crop", "largest peak memory (MB)"] == 300.0  # no log: the sampled figure
+
+
+def _log(path, rule, start_up_at, start_up, ended_at, work):
+    """A job log as run_script writes it: the start-up line and, at the end, the work line."""
+    path.write_text(
+        f"2026-12-24 {start_up_at} rule {rule} INFO: start-up {start_up:.2f} s\n"
+        f"2026-12-24 {ended_at} rule {rule} INFO: work {work:.2f} s, peak memory 500 MB\n"
+    )
+    return str(path)
+
+
+def test_the_timeline_puts_jobs_that_ran_at_once_in_different_slots(tmp_path):
+    from traversability import plots
+    from traversability.report.tables import job_timeline
+    from traversability.workflow import job_log_record
+
+    record = job_log_record(
+        "2026-12-24 10:00:02,000 rule simulate INFO: start-up 2.00 s\n"
+        "2026-12-24 10:01:02,500 rule simulate INFO: work 60.50 s, peak memory 400 MB\n"
+    )
+    assert record["ended"] - record["started"] == 62.5  # from the process's start to the work's end
+    assert record["work"] == 60.5 and record["start_up"] == 2.0 and record["peak_memory_mb"] == 400.0
+    logs = [
+        _log(tmp_path / "a.log", "simulate", "10:00:02,000", 2.0, "10:01:00,000", 58.0),  # 0.0-1.0 min
+        _log(tmp_path / "b.log", "simulate", "10:00:32,000", 2.0, "10:02:00,000", 88.0),  # 0.5-2.0, beside a
+        # began 3 s before a's log ended (its process still exiting): a's slot all the same
+        _log(tmp_path / "c.log", "train", "10:00:59,000", 2.0, "10:04:00,000", 181.0),  # 0.95-4.0
+        _log(tmp_path / "d.log", "crop", "10:02:30,000", 0.0, "10:02:42,000", 12.0),  # 2.5-2.7: b's slot free
+        str(tmp_path / "missing.log"),  # a job without a log is left out
+    ]
+    frame = job_timeline(logs, ["simulate", "simulate", "train", "crop", "crop"])
+    assert frame["rule"].tolist() == ["simulate", "simulate", "train", "crop"]
+    assert frame["slot"].tolist() == [0, 1, 0, 1]
+    assert frame["start"].iloc[0] == 0.0 and frame["end"].max() == 4.0
+    assert job_timeline(logs, ["simulate", "simulate", "train", "crop", "crop"], overlap=0.0)["slot"].tolist() == [
+        0,
+        1,
+        2,
+        0,
+    ]
+    fig = plots.timeline_figure(frame)
+    assert "4 jobs in time: 4.0 minutes, the 2 slots" in fig.axes[0].get_title()
+    assert fig.axes[0].get_xlabel() == "minutes since the first job began"
+    plots.plt.close(fig)
 
 
 def test_throughput_uses_the_simulate_rules_files(tmp_path):

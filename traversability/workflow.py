@@ -3,6 +3,7 @@ optional audit of the files each job opens (to check that its rule declares them
 
 from __future__ import annotations
 
+import datetime
 import json
 import logging
 import os
@@ -111,31 +112,48 @@ def peak_memory_mb() -> float:
 # (read back by the report and by benchmarks/overhead.py through job_log_record)
 START_UP_LINE = "start-up %.2f s"
 WORK_LINE = "work %.2f s, peak memory %.0f MB"
-_START_UP = re.compile(r"start-up ([0-9.]+) s")
-_WORK = re.compile(r"work ([0-9.]+) s(?:, peak memory ([0-9]+) MB)?")
+# each line begins with logging's asctime (LOG_FORMAT), local time to the millisecond
+LOG_FORMAT = "%(asctime)s %(name)s %(levelname)s: %(message)s"
+_STAMP = r"^(\d{4}-\d\d-\d\d \d\d:\d\d:\d\d,\d{3}) rule \S+ INFO: "
+_START_UP = re.compile(_STAMP + r"start-up ([0-9.]+) s", re.MULTILINE)
+_WORK = re.compile(_STAMP + r"work ([0-9.]+) s(?:, peak memory ([0-9]+) MB)?", re.MULTILINE)
+
+
+def _stamp_seconds(stamp: str) -> float:
+    """A log line's asctime as POSIX seconds (read as this machine's local time)."""
+    return datetime.datetime.strptime(stamp, "%Y-%m-%d %H:%M:%S,%f").timestamp()
 
 
 def job_log_record(text: str) -> dict[str, float | None]:
     """What a job's log text says of its cost (:func:`run_script`'s lines): ``start_up`` and
-    ``work`` (seconds) and ``peak_memory_mb``, each None where the log has no such line (a
-    job that failed, one of an older run, a rule whose script does not log through
-    run_script)."""
+    ``work`` (seconds) and ``peak_memory_mb``, and when the job ran: ``started`` (its process
+    began: the start-up line's stamp less the start-up) and ``ended`` (the work line's stamp),
+    POSIX seconds; each None where the log has no such line (a job that failed, one of an
+    older run, a rule whose script does not log through run_script)."""
     start, work = _START_UP.search(text), _WORK.search(text)
+    start_up = float(start.group(2)) if start else None
     return {
-        "start_up": float(start.group(1)) if start else None,
-        "work": float(work.group(1)) if work else None,
-        "peak_memory_mb": float(work.group(2)) if work and work.group(2) else None,
+        "start_up": start_up,
+        "work": float(work.group(2)) if work else None,
+        "peak_memory_mb": float(work.group(3)) if work and work.group(3) else None,
+        "started": _stamp_seconds(start.group(1)) - start_up if start else None,
+        "ended": _stamp_seconds(work.group(1)) if work else None,
     }
+
+
+def read_job_log(path) -> dict[str, float | None]:
+    """:func:`job_log_record` of the job log ``path``, every value None where it is missing."""
+    try:
+        with open(path, errors="replace") as stream:
+            return job_log_record(stream.read())
+    except OSError:
+        return job_log_record("")
 
 
 def logged_peak_memory_mb(path) -> float | None:
     """The peak memory (MB) that a job's log ``path`` records (:func:`job_log_record`), None
     where the log is missing or has none."""
-    try:
-        with open(path, errors="replace") as stream:
-            return job_log_record(stream.read())["peak_memory_mb"]
-    except OSError:
-        return None
+    return read_job_log(path)["peak_memory_mb"]
 
 
 def run_script(main, snakemake) -> None:
@@ -160,9 +178,7 @@ def run_script(main, snakemake) -> None:
     handlers = [logging.StreamHandler(sys.stderr)]
     if log_file:
         handlers.append(logging.FileHandler(log_file, mode="w"))
-    logging.basicConfig(
-        level=logging.INFO, format="%(asctime)s %(name)s %(levelname)s: %(message)s", handlers=handlers, force=True
-    )
+    logging.basicConfig(level=logging.INFO, format=LOG_FORMAT, handlers=handlers, force=True)
     log = logging.getLogger(f"rule {snakemake.rule}")
     torch = sys.modules.get("torch")
     if torch is not None:  # the script imported a network's code: it gets the rule's threads

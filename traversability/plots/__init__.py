@@ -22,6 +22,7 @@ from .common import (
     shaded,
     write_figures,
 )
+from .costs import timeline_figure
 from .dataset import (
     advancement_per_map,
     patch_2d_3d,
@@ -79,6 +80,7 @@ __all__ = [
     "spawns_figure",
     "sweep_figure",
     "threshold_figures",
+    "timeline_figure",
     "training_curves",
     "trajectory_figure",
     "travmap_figure",

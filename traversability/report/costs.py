@@ -4,8 +4,9 @@ from __future__ import annotations
 
 import pandas as pd
 
-from .html import _table
-from .tables import benchmark_table, throughput_table
+from .. import plots
+from .html import _img, _table
+from .tables import benchmark_table, job_timeline, throughput_table
 
 
 def throughput_section(benchmarks, rules, logs, run_files, label_files, history: pd.DataFrame) -> list[str]:
@@ -22,4 +23,20 @@ def throughput_section(benchmarks, rules, logs, run_files, label_files, history:
         "for a job's first 30 s and every 30 s after, so it misses peaks between samples (the "
         "sampled column).</p>",
         _table(bench, "{:.1f}") if len(bench) else "<p>No benchmark files found.</p>",
+        *timeline_section(logs, rules),
+    ]
+
+
+def timeline_section(logs, rules) -> list[str]:
+    """The jobs in time, from their logs' start and end (none where no log records them)."""
+    timeline = job_timeline(logs, rules) if logs else None
+    if timeline is None or not len(timeline):
+        return []
+    return [
+        "<h3>The jobs in time</h3>",
+        "<p class='note'>Each job from its process's start to the end of its work (its log's first and "
+        "last lines), in the lowest slot free when it began: as many slots as jobs ran at once, and "
+        "a gap in a slot is time it ran nothing. Snakemake's <code>-j</code> cores hold a job of "
+        "two threads twice.</p>",
+        _img(plots.figure_bytes(plots.timeline_figure(timeline)), "jobs in time"),
     ]

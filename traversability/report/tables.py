@@ -12,7 +12,7 @@ from .. import repeatability
 from ..config import tuple_of_file
 from ..io import read_json, read_parquet
 from ..terrain import REACHED_HOLE
-from ..workflow import logged_peak_memory_mb
+from ..workflow import logged_peak_memory_mb, read_job_log
 from .html import SPLIT_NAMES, START_NAMES, _percent
 
 
@@ -171,6 +171,36 @@ def benchmark_table(files, rules, logs=None) -> pd.DataFrame:
             }
         )
     return pd.DataFrame(rows)
+
+
+def job_timeline(logs, rules, overlap: float = 5.0) -> pd.DataFrame:
+    """When each job ran, from its log (``logs``, the rule of each in ``rules``: parallel
+    lists): ``rule``, ``start`` and ``end`` in minutes since the first job began, and ``slot``,
+    the lowest of the slots (0, 1, ...) free when it began, so that jobs that ran at once sit
+    in different slots and a slot's gaps are time with nothing running in it. A job's log ends
+    with its work, before its process exits and Snakemake starts the next: a slot counts as
+    free for a job that began up to ``overlap`` seconds before its last job's log ended. Jobs
+    whose log has no start-up or work line (failed, of an older run) are left out."""
+    rows = []
+    for log, rule in zip(logs, rules):
+        record = read_job_log(log)
+        if record["started"] is not None and record["ended"] is not None:
+            rows.append({"rule": rule, "start": record["started"], "end": record["ended"]})
+    if not rows:
+        return pd.DataFrame(columns=["rule", "start", "end", "slot"])
+    frame = pd.DataFrame(rows).sort_values(["start", "end"], kind="stable", ignore_index=True)
+    first = frame["start"].min()
+    frame[["start", "end"]] = (frame[["start", "end"]] - first) / 60.0
+    # interval partitioning, greedy by start: the fewest slots that hold every job
+    free_at, slots = [], []
+    for start, end in zip(frame["start"], frame["end"]):
+        slot = next((k for k, free in enumerate(free_at) if free <= start + overlap / 60.0), len(free_at))
+        if slot == len(free_at):
+            free_at.append(end)
+        free_at[slot] = end
+        slots.append(slot)
+    frame["slot"] = slots
+    return frame
 
 
 def _benchmark_seconds(files, rules, rule: str) -> dict[str, float]:
