@@ -76,12 +76,16 @@ def test_the_timeline_puts_jobs_that_ran_at_once_in_different_slots(tmp_path):
         _log(tmp_path / "c.log", "train", "10:00:59,000", 2.0, "10:04:00,000", 181.0),  # 0.95-4.0
         _log(tmp_path / "d.log", "crop", "10:02:30,000", 0.0, "10:02:42,000", 12.0),  # 2.5-2.7: b's slot free
         str(tmp_path / "missing.log"),  # a job without a log is left out
+        # a job of an earlier run that this one did not run again: left out, and counted
+        _log(tmp_path / "e.log", "terrain", "08:00:02,000", 2.0, "08:00:10,000", 8.0),
     ]
-    frame = job_timeline(logs, ["simulate", "simulate", "train", "crop", "crop"])
+    frame = job_timeline(logs, ["simulate", "simulate", "train", "crop", "crop", "terrain"])
+    assert frame.attrs["earlier_jobs"] == 1
     assert frame["rule"].tolist() == ["simulate", "simulate", "train", "crop"]
     assert frame["slot"].tolist() == [0, 1, 0, 1]
     assert frame["start"].iloc[0] == 0.0 and frame["end"].max() == 4.0
-    assert job_timeline(logs, ["simulate", "simulate", "train", "crop", "crop"], overlap=0.0)["slot"].tolist() == [
+    assert len(job_timeline(logs, ["simulate"] * 6, pause=180.0)) == 5  # within 3 hours: one run
+    assert job_timeline(logs[:5], ["simulate", "simulate", "train", "crop", "crop"], overlap=0.0)["slot"].tolist() == [
         0,
         1,
         2,

@@ -316,8 +316,8 @@ def test_the_3d_render_has_a_panel_per_heading_and_one_for_the_worst():
 
 def test_colour_surface_draws_what_plot_surface_draws():
     """plots.colour_surface is plot_surface(facecolors=..., rstride=1, cstride=1, linewidth=0,
-    shade=False) without its per-cell colour conversion: the same pixels; a cell with a NaN
-    corner is left out."""
+    shade=False) without its per-cell colour conversion: the same pixels, the same axis limits
+    beside what the axes already hold; a cell with a NaN corner is left out."""
     import io
 
     import matplotlib.image as mpimg
@@ -341,6 +341,18 @@ def test_colour_surface_draws_what_plot_surface_draws():
 
     ours = drawn(lambda ax: plots.colour_surface(ax, gx, gy, z, colours))
     np.testing.assert_array_equal(ours, drawn(library))
+
+    def limits(surface):
+        fig = plots.plt.figure()
+        ax = fig.add_subplot(projection="3d")
+        ax.scatter([3.0], [3.0], [2.0])  # something drawn before: the limits keep it
+        surface(ax)
+        out = (ax.get_xlim(), ax.get_ylim(), ax.get_zlim())
+        plots.plt.close(fig)
+        return out
+
+    assert limits(lambda ax: plots.colour_surface(ax, gx, gy, z, colours)) == limits(library)
+    assert limits(library)[0][1] > 3.0
     holed = z.copy()
     holed[10, 10] = np.nan
     fig = plots.plt.figure()

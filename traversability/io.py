@@ -105,6 +105,11 @@ def load_heightmap(path) -> tuple[np.ndarray, float]:
     return check_heightmap(heights, str(path)), resolution
 
 
+def load_heightmaps(paths) -> dict[str, tuple[np.ndarray, float]]:
+    """{map name (the file's stem): (heights, resolution)} of the terrain rule's ``paths``."""
+    return {Path(path).stem: load_heightmap(path) for path in paths}
+
+
 def load_holes(path) -> np.ndarray | None:
     """The hole mask (bool, the heights' shape) of a map archive, None when it has no holes."""
     with np.load(path, allow_pickle=False) as data:

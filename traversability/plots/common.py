@@ -52,18 +52,22 @@ def colour_surface(ax, x: np.ndarray, y: np.ndarray, z: np.ndarray, colours: np.
     """``z`` over the grid (``x``, ``y``) (each (rows, cols)) on a 3-D axis, one quadrilateral
     per grid cell, each of the RGBA colour in ``colours`` (rows, cols, 4) at its first corner:
     what ``plot_surface(x, y, z, facecolors=colours, rstride=1, cstride=1, linewidth=0,
-    shade=False)`` draws. Written here because plot_surface converts the colour of each cell on
-    its own (``to_rgba`` over a list of one array per cell): for the 7,400 cells of a 10 m
-    map's traversability panel that took a second a panel, a third of the report's time. One
-    (cells, 4) array is converted at once. Cells with a non-finite corner are left out."""
+    shade=False)`` draws, and the axes scaled as it scales them. Written here because
+    plot_surface converts the colour of each cell on its own (``to_rgba`` over a list of one
+    array per cell): for the 7,400 cells of a 10 m map's traversability panel that took a
+    second a panel, a third of the report's time. One (cells, 4) array is converted at once.
+    Unlike plot_surface, which draws a cell with a non-finite corner as the polygon of its
+    other corners, such a cell is left out (the maps drawn here have finite heights)."""
     from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 
+    had_data = ax.has_data()
     corners = np.stack([x, y, z], axis=-1)
     quads = np.stack([corners[:-1, :-1], corners[:-1, 1:], corners[1:, 1:], corners[1:, :-1]], axis=2).reshape(-1, 4, 3)
     faces = np.asarray(colours, dtype=float)[:-1, :-1].reshape(-1, 4)
     drawn = np.isfinite(quads).all(axis=(1, 2))
-    ax.add_collection3d(Poly3DCollection(quads[drawn], facecolors=faces[drawn], edgecolors=faces[drawn], linewidths=0))
-    ax.auto_scale_xyz(x, y, z)
+    cells = Poly3DCollection(quads[drawn], facecolors=faces[drawn], edgecolors=faces[drawn], linewidths=0)
+    ax.add_collection(cells, autolim="_datalim_only")
+    ax.auto_scale_xyz(x, y, z, had_data)
 
 
 def draw_heightmap(ax, heights: np.ndarray, resolution: float, title: str = "", colorbar: bool = True):

@@ -14,7 +14,9 @@ def timeline_figure(frame: pd.DataFrame, named: int = 9):
     rules of the most job-minutes each in a colour of their own, the others grey."""
     minutes = (frame["end"] - frame["start"]).groupby(frame["rule"]).sum().sort_values(ascending=False)
     top = list(minutes.index[:named])
-    colours = {rule: plt.get_cmap("tab10")(k) for k, rule in enumerate(top)}
+    # tab10 less its grey (index 7), which is the other rules' colour
+    palette = [plt.get_cmap("tab10")(k) for k in (0, 1, 2, 3, 4, 5, 6, 8, 9)]
+    colours = {rule: palette[k % len(palette)] for k, rule in enumerate(top)}
     slots = int(frame["slot"].max()) + 1
     span = float(frame["end"].max())
     busy = float(minutes.sum()) / (slots * span) if span > 0 else 1.0

@@ -14,7 +14,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from ..io import atomic_path, load_heightmap, read_json, read_parquet
+from ..io import atomic_path, load_heightmaps, read_json, read_parquet
 from ..raster import load_georeference
 from ..robots import label_threshold
 from .ceilings import ceilings_section, ceilings_table, gap_sentence, repeatability_section
@@ -93,7 +93,7 @@ def build_report(inputs: dict, params: dict, output) -> None:
     history = pd.read_csv(_named(_as_list(inputs["histories"]), trained, ".history.csv"))
     # the best model's per-patch predictions: its ROC curves and its scores on the repeated poses
     predictions = read_parquet(_named(prediction_files, best, ".predictions.parquet")) if prediction_files else None
-    maps = {Path(f).stem: load_heightmap(f) for f in inputs["maps"]}
+    maps = load_heightmaps(inputs["maps"])
     georeferences = {Path(f).stem: load_georeference(f) for f in inputs["maps"]}
     per_map = per_map_table(inputs["runs"], inputs["labels"], params.get("roles"))
     all_labels = pd.concat([read_parquet(f) for f in inputs["labels"]], ignore_index=True)

@@ -32,11 +32,15 @@ def timeline_section(logs, rules) -> list[str]:
     timeline = job_timeline(logs, rules) if logs else None
     if timeline is None or not len(timeline):
         return []
+    earlier = timeline.attrs.get("earlier_jobs", 0)
+    left_out = (
+        f" The {earlier} jobs of an earlier run, which this one did not run again, are left out." if earlier else ""
+    )
     return [
         "<h3>The jobs in time</h3>",
-        "<p class='note'>Each job from its process's start to the end of its work (its log's first and "
-        "last lines), in the lowest slot free when it began: as many slots as jobs ran at once, and "
-        "a gap in a slot is time it ran nothing. Snakemake's <code>-j</code> cores hold a job of "
-        "two threads twice.</p>",
+        "<p class='note'>Each job from its process's start to the end of its work (from its log's "
+        "first and last lines), in the lowest slot free when it began: as many slots as jobs ran at "
+        "once, and a gap in a slot is time it ran nothing. A job of two threads holds one slot here "
+        f"and two of Snakemake's <code>-j</code> cores.{left_out}</p>",
         _img(plots.figure_bytes(plots.timeline_figure(timeline)), "jobs in time"),
     ]

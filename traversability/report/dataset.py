@@ -3,7 +3,6 @@ the label threshold and the robot's calibration."""
 
 from __future__ import annotations
 
-import html
 from pathlib import Path
 
 import numpy as np
@@ -12,7 +11,7 @@ import pandas as pd
 from .. import plots
 from ..config import tuple_of_file
 from ..io import load_heightmap, read_json, read_parquet
-from .html import _as_list, _img, _table, figures_section
+from .html import _as_list, _figure_img, _img, _table, figures_section
 
 
 def dataset_section(inputs: dict, all_labels: pd.DataFrame, patch: dict, threshold: float) -> list[str]:
@@ -83,10 +82,7 @@ def dataset_section(inputs: dict, all_labels: pd.DataFrame, patch: dict, thresho
 
 def terrains_section(path) -> list[str]:
     """The terrains' figures that rule gallery drew (``path``: its JSON of titled PNGs)."""
-    out = ["<h2>Terrains</h2>"]
-    for item in read_json(path):
-        out.append(f'<img alt="{html.escape(item["title"])}" src="data:image/png;base64,{item["png"]}">')
-    return out
+    return ["<h2>Terrains</h2>"] + [_figure_img(item) for item in read_json(path)]
 
 
 def per_map_section(per_map: pd.DataFrame, summary: dict, all_labels: pd.DataFrame, threshold: float) -> list[str]:

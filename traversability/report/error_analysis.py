@@ -7,7 +7,7 @@ import html
 import pandas as pd
 
 from ..io import read_json
-from .html import SPLIT_NAMES, _percent, _table
+from .html import SPLIT_NAMES, _figure_img, _percent, _table
 
 _DESCRIPTOR_NAMES = {
     "slope_deg": "slope (°)",
@@ -194,7 +194,7 @@ def errors_section(summary_path, figures_path) -> list[str]:
         out.append(_table(concentration_table(entry["concentration"]), "{:.2f}"))
         for item in figures:
             if item["title"].startswith(f"{name}: "):
-                out.append(f'<img alt="{html.escape(item["title"])}" src="data:image/png;base64,{item["png"]}">')
+                out.append(_figure_img(item))
         out.append(
             "<details><summary>Errors per bin of each descriptor</summary>"
             + _table(bins_table(entry["bins"]), "{:.3f}")

@@ -74,11 +74,17 @@ def _named(files, model: str, suffix: str) -> str:
     raise KeyError(f"no {model}{suffix} among the inputs")
 
 
+def _figure_img(item: dict) -> str:
+    """One figure of a JSON of titled PNGs (:func:`traversability.plots.write_figures`) as an
+    image, its title the alt text."""
+    return f'<img alt="{html.escape(item["title"])}" src="data:image/png;base64,{item["png"]}">'
+
+
 def figures_section(path, heading: str, intro: str) -> list[str]:
     out = [f"<h2>{html.escape(heading)}</h2>", f"<p>{intro}</p>"]
     for item in read_json(path):
         out.append(f"<h3>{html.escape(item['title'])}</h3>")
-        out.append(f'<img alt="{html.escape(item["title"])}" src="data:image/png;base64,{item["png"]}">')
+        out.append(_figure_img(item))
     return out
 
 

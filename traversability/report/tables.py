@@ -173,24 +173,35 @@ def benchmark_table(files, rules, logs=None) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-def job_timeline(logs, rules, overlap: float = 5.0) -> pd.DataFrame:
-    """When each job ran, from its log (``logs``, the rule of each in ``rules``: parallel
-    lists): ``rule``, ``start`` and ``end`` in minutes since the first job began, and ``slot``,
-    the lowest of the slots (0, 1, ...) free when it began, so that jobs that ran at once sit
-    in different slots and a slot's gaps are time with nothing running in it. A job's log ends
-    with its work, before its process exits and Snakemake starts the next: a slot counts as
-    free for a job that began up to ``overlap`` seconds before its last job's log ended. Jobs
-    whose log has no start-up or work line (failed, of an older run) are left out."""
+def job_timeline(logs, rules, overlap: float = 5.0, pause: float = 10.0) -> pd.DataFrame:
+    """When each job of the last run ran, from its log (``logs``, the rule of each in
+    ``rules``: parallel lists): ``rule``, ``start`` and ``end`` in minutes since that run's
+    first job began, and ``slot``, the lowest of the slots (0, 1, ...) free when it began, so
+    that jobs that ran at once sit in different slots and a slot's gaps are time it ran
+    nothing.
+
+    The logs of jobs that an incremental rerun did not run again are those of an earlier run:
+    the last run begins after the last ``pause`` minutes in which no job ran, and the jobs
+    before it are left out (counted in ``attrs["earlier_jobs"]``). A job's log ends with its
+    work, before its process exits and Snakemake starts the next: a slot counts as free for a
+    job that began up to ``overlap`` seconds before its last job's log ended. Jobs whose log
+    has no start-up or work line (failed, or of code that did not log them) are left out."""
     rows = []
     for log, rule in zip(logs, rules):
         record = read_job_log(log)
         if record["started"] is not None and record["ended"] is not None:
             rows.append({"rule": rule, "start": record["started"], "end": record["ended"]})
     if not rows:
-        return pd.DataFrame(columns=["rule", "start", "end", "slot"])
+        frame = pd.DataFrame(columns=["rule", "start", "end", "slot"])
+        frame.attrs["earlier_jobs"] = 0
+        return frame
     frame = pd.DataFrame(rows).sort_values(["start", "end"], kind="stable", ignore_index=True)
-    first = frame["start"].min()
-    frame[["start", "end"]] = (frame[["start", "end"]] - first) / 60.0
+    # the last run: from the last job that began after pause minutes with nothing running
+    ended_before = frame["end"].cummax().shift(1)
+    first = int(np.flatnonzero((frame["start"] > ended_before + pause * 60.0).to_numpy()).max(initial=0))
+    earlier = first
+    frame = frame.iloc[first:].reset_index(drop=True)
+    frame[["start", "end"]] = (frame[["start", "end"]] - frame["start"].min()) / 60.0
     # interval partitioning, greedy by start: the fewest slots that hold every job
     free_at, slots = [], []
     for start, end in zip(frame["start"], frame["end"]):
@@ -200,6 +211,7 @@ def job_timeline(logs, rules, overlap: float = 5.0) -> pd.DataFrame:
         free_at[slot] = end
         slots.append(slot)
     frame["slot"] = slots
+    frame.attrs["earlier_jobs"] = earlier
     return frame
 
 
