@@ -254,6 +254,14 @@ def map_roles():
     return canonical({name: spec["role"] for name, spec in config["maps"].items()})
 
 
+# Snakemake picks among the jobs ready to run by (priority, size of their temp inputs, size of
+# their inputs): a job without inputs (terrain) or with small ones loses to every simulation
+# whose inputs exist, and so waits until none is ready. A map whose terrain came last then had
+# its whole chain (texture, spawns, simulate, parse, crop, label) at the end, one core idle
+# before the merge. The cheap roots of every map's chain go first.
+CHAIN_ROOT_PRIORITY = 1
+
+
 def rule_log(name, pattern=""):
     return f"<logs>/{name}/{pattern or name}.log"
 

@@ -14,6 +14,7 @@ rule robot:
         robot_benchmark("robot")
     conda:
         "../envs/traversability.yaml"
+    priority: CHAIN_ROOT_PRIORITY
     threads: 1
     resources:
         mem_mb=500,
@@ -35,6 +36,7 @@ rule calibrate:
         robot_benchmark("calibrate")
     conda:
         "../envs/traversability.yaml"
+    priority: CHAIN_ROOT_PRIORITY
     threads: 1
     resources:
         mem_mb=1000,

@@ -13,6 +13,7 @@ rule spawns:
         rule_benchmark("spawns", TUPLE)
     conda:
         "../envs/traversability.yaml"
+    priority: CHAIN_ROOT_PRIORITY
     threads: 1
     resources:
         mem_mb=1000,

@@ -14,6 +14,7 @@ rule terrain:
         rule_benchmark("terrain", "{map}")
     conda:
         "../envs/traversability.yaml"
+    priority: CHAIN_ROOT_PRIORITY
     threads: 1
     resources:
         mem_mb=1000,
@@ -39,6 +40,7 @@ rule texture:
         rule_benchmark("texture", TEXTURED)
     conda:
         "../envs/traversability.yaml"
+    priority: CHAIN_ROOT_PRIORITY
     threads: 1
     resources:
         mem_mb=1000,

@@ -419,3 +419,20 @@ def test_an_active_round_simulates_where_a_first_model_is_unsure_and_trains_on_i
     val = pd.read_parquet(workdir / "results/krock/dataset/val.parquet")
     assert "round1" in set(train["spawn"]) and "round1" not in set(val["spawn"])
     pd.testing.assert_frame_equal(val, before)
+
+
+def test_the_roots_of_every_maps_chain_outrank_the_simulations(tmp_path):
+    """Snakemake picks among ready jobs by (priority, their inputs' sizes): without a priority
+    a terrain job (no inputs) waited until no simulation was ready, and its map's whole chain
+    came last. The cheap roots of each map's chain carry rules/common.smk's CHAIN_ROOT_PRIORITY."""
+    workdir = copy_workflow(tmp_path)
+    output = snakemake(workdir, "-n", TARGET, "--configfile", "configs/tiny.yaml").stdout
+    priority = {}
+    for block in re.split(r"\n(?=(?:local)?rule \w+:)", output):
+        rule = re.match(r"(?:local)?rule (\w+):", block)
+        if rule:
+            found = re.search(r"^\s+priority: (\d+)", block, re.MULTILINE)
+            priority.setdefault(rule.group(1), set()).add(int(found.group(1)) if found else 0)
+    for root in ("terrain", "texture", "spawns", "robot", "calibrate"):
+        assert priority[root] == {1}, (root, priority[root])
+    assert priority["simulate"] == {0} and priority["repeat_map"] == {0}, priority
