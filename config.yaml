@@ -2,7 +2,8 @@
 # minutes where bfloat16 is native (AVX-512 BF16), 31.9 there with float32 forced; 28.0 on a
 # plain CPU (float32). With them: 44.4 on a plain CPU that simulates 1.7 times as slowly as the
 # 28.0-minute one, about 29 expected there; with 15 solver iterations 45.1 against 51.8 for 30 on
-# plain EPYCs of about one speed (README, "The default run's time").
+# plain EPYCs of about one speed; 38.3 with the report's figures faster on a plain EPYC that ran
+# every rule 0.86 times as long (README, "The default run's time").
 #   snakemake -j2 results/report.html
 # Units: metres, seconds, radians. Validated against schemas/config.schema.yaml.
 seed: 1

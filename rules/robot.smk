@@ -12,9 +12,9 @@ rule robot:
         robot_log("robot"),
     benchmark:
         robot_benchmark("robot")
+    priority: CHAIN_ROOT_PRIORITY
     conda:
         "../envs/traversability.yaml"
-    priority: CHAIN_ROOT_PRIORITY
     threads: 1
     resources:
         mem_mb=500,
@@ -34,9 +34,9 @@ rule calibrate:
         robot_log("calibrate"),
     benchmark:
         robot_benchmark("calibrate")
+    priority: CHAIN_ROOT_PRIORITY
     conda:
         "../envs/traversability.yaml"
-    priority: CHAIN_ROOT_PRIORITY
     threads: 1
     resources:
         mem_mb=1000,

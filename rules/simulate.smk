@@ -11,9 +11,9 @@ rule spawns:
         rule_log("spawns", TUPLE),
     benchmark:
         rule_benchmark("spawns", TUPLE)
+    priority: CHAIN_ROOT_PRIORITY
     conda:
         "../envs/traversability.yaml"
-    priority: CHAIN_ROOT_PRIORITY
     threads: 1
     resources:
         mem_mb=1000,

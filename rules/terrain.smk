@@ -12,9 +12,9 @@ rule terrain:
         rule_log("terrain", "{map}"),
     benchmark:
         rule_benchmark("terrain", "{map}")
+    priority: CHAIN_ROOT_PRIORITY
     conda:
         "../envs/traversability.yaml"
-    priority: CHAIN_ROOT_PRIORITY
     threads: 1
     resources:
         mem_mb=1000,
@@ -38,9 +38,9 @@ rule texture:
         rule_log("texture", TEXTURED),
     benchmark:
         rule_benchmark("texture", TEXTURED)
+    priority: CHAIN_ROOT_PRIORITY
     conda:
         "../envs/traversability.yaml"
-    priority: CHAIN_ROOT_PRIORITY
     threads: 1
     resources:
         mem_mb=1000,
