@@ -199,7 +199,6 @@ def job_timeline(logs, rules, overlap: float = 5.0, pause: float = 10.0) -> pd.D
     # the last run: from the last job that began after pause minutes with nothing running
     ended_before = frame["end"].cummax().shift(1)
     first = int(np.flatnonzero((frame["start"] > ended_before + pause * 60.0).to_numpy()).max(initial=0))
-    earlier = first
     frame = frame.iloc[first:].reset_index(drop=True)
     frame[["start", "end"]] = (frame[["start", "end"]] - frame["start"].min()) / 60.0
     # interval partitioning, greedy by start: the fewest slots that hold every job
@@ -211,7 +210,7 @@ def job_timeline(logs, rules, overlap: float = 5.0, pause: float = 10.0) -> pd.D
         free_at[slot] = end
         slots.append(slot)
     frame["slot"] = slots
-    frame.attrs["earlier_jobs"] = earlier
+    frame.attrs["earlier_jobs"] = first  # the jobs before the last run's first
     return frame
 
 
